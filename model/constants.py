@@ -1,0 +1,196 @@
+"""Every number the pipeline rests on that is not a user input: printer limits, design-rule
+limits, material data and the paper's default geometry, each with its source tag.
+
+Source tags (from ../shared/design/fabrication.md): [paper] the DAS-PER paper; [vendor] a
+manufacturer's published figure; [guide] a design guide restating the vendor; [measured] measured
+here with the installed libraries; [unverified] commonly quoted, source not at hand; [choice] a
+project decision, argued in docs/.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Limit:
+    """A number with its unit and where it comes from."""
+
+    value: float
+    unit: str
+    source: str
+
+
+@dataclass(frozen=True)
+class PrinterLimits:
+    """Formlabs Form 3 (SLA) and the Formlabs design rules, as restated in fabrication.md."""
+
+    name: str = "Formlabs Form 3"
+    build_x_mm: Limit = Limit(145.0, "mm", "[guide] Form 3 build volume 145 x 145 x 185 mm")
+    build_y_mm: Limit = Limit(145.0, "mm", "[guide] Form 3 build volume 145 x 145 x 185 mm")
+    build_z_mm: Limit = Limit(185.0, "mm", "[guide] Form 3 build volume 145 x 145 x 185 mm")
+    xy_resolution_mm: Limit = Limit(0.025, "mm", "[guide] Form 3 XY resolution 25 um")
+    laser_spot_mm: Limit = Limit(0.085, "mm", "[guide] Form 3 laser spot 85 um")
+    supported_wall_mm: Limit = Limit(0.4, "mm", "[guide] Formlabs design guide: supported wall")
+    unsupported_wall_mm: Limit = Limit(0.6, "mm", "[guide] Formlabs design guide: unsupported wall")
+    overhang_min_angle_deg: Limit = Limit(
+        19.0, "deg", "[guide] unsupported overhang >= 19 deg from level"
+    )
+    overhang_max_length_mm: Limit = Limit(1.0, "mm", "[guide] unsupported overhang < 1.0 mm long")
+    min_hole_mm: Limit = Limit(0.5, "mm", "[guide] holes < 0.5 mm may close")
+    mating_clearance_mm: Limit = Limit(
+        0.5, "mm", "[guide] clearance between printed mating parts 0.5 mm"
+    )
+    max_bridge_mm: Limit = Limit(21.0, "mm", "[guide] horizontal bridge < 21 mm")
+
+
+FORM3 = PrinterLimits()
+
+
+@dataclass(frozen=True)
+class StrandLimits:
+    """Printable strand diameters for the quad-helix in a flexible resin.
+
+    The lower bound is the smallest strand the paper printed (0.74 mm) rounded down to 0.6 mm,
+    the Formlabs unsupported-wall rule; strands below ~1 mm need care in a soft resin [guide].
+    The upper bound keeps a vertical slit between strands at the paper's actuator geometry
+    (Ris 7.5 mm, alpha 15 deg: h = 3.16 mm, a 2.4 mm strand is 2.48 mm tall -> 0.67 mm slit,
+    above the 0.5 mm closing-hole rule); the CAD checks the slit for the actual geometry.
+    """
+
+    min_diameter_mm: Limit = Limit(
+        0.6, "mm", "[guide] unsupported wall >= 0.6 mm; [paper] printed 0.74 mm strands"
+    )
+    max_diameter_mm: Limit = Limit(
+        2.4, "mm", "[choice] keeps a >= 0.5 mm slit between strands at Ris 7.5, alpha 15"
+    )
+    min_slit_mm: Limit = Limit(
+        0.5, "mm", "[guide] holes < 0.5 mm may close (slit between strands of adjacent layers)"
+    )
+
+
+STRANDS = StrandLimits()
+
+
+@dataclass(frozen=True)
+class Material:
+    """An isotropic linear-elastic printed resin (the internal structure)."""
+
+    name: str
+    E_Pa: float
+    poisson: float
+    tensile_strength_Pa: float
+    elongation_at_break: float  # engineering strain, 0.6 = 60 %
+    shore: str
+    E_source: str
+    poisson_source: str
+    density_kg_per_m3: float = 1100.0
+    density_source: str = "[unverified] typical cured photopolymer"
+
+    def __post_init__(self) -> None:
+        if not self.E_Pa > 0:
+            raise ValueError(f"material E_Pa must be > 0 (got {self.E_Pa})")
+        if not 0.0 <= self.poisson < 0.5:
+            raise ValueError(f"material poisson must be in [0, 0.5) (got {self.poisson})")
+
+    @property
+    def G_Pa(self) -> float:
+        return self.E_Pa / (2.0 * (1.0 + self.poisson))
+
+
+@dataclass(frozen=True)
+class Silicone:
+    """An incompressible neo-Hookean elastomer (the body), W = C1 (I1 - 3)."""
+
+    name: str
+    C1_Pa: float
+    C1_source: str
+    tensile_strength_Pa: float
+    elongation_at_break: float  # engineering strain, 9.0 = 900 %
+    density_kg_per_m3: float
+    density_source: str
+    mix_ratio_by_mass: tuple[float, float] = (1.0, 1.0)
+    pot_life_min: float = 2.5
+    cure_min: float = 5.0
+    handling_source: str = "[unverified] Smooth-On Ecoflex 00-35 FAST data sheet, as quoted"
+
+    def __post_init__(self) -> None:
+        if not self.C1_Pa > 0:
+            raise ValueError(f"silicone C1_Pa must be > 0 (got {self.C1_Pa})")
+
+
+RESINS: dict[str, Material] = {
+    "flexible-resin": Material(
+        name="Formlabs Flexible Resin FLFLGR02",
+        E_Pa=10.05e6,
+        poisson=0.45,
+        tensile_strength_Pa=7.68e6,
+        elongation_at_break=0.60,
+        shore="A-85",
+        E_source="[paper] Table I, MTS Criterion 40 test by the paper's authors",
+        poisson_source="[choice] flexible photopolymers are near 0.45; not given by the paper; "
+        "docs/model.md shows the stiffness moves by under 2 % over 0.40..0.49",
+    ),
+    "flexible-80a": Material(
+        name="Formlabs Flexible 80A",
+        # Formlabs quotes no tensile modulus for 80A; a Shore 80A elastomer is near 8 MPa
+        # (Gent's Shore A relation, E = 0.0981 (56 + 7.62336 S) / (0.137505 (254 - 2.54 S)) MPa
+        # gives 8.6 MPa at S = 80).
+        E_Pa=8.6e6,
+        poisson=0.45,
+        tensile_strength_Pa=8.9e6,
+        elongation_at_break=1.20,
+        shore="80A",
+        E_source="[unverified] Gent's Shore-A-to-modulus relation at Shore 80A; strength and "
+        "elongation [vendor, as quoted in a peer-reviewed table]",
+        poisson_source="[choice] flexible photopolymers are near 0.45",
+    ),
+}
+
+SILICONES: dict[str, Silicone] = {
+    "ecoflex-00-35": Silicone(
+        name="Smooth-On Ecoflex 00-35 FAST",
+        C1_Pa=10.6e3,
+        C1_source="[paper] uniaxial test, R^2 = 0.998",
+        tensile_strength_Pa=1.38e6,
+        elongation_at_break=9.0,
+        density_kg_per_m3=1070.0,
+        density_source="[unverified] specific gravity ~1.07 g/cm3",
+    ),
+}
+
+DEFAULT_RESIN = "flexible-resin"
+DEFAULT_SILICONE = "ecoflex-00-35"
+
+
+@dataclass(frozen=True)
+class ActuatorDefaults:
+    """The paper's actuator geometry (Sec. IV-A-2): the one set of defaults everywhere."""
+
+    Ris_mm: float = 7.5
+    tis_mm: float = 2.0
+    alpha_deg: float = 15.0
+    L_mm: float = 50.0
+    ri_mm: float = 4.5
+    ro_mm: float = 10.0
+    d1_mm: float = 1.5  # DAS-PER A
+    d2_mm: float = 2.0
+    cap_mm: float = 3.0  # [choice] distal cap thickness; the paper does not state it
+    source: str = field(default="[paper] Sec. IV-A-2, DAS-PER A and B", compare=False)
+
+
+PAPER = ActuatorDefaults()
+
+# Pressure range the model is stated for: the paper tested 0..80 kPa gauge; beyond 120 kPa the
+# silicone strains in our designs pass the range the C1 fit was made on.
+MAX_PRESSURE_KPA = Limit(120.0, "kPa", "[choice] 1.5 x the paper's 80 kPa test range")
+
+# Below this axial stretch on the inner (compressed) side of the bend, the silicone and lattice
+# would buckle rather than shorten uniformly: the constant-curvature model no longer holds.
+MIN_SIDE_STRETCH = Limit(0.9, "-", "[choice] 10 % axial compression: wrinkling/buckling onset")
+
+# Cover of silicone the mold must leave on each side of the lattice.
+MIN_SILICONE_COVER_MM = Limit(0.5, "mm", "[choice] Ecoflex tears below ~0.5 mm films")
+
+# Geometry tolerance for tessellation: default chordal tolerance tied to the printer.
+DEFAULT_TOLERANCE_MM = FORM3.xy_resolution_mm.value

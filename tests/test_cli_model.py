@@ -1,0 +1,64 @@
+"""`dasper solve` / `dasper simulate` (stiffness) through click's CliRunner."""
+
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from dasper.cli import main
+from model.stiffness import lattice_stiffness_N_per_m
+
+
+def run(*args):
+    return CliRunner().invoke(main, list(args))
+
+
+def test_solve_table2_json_roundtrip():
+    res = run("solve", "--stiffness", "25", "--radius-mm", "5", "--layers", "10", "--json")
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    assert out["d1_mm"] == out["d2_mm"]
+    assert out["stiffness_N_per_m"] == pytest.approx(25, rel=1e-9)
+    assert float(lattice_stiffness_N_per_m(out["d1_mm"], 5, 15, 10)) == pytest.approx(25)
+    assert sum(out["half_stiffness_N_per_m"]) == pytest.approx(25)
+
+
+def test_solve_half_stiffness_gives_two_diameters():
+    res = run("solve", "--half-stiffness", "2,6", "--json")
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    assert out["d1_mm"] < out["d2_mm"]
+    assert out["half_stiffness_N_per_m"] == pytest.approx([2, 6])
+
+
+def test_simulate_default_geometry_is_the_papers_actuator():
+    res = run("simulate", "--d1", "1.5", "--d2", "2.0", "--json")
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    assert out["radius_mm"] == 7.5 and out["length_mm"] == pytest.approx(50)
+    k1, k2 = out["half_stiffness_N_per_m"]
+    assert k1 < k2 and out["stiffness_N_per_m"] == pytest.approx(k1 + k2)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["simulate", "--d1", "0"], "--d1: d1_mm must be > 0 (got 0)"),
+    (["simulate", "--d1", "-1.5"], "--d1: d1_mm must be > 0"),
+    (["simulate", "--d1", "1", "--angle-deg", "90"], "--angle-deg: alpha_deg must be in (0, 90)"),
+    (["simulate", "--d1", "1", "--angle-deg", "0"], "--angle-deg"),
+    (["simulate", "--d1", "3", "--radius-mm", "1"], "--radius-mm: radius_mm must exceed d/2"),
+    (["solve", "--stiffness", "0"], "--stiffness must be a finite number > 0"),
+    (["solve", "--stiffness", "-5"], "--stiffness must be a finite number > 0"),
+    (["solve", "--stiffness", "inf"], "--stiffness must be a finite number > 0"),
+    (["solve", "--stiffness", "1e6"], "out of reach: printable diameters"),
+    (["solve", "--stiffness", "25", "--material", "steel"], "--material"),
+    (["simulate", "--d1", "x"], "--d1"),
+    (["solve"], "give exactly one target"),
+    (["simulate", "--d1", "1", "--poisson", "0.7"], "--poisson must be in [0, 0.5)"),
+    (["simulate", "--d1", "1", "--layers", "0"], "--layers: layers must be in 1..10000"),
+])
+def test_bad_input_is_one_line_exit_2(args, needle):
+    res = run(*args)
+    assert res.exit_code == 2
+    assert needle in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+    assert "Traceback" not in res.output

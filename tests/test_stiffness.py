@@ -1,0 +1,148 @@
+"""The closed-form lattice stiffness: closed forms, limiting cases, invariants, inverse."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numpy.polynomial.legendre import leggauss
+
+from model.constants import RESINS, STRANDS
+from model.stiffness import (
+    UnreachableTarget,
+    diameter_for_stiffness_mm,
+    lattice_stiffness,
+    lattice_stiffness_N_per_m,
+    segment_compliance_m_per_N,
+    segment_compliance_parts_m_per_N,
+)
+
+RESIN = RESINS["flexible-resin"]
+
+
+def castigliano_by_quadrature(d_mm, R_mm, alpha_deg, E, nu, nodes=64):
+    """Independent route to the bending + torsion compliance: build the 4x4 energy matrix of
+    (P, Mx, My, Mz) by Gauss quadrature along the helix with the bending and torsion energy
+    written separately (M1, M2 on the normal and binormal, T on the tangent), then eliminate
+    the three redundant joint moments."""
+    x, w = leggauss(nodes)
+    phi = (x + 1) * math.pi / 4
+    w = w * math.pi / 4
+    a = math.radians(alpha_deg)
+    d, R = d_mm * 1e-3, R_mm * 1e-3
+    I = math.pi * d**4 / 64
+    G = E / (2 * (1 + nu))
+    J = 2 * I
+    zero = 0 * phi
+    t = np.stack([-np.sin(phi) * math.cos(a), np.cos(phi) * math.cos(a), zero + math.sin(a)], 1)
+    n = np.stack([-np.cos(phi), -np.sin(phi), zero], 1)
+    b = np.cross(t, n)
+    # moment about the section from the loaded end: M = M_B + (x_B - x) x P z_hat
+    arm = np.stack([R * (1 - np.sin(phi)), R * np.cos(phi), zero], 1)
+    B = np.zeros((nodes, 3, 4))
+    B[:, :, 0] = arm
+    B[:, :, 1:] = np.eye(3)
+    M1 = np.einsum("ni,nij->nj", n, B)
+    M2 = np.einsum("ni,nij->nj", b, B)
+    T = np.einsum("ni,nij->nj", t, B)
+    ds = R / math.cos(a)
+    H = (np.einsum("n,nj,nk->jk", w, M1, M1) / (E * I)
+         + np.einsum("n,nj,nk->jk", w, M2, M2) / (E * I)
+         + np.einsum("n,nj,nk->jk", w, T, T) / (G * J)) * ds
+    return H[0, 0] - H[0, 1:] @ np.linalg.solve(H[1:, 1:], H[1:, 0])
+
+
+@pytest.mark.parametrize("d,R,alpha,nu", [(1.11, 5, 15, 0.45), (0.5, 3, 5, 0.3),
+                                          (2.5, 10, 45, 0.49), (1.0, 7.5, 30, 0.0)])
+def test_closed_form_equals_quadrature(d, R, alpha, nu):
+    closed = segment_compliance_parts_m_per_N(d, R, alpha, RESIN.E_Pa, nu)["bending_torsion"]
+    numeric = castigliano_by_quadrature(d, R, alpha, RESIN.E_Pa, nu)
+    assert closed == pytest.approx(numeric, rel=1e-12)
+
+
+def test_bending_torsion_scales_as_d4():
+    d = np.array([0.74, 1.11, 1.66])
+    k = lattice_stiffness_N_per_m(d, 5, 15, 10, terms="bending-torsion")
+    np.testing.assert_allclose(k / k[0], (d / d[0]) ** 4, rtol=1e-12)
+
+
+def test_full_model_scaling_between_d2_and_d4():
+    # shear and axial compliance go as d^-2: the local exponent falls from 4 toward 2
+    d = np.geomspace(0.5, 2.5, 9)
+    k = lattice_stiffness_N_per_m(d, 5, 15, 10)
+    slope = np.diff(np.log(k)) / np.diff(np.log(d))
+    assert np.all(slope < 4) and np.all(slope > 2) and np.all(np.diff(slope) < 0)
+
+
+def test_trends_with_R_n_alpha():
+    assert np.all(np.diff(lattice_stiffness_N_per_m(1.11, np.linspace(3, 10, 8), 15, 10)) < 0)
+    k_n = lattice_stiffness_N_per_m(1.11, 5, 15, np.arange(1, 31))
+    np.testing.assert_allclose(k_n * np.arange(1, 31), k_n[0], rtol=1e-12)  # exactly 1/n
+    # at a fixed number of layers a steeper strand is a longer segment with the same lever arm
+    alphas = np.linspace(5, 45, 9)
+    assert np.all(np.diff(lattice_stiffness_N_per_m(1.11, 5, alphas, 10)) < 0)
+    # at a fixed lattice length (the paper's statement) fewer, steeper segments are stiffer
+    h = 0.5 * math.pi * 5 * np.tan(np.radians(alphas))
+    assert np.all(np.diff(lattice_stiffness_N_per_m(1.11, 5, alphas, 50.0 / h)) > 0)
+
+
+def test_axial_energy_small_shear_not():
+    parts = segment_compliance_parts_m_per_N(1.11, 5, 15, RESIN.E_Pa, RESIN.poisson)
+    total = sum(parts.values())
+    assert parts["axial"] / total < 0.002
+    assert 0.02 < parts["shear"] / total < 0.1
+
+
+@given(d1=st.floats(0.5, 2.5), d2=st.floats(0.5, 2.5), R=st.floats(3, 10),
+       alpha=st.floats(5, 45), n=st.integers(1, 40))
+@settings(max_examples=200, deadline=None)
+def test_halves_sum_to_whole_and_symmetric_equals_q4(d1, d2, R, alpha, n):
+    ks = lattice_stiffness(d1, d2, R, alpha, n)
+    k1 = lattice_stiffness_N_per_m(d1, R, alpha, n, q=2)
+    k2 = lattice_stiffness_N_per_m(d2, R, alpha, n, q=2)
+    assert ks.stiffness_N_per_m == pytest.approx(k1 + k2, rel=1e-12)
+    sym = lattice_stiffness(d1, d1, R, alpha, n)
+    assert sym.stiffness_N_per_m == pytest.approx(
+        float(lattice_stiffness_N_per_m(d1, R, alpha, n, q=4)), rel=1e-12)
+    swapped = lattice_stiffness(d2, d1, R, alpha, n)
+    assert swapped.half_stiffness_N_per_m == ks.half_stiffness_N_per_m[::-1]
+
+
+@given(d=st.floats(STRANDS.min_diameter_mm.value, STRANDS.max_diameter_mm.value),
+       R=st.floats(3, 10), alpha=st.floats(5, 45), n=st.integers(1, 40),
+       q=st.sampled_from([2, 4]), terms=st.sampled_from(["full", "bending-torsion"]))
+@settings(max_examples=200, deadline=None)
+def test_inverse_of_forward_is_identity(d, R, alpha, n, q, terms):
+    k = lattice_stiffness_N_per_m(d, R, alpha, n, q=q, terms=terms)
+    back = diameter_for_stiffness_mm(k, R, alpha, n, q=q, terms=terms)
+    assert float(back) == pytest.approx(d, rel=1e-9)
+
+
+def test_inverse_vectorized():
+    d = np.linspace(0.7, 2.3, 50)
+    k = lattice_stiffness_N_per_m(d, 5, 15, 10)
+    np.testing.assert_allclose(diameter_for_stiffness_mm(k, 5, 15, 10), d, rtol=1e-9)
+
+
+def test_unreachable_target_states_range():
+    with pytest.raises(UnreachableTarget, match=r"reach .*N/m at R 5 mm"):
+        diameter_for_stiffness_mm(1e4, 5, 15, 10)
+    with pytest.raises(ValueError, match="stiffness must be a finite number > 0"):
+        diameter_for_stiffness_mm(-1, 5, 15, 10)
+
+
+def test_poisson_ratio_matters_little():
+    ks = [lattice_stiffness_N_per_m(1.11, 5, 15, 10, q=4,
+                                    material=_with_nu(nu)) for nu in (0.40, 0.45, 0.49)]
+    assert max(ks) / min(ks) - 1 < 0.02
+
+
+def _with_nu(nu):
+    import dataclasses
+    return dataclasses.replace(RESIN, poisson=nu)
+
+
+def test_compliance_rejects_unknown_terms():
+    with pytest.raises(ValueError, match="terms must be one of"):
+        segment_compliance_m_per_N(1, 5, 15, 1e7, 0.45, terms="everything")
