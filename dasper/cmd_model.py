@@ -9,6 +9,7 @@ from typing import Any
 
 import click
 
+from dasper.errors import InputError, reports_bad_input
 from model.constants import PAPER, RESINS
 from model.geometry import LatticeGeometry, alpha_for_length_deg, layer_spacing_mm
 from model.stiffness import (
@@ -16,8 +17,6 @@ from model.stiffness import (
     lattice_stiffness,
     resolve_material,
 )
-
-from dasper.errors import InputError, reports_bad_input
 
 #: library parameter names -> the CLI option that sets them, for one-line error messages
 OPTION_OF = {
@@ -33,7 +32,7 @@ OPTION_OF = {
 
 
 def geometry_options(fn: Any) -> Any:
-    """The lattice geometry options shared by solve and simulate (defaults: the paper's actuator)."""
+    """Lattice geometry options of solve and simulate (defaults: the paper's actuator)."""
     options = [
         click.option("--radius-mm", type=float, default=PAPER.Ris_mm, show_default=True,
                      help="Lattice radius R (= Ris)."),

@@ -58,7 +58,7 @@ def reports_bad_input(option_of: dict[str, str] | None = None) -> Callable:
 class OneLineGroup(click.Group):
     """A click group whose usage errors print one line (click prints usage + hint + error)."""
 
-    def main(self, *args: Any, **kwargs: Any) -> Any:  # noqa: D401
+    def main(self, *args: Any, **kwargs: Any) -> Any:
         kwargs["standalone_mode"] = False
         try:
             rv = super().main(*args, **kwargs)

@@ -124,7 +124,9 @@ class Actuator:
                 f"(got {lo:g}..{hi:g} outside {self.ri_mm:g}..{self.ro_mm:g})"
             )
         if not self.cap_mm < self.L_mm:
-            raise ValueError(f"cap_mm must be less than L_mm (got {self.cap_mm:g} >= {self.L_mm:g})")
+            raise ValueError(
+                f"cap_mm must be less than L_mm (got {self.cap_mm:g} >= {self.L_mm:g})"
+            )
         if self.layers < 1:
             raise ValueError(
                 f"L_mm must hold at least one layer gap h = {self.nominal_spacing_mm:g} mm "
@@ -138,7 +140,7 @@ class Actuator:
     @property
     def layers(self) -> int:
         """n: the layer count whose spacing at the requested alpha is nearest L."""
-        return int(round(self.L_mm / self.nominal_spacing_mm))
+        return round(self.L_mm / self.nominal_spacing_mm)
 
     @property
     def alpha_used_deg(self) -> float:

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from numpy.polynomial.legendre import leggauss
 
+from model.castigliano_quadrature import segment_compliance_quadrature_m_per_N
 from model.constants import RESINS, STRANDS
 from model.stiffness import (
     UnreachableTarget,
@@ -21,44 +21,25 @@ from model.stiffness import (
 RESIN = RESINS["flexible-resin"]
 
 
-def castigliano_by_quadrature(d_mm, R_mm, alpha_deg, E, nu, nodes=64):
-    """Independent route to the bending + torsion compliance: build the 4x4 energy matrix of
-    (P, Mx, My, Mz) by Gauss quadrature along the helix with the bending and torsion energy
-    written separately (M1, M2 on the normal and binormal, T on the tangent), then eliminate
-    the three redundant joint moments."""
-    x, w = leggauss(nodes)
-    phi = (x + 1) * math.pi / 4
-    w = w * math.pi / 4
-    a = math.radians(alpha_deg)
-    d, R = d_mm * 1e-3, R_mm * 1e-3
-    I = math.pi * d**4 / 64
-    G = E / (2 * (1 + nu))
-    J = 2 * I
-    zero = 0 * phi
-    t = np.stack([-np.sin(phi) * math.cos(a), np.cos(phi) * math.cos(a), zero + math.sin(a)], 1)
-    n = np.stack([-np.cos(phi), -np.sin(phi), zero], 1)
-    b = np.cross(t, n)
-    # moment about the section from the loaded end: M = M_B + (x_B - x) x P z_hat
-    arm = np.stack([R * (1 - np.sin(phi)), R * np.cos(phi), zero], 1)
-    B = np.zeros((nodes, 3, 4))
-    B[:, :, 0] = arm
-    B[:, :, 1:] = np.eye(3)
-    M1 = np.einsum("ni,nij->nj", n, B)
-    M2 = np.einsum("ni,nij->nj", b, B)
-    T = np.einsum("ni,nij->nj", t, B)
-    ds = R / math.cos(a)
-    H = (np.einsum("n,nj,nk->jk", w, M1, M1) / (E * I)
-         + np.einsum("n,nj,nk->jk", w, M2, M2) / (E * I)
-         + np.einsum("n,nj,nk->jk", w, T, T) / (G * J)) * ds
-    return H[0, 0] - H[0, 1:] @ np.linalg.solve(H[1:, 1:], H[1:, 0])
-
-
 @pytest.mark.parametrize("d,R,alpha,nu", [(1.11, 5, 15, 0.45), (0.5, 3, 5, 0.3),
                                           (2.5, 10, 45, 0.49), (1.0, 7.5, 30, 0.0)])
 def test_closed_form_equals_quadrature(d, R, alpha, nu):
-    closed = segment_compliance_parts_m_per_N(d, R, alpha, RESIN.E_Pa, nu)["bending_torsion"]
-    numeric = castigliano_by_quadrature(d, R, alpha, RESIN.E_Pa, nu)
-    assert closed == pytest.approx(numeric, rel=1e-12)
+    # the closed form eliminates the redundants by hand algebra; the quadrature writes each
+    # energy term separately and eliminates them numerically: they must agree to round-off
+    for terms, closed_terms in ((("bending", "torsion"), "bending-torsion"),
+                                (("bending", "torsion", "axial", "shear"), "full")):
+        closed = segment_compliance_m_per_N(d, R, alpha, RESIN.E_Pa, nu, terms=closed_terms)
+        numeric = segment_compliance_quadrature_m_per_N(d, R, alpha, RESIN.E_Pa, nu,
+                                                         terms=terms)
+        assert float(closed) == pytest.approx(numeric, rel=1e-12)
+
+
+def test_boundary_condition_ordering():
+    # more constraint, less compliance: clamped < guided < pinned-guided
+    c = {bc: segment_compliance_quadrature_m_per_N(1.11, 5, 15, RESIN.E_Pa, RESIN.poisson, bc)
+         for bc in ("clamped", "guided", "pinned-guided", "pinned")}
+    assert c["clamped"] < c["guided"] < c["pinned-guided"]
+    assert c["clamped"] < c["pinned"] < c["pinned-guided"]
 
 
 def test_bending_torsion_scales_as_d4():

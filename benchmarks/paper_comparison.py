@@ -1,0 +1,68 @@
+"""Our closed form beside the paper's Table II design points (R 5 mm, alpha 15 deg, n 10).
+
+    python -m benchmarks.paper_comparison
+
+Prints the stiffness at the paper's diameters, the diameters for the paper's targets, and the
+same segment under other boundary conditions at the loaded joint (docs/model.md explains).
+"""
+
+from __future__ import annotations
+
+from model.castigliano_quadrature import segment_compliance_quadrature_m_per_N
+from model.constants import RESINS
+from model.stiffness import diameter_for_stiffness_mm, lattice_stiffness_N_per_m
+
+TABLE_II = [(5.0, 0.74), (25.0, 1.11), (125.0, 1.66)]  # (kd N/m, Dm mm), the paper's model
+R_MM, ALPHA_DEG, LAYERS = 5.0, 15.0, 10
+
+
+def rows() -> list[dict]:
+    out = []
+    for kd, dm in TABLE_II:
+        out.append({
+            "paper_kd": kd,
+            "paper_Dm": dm,
+            "K_full": float(lattice_stiffness_N_per_m(dm, R_MM, ALPHA_DEG, LAYERS)),
+            "K_bending_torsion": float(lattice_stiffness_N_per_m(
+                dm, R_MM, ALPHA_DEG, LAYERS, terms="bending-torsion")),
+            "d_full": float(diameter_for_stiffness_mm(kd, R_MM, ALPHA_DEG, LAYERS)),
+            "d_bending_torsion": float(diameter_for_stiffness_mm(
+                kd, R_MM, ALPHA_DEG, LAYERS, terms="bending-torsion")),
+        })
+    return out
+
+
+def boundary_rows() -> list[tuple[str, list[float]]]:
+    resin = RESINS["flexible-resin"]
+    out = []
+    for bc in ("guided", "clamped", "pinned", "pinned-guided"):
+        ks = []
+        for _, dm in TABLE_II:
+            c = segment_compliance_quadrature_m_per_N(dm, R_MM, ALPHA_DEG, resin.E_Pa,
+                                                      resin.poisson, bc)
+            ks.append(4.0 / (LAYERS * c))
+        out.append((bc, ks))
+    return out
+
+
+def main() -> None:
+    print(f"Table II geometry: R {R_MM} mm, alpha {ALPHA_DEG} deg, n {LAYERS}, "
+          "Flexible Resin E 10.05 MPa, nu 0.45")
+    print("| paper kd (N/m) | paper Dm (mm) | our K at Dm, full (N/m) | our K at Dm, "
+          "bending+torsion (N/m) | paper kd / our K (full) | our d for kd, full (mm) | "
+          "our d for kd, bending+torsion (mm) |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows():
+        print(f"| {r['paper_kd']:g} | {r['paper_Dm']:.2f} | {r['K_full']:.3f} | "
+              f"{r['K_bending_torsion']:.3f} | {r['paper_kd'] / r['K_full']:.2f} | "
+              f"{r['d_full']:.3f} | {r['d_bending_torsion']:.3f} |")
+    print()
+    print("Boundary condition at the loaded joint (closed form's = guided), K in N/m:")
+    print("| loaded joint | K at 0.74 | K at 1.11 | K at 1.66 | paper kd / K at 1.11 |")
+    print("|---|---|---|---|---|")
+    for bc, ks in boundary_rows():
+        print(f"| {bc} | {ks[0]:.3f} | {ks[1]:.3f} | {ks[2]:.3f} | {25.0 / ks[1]:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
