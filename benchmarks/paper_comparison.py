@@ -10,7 +10,11 @@ from __future__ import annotations
 
 from model.castigliano_quadrature import segment_compliance_quadrature_m_per_N
 from model.constants import RESINS
-from model.stiffness import diameter_for_stiffness_mm, lattice_stiffness_N_per_m
+from model.stiffness import (
+    diameter_for_stiffness_mm,
+    lattice_stiffness_N_per_m,
+    segment_compliance_parts_m_per_N,
+)
 
 TABLE_II = [(5.0, 0.74), (25.0, 1.11), (125.0, 1.66)]  # (kd N/m, Dm mm), the paper's model
 R_MM, ALPHA_DEG, LAYERS = 5.0, 15.0, 10
@@ -62,6 +66,51 @@ def main() -> None:
     print("|---|---|---|---|---|")
     for bc, ks in boundary_rows():
         print(f"| {bc} | {ks[0]:.3f} | {ks[1]:.3f} | {ks[2]:.3f} | {25.0 / ks[1]:.2f} |")
+    resin = RESINS["flexible-resin"]
+    c = segment_compliance_quadrature_m_per_N(1.11, R_MM, ALPHA_DEG, resin.E_Pa, resin.poisson,
+                                              "guided", span_rad=3.141592653589793 / 4)
+    print(f"| guided, integrated over phi 0..pi/4 only | | {4.0 / (LAYERS * c):.3f} | | "
+          f"{25.0 / (4.0 / (LAYERS * c)):.2f} |")
+    print_details()
+
+
+def energy_split_rows() -> list[tuple[str, dict[str, float]]]:
+    """Share of each energy term in the segment compliance, paper points and design corners."""
+    resin = RESINS["flexible-resin"]
+    cases = [(f"Table II d {dm}", dm, R_MM, ALPHA_DEG) for _, dm in TABLE_II]
+    cases += [("DAS-PER side d 1.5, R 7.5", 1.5, 7.5, 15.0), ("d 2.0, R 7.5", 2.0, 7.5, 15.0),
+              ("corner d 0.5, R 10, alpha 5", 0.5, 10.0, 5.0),
+              ("corner d 2.5, R 3, alpha 45", 2.5, 3.0, 45.0),
+              ("corner d 2.5, R 3, alpha 5", 2.5, 3.0, 5.0)]
+    out = []
+    for label, d, R, a in cases:
+        parts = segment_compliance_parts_m_per_N(d, R, a, resin.E_Pa, resin.poisson)
+        total = sum(float(v) for v in parts.values())
+        out.append((label, {k: float(v) / total for k, v in parts.items()}))
+    return out
+
+
+def poisson_rows() -> list[tuple[float, float]]:
+    import dataclasses
+
+    resin = RESINS["flexible-resin"]
+    return [(nu, float(lattice_stiffness_N_per_m(1.11, R_MM, ALPHA_DEG, LAYERS,
+                                                   dataclasses.replace(resin, poisson=nu))))
+            for nu in (0.40, 0.45, 0.49)]
+
+
+def print_details() -> None:
+    print()
+    print("Share of the segment compliance by energy term (full model):")
+    print("| case | bending + torsion | shear | axial |")
+    print("|---|---|---|---|")
+    for label, share in energy_split_rows():
+        print(f"| {label} | {share['bending_torsion']:.1%} | {share['shear']:.1%} | "
+              f"{share['axial']:.2%} |")
+    print()
+    print("Poisson ratio of the resin, K at d 1.11 mm (N/m):")
+    for nu, k in poisson_rows():
+        print(f"  nu {nu:.2f}: K {k:.3f}")
 
 
 if __name__ == "__main__":
