@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from model.castigliano_quadrature import segment_compliance_quadrature_m_per_N
 from model.constants import RESINS
+from model.geometry import layer_spacing_mm, printable_diameter_range_mm
 from model.stiffness import (
     diameter_for_stiffness_mm,
     lattice_stiffness_N_per_m,
@@ -29,9 +30,12 @@ def rows() -> list[dict]:
             "K_full": float(lattice_stiffness_N_per_m(dm, R_MM, ALPHA_DEG, LAYERS)),
             "K_bending_torsion": float(lattice_stiffness_N_per_m(
                 dm, R_MM, ALPHA_DEG, LAYERS, terms="bending-torsion")),
-            "d_full": float(diameter_for_stiffness_mm(kd, R_MM, ALPHA_DEG, LAYERS)),
+            # solved without the printable upper limit, so the table shows what our model
+            # asks for even where the strands would merge (flagged beside it)
+            "d_full": float(diameter_for_stiffness_mm(kd, R_MM, ALPHA_DEG, LAYERS,
+                                                      d_max_mm=R_MM)),
             "d_bending_torsion": float(diameter_for_stiffness_mm(
-                kd, R_MM, ALPHA_DEG, LAYERS, terms="bending-torsion")),
+                kd, R_MM, ALPHA_DEG, LAYERS, terms="bending-torsion", d_max_mm=R_MM)),
         })
     return out
 
@@ -56,10 +60,17 @@ def main() -> None:
           "bending+torsion (N/m) | paper kd / our K (full) | our d for kd, full (mm) | "
           "our d for kd, bending+torsion (mm) |")
     print("|---|---|---|---|---|---|---|")
+    d_max = printable_diameter_range_mm(R_MM, ALPHA_DEG)[1]
+
+    def flag(d: float) -> str:
+        return f"{d:.3f}" + (" (merges)" if d > d_max else "")
+
     for r in rows():
         print(f"| {r['paper_kd']:g} | {r['paper_Dm']:.2f} | {r['K_full']:.3f} | "
               f"{r['K_bending_torsion']:.3f} | {r['paper_kd'] / r['K_full']:.2f} | "
-              f"{r['d_full']:.3f} | {r['d_bending_torsion']:.3f} |")
+              f"{flag(r['d_full'])} | {flag(r['d_bending_torsion'])} |")
+    print(f"(merges: above {d_max:.3f} mm adjacent layers at h = "
+          f"{layer_spacing_mm(R_MM, ALPHA_DEG):.3f} mm close to less than the laser spot)")
     print()
     print("Boundary condition at the loaded joint (closed form's = guided), K in N/m:")
     print("| loaded joint | K at 0.74 | K at 1.11 | K at 1.66 | paper kd / K at 1.11 |")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import os
 import sys
 from collections.abc import Callable
 from typing import Any
@@ -12,6 +13,7 @@ import click
 EXIT_OK = 0
 EXIT_CHECK_FAILED = 1
 EXIT_BAD_INPUT = 2
+EXIT_INTERNAL = 70  # EX_SOFTWARE: a bug in dasper, reported in one line
 
 
 class InputError(click.ClickException):
@@ -56,7 +58,11 @@ def reports_bad_input(option_of: dict[str, str] | None = None) -> Callable:
 
 
 class OneLineGroup(click.Group):
-    """A click group whose usage errors print one line (click prints usage + hint + error)."""
+    """A click group whose errors print one line (click prints usage + hint + error).
+
+    Usage errors and InputError exit 2; a bug exits 70 with one line, or re-raises with its
+    traceback when DASPER_DEBUG is set.
+    """
 
     def main(self, *args: Any, **kwargs: Any) -> Any:
         kwargs["standalone_mode"] = False
@@ -67,12 +73,16 @@ class OneLineGroup(click.Group):
         except click.exceptions.Abort:
             click.echo("error: aborted", err=True)
             sys.exit(EXIT_BAD_INPUT)
+        except InputError as exc:
+            exc.show()
+            sys.exit(EXIT_BAD_INPUT)
         except click.ClickException as exc:
-            if isinstance(exc, InputError):
-                exc.show()
-            else:
-                click.echo(f"error: {one_line(exc.format_message())}", err=True)
-            sys.exit(exc.exit_code if isinstance(exc, InputError) else EXIT_BAD_INPUT)
-        if isinstance(rv, int):
-            sys.exit(rv)
-        sys.exit(EXIT_OK)
+            click.echo(f"error: {one_line(exc.format_message())}", err=True)
+            sys.exit(EXIT_BAD_INPUT)
+        except Exception as exc:
+            if os.environ.get("DASPER_DEBUG"):
+                raise
+            click.echo(f"internal error: {type(exc).__name__}: {one_line(str(exc))} "
+                       "(set DASPER_DEBUG=1 for the traceback)", err=True)
+            sys.exit(EXIT_INTERNAL)
+        sys.exit(rv if isinstance(rv, int) else EXIT_OK)

@@ -67,6 +67,10 @@ class StrandLimits:
     min_slit_mm: Limit = Limit(
         0.5, "mm", "[guide] holes < 0.5 mm may close (slit between strands of adjacent layers)"
     )
+    merge_slit_mm: Limit = Limit(
+        0.085, "mm", "[guide] a gap narrower than the Form 3's 85 um laser spot prints fused: "
+        "strands of adjacent layers merge"
+    )
 
 
 STRANDS = StrandLimits()
@@ -194,3 +198,38 @@ MIN_SILICONE_COVER_MM = Limit(0.5, "mm", "[choice] Ecoflex tears below ~0.5 mm f
 
 # Geometry tolerance for tessellation: default chordal tolerance tied to the printer.
 DEFAULT_TOLERANCE_MM = FORM3.xy_resolution_mm.value
+
+
+@dataclass(frozen=True)
+class LatticeShape:
+    """Shape choices of the printed quad-helix beyond (R, alpha, n, d1, d2), argued in
+    docs/geometry.md. Lengths are relative to a strand radius r or the largest strand
+    diameter d_max, so they scale with the design.
+    """
+
+    joint_bulge: Limit = Limit(
+        0.15, "x r", "[choice] right-handed strands swell by 15 % at joints so crossing tubes "
+        "of equal radius are never tangent (fabrication.md: tangent surfaces break tools)"
+    )
+    joint_bulge_half_length: Limit = Limit(
+        4.0, "x r", "[choice] arc length over which the joint bulge fades (cos^2 window)"
+    )
+    taper_half_length: Limit = Limit(
+        1.0, "x d_max", "[choice] arc length each side of a boundary joint over which the "
+        "strand tapers from d1 to d2 (smoothstep): inside the fused zone of the joint"
+    )
+    end_ring_width: Limit = Limit(
+        1.4, "x d_max", "[choice] end collar radial width: wider than the strand and its "
+        "bulge so no strand surface is tangent to the collar walls"
+    )
+    end_ring_height: Limit = Limit(
+        1.4, "x d_max", "[choice] end collar height, centred on the end joint plane: flat base "
+        "to stand on and seat in the mold"
+    )
+    strand_overrun: Limit = Limit(
+        0.1, "x r", "[choice] strands run this far past the end joints, ending inside the "
+        "collar, so no two strand end caps share a vertex"
+    )
+
+
+LATTICE_SHAPE = LatticeShape()

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from model.constants import PAPER
+from model.constants import PAPER, STRANDS
 
 
 def _finite(name: str, value: float) -> float:
@@ -28,6 +28,18 @@ def layer_spacing_mm(radius_mm: float, alpha_deg: float) -> float:
 def alpha_for_length_deg(radius_mm: float, layers: int, length_mm: float) -> float:
     """Strand angle that makes `layers` segments span exactly `length_mm`."""
     return math.degrees(math.atan(length_mm / (layers * 0.5 * math.pi * radius_mm)))
+
+
+def printable_diameter_range_mm(radius_mm: float, alpha_deg: float) -> tuple[float, float]:
+    """Strand diameters the printer and the lattice geometry allow at (R, alpha).
+
+    Below: the resin's minimum strand. Above: the resin's maximum strand, and the diameter at
+    which strands of adjacent layers close the slit between them, h - d / cos(alpha), to less
+    than the laser spot (they would print merged).
+    """
+    h = layer_spacing_mm(radius_mm, alpha_deg)
+    merge = (h - STRANDS.merge_slit_mm.value) * math.cos(math.radians(alpha_deg))
+    return STRANDS.min_diameter_mm.value, min(STRANDS.max_diameter_mm.value, merge, radius_mm)
 
 
 @dataclass(frozen=True)

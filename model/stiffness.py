@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from model.constants import RESINS, STRANDS, Material
+from model.constants import RESINS, Material
+from model.geometry import layer_spacing_mm, printable_diameter_range_mm
 
 MM = 1e-3  # metres per millimetre: the model works in SI, interfaces in mm
 
@@ -180,8 +181,8 @@ def diameter_for_stiffness_mm(
     material: Material | str = "flexible-resin",
     q: int = 4,
     terms: str = "full",
-    d_min_mm: float = STRANDS.min_diameter_mm.value,
-    d_max_mm: float = STRANDS.max_diameter_mm.value,
+    d_min_mm: float | None = None,
+    d_max_mm: float | None = None,
     rtol: float = 1e-12,
 ) -> NDArray:
     """Inverse of `lattice_stiffness_N_per_m` in d: the strand diameter giving the target.
@@ -190,7 +191,18 @@ def diameter_for_stiffness_mm(
     a half-stiffness target. K(d) is strictly increasing (every compliance term falls with d),
     so Newton on log K against log d from the pure-bending guess d ~ K^(1/4) converges in a few
     steps; a target outside K(d_min)..K(d_max) raises UnreachableTarget naming the range.
+    The default range is `printable_diameter_range_mm(R, alpha)`: the resin's limits and the
+    diameter at which adjacent layers merge.
     """
+    lo, hi = printable_diameter_range_mm(radius_mm, alpha_deg)
+    d_min_mm = lo if d_min_mm is None else d_min_mm
+    d_max_mm = hi if d_max_mm is None else d_max_mm
+    if not d_max_mm > d_min_mm:
+        raise UnreachableTarget(
+            f"no printable strand diameter at R {radius_mm:g} mm, alpha {alpha_deg:g} deg: "
+            f"layers {layer_spacing_mm(radius_mm, alpha_deg):.3g} mm apart merge above "
+            f"d {d_max_mm:.3g} mm, below the {d_min_mm:g} mm minimum strand"
+        )
     target = np.asarray(stiffness_N_per_m, dtype=float)
     if not np.all(np.isfinite(target)) or np.any(target <= 0):
         bad = target[~(np.isfinite(target) & (target > 0))].ravel()[0]
@@ -205,9 +217,9 @@ def diameter_for_stiffness_mm(
         bad = float(target[outside].ravel()[0])
         what = "stiffness" if q == 4 else "half stiffness"
         raise UnreachableTarget(
-            f"{what} {bad:g} N/m is out of reach: printable diameters {d_min_mm:g}..{d_max_mm:g} "
-            f"mm reach {k_lo:.4g}..{k_hi:.4g} N/m at R {radius_mm:g} mm, alpha {alpha_deg:g} deg, "
-            f"n {layers}"
+            f"{what} {bad:g} N/m is out of reach: printable diameters "
+            f"{d_min_mm:.3g}..{d_max_mm:.3g} mm reach {k_lo:.4g}..{k_hi:.4g} N/m at "
+            f"R {radius_mm:g} mm, alpha {alpha_deg:g} deg, n {layers}"
         )
     log_d = np.full(target.shape, math.log(0.5 * (d_min_mm + d_max_mm)))
     for _ in range(60):

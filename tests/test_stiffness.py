@@ -4,11 +4,12 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from model.castigliano_quadrature import segment_compliance_quadrature_m_per_N
 from model.constants import RESINS, STRANDS
+from model.geometry import printable_diameter_range_mm
 from model.stiffness import (
     UnreachableTarget,
     diameter_for_stiffness_mm,
@@ -90,20 +91,32 @@ def test_halves_sum_to_whole_and_symmetric_equals_q4(d1, d2, R, alpha, n):
     assert swapped.half_stiffness_N_per_m == ks.half_stiffness_N_per_m[::-1]
 
 
-@given(d=st.floats(STRANDS.min_diameter_mm.value, STRANDS.max_diameter_mm.value),
-       R=st.floats(3, 10), alpha=st.floats(5, 45), n=st.integers(1, 40),
+@given(u=st.floats(0, 1), R=st.floats(3, 10), alpha=st.floats(5, 45), n=st.integers(1, 40),
        q=st.sampled_from([2, 4]), terms=st.sampled_from(["full", "bending-torsion"]))
 @settings(max_examples=200, deadline=None)
-def test_inverse_of_forward_is_identity(d, R, alpha, n, q, terms):
+def test_inverse_of_forward_is_identity(u, R, alpha, n, q, terms):
+    lo, hi = printable_diameter_range_mm(R, alpha)
+    assume(hi > lo)
+    d = lo + u * (hi - lo)
     k = lattice_stiffness_N_per_m(d, R, alpha, n, q=q, terms=terms)
     back = diameter_for_stiffness_mm(k, R, alpha, n, q=q, terms=terms)
     assert float(back) == pytest.approx(d, rel=1e-9)
 
 
 def test_inverse_vectorized():
-    d = np.linspace(0.7, 2.3, 50)
+    d = np.linspace(0.7, 1.9, 50)
     k = lattice_stiffness_N_per_m(d, 5, 15, 10)
     np.testing.assert_allclose(diameter_for_stiffness_mm(k, 5, 15, 10), d, rtol=1e-9)
+
+
+def test_printable_range_closes_the_slit():
+    lo, hi = printable_diameter_range_mm(5, 15)
+    assert lo == STRANDS.min_diameter_mm.value
+    h = 0.5 * math.pi * 5 * math.tan(math.radians(15))
+    assert h - hi / math.cos(math.radians(15)) == pytest.approx(STRANDS.merge_slit_mm.value)
+    assert printable_diameter_range_mm(7.5, 15)[1] == STRANDS.max_diameter_mm.value
+    with pytest.raises(UnreachableTarget, match="no printable strand diameter"):
+        diameter_for_stiffness_mm(1.0, 3, 5, 10)  # h = 0.41 mm: every strand merges
 
 
 def test_unreachable_target_states_range():
