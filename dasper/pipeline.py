@@ -1,0 +1,384 @@
+"""Design to print: spec -> solve -> lattice -> mold -> checks -> report, written atomically.
+
+Each stage is a function of the previous stages' results; `run_design` times them, reports
+progress, and writes every file into a temporary folder beside the destination that is moved
+into place only when everything has succeeded (a failure leaves no partial folder).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import platform
+import shutil
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from dasper.spec import Spec, SpecError, target_kind
+from model.constants import FORM3, RESINS, SILICONES, Material, Silicone
+from model.geometry import Actuator, LatticeGeometry
+from model.stiffness import UnreachableTarget, diameter_for_stiffness_mm, lattice_stiffness
+
+
+class DesignError(ValueError):
+    """Bad input or an unreachable target found while running a design (exit code 2)."""
+
+
+@dataclass
+class Design:
+    """The resolved inputs of one design and everything the stages add to it."""
+
+    spec: Spec
+    resin: Material
+    silicone: Silicone
+    actuator: Actuator | None  # None for a lattice-only design
+    lattice: LatticeGeometry
+    tolerance_mm: float
+    parts: tuple[str, ...]
+    fidelity: str
+    target: str
+    solved: dict[str, Any] = field(default_factory=dict)
+    actuation: Any = None
+    lattice_mesh: Any = None
+    mold: Any = None
+    checks: list[dict[str, Any]] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    timings_s: dict[str, float] = field(default_factory=dict)
+    files: dict[str, int] = field(default_factory=dict)
+
+
+# ---------------------------------------------------------------------------------------------
+# resolving the spec
+
+
+def _materials(spec: Spec) -> tuple[Material, Silicone]:
+    m = spec.values["materials"]
+    resin = RESINS[m["resin"]]
+    changes: dict[str, Any] = {}
+    if m["resin_E_MPa"] is not None:
+        changes.update(E_Pa=m["resin_E_MPa"] * 1e6, E_source="spec override")
+    if m["resin_poisson"] is not None:
+        changes.update(poisson=m["resin_poisson"], poisson_source="spec override")
+    resin = dataclasses.replace(resin, **changes) if changes else resin
+    silicone = SILICONES[m["silicone"]]
+    if m["silicone_C1_kPa"] is not None:
+        silicone = dataclasses.replace(silicone, C1_Pa=m["silicone_C1_kPa"] * 1e3,
+                                       C1_source="spec override")
+    return resin, silicone
+
+
+def _actuator(spec: Spec, d1: float, d2: float) -> Actuator:
+    a = spec.values["actuator"]
+    try:
+        return Actuator(Ris_mm=a["Ris_mm"], tis_mm=a["tis_mm"], alpha_deg=a["alpha_deg"],
+                        L_mm=a["L_mm"], ri_mm=a["ri_mm"], ro_mm=a["ro_mm"], d1_mm=d1, d2_mm=d2,
+                        cap_mm=a["cap_mm"])
+    except ValueError as exc:
+        raise DesignError(f"[actuator].{exc}") from None
+
+
+def _lattice_only(spec: Spec) -> bool:
+    return spec.values["lattice"]["layers"] is not None
+
+
+def _lattice_geometry(spec: Spec, actuator: Actuator | None, d1: float, d2: float
+                      ) -> LatticeGeometry:
+    lat = spec.values["lattice"]
+    if lat["layers"] is None:
+        assert actuator is not None  # an actuator design always has one
+        return dataclasses.replace(actuator.lattice, d1_mm=d1, d2_mm=d2)
+    radius = lat["radius_mm"] if lat["radius_mm"] is not None else spec.get("actuator", "Ris_mm")
+    alpha = lat["alpha_deg"] if lat["alpha_deg"] is not None else spec.get("actuator",
+                                                                          "alpha_deg")
+    try:
+        return LatticeGeometry(radius_mm=radius, alpha_deg=alpha, layers=lat["layers"],
+                               d1_mm=d1, d2_mm=d2)
+    except ValueError as exc:
+        raise DesignError(f"[lattice].{exc}") from None
+
+
+def resolve(spec: Spec) -> Design:
+    """Stage 'solve': materials, geometry and the strand diameters that meet the target."""
+    resin, silicone = _materials(spec)
+    kind = target_kind(spec)
+    t = spec.values["target"]
+    parts = tuple(spec.values["output"]["parts"])
+    lattice_only = _lattice_only(spec)
+    if lattice_only and "mold" in parts:
+        raise DesignError("[output].parts: a lattice-only design ([lattice].layers given) has no "
+                          "actuator to mold; use parts = [\"lattice\"]")
+    if kind == "bending" and lattice_only:
+        raise DesignError("[target]: a bending target needs an actuator; remove [lattice].layers")
+    solved: dict[str, Any] = {"target": kind}
+    placeholder = 1.0
+    try:
+        if kind == "diameters":
+            d1 = t["d1_mm"] if t["d1_mm"] is not None else 1.5
+            d2 = t["d2_mm"] if t["d2_mm"] is not None else (
+                d1 if spec.is_given("target", "d1_mm") else 2.0)
+        elif kind in ("stiffness", "half-stiffness"):
+            geo = _lattice_geometry(spec, None if lattice_only else
+                                    _actuator(spec, placeholder, placeholder),
+                                    placeholder, placeholder)
+            args = (geo.radius_mm, geo.alpha_deg, geo.layers, resin)
+            if kind == "stiffness":
+                d1 = d2 = float(diameter_for_stiffness_mm(t["stiffness_N_per_m"], *args, q=4))
+            else:
+                d1, d2 = (float(diameter_for_stiffness_mm(k, *args, q=2))
+                          for k in t["half_stiffness_N_per_m"])
+        else:
+            from model.actuation import inverse_design
+
+            fixed_side, fixed_d = t["fixed_side"], t["fixed_d_mm"]
+            act0 = _actuator(spec, fixed_d, fixed_d)
+            fixed = {}
+            two = t["tip_mm"] is not None or t["elongation_mm"] is not None
+            if not two:
+                fixed = {"d1_mm": fixed_d} if fixed_side == 1 else {"d2_mm": fixed_d}
+            inv = inverse_design(
+                t["pressure_kPa"], bend_angle_deg=t["bend_angle_deg"],
+                bend_radius_mm=t["bend_radius_mm"], elongation_mm=t["elongation_mm"],
+                tip_mm=t["tip_mm"], actuator=act0, silicone=silicone, resin=resin,
+                stiffer_side=fixed_side, **fixed)
+            d1, d2 = inv.d1_mm, inv.d2_mm
+            solved["inverse"] = inv.to_dict()
+    except UnreachableTarget as exc:
+        raise DesignError(f"[target]: {exc}") from None
+    except SpecError:
+        raise
+    except ValueError as exc:
+        raise DesignError(f"[target]: {exc}") from None
+    actuator = None if lattice_only else _actuator(spec, d1, d2)
+    lattice = _lattice_geometry(spec, actuator, d1, d2)
+    stiff = lattice_stiffness(d1, d2, lattice.radius_mm, lattice.alpha_deg, lattice.layers, resin)
+    solved.update({
+        "d1_mm": d1, "d2_mm": d2,
+        "stiffness_N_per_m": stiff.stiffness_N_per_m,
+        "half_stiffness_N_per_m": list(stiff.half_stiffness_N_per_m),
+        "radius_mm": lattice.radius_mm, "layers": lattice.layers,
+        "alpha_requested_deg": (spec.get("actuator", "alpha_deg") if actuator is not None
+                                else lattice.alpha_deg),
+        "alpha_used_deg": lattice.alpha_deg, "length_mm": lattice.length_mm,
+        "layer_spacing_mm": lattice.layer_spacing_mm,
+        "slit_mm": lattice.slit_mm(),
+        "stiffness_method": spec.get("simulation", "fidelity"),
+    })
+    return Design(spec=spec, resin=resin, silicone=silicone, actuator=actuator, lattice=lattice,
+                  tolerance_mm=spec.get("printer", "tolerance_mm"), parts=parts,
+                  fidelity=spec.get("simulation", "fidelity"), target=kind, solved=solved)
+
+
+# ---------------------------------------------------------------------------------------------
+# stages
+
+
+def stage_simulate(design: Design) -> None:
+    """Actuation over the spec's pressures (actuator designs only)."""
+    if design.actuator is None:
+        design.notes.append("lattice-only design: no actuation model (no silicone body)")
+        return
+    from model.actuation import simulate
+
+    result = simulate(design.actuator, design.spec.get("simulation", "pressures_kPa"),
+                      design.silicone, design.resin)
+    design.actuation = result
+    for w in result.warnings:
+        design.notes.append(f"actuation: {w}")
+    if not result.converged:
+        bad = [s.pressure_kPa for s in result.states if not s.converged]
+        design.notes.append(f"actuation: the solver did not converge at {bad} kPa")
+
+
+def stage_lattice(design: Design, out: Path) -> None:
+    """Build, check and export the internal structure."""
+    if "lattice" not in design.parts:
+        return
+    from cad.checks import check_mesh
+    from cad.export import export_lattice, load_mesh
+    from cad.lattice import build_lattice, check_fits_actuator, check_printable
+
+    end_rings = design.spec.get("lattice", "end_rings")
+    try:
+        check_printable(design.lattice, end_rings)
+        if design.actuator is not None:
+            check_fits_actuator(design.lattice, design.actuator, end_rings)
+    except ValueError as exc:
+        raise DesignError(f"lattice: {exc}") from None
+    mesh = build_lattice(design.lattice, design.tolerance_mm, end_rings)
+    design.lattice_mesh = mesh
+    path = out / "internal_structure.stl"
+    export_lattice(path, mesh)
+    # checked as the printer sees it: the file read back (coincident vertices merge there)
+    for c in check_mesh(load_mesh(path), material=design.resin):
+        design.checks.append({"part": "internal_structure", **_check_dict(c)})
+
+
+def stage_mold(design: Design, out: Path) -> None:
+    if "mold" not in design.parts or design.actuator is None:
+        return
+    from molds.mold import build_mold, check_mold, write_mold
+
+    try:
+        parts = build_mold(design.actuator, tolerance_mm=design.tolerance_mm,
+                           lattice=design.lattice_mesh)
+    except ValueError as exc:
+        raise DesignError(f"mold: {exc}") from None
+    design.mold = parts
+    write_mold(parts, out)
+    for c in check_mold(parts):
+        design.checks.append({"part": "mold", **_check_dict(c)})
+
+
+def _check_dict(c: Any) -> dict[str, Any]:
+    if isinstance(c, dict):
+        return dict(c)
+    if dataclasses.is_dataclass(c):
+        return dataclasses.asdict(c)
+    return {"name": str(c)}
+
+
+# ---------------------------------------------------------------------------------------------
+# running it
+
+
+STAGES = ("solve", "simulate", "lattice", "mold", "report")
+
+
+def versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for pkg in ("dasper", "numpy", "scipy", "manifold3d", "trimesh", "click", "matplotlib"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def _finite_json(value: Any) -> Any:
+    """JSON cannot hold inf/nan: write them as null (and say so in the key's doc)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite_json(v) for v in value]
+    return value
+
+
+def run_design(spec: Spec, out_dir: Path, force: bool = False,
+               progress: Callable[[str], None] | None = None) -> Design:
+    """Run every stage and move the finished folder to `out_dir`; return the design."""
+    say = progress or (lambda _msg: None)
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not force:
+        raise DesignError(f"output folder {out_dir} exists; use --force to replace it")
+    if out_dir.exists() and not out_dir.is_dir():
+        raise DesignError(f"output path {out_dir} exists and is not a folder")
+    parent = out_dir.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise DesignError(f"cannot create the output folder's parent {parent}: {exc}") from None
+    work = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".partial", dir=parent))
+    try:
+        design = _run_stages(spec, work, say)
+        _move_into_place(work, out_dir)
+    except BaseException:
+        shutil.rmtree(work, ignore_errors=True)
+        raise
+    return design
+
+
+def _timed(design: Design | None, name: str, say: Callable[[str], None], fn: Callable,
+           *args: Any) -> Any:
+    index = STAGES.index(name) + 1
+    say(f"[{index}/{len(STAGES)}] {name} ...")
+    t0 = time.perf_counter()
+    value = fn(*args)
+    dt = time.perf_counter() - t0
+    target = design if design is not None else value
+    target.timings_s[name] = dt
+    say(f"[{index}/{len(STAGES)}] {name} done in {dt:.2f} s")
+    return value
+
+
+def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
+    from dasper.report import write_report
+
+    design = _timed(None, "solve", say, resolve, spec)
+    _timed(design, "simulate", say, stage_simulate, design)
+    _timed(design, "lattice", say, stage_lattice, design, work)
+    _timed(design, "mold", say, stage_mold, design, work)
+    _timed(design, "report", say, write_report, design, work)
+    # the report stage cannot time itself: add its own time to report.json afterwards
+    report = json.loads((work / "report.json").read_text())
+    report["timings_s"] = design.timings_s
+    write_json(work / "report.json", report)
+    for p in sorted(work.iterdir()):
+        design.files[p.name] = p.stat().st_size
+    return design
+
+
+def _move_into_place(work: Path, out_dir: Path) -> None:
+    """Swap the finished folder in; an old folder (with --force) goes only after that."""
+    old = None
+    if out_dir.exists():
+        old = out_dir.with_name(f".{out_dir.name}.{os.getpid()}.old")
+        os.replace(out_dir, old)
+    try:
+        os.replace(work, out_dir)
+    except OSError:
+        if old is not None:
+            os.replace(old, out_dir)
+        raise
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def exit_code(design: Design) -> int:
+    """0: done; 1: done, but a printability check failed (the report says which)."""
+    return 1 if any(c.get("status") == "fail" for c in design.checks) else 0
+
+
+def report_dict(design: Design) -> dict[str, Any]:
+    """Everything report.json holds: inputs, solved values, checks, timings, versions."""
+    act = dataclasses.asdict(design.actuator) if design.actuator is not None else None
+    states = ([s.to_dict() for s in design.actuation.states]
+              if design.actuation is not None else [])
+    data = {
+        "name": design.spec.name,
+        "spec_source": design.spec.source,
+        "inputs": {(k or "top"): v for k, v in design.spec.values.items()},
+        "inputs_given": sorted(design.spec.given),
+        "materials": {"resin": dataclasses.asdict(design.resin),
+                      "silicone": dataclasses.asdict(design.silicone)},
+        "printer": {"name": FORM3.name, "tolerance_mm": design.tolerance_mm},
+        "actuator": act,
+        "lattice": dataclasses.asdict(design.lattice),
+        "solved": design.solved,
+        "states": states,
+        "checks": design.checks,
+        "notes": design.notes,
+        "timings_s": design.timings_s,
+        "versions": versions(),
+    }
+    if design.lattice_mesh is not None:
+        m = design.lattice_mesh
+        data["lattice_mesh"] = {"triangles": m.triangles, "volume_mm3": m.volume_mm3,
+                                "resin_volume_mL": m.volume_mm3 / 1000.0,
+                                "genus": m.expected_genus,
+                                "predicted_deviation_mm": m.predicted_deviation_mm}
+    if design.mold is not None and hasattr(design.mold, "summary"):
+        data["mold"] = design.mold.summary()
+    return _finite_json(data)
+
+
+def write_json(path: Path, data: dict[str, Any]) -> None:
+    path.write_text(json.dumps(data, indent=2, allow_nan=False, default=str) + "\n")

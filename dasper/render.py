@@ -1,0 +1,87 @@
+"""A picture of triangle meshes without a display: orthographic projection, painter's order,
+Lambert shading, drawn with matplotlib's PolyCollection (Agg). Enough to see what will print.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+
+def _view_basis(elevation_deg: float, azimuth_deg: float) -> np.ndarray:
+    """Rows: screen right, screen up, toward the viewer."""
+    el, az = np.radians(elevation_deg), np.radians(azimuth_deg)
+    toward = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    right = np.cross([0.0, 0.0, 1.0], toward)
+    right /= np.linalg.norm(right)
+    up = np.cross(toward, right)
+    return np.stack([right, up, toward])
+
+
+def render_meshes_png(
+    meshes: Sequence[tuple[np.ndarray, np.ndarray, str, str]],
+    path: str,
+    elevation_deg: float = 20.0,
+    azimuth_deg: float = -60.0,
+    title: str = "",
+    offsets_mm: Sequence[Sequence[float]] | None = None,
+) -> None:
+    """Draw each (vertices (n,3) mm, faces (m,3), colour, label) side by side into a PNG.
+
+    Parameters
+    ----------
+    meshes : sequence of (vertices, faces, colour, label)
+    offsets_mm : per mesh translation (mm) before projection; default: a row along x.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.collections import PolyCollection
+    from matplotlib.colors import to_rgb
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Patch
+
+    basis = _view_basis(elevation_deg, azimuth_deg)
+    light = basis[2] * 0.6 + basis[1] * 0.5 + basis[0] * 0.2
+    light /= np.linalg.norm(light)
+    polys, colours, depths, handles = [], [], [], []
+    cursor = 0.0
+    for i, (v, f, colour, label) in enumerate(meshes):
+        v = np.asarray(v, dtype=float)
+        f = np.asarray(f, dtype=int)
+        if offsets_mm is not None:
+            shift = np.asarray(offsets_mm[i], dtype=float)
+        else:
+            width = v[:, 0].max() - v[:, 0].min()
+            shift = np.array([cursor - v[:, 0].min(), 0.0, 0.0])
+            cursor += width * 1.15 + 2.0
+        tri = v[f] + shift
+        normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        norm = np.linalg.norm(normals, axis=1)
+        keep = norm > 0
+        tri, normals = tri[keep], normals[keep] / norm[keep, None]
+        facing = normals @ basis[2] > 0  # back faces are hidden by front ones of a closed mesh
+        tri, normals = tri[facing], normals[facing]
+        shade = 0.35 + 0.65 * np.clip(normals @ light, 0.0, 1.0)
+        screen = tri @ basis.T
+        polys.append(screen[:, :, :2])
+        depths.append(screen[:, :, 2].mean(axis=1))
+        colours.append(np.clip(shade[:, None] * np.array(to_rgb(colour))[None, :], 0, 1))
+        handles.append(Patch(color=colour, label=label))
+    all_polys = np.concatenate(polys)
+    order = np.argsort(np.concatenate(depths))  # far first
+    fig = Figure(figsize=(7.0, 6.0))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    ax.add_collection(PolyCollection(all_polys[order], facecolors=np.concatenate(colours)[order],
+                                     edgecolors="none", antialiased=False))
+    xy = all_polys.reshape(-1, 2)
+    pad = 0.03 * np.ptp(xy, axis=0).max()
+    ax.set_xlim(xy[:, 0].min() - pad, xy[:, 0].max() + pad)
+    ax.set_ylim(xy[:, 1].min() - pad, xy[:, 1].max() + pad)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    if title:
+        ax.set_title(title, fontsize=10)
+    ax.legend(handles=handles, fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
