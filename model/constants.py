@@ -233,3 +233,116 @@ class LatticeShape:
 
 
 LATTICE_SHAPE = LatticeShape()
+
+
+# ---- casting mold (molds/, issue 5) ---------------------------------------------------------
+@dataclass(frozen=True)
+class MoldRules:
+    """The casting mold: walls, fits, spout and vents for two rigid SLA halves and a center pin,
+    argued in docs/molds.md. Radial clearances are per side (gap between the mating surfaces).
+    """
+
+    resin: str = "Formlabs Grey Resin (Standard, rigid)"
+    resin_source: str = (
+        "[choice] any rigid Formlabs resin; fabrication.md: its stiffness does not enter the model"
+    )
+    wall_mm: Limit = Limit(
+        5.0, "mm", "[choice] radial wall outside the cavity: holds the keys (3 mm) with 1 mm "
+        "each side and stays stiff under clamps; far above the 0.4 mm supported-wall rule [guide]"
+    )
+    floor_mm: Limit = Limit(3.0, "mm", "[choice] solid under the pin socket")
+    print_accuracy_mm: Limit = Limit(
+        0.1, "mm", "[unverified] typical Form 3 deviation of a small printed feature from CAD "
+        "(users report ~0.1 mm / ~1 %); enters the stated concentricity"
+    )
+    pin_clearance_mm: Limit = Limit(
+        0.05, "mm", "[choice] radial gap of the pin in its socket: a sliding location fit, "
+        "2 x the 25 um XY resolution; far below the 0.5 mm guide figure, which is for parts "
+        "printed already assembled"
+    )
+    pin_socket_depth_mm: Limit = Limit(
+        15.0, "mm", "[choice] engagement of the pin in the floor: tilt = 2 x clearance / depth"
+    )
+    pin_channel_d_mm: Limit = Limit(
+        2.0, "mm", "[choice] air channel along the pin: breaks suction when the pin is pulled; "
+        "wide enough to drain uncured resin"
+    )
+    pin_tip_vent_d_mm: Limit = Limit(
+        1.0, "mm", "[choice] hole through the pin tip: Bond number rho g r^2 / sigma ~ 0.13 "
+        "(Ecoflex ~1.07 g/cm3, sigma ~0.02 N/m [unverified]) keeps silicone out of the "
+        "closed channel; above the 0.5 mm closing-hole rule [guide]"
+    )
+    pin_tip_mm: Limit = Limit(1.0, "mm", "[choice] solid pin tip the vent hole runs through")
+    min_pin_wall_mm: Limit = Limit(
+        1.0, "mm", "[choice] pin wall around its air channel: above the 0.6 mm unsupported-wall "
+        "rule [guide] with margin for pulling"
+    )
+    seat_clearance_mm: Limit = Limit(
+        0.15, "mm", "[choice] radial and axial gap of the lattice's end collars in their seat "
+        "grooves: locates the lattice within 0.15 mm yet lets a flexible print drop in"
+    )
+    min_seat_web_mm: Limit = Limit(
+        1.0, "mm", "[choice] rigid web left between the pin socket and the floor seat groove"
+    )
+    key_radius_mm: Limit = Limit(1.5, "mm", "[choice] base radius of a conical registration key")
+    key_height_mm: Limit = Limit(1.5, "mm", "[choice] key protrusion across the split plane")
+    key_clearance_mm: Limit = Limit(
+        0.1, "mm", "[choice] radial gap of a key in its socket; sets the half-to-half shift"
+    )
+    draft_deg: Limit = Limit(
+        10.0, "deg", "[choice] draft on the keys (self-centring, release); silicone-forming "
+        "surfaces stay straight so the body keeps its radii ([guide] silicone tolerates "
+        "straight walls)"
+    )
+    spout_neck_d_mm: Limit = Limit(
+        4.0, "mm", "[choice] pour spout neck over the cavity centre: a thin stream of a "
+        "~3000 cP mix passes; the sprue snaps off here"
+    )
+    spout_neck_len_mm: Limit = Limit(2.0, "mm", "[choice] straight neck above the roof")
+    spout_cup_d_mm: Limit = Limit(10.0, "mm", "[choice] pour cup diameter at the top face")
+    top_mm: Limit = Limit(
+        8.0, "mm", "[choice] mold block above the cavity roof: neck + pour cup; the vents "
+        "open on the same top face, which sets the fill level"
+    )
+    vent_d_mm: Limit = Limit(
+        1.8, "mm", "[choice] vent diameter: above the 0.5 mm closing-hole rule [guide], fits "
+        "in the silicone outside the lattice so rising silicone shows in it"
+    )
+    vent_count: int = 4
+    vent_inset_mm: Limit = Limit(0.1, "mm", "[choice] vent edge inside the cavity wall")
+    pry_notch_mm: Limit = Limit(
+        2.0, "mm", "[choice] depth and width of the screwdriver notches on the split line"
+    )
+    min_cap_mm: Limit = Limit(
+        1.0, "mm", "[choice] thinnest distal cap: twice the 0.5 mm film Ecoflex tears below"
+    )
+    pour_margin: Limit = Limit(
+        0.25, "-", "[choice] extra mix for what wets the cup and stirrer and fills the sprues "
+        "unevenly; small batches lose a few grams"
+    )
+
+
+MOLD = MoldRules()
+# ---- end casting mold -----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PrintChecks:
+    """Thresholds of the printability checks (cad/checks.py) that are not printer rules."""
+
+    base_tolerance_mm: Limit = Limit(
+        0.01, "mm", "[choice] faces within this height of the lowest point form the base"
+    )
+    max_cup_volume_mm3: Limit = Limit(
+        1.0, "mm3", "[choice] pockets that hold more resin than this cause suction/trapped "
+        "resin (PreForm flags cups) [vendor: API]"
+    )
+    degenerate_area_mm2: Limit = Limit(
+        1e-9, "mm2", "[choice] a triangle below this area has no defined normal"
+    )
+    thickness_ray_cap_mm: Limit = Limit(
+        6.0, "mm", "[choice] wall-thickness rays stop here: thicker walls pass any rule"
+    )
+
+
+PRINT_CHECKS = PrintChecks()

@@ -1,0 +1,86 @@
+"""The picture a user checks before printing: the assembled mold cut in half on the plane y = 0,
+with the lattice and the silicone inside, drawn from manifold cross-sections (matplotlib, Agg).
+"""
+
+from __future__ import annotations
+
+import io
+
+import manifold3d
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Patch, PathPatch
+from matplotlib.path import Path
+
+#: fill colours of the section, by layer drawn bottom to top
+COLOURS = {
+    "mold_half_1": "#8da0cb",
+    "mold_half_2": "#66c2a5",
+    "center_pin": "#fc8d62",
+    "silicone": "#f2e6a6",
+    "lattice": "#d62728",
+}
+LABELS = {
+    "mold_half_1": "mold half 1 (x > 0, keys)",
+    "mold_half_2": "mold half 2 (x < 0, key sockets)",
+    "center_pin": "center pin (air channel)",
+    "silicone": "silicone (Ecoflex), sprues included",
+    "lattice": "lattice (flexible resin)",
+}
+
+
+def section_xz(m: manifold3d.Manifold) -> list[np.ndarray]:
+    """Contours (x, z) of the section of `m` by the plane y = 0."""
+    # rotate about x by +90 deg: new z = old y, new y = -old z
+    polys = m.rotate((90.0, 0.0, 0.0)).slice(0.0).to_polygons()
+    return [np.column_stack((np.asarray(p)[:, 0], -np.asarray(p)[:, 1])) for p in polys]
+
+
+def _patch(contours: list[np.ndarray], **kw) -> PathPatch | None:
+    if not contours:
+        return None
+    verts, codes = [], []
+    for c in contours:
+        verts.extend([*c.tolist(), c[0].tolist()])
+        codes.extend([Path.MOVETO] + [Path.LINETO] * (len(c) - 1) + [Path.CLOSEPOLY])
+    return PathPatch(Path(verts, codes), **kw)
+
+
+def section_png(parts, title: str | None = None) -> bytes:
+    """PNG bytes of the half section of the assembled mold (a molds.mold.MoldParts)."""
+    layers = {
+        "mold_half_1": parts.parts["mold_half_1"],
+        "mold_half_2": parts.parts["mold_half_2"],
+        "center_pin": parts.parts["center_pin"],
+        "silicone": parts.casting,
+        "lattice": parts.lattice,
+    }
+    lay = parts.layout
+    fig, ax = plt.subplots(figsize=(6.0, 8.0), dpi=150)
+    for name, m in layers.items():
+        p = _patch(section_xz(m), facecolor=COLOURS[name], edgecolor="k", linewidth=0.3)
+        if p is not None:
+            ax.add_patch(p)
+    w = lay.half_width
+    ax.set_xlim(-w - 2, w + 2)
+    ax.set_ylim(lay.z_bottom - 2, lay.z_top + 2)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)  - split plane at x = 0")
+    ax.set_ylabel("z (mm)  - robot axis, proximal end z = 0 down")
+    a = parts.actuator
+    default = (f"mold section y = 0: ri {a.ri_mm:g}, ro {a.ro_mm:g}, L {a.L_mm:g}, "
+               f"cap {a.cap_mm:g}, d1 {a.d1_mm:g} / d2 {a.d2_mm:g} mm")
+    ax.set_title("\n" + (title or default), fontsize=9, pad=12)
+    ax.legend(handles=[Patch(facecolor=COLOURS[n], edgecolor="k", label=LABELS[n])
+                       for n in layers],
+              loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, fontsize=7)
+    ax.text(0.5, 1.0, f"silicone {parts.silicone_volume_mm3 / 1000:.2f} cm3; mix "
+            f"{parts.part_a_g:.1f} g A + {parts.part_b_g:.1f} g B",
+            transform=ax.transAxes, ha="center", va="bottom", fontsize=7)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
