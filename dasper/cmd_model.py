@@ -9,9 +9,9 @@ from typing import Any
 
 import click
 
-from dasper.errors import InputError, reports_bad_input
-from model.constants import PAPER, RESINS
-from model.geometry import LatticeGeometry, alpha_for_length_deg, layer_spacing_mm
+from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input
+from model.constants import DEFAULT_SILICONE, PAPER, RESINS, SILICONES
+from model.geometry import Actuator, LatticeGeometry, alpha_for_length_deg, layer_spacing_mm
 from model.stiffness import (
     diameter_for_stiffness_mm,
     lattice_stiffness,
@@ -28,6 +28,18 @@ OPTION_OF = {
     "stiffness": "--stiffness",
     "half stiffness": "--half-stiffness",
     "material": "--material",
+    "pressure_kPa": "--pressure-kpa",
+    "bend_angle_deg": "--bend-angle-deg",
+    "bend_radius_mm": "--bend-radius-mm",
+    "elongation_mm": "--elongation-mm",
+    "tip_mm": "--tip-mm",
+    "Ris_mm +- tis_mm/2": "--radius-mm/--tis-mm/--ri-mm/--ro-mm",
+    "Ris_mm": "--radius-mm",
+    "tis_mm": "--tis-mm",
+    "ri_mm": "--ri-mm",
+    "ro_mm": "--ro-mm",
+    "L_mm": "--length-mm",
+    "cap_mm": "--length-mm",
 }
 
 
@@ -143,18 +155,136 @@ def parse_pair(text: str, option: str) -> list[float]:
     return values
 
 
+def actuator_options(fn: Any) -> Any:
+    """The body options used when a pressure is asked for (defaults: the paper's actuator)."""
+    options = [
+        click.option("--pressure-kpa", "pressure_kpa", default=None, metavar="P|A:B:STEP|P1,P2",
+                     help="Gauge pressure(s), kPa: one value, a list, or start:stop:step "
+                     "(inclusive). Turns on the actuation model."),
+        click.option("--tis-mm", type=float, default=PAPER.tis_mm, show_default=True,
+                     help="Thickness of the lattice tube the silicone loses (assumption 5)."),
+        click.option("--ri-mm", type=float, default=PAPER.ri_mm, show_default=True,
+                     help="Air cavity radius."),
+        click.option("--ro-mm", type=float, default=PAPER.ro_mm, show_default=True,
+                     help="Outer radius of the body."),
+        click.option("--silicone", default=DEFAULT_SILICONE, show_default=True,
+                     type=click.Choice(sorted(SILICONES)), help="Silicone of the body."),
+    ]
+    for option in reversed(options):
+        fn = option(fn)
+    return fn
+
+
+def parse_pressures(text: str) -> list[float]:
+    """'80', '0,20,40' or '0:80:10' (start:stop:step, stop included) -> a list of kPa."""
+    opt = "--pressure-kpa"
+    try:
+        if ":" in text:
+            parts = [float(v) for v in text.split(":")]
+            if len(parts) != 3:
+                raise ValueError
+            a, b, step = parts
+            if not (all(math.isfinite(v) for v in parts) and step > 0 and b >= a):
+                raise InputError(f"{opt} start:stop:step needs stop >= start and step > 0 "
+                                 f"(got {text!r})")
+            n = math.floor((b - a) / step + 1e-9) + 1
+            if n > 10000:
+                raise InputError(f"{opt} asks for {n} pressures; at most 10000 (got {text!r})")
+            return [a + i * step for i in range(n)]
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InputError(f"{opt} must be a number, a comma list or start:stop:step "
+                         f"(got {text!r})") from None
+
+
+def resolve_actuator(radius_mm: float, angle_deg: float, layers: int | None, length_mm: float,
+                     tis_mm: float, ri_mm: float, ro_mm: float, d1_mm: float,
+                     d2_mm: float) -> Actuator:
+    if layers is not None:
+        raise InputError("--layers cannot be combined with --pressure-kpa: the actuator's "
+                         "layer count follows from --length-mm (alpha adjusted so n h = L)")
+    return Actuator(Ris_mm=radius_mm, tis_mm=tis_mm, alpha_deg=angle_deg, L_mm=length_mm,
+                    ri_mm=ri_mm, ro_mm=ro_mm, d1_mm=d1_mm, d2_mm=d2_mm)
+
+
+def state_dict(state) -> dict[str, Any]:
+    """One pressure's JSON object: the keys issue 3 fixes first, then the rest."""
+    d = state.to_dict()
+    first = ("pressure_kPa", "bend_angle_deg", "bend_radius_mm", "elongation_mm", "tip_mm",
+             "max_strain", "converged", "residual")
+    # a failed state may hold inf/nan: JSON has no such numbers, null says "no value"
+    d = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
+    return {**{k: d[k] for k in first}, **{k: v for k, v in d.items() if k not in first}}
+
+
+def actuator_dict(act: Actuator) -> dict[str, Any]:
+    return {"Ris_mm": act.Ris_mm, "tis_mm": act.tis_mm, "alpha_deg": act.alpha_deg,
+            "alpha_used_deg": act.alpha_used_deg, "layers": act.layers, "L_mm": act.L_mm,
+            "ri_mm": act.ri_mm, "ro_mm": act.ro_mm}
+
+
+def _num(v: float | None, fmt: str) -> str:
+    return "straight" if v is None else format(v, fmt)
+
+
+def state_lines(states) -> list[str]:
+    lines = [f"{'P kPa':>6} {'bend deg':>9} {'radius mm':>10} {'elong mm':>9} "
+             f"{'tip lat mm':>10} {'tip ax mm':>9} {'max strain':>10} {'conv':>5} "
+             f"{'residual':>9}"]
+    for s in states:
+        lines.append(
+            f"{s.pressure_kPa:6.4g} {s.bend_angle_deg:9.3f} {_num(s.bend_radius_mm, '10.1f'):>10}"
+            f" {s.elongation_mm:9.3f} {s.tip_mm[0]:10.3f} {s.tip_mm[1]:9.3f}"
+            f" {s.max_strain:10.3f} {'yes' if s.converged else 'NO':>5} {s.residual:9.1e}"
+        )
+    for s in states:
+        for w in s.warnings:
+            lines.append(f"warning: {s.pressure_kPa:g} kPa: {w}")
+    return lines
+
+
 @click.command()
 @click.option("--stiffness", type=float, default=None,
               help="Target axial stiffness of the whole symmetric lattice (N/m).")
 @click.option("--half-stiffness", default=None, metavar="K1[,K2]",
               help="Target stiffness of side 1 (and side 2) of an asymmetric lattice (N/m).")
+@click.option("--bend-angle-deg", type=float, default=None,
+              help="Bending target at --pressure-kpa: bend angle toward the stiffer side.")
+@click.option("--bend-radius-mm", type=float, default=None,
+              help="Bending target at --pressure-kpa: bend radius of the centreline.")
+@click.option("--elongation-mm", type=float, default=None,
+              help="With --bend-angle-deg/--bend-radius-mm: centreline elongation; both "
+              "diameters are then found.")
+@click.option("--tip-mm", default=None, metavar="LATERAL,AXIAL",
+              help="Bending target at --pressure-kpa: tip position (both diameters found).")
+@click.option("--d1", "d1_mm", type=float, default=None,
+              help="Keep d1 fixed (mm); with a bend angle or radius target d2 is found.")
+@click.option("--d2", "d2_mm", type=float, default=None,
+              help="Keep d2 fixed (mm; default the paper's 2.0 for one bending target).")
+@actuator_options
 @geometry_options
 @reports_bad_input(OPTION_OF)
-def solve(stiffness, half_stiffness, radius_mm, angle_deg, layers, length_mm, material, E_mpa,
-          poisson, as_json) -> None:
-    """Inverse design: the strand diameter(s) that give a target stiffness."""
-    if (stiffness is None) == (half_stiffness is None):
-        raise InputError("give exactly one target: --stiffness or --half-stiffness")
+def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm,
+          d1_mm, d2_mm, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg,
+          layers, length_mm, material, E_mpa, poisson, as_json) -> None:
+    """Inverse design: the strand diameter(s) that give a target stiffness or bending."""
+    bending = [v is not None for v in (bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm)]
+    stiff = [v is not None for v in (stiffness, half_stiffness)]
+    if any(bending):
+        if any(stiff):
+            raise InputError("give a stiffness target or a bending target, not both")
+        if pressure_kpa is None:
+            raise InputError("bending targets need --pressure-kpa P (the pressure they hold at)")
+        solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, d2_mm,
+                      pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg,
+                      layers, length_mm, material, E_mpa, poisson, as_json)
+        return
+    if pressure_kpa is not None or d1_mm is not None or d2_mm is not None:
+        raise InputError("--pressure-kpa, --d1 and --d2 go with a bending target "
+                         "(--bend-angle-deg, --bend-radius-mm, --tip-mm)")
+    if sum(stiff) != 1:
+        raise InputError("give exactly one target: --stiffness, --half-stiffness, "
+                         "--bend-angle-deg, --bend-radius-mm or --tip-mm")
     mat = resolve_resin(material, E_mpa, poisson)
     # the geometry is validated with a placeholder diameter; the solved one replaces it
     geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm, 1e-3, 1e-3)
@@ -176,20 +306,84 @@ def solve(stiffness, half_stiffness, radius_mm, angle_deg, layers, length_mm, ma
     emit(result, as_json, stiffness_lines(result))
 
 
+def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, d2_mm,
+                  pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg, layers,
+                  length_mm, material, E_mpa, poisson, as_json) -> None:
+    from model.actuation import inverse_design
+
+    pressures = parse_pressures(pressure_kpa)
+    if len(pressures) != 1:
+        raise InputError(f"--pressure-kpa must be one pressure for a bending target "
+                         f"(got {pressure_kpa!r})")
+    mat = resolve_resin(material, E_mpa, poisson)
+    tip = None
+    if tip_mm is not None:
+        tip = parse_pair(tip_mm, "--tip-mm")
+        if len(tip) != 2:
+            raise InputError(f"--tip-mm must be two numbers LATERAL,AXIAL (got {tip_mm!r})")
+    # the actuator is validated with the paper's diameters; the solved ones replace them
+    act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
+                           PAPER.d1_mm, PAPER.d2_mm)
+    inv = inverse_design(pressures[0], bend_angle_deg=bend_angle_deg,
+                         bend_radius_mm=bend_radius_mm, elongation_mm=elongation_mm,
+                         tip_mm=tip, d1_mm=d1_mm, d2_mm=d2_mm, actuator=act,
+                         silicone=silicone, resin=mat)
+    act = dataclasses.replace(act, d1_mm=inv.d1_mm, d2_mm=inv.d2_mm)
+    result = {**stiffness_result(act.lattice, mat), **inv.to_dict(),
+              "actuator": actuator_dict(act), "silicone": SILICONES[silicone].name}
+    s = inv.state
+    lines = [
+        *stiffness_lines(result),
+        f"at {inv.pressure_kPa:g} kPa: bend {s.bend_angle_deg:.4g} deg, radius "
+        f"{_num(s.bend_radius_mm, '.4g')} mm, elongation {s.elongation_mm:.4g} mm, tip "
+        f"({s.tip_mm[0]:.4g}, {s.tip_mm[1]:.4g}) mm, target residual {inv.residual:.1e}",
+    ]
+    emit(result, as_json, lines)
+
+
 @click.command()
 @click.option("--d1", "d1_mm", type=float, required=True, help="Strand diameter of side 1 (mm).")
 @click.option("--d2", "d2_mm", type=float, default=None,
               help="Strand diameter of side 2 (mm). Default: d1 (symmetric).")
+@click.option("--plot", "plot_path", default=None, metavar="FILE.png",
+              help="Draw the shapes at the chosen pressures, to scale, with the undeformed "
+              "robot (default pressures 20,40,60,70,80 kPa if --pressure-kpa is not given).")
+@actuator_options
 @geometry_options
 @reports_bad_input(OPTION_OF)
-def simulate(d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, material, E_mpa, poisson,
-             as_json) -> None:
-    """Forward model: the stiffness of the whole lattice and of each half."""
+def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm,
+             angle_deg, layers, length_mm, material, E_mpa, poisson, as_json) -> int | None:
+    """Forward model: the lattice stiffness; with --pressure-kpa, bending and elongation.
+
+    Exit code 1 when a state is physically invalid (its warnings are printed).
+    """
     d2_mm = d1_mm if d2_mm is None else d2_mm
     mat = resolve_resin(material, E_mpa, poisson)
-    geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm, d1_mm, d2_mm)
-    result = stiffness_result(geo, mat)
-    emit(result, as_json, stiffness_lines(result))
+    if pressure_kpa is None and plot_path is None:
+        geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm, d1_mm, d2_mm)
+        result = stiffness_result(geo, mat)
+        emit(result, as_json, stiffness_lines(result))
+        return
+    from model.actuation import plot_shapes
+    from model.actuation import simulate as run_model
+
+    pressures = parse_pressures(pressure_kpa or "20,40,60,70,80")
+    act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
+                           d1_mm, d2_mm)
+    res = run_model(act, pressures, silicone=silicone, resin=mat)
+    result = {**stiffness_result(act.lattice, mat), "actuator": actuator_dict(act),
+              "silicone": SILICONES[silicone].name,
+              "states": [state_dict(s) for s in res.states], "warnings": list(res.warnings)}
+    if plot_path is not None:
+        plot_shapes(res.states, act, plot_path)
+        result["plot"] = plot_path
+    lines = [*stiffness_lines(result), *state_lines(res.states)]
+    if plot_path is not None:
+        lines.append(f"wrote {plot_path}")
+    emit(result, as_json, lines)
+    # a physically invalid state is an answer the model does not stand behind: say so in the
+    # exit code too (the states are printed all the same)
+    return EXIT_CHECK_FAILED if res.warnings else None
 
 
 COMMANDS = [solve, simulate]

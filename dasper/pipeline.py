@@ -52,6 +52,7 @@ class Design:
     notes: list[str] = field(default_factory=list)
     timings_s: dict[str, float] = field(default_factory=dict)
     files: dict[str, int] = field(default_factory=dict)
+    mold_summary: dict[str, Any] | None = None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -216,24 +217,31 @@ def stage_lattice(design: Design, out: Path) -> None:
     path = out / "internal_structure.stl"
     export_lattice(path, mesh)
     # checked as the printer sees it: the file read back (coincident vertices merge there)
-    for c in check_mesh(load_mesh(path), material=design.resin):
+    for c in check_mesh(load_mesh(path), material=design.spec.get("materials", "resin")):
         design.checks.append({"part": "internal_structure", **_check_dict(c)})
 
 
 def stage_mold(design: Design, out: Path) -> None:
     if "mold" not in design.parts or design.actuator is None:
         return
-    from molds.mold import build_mold, check_mold, write_mold
+    from molds.mold import build_mold, check_mold, summary, write_mold
 
     try:
         parts = build_mold(design.actuator, tolerance_mm=design.tolerance_mm,
-                           lattice=design.lattice_mesh)
+                           lattice=design.lattice_mesh,
+                           silicone=design.spec.get("materials", "silicone"))
     except ValueError as exc:
         raise DesignError(f"mold: {exc}") from None
     design.mold = parts
-    write_mold(parts, out)
-    for c in check_mold(parts):
-        design.checks.append({"part": "mold", **_check_dict(c)})
+    checks = check_mold(parts)
+    written = write_mold(parts, out, checks)
+    if not written["plate_fits"]:
+        design.notes.append(f"mold: {written['plate_message']}")
+    design.mold_summary = summary(parts, checks)
+    for c in checks:
+        design.checks.append({"part": "mold", "name": c.name,
+                              "status": "pass" if c.passed else "fail", "value": c.value,
+                              "limit": c.limit, "unit": c.unit, "source": c.detail})
 
 
 def _check_dict(c: Any) -> dict[str, Any]:
@@ -287,6 +295,7 @@ def run_design(spec: Spec, out_dir: Path, force: bool = False,
     except OSError as exc:
         raise DesignError(f"cannot create the output folder's parent {parent}: {exc}") from None
     work = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".partial", dir=parent))
+    work.chmod(0o755)  # mkdtemp makes it private; the result is an ordinary folder
     try:
         design = _run_stages(spec, work, say)
         _move_into_place(work, out_dir)
@@ -375,8 +384,8 @@ def report_dict(design: Design) -> dict[str, Any]:
                                 "resin_volume_mL": m.volume_mm3 / 1000.0,
                                 "genus": m.expected_genus,
                                 "predicted_deviation_mm": m.predicted_deviation_mm}
-    if design.mold is not None and hasattr(design.mold, "summary"):
-        data["mold"] = design.mold.summary()
+    if design.mold_summary is not None:
+        data["mold"] = {k: v for k, v in design.mold_summary.items() if k != "checks"}
     return _finite_json(data)
 
 

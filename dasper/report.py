@@ -55,22 +55,62 @@ def _meshes_for_picture(design: Any) -> list[tuple[np.ndarray, np.ndarray, str, 
     if design.lattice_mesh is not None:
         coarse = build_lattice(design.lattice, 0.15, design.lattice_mesh.end_rings)
         meshes.append((coarse.vertices, coarse.faces, "tab:orange", "internal structure"))
-    if design.mold is not None and hasattr(design.mold, "picture_meshes"):
-        meshes.extend(design.mold.picture_meshes())
+    if design.mold is not None:
+        from molds.mold import PRINTED, print_pose, to_trimesh
+
+        colours = {"mold_half_1": "tab:blue", "mold_half_2": "tab:green",
+                   "center_pin": "tab:red"}
+        for name in PRINTED:
+            m = to_trimesh(print_pose(name, design.mold.parts[name]))
+            meshes.append((m.vertices, m.faces, colours.get(name, "0.6"),
+                           name.replace("_", " ")))
     return meshes
+
+
+def printed_parts(design: Any) -> list[tuple[str, Any]]:
+    """(name, trimesh in print pose, resting on z = 0) for every printed part."""
+    parts = []
+    if design.lattice_mesh is not None:
+        m = design.lattice_mesh.to_trimesh()
+        m.apply_translation(-m.bounds[0])
+        parts.append(("internal_structure", m))
+    if design.mold is not None:
+        from molds.mold import PRINTED, print_pose, to_trimesh
+
+        for name in PRINTED:
+            parts.append((name, to_trimesh(print_pose(name, design.mold.parts[name]))))
+    return parts
+
+
+def place_on_plate(parts: list[tuple[str, Any]], gap_mm: float = 5.0
+                   ) -> tuple[list[tuple[str, Any]], bool]:
+    """Shelf-pack the parts' footprints on the Form 3 plate; whether all fit the build volume."""
+    from model.constants import FORM3
+
+    px, py, pz = (FORM3.build_x_mm.value, FORM3.build_y_mm.value, FORM3.build_z_mm.value)
+    order = sorted(parts, key=lambda p: -(p[1].bounds[1][1] - p[1].bounds[0][1]))
+    x = y = gap_mm
+    row = 0.0
+    fits = True
+    placed = []
+    for name, mesh in order:
+        w, d, h = mesh.bounds[1] - mesh.bounds[0]
+        if x + w > px - gap_mm and x > gap_mm:
+            x, y, row = gap_mm, y + row + gap_mm, 0.0
+        m = mesh.copy()
+        m.apply_translation([x - m.bounds[0][0], y - m.bounds[0][1], -m.bounds[0][2]])
+        fits &= bool(x + w <= px and y + d <= py and h <= pz)
+        placed.append((name, m))
+        x += w + gap_mm
+        row = max(row, d)
+    return placed, fits
 
 
 def write_parts_3mf(design: Any, path: Path) -> bool:
     """One 3MF with every printed part placed on the build plate; False if none to write."""
     import trimesh
 
-    from cad.export import place_on_plate
-
-    parts: list[tuple[str, trimesh.Trimesh]] = []
-    if design.lattice_mesh is not None:
-        parts.append(("internal_structure", design.lattice_mesh.to_trimesh()))
-    if design.mold is not None and hasattr(design.mold, "printed_trimeshes"):
-        parts.extend(design.mold.printed_trimeshes())
+    parts = printed_parts(design)
     if not parts:
         return False
     placed, fits = place_on_plate(parts)
@@ -80,6 +120,9 @@ def write_parts_3mf(design: Any, path: Path) -> bool:
     scene = trimesh.Scene()
     for name, mesh in placed:
         scene.add_geometry(mesh, geom_name=name, node_name=name)
+    scene.metadata.update({"dasper:design": design.spec.name,
+                           "dasper:d1_mm": f"{design.lattice.d1_mm:.6g}",
+                           "dasper:d2_mm": f"{design.lattice.d2_mm:.6g}"})
     path.write_bytes(trimesh.exchange.threemf.export_3MF(scene))
     return True
 
