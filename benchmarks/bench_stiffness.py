@@ -1,5 +1,5 @@
 """Closed-form vs frame-FE lattice stiffness: speed, side by side in one run, and the accuracy
-tables of docs/model-frame.md.
+tables of docs/model.md (sec. 2).
 
     python -m benchmarks.bench_stiffness               # speed: closed form vs frame, ratio
     python -m benchmarks.bench_stiffness --table       # frame vs closed form over alpha and n
