@@ -93,8 +93,12 @@ def _lattice_geometry(spec: Spec, actuator: Actuator | None, d1: float, d2: floa
                       ) -> LatticeGeometry:
     lat = spec.values["lattice"]
     if lat["layers"] is None:
-        assert actuator is not None  # an actuator design always has one
-        return dataclasses.replace(actuator.lattice, d1_mm=d1, d2_mm=d2)
+        if actuator is None:
+            raise DesignError("[lattice].layers or an [actuator] is needed for the lattice")
+        try:
+            return dataclasses.replace(actuator.lattice, d1_mm=d1, d2_mm=d2)
+        except ValueError as exc:
+            raise DesignError(f"[actuator] lattice: {exc}") from None
     radius = lat["radius_mm"] if lat["radius_mm"] is not None else spec.get("actuator", "Ris_mm")
     alpha = lat["alpha_deg"] if lat["alpha_deg"] is not None else spec.get("actuator",
                                                                           "alpha_deg")

@@ -17,6 +17,7 @@ from model.constants import (
     DEFAULT_RESIN,
     DEFAULT_SILICONE,
     DEFAULT_TOLERANCE_MM,
+    MAX_PRESSURE_KPA,
     PAPER,
     RESINS,
     SILICONES,
@@ -61,7 +62,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                       "side 2: solves d1 and d2.", low=0, low_open=True,
                                       length=2),
         "pressure_kPa": Key("float", None, "kPa", "Pressure (gauge) at which a bending target "
-                            "holds.", low=0, low_open=True),
+                            "holds.", low=0, low_open=True, high=MAX_PRESSURE_KPA.value),
         "bend_angle_deg": Key("float", None, "deg", "Bending target: bend angle toward the "
                               "stiffer side.", low=0),
         "bend_radius_mm": Key("float", None, "mm", "Bending target: centreline bend radius.",
@@ -121,7 +122,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "simulation": {
         "pressures_kPa": Key("floats", DEFAULT_PRESSURES_KPA, "kPa", "Pressures of the "
-                             "actuation table and plot.", low=0),
+                             "actuation table and plot (at most the model's stated limit).",
+                             low=0, high=MAX_PRESSURE_KPA.value),
         "fidelity": Key("str", "closed-form", "-", "Stiffness method: the closed form, the "
                         "frame model, or the solid FE (needs the fem extra).",
                         choices=("closed-form", "frame", "solid")),
@@ -135,8 +137,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
 NAME_RULE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
 
+def _show(key: str) -> str:
+    """A key as typed when it is a plain name, else quoted (a key may hold any character)."""
+    return key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else repr(key)
+
+
 def _path(section: str, key: str) -> str:
-    return f"[{section}].{key}" if section else key
+    return f"[{_show(section)}].{_show(key)}" if section else _show(key)
 
 
 def _number(value: Any, path: str, key: Key, integer: bool) -> float | int:
@@ -226,13 +233,13 @@ def parse(data: Any, source: str = "<spec>") -> Spec:
             given.add(top_key)
             continue
         if top_key not in SCHEMA or top_key == "":
-            raise SpecError(f"unknown key {top_key!r}; known: "
+            raise SpecError(f"unknown key {_show(top_key)!r}; known: "
                             f"{', '.join(['name'] + [f'[{s}]' for s in SCHEMA if s])}")
         if not isinstance(top_value, dict):
-            raise SpecError(f"[{top_key}] must be a table (got {top_value!r})")
+            raise SpecError(f"[{_show(top_key)}] must be a table (got {top_value!r})")
         for key, value in top_value.items():
             if key not in SCHEMA[top_key]:
-                raise SpecError(f"unknown key [{top_key}].{key}; known in [{top_key}]: "
+                raise SpecError(f"unknown key {_path(top_key, key)}; known in [{top_key}]: "
                                 f"{', '.join(SCHEMA[top_key])}")
             path = _path(top_key, key)
             values[top_key][key] = _check_value(value, path, SCHEMA[top_key][key])

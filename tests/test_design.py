@@ -1,0 +1,131 @@
+"""`dasper design`: every example end to end, the output folder's contract, exit codes, and a
+fuzz of the CLI that must never leave a traceback or a partial folder."""
+
+import json
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from dasper.cli import main
+
+EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.toml"))
+ACTUATOR_FILES = {"internal_structure.stl", "mold_half_1.stl", "mold_half_2.stl",
+                  "center_pin.stl", "all_parts.3mf", "report.json", "report.md",
+                  "actuation.png", "stiffness.png", "parts.png", "mold_section.png"}
+LATTICE_FILES = {"internal_structure.stl", "all_parts.3mf", "report.json", "report.md",
+                 "stiffness.png", "parts.png"}
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def leftovers(folder: Path) -> list[str]:
+    return [p.name for p in folder.iterdir()] if folder.exists() else []
+
+
+@pytest.mark.parametrize("example", EXAMPLES, ids=lambda p: p.stem)
+def test_every_example_designs(example, tmp_path):
+    out = tmp_path / "out"
+    res = run("design", example, "-o", out, "--quiet")
+    assert res.exit_code in (0, 1), res.output
+    report = json.loads((out / "report.json").read_text())
+    names = set(report["files"])
+    expected = LATTICE_FILES if report["actuator"] is None else ACTUATOR_FILES
+    assert expected <= names <= {p.name for p in out.iterdir()}
+    assert all((out / n).stat().st_size > 0 for n in names)
+    failed = [c for c in report["checks"] if c["status"] == "fail"]
+    assert res.exit_code == (1 if failed else 0)
+    assert set(report["timings_s"]) == {"solve", "simulate", "lattice", "mold", "report"}
+    solved = report["solved"]
+    assert solved["stiffness_N_per_m"] == pytest.approx(sum(solved["half_stiffness_N_per_m"]))
+    if report["actuator"] is not None:
+        assert [s["pressure_kPa"] for s in report["states"]] == report["inputs"]["simulation"][
+            "pressures_kPa"]
+        assert all(s["converged"] for s in report["states"])
+    # nothing but the finished folder is left beside it
+    assert leftovers(tmp_path) == ["out"]
+
+
+def test_default_design_is_das_per_a_and_refuses_overwrite(tmp_path):
+    out = tmp_path / "a"
+    res = run("design", "-o", out, "--quiet")
+    assert res.exit_code == 0, res.output
+    report = json.loads((out / "report.json").read_text())
+    assert (report["solved"]["d1_mm"], report["solved"]["d2_mm"]) == (1.5, 2.0)
+    assert report["name"] == "das-per-a"
+    before = (out / "report.json").read_text()
+    res = run("design", "-o", out, "--quiet")
+    assert res.exit_code == 2
+    assert "exists; use --force" in res.stderr
+    assert (out / "report.json").read_text() == before
+    res = run("design", "-o", out, "--quiet", "--force", "--d1", "1.2",
+              "--set", "output.parts=[\"lattice\"]")
+    assert res.exit_code == 0, res.output
+    assert json.loads((out / "report.json").read_text())["solved"]["d1_mm"] == 1.2
+    assert not (out / "mold_half_1.stl").exists()  # the old folder was replaced whole
+    assert sorted(leftovers(tmp_path)) == ["a"]
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--set", "actuator.ro_mm=4.0"], "[actuator].ro_mm must exceed ri_mm"),
+    (["--set", "actuator.zz=1"], "unknown key [actuator].zz"),
+    (["--d1", "-1"], "[target].d1_mm must be > 0"),
+    (["--d1", "0.3"], "d1_mm must be >= 0.6"),
+    (["--tolerance-mm", "0"], "[printer].tolerance_mm must be >= 0.005"),
+    (["--set", "target.stiffness_N_per_m=1e6"], "out of reach"),
+    (["--set", "simulation.pressures_kPa=[0, 500]"],
+     "[simulation].pressures_kPa[1] must be <= 120 (got 500)"),
+    (["--set", "bogus"], "--set must be section.key=VALUE"),
+    (["does-not-exist.toml"], "spec file not found"),
+])
+def test_bad_input_exit_2_one_line_no_folder(args, needle, tmp_path):
+    out = tmp_path / "x"
+    res = run("design", *args, "-o", out, "--quiet")
+    assert res.exit_code == 2, res.output
+    assert needle in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+    assert "Traceback" not in res.output
+    assert leftovers(tmp_path) == []
+
+
+# --- fuzz: random spec text and values through the CLI
+
+keys = st.sampled_from(["name", "target.d1_mm", "target.d2_mm", "target.stiffness_N_per_m",
+                        "target.pressure_kPa", "target.bend_angle_deg", "actuator.ro_mm",
+                        "actuator.ri_mm", "actuator.L_mm", "actuator.alpha_deg",
+                        "lattice.layers", "printer.tolerance_mm", "output.parts",
+                        "simulation.pressures_kPa", "materials.resin", "nope.key"])
+raw_values = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True).map(lambda v: repr(v).replace("inf", "inf")),
+    st.integers(-10**12, 10**12).map(str), st.text(max_size=6).map(repr),
+    st.sampled_from(["nan", "inf", "-inf", "true", "[]", "[1, 2]", '["lattice"]', "{a = 1}",
+                     '"x"', "1e308", "-0.0", "0.5", "2.0"]))
+
+
+@given(pairs=st.lists(st.tuples(keys, raw_values), max_size=3),
+       garbage=st.one_of(st.none(), st.binary(max_size=40)))
+@settings(max_examples=25, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_fuzz_cli_never_tracebacks_nor_leaves_partial_folders(pairs, garbage, tmp_path_factory):
+    root = tmp_path_factory.mktemp("fuzz")
+    args = ["design", "-o", str(root / "out"), "--quiet", "--tolerance-mm", "0.2",
+            "--set", 'output.parts=["lattice"]']
+    if garbage is not None:
+        spec = root / "spec.toml"
+        spec.write_bytes(garbage)
+        args.insert(1, str(spec))
+    for key, value in pairs:
+        args += ["--set", f"{key}={value}"]
+    res = CliRunner().invoke(main, args)
+    assert res.exit_code in (0, 1, 2), (args, res.output)
+    assert "Traceback" not in res.output and "internal error" not in res.output, args
+    names = sorted(p.name for p in root.iterdir() if p.name != "spec.toml")
+    if res.exit_code == 2:
+        assert names == [], (args, names)
+        assert len(res.stderr.strip().splitlines()) == 1
+    else:
+        assert names == ["out"]
