@@ -1,0 +1,161 @@
+"""Speed and scale of the printable lattice: build + export (+ checks) of DAS-PER A at the
+default tolerance, and how time, triangles and file size go with tolerance and length.
+
+Run from the repository root:  python benchmarks/bench_lattice.py
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np
+
+from cad.checks import check_mesh
+from cad.export import export_lattice, load_mesh
+from cad.lattice import build_lattice, measure_deviation
+from model.constants import DEFAULT_TOLERANCE_MM
+from model.geometry import Actuator, LatticeGeometry
+
+DASPER_A = Actuator(Ris_mm=7.5, alpha_deg=15.0, L_mm=50.0, d1_mm=1.5, d2_mm=2.0).lattice
+
+
+def _median_time(fn, repeat: int) -> tuple[float, object]:
+    times, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times)), out
+
+
+def tolerance_sweep(
+    tolerances_mm=(0.01, 0.0175, 0.025, 0.05, 0.1, 0.2),
+    geometry: LatticeGeometry = DASPER_A,
+    repeat: int = 3,
+    deviation_samples: int = 50_000,
+) -> list[dict]:
+    """Per tolerance: triangles, build and export time (s, median of `repeat`), STL size
+    (bytes) and the deviation measured against the exact surface (mm). For speed/accuracy
+    charts."""
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for tol in tolerances_mm:
+            t_build, lm = _median_time(lambda t=tol: build_lattice(geometry, tolerance_mm=t),
+                                       repeat)
+            path = Path(tmp) / "l.stl"
+            t_export, _ = _median_time(lambda lm=lm, path=path: export_lattice(path, lm), repeat)
+            dev = measure_deviation(lm, samples=deviation_samples)
+            rows.append({
+                "tolerance_mm": tol, "triangles": lm.triangles, "build_s": t_build,
+                "export_s": t_export, "stl_bytes": path.stat().st_size,
+                "deviation_max_mm": dev.max_mm, "deviation_rms_mm": dev.rms_mm,
+                "deviation_with_creases_mm": dev.max_with_creases_mm,
+                "predicted_mm": lm.predicted_deviation_mm,
+            })
+    return rows
+
+
+def layer_sweep(layers=(5, 10, 20, 50, 100, 200), repeat: int = 3) -> list[dict]:
+    """Build + export time and triangles against the number of layers (R 7.5, alpha 15,
+    DAS-PER A diameters). Past ~56 layers the part outgrows the Form 3, so printability
+    refusals are off for this study."""
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in layers:
+            g = LatticeGeometry(7.5, 15.0, n, 1.5, 2.0)
+            t_build, lm = _median_time(
+                lambda g=g: build_lattice(g, refuse_unprintable=False), repeat)
+            path = Path(tmp) / "l.stl"
+            t_export, _ = _median_time(lambda lm=lm, path=path: export_lattice(path, lm), repeat)
+            rows.append({"layers": n, "triangles": lm.triangles, "build_s": t_build,
+                         "export_s": t_export, "stl_bytes": path.stat().st_size})
+    return rows
+
+
+def dasper_a(repeat: int = 5) -> dict:
+    """DAS-PER A at the default tolerance: build, export (STL and 3MF), read back + checks."""
+    with tempfile.TemporaryDirectory() as tmp:
+        stl, tmf = Path(tmp) / "a.stl", Path(tmp) / "a.3mf"
+        t_build, lm = _median_time(lambda: build_lattice(DASPER_A), repeat)
+        t_stl, _ = _median_time(lambda: export_lattice(stl, lm), repeat)
+        t_3mf, _ = _median_time(lambda: export_lattice(tmf, lm), repeat)
+        t_both, _ = _median_time(lambda: export_lattice(stl, build_lattice(DASPER_A)), repeat)
+        t_check, _ = _median_time(lambda: check_mesh(load_mesh(stl)), max(1, repeat // 2))
+        return {"geometry": DASPER_A, "tolerance_mm": DEFAULT_TOLERANCE_MM,
+                "triangles": lm.triangles, "build_s": t_build, "export_stl_s": t_stl,
+                "export_3mf_s": t_3mf, "build_plus_stl_s": t_both, "check_s": t_check,
+                "stl_bytes": stl.stat().st_size, "3mf_bytes": tmf.stat().st_size,
+                "genus": lm.expected_genus}
+
+
+def thickness_error(diameters=(0.6, 1.0, 1.5, 2.0), samples: int = 4000) -> list[dict]:
+    """Ray wall-thickness reading on known strands: a straight rod faceted as the lattice facets
+    it (straddled polygon at half the default tolerance), and the symmetric lattice's strands."""
+    import manifold3d
+    import trimesh
+
+    from cad.tessellation import circle_sides, straddle_scale
+
+    rows = []
+    for d in diameters:
+        n = circle_sides(d / 2, DEFAULT_TOLERANCE_MM / 2)
+        rod = manifold3d.Manifold.cylinder(10.0, d / 2 * straddle_scale(n), circular_segments=n)
+        m = rod.to_mesh64()
+        mesh = trimesh.Trimesh(np.asarray(m.vert_properties)[:, :3], np.asarray(m.tri_verts),
+                               process=False)
+        rod_t = {r.name: r for r in check_mesh(mesh, samples=samples)}["wall thickness"].value
+        lm = build_lattice(LatticeGeometry(7.5, 15.0, 4, d, d))
+        lat_t = {r.name: r for r in check_mesh(lm.to_trimesh(), samples=samples)}[
+            "wall thickness"].value
+        rows.append({"d_mm": d, "sides": n, "rod_mm": rod_t, "lattice_mm": lat_t})
+    return rows
+
+
+def main() -> None:
+    a = dasper_a()
+    g = a["geometry"]
+    print(f"DAS-PER A: R {g.radius_mm} mm, alpha {g.alpha_deg:.3f} deg, n {g.layers}, "
+          f"d1 {g.d1_mm}, d2 {g.d2_mm}, tolerance {a['tolerance_mm']} mm, genus {a['genus']}")
+    print(f"  triangles {a['triangles']}, build {a['build_s']:.3f} s, STL export "
+          f"{a['export_stl_s']:.3f} s, build+STL {a['build_plus_stl_s']:.3f} s "
+          f"(aim < 0.5 s: {'met' if a['build_plus_stl_s'] < 0.5 else 'MISSED'}), 3MF export "
+          f"{a['export_3mf_s']:.3f} s, read back + checks {a['check_s']:.3f} s")
+    print(f"  STL {a['stl_bytes'] / 1e6:.2f} MB, 3MF {a['3mf_bytes'] / 1e6:.2f} MB")
+    print()
+    print("tolerance sweep (DAS-PER A)")
+    print(f"{'tol um':>7} {'triangles':>9} {'build s':>8} {'export s':>8} {'STL MB':>7} "
+          f"{'dev max um':>10} {'dev rms um':>10} {'w/ creases um':>13}")
+    for r in tolerance_sweep():
+        print(f"{r['tolerance_mm'] * 1e3:7.1f} {r['triangles']:9d} {r['build_s']:8.3f} "
+              f"{r['export_s']:8.3f} {r['stl_bytes'] / 1e6:7.2f} "
+              f"{r['deviation_max_mm'] * 1e3:10.1f} {r['deviation_rms_mm'] * 1e3:10.1f} "
+              f"{r['deviation_with_creases_mm'] * 1e3:13.1f}")
+    print()
+    print("layer sweep (R 7.5, alpha 15, d1 1.5, d2 2.0, tolerance 25 um)")
+    print(f"{'layers':>6} {'triangles':>9} {'build s':>8} {'export s':>8} {'STL MB':>7} "
+          f"{'us/triangle':>11}")
+    rows = layer_sweep()
+    for r in rows:
+        per = (r["build_s"] + r["export_s"]) / r["triangles"] * 1e6
+        print(f"{r['layers']:6d} {r['triangles']:9d} {r['build_s']:8.3f} {r['export_s']:8.3f} "
+              f"{r['stl_bytes'] / 1e6:7.2f} {per:11.2f}")
+    n = np.array([r["layers"] for r in rows], float)
+    t = np.array([r["build_s"] + r["export_s"] for r in rows])
+    slope = np.polyfit(np.log(n[1:]), np.log(t[1:]), 1)[0]
+    print(f"build+export time ~ layers^{slope:.2f} (10..{int(n[-1])} layers; 1.00 = linear)")
+    print()
+    print("ray wall thickness on known strands (min over 4000 rays)")
+    print(f"{'d mm':>5} {'sides':>5} {'rod mm':>7} {'err %':>6} {'lattice mm':>10} {'err %':>6}")
+    for r in thickness_error():
+        print(f"{r['d_mm']:5.2f} {r['sides']:5d} {r['rod_mm']:7.3f} "
+              f"{(r['rod_mm'] / r['d_mm'] - 1) * 100:6.1f} {r['lattice_mm']:10.3f} "
+              f"{(r['lattice_mm'] / r['d_mm'] - 1) * 100:6.1f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,172 @@
+"""Printability checks on good meshes and on broken ones made here."""
+
+from __future__ import annotations
+
+import manifold3d
+import numpy as np
+import pytest
+import trimesh
+
+from cad.checks import check_mesh, first_hits, worst_status
+from cad.export import export_lattice, export_mesh, load_mesh
+from cad.lattice import build_lattice
+from cad.tessellation import circle_sides, straddle_scale
+from model.constants import FORM3, PRINT_CHECKS
+from model.geometry import LatticeGeometry
+
+SMALL = LatticeGeometry(radius_mm=7.5, alpha_deg=15.0, layers=2, d1_mm=1.5, d2_mm=2.0)
+
+
+def _by_name(results):
+    return {r.name: r for r in results}
+
+
+def _from_manifold(m: manifold3d.Manifold) -> trimesh.Trimesh:
+    mesh = m.to_mesh64()
+    return trimesh.Trimesh(np.asarray(mesh.vert_properties)[:, :3],
+                           np.asarray(mesh.tri_verts), process=False)
+
+
+def _box(size=(10.0, 10.0, 10.0), at=(0.0, 0.0, 0.0)) -> trimesh.Trimesh:
+    return _from_manifold(manifold3d.Manifold.cube(size).translate(at))
+
+
+def test_good_box_passes_everything():
+    res = check_mesh(_box())
+    assert worst_status(res) == "pass", [r for r in res if r.status != "pass"]
+    r = _by_name(res)
+    assert r["resin volume"].value == pytest.approx(1.0)  # 1000 mm3 = 1 mL
+    # walls thicker than the ray cap read as the cap ("at least")
+    assert r["wall thickness"].value == PRINT_CHECKS.thickness_ray_cap_mm.value
+
+
+def test_lattice_read_back_has_no_failures(tmp_path):
+    lm = build_lattice(SMALL, tolerance_mm=0.05)
+    res = _by_name(check_mesh(load_mesh(export_lattice(tmp_path / "l.stl", lm))))
+    assert all(r.status != "fail" for r in res.values())
+    assert res["stands upright"].status == "pass"
+    assert res["wall thickness"].value == pytest.approx(SMALL.d1_mm, rel=0.05)
+    assert res["cups"].value == 0.0
+    # the closed collar holds liquid when it seals on the platform
+    assert res["cups on the platform"].status == "warn"
+
+
+def test_hole_fails_watertight():
+    box = _box()
+    holed = trimesh.Trimesh(box.vertices, box.faces[1:], process=False)
+    r = _by_name(check_mesh(holed))
+    assert r["watertight"].status == "fail" and r["watertight"].value == 3
+    assert r["cups"].status == "fail"  # cannot be evaluated on an open mesh
+
+
+def test_flipped_faces_fail_winding():
+    box = _box()
+    faces = box.faces.copy()
+    faces[:2] = faces[:2, ::-1]
+    r = _by_name(check_mesh(trimesh.Trimesh(box.vertices, faces, process=False)))
+    assert r["consistent winding"].status == "fail" and r["consistent winding"].value > 0
+    assert r["watertight"].status == "pass"
+
+
+def test_two_bodies_fail():
+    a, b = _box(), _box(at=(20.0, 0.0, 0.0))
+    both = trimesh.util.concatenate([a, b])
+    r = _by_name(check_mesh(both))
+    assert r["one body"].status == "fail" and r["one body"].value == 2
+
+
+def test_thin_wall_fails():
+    plate = _box(size=(10.0, 10.0, 0.2))
+    r = _by_name(check_mesh(plate))
+    assert r["wall thickness"].status == "fail"
+    assert r["wall thickness"].value == pytest.approx(0.2, rel=1e-6)
+    assert r["wall thickness"].limit == FORM3.supported_wall_mm.value
+
+
+def test_cup_fails_with_its_volume():
+    pocket = 6.0
+    cup = manifold3d.Manifold.cube((10, 10, 10)) - manifold3d.Manifold.cube(
+        (pocket, pocket, 8.0)).translate((2, 2, 4))
+    res = check_mesh(_from_manifold(cup), voxel_pitch_mm=0.25)
+    r = _by_name(res)
+    assert r["cups"].status == "fail"
+    # voxel counting error: at most one cell layer over the pocket's wetted surface
+    expect = pocket * pocket * 6.0
+    assert abs(r["cups"].value - expect) <= 0.25 * (pocket * pocket + 4 * pocket * 6.0)
+    assert worst_status(res) == "fail"
+
+
+def test_upside_down_cup_only_holds_on_the_platform():
+    bell = manifold3d.Manifold.cube((10, 10, 10)) - manifold3d.Manifold.cube(
+        (6.0, 6.0, 6.0)).translate((2, 2, -1))
+    r = _by_name(check_mesh(_from_manifold(bell), voxel_pitch_mm=0.25))
+    assert r["cups"].value == 0.0
+    assert r["cups on the platform"].status == "warn"
+    assert r["cups on the platform"].value > 0.5 * 6 * 6 * 5
+
+
+def test_closed_cavity_is_trapped_volume():
+    hollow = manifold3d.Manifold.cube((10, 10, 10)) - manifold3d.Manifold.cube(
+        (4.0, 4.0, 4.0)).translate((3, 3, 3))
+    r = _by_name(check_mesh(_from_manifold(hollow), voxel_pitch_mm=0.25))
+    assert r["one body"].status == "pass"
+    assert r["cups"].status == "fail"
+    assert abs(r["cups"].value - 64.0) <= 0.25 * 6 * 16
+
+
+def test_part_that_cannot_stand_warns():
+    # a post with a long arm at its top: the centre of mass is far outside the post's foot
+    post = manifold3d.Manifold.cube((2, 2, 10))
+    arm = manifold3d.Manifold.cube((20, 2, 2)).translate((0, 0, 10))
+    r = _by_name(check_mesh(_from_manifold(post + arm)))
+    assert r["stands upright"].status == "warn" and r["stands upright"].value < 0
+
+
+def test_lattice_without_rings_has_feathered_ends():
+    # cutting 15 deg strands flat leaves knife edges: the wall check must see them
+    lm = build_lattice(SMALL, tolerance_mm=0.1, end_rings=False)
+    r = _by_name(check_mesh(lm.to_trimesh()))
+    assert r["wall thickness"].status == "fail"
+
+
+def test_too_tall_fails_build_volume():
+    r = _by_name(check_mesh(_box(size=(FORM3.build_x_mm.value + 5, 5.0, 5.0))))
+    assert r["build volume"].status == "warn"  # fits only stood up
+    r = _by_name(check_mesh(_box(size=(150.0, 150.0, 190.0))))
+    assert r["build volume"].status == "fail"
+
+
+def test_ray_thickness_error_on_a_known_strand():
+    # a straight strand faceted as the lattice facets it (straddled polygon, half the tolerance)
+    for d in (0.6, 1.0, 2.0):
+        n = circle_sides(d / 2, 0.0125)
+        rod = manifold3d.Manifold.cylinder(10.0, d / 2 * straddle_scale(n), circular_segments=n)
+        mesh = _from_manifold(rod)
+        res = _by_name(check_mesh(mesh, samples=2000))
+        # the facet normal ray misses the axis by up to half a facet: chord >= d cos(pi/N)
+        assert d * np.cos(np.pi / n) * 0.99 <= res["wall thickness"].value <= d * straddle_scale(n)
+
+
+def test_first_hits_matches_brute_force():
+    rng = np.random.default_rng(3)
+    mesh = trimesh.creation.icosphere(3, radius=2.0)
+    o = rng.uniform(-1.0, 1.0, size=(200, 3))
+    d = rng.normal(size=(200, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    got = first_hits(mesh.triangles, o, d, 10.0)
+    # from inside a sphere of radius 2 the exit distance solves |o + t d| = 2
+    b = np.einsum("ij,ij->i", o, d)
+    exact = -b + np.sqrt(b * b - (np.einsum("ij,ij->i", o, o) - 4.0))
+    assert np.all(got <= exact + 1e-9) and np.all(got >= exact - 0.05)
+
+
+def test_unknown_material_is_refused():
+    with pytest.raises(ValueError, match="material"):
+        check_mesh(_box(), material="nope")
+
+
+def test_limits_come_with_sources(tmp_path):
+    path = export_mesh(tmp_path / "b.stl", _box().vertices, _box().faces)
+    for r in check_mesh(load_mesh(path)):
+        assert r.source
+    assert PRINT_CHECKS.max_cup_volume_mm3.source
