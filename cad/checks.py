@@ -23,6 +23,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull, QhullError
 
 from model.constants import DEFAULT_RESIN, FORM3, PRINT_CHECKS, RESINS, STRANDS, PrinterLimits
+from model.geometry import LatticeGeometry
 
 PASS, WARN, FAIL = "pass", "warn", "fail"
 
@@ -45,6 +46,24 @@ class CheckResult:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+def slit_check(geometry: LatticeGeometry) -> CheckResult:
+    """The narrowest slit between adjacent layers, h - d / cos(alpha), against the 0.5 mm
+    closing-hole rule: a design-time check, as no mesh check can tell a slit from the notch
+    at a joint. cad.lattice.check_printable refuses slits below the laser spot (the strands
+    would merge); between that and STRANDS.min_slit_mm the part prints but may fuse in places,
+    and the lattice is closer to a slotted tube than to slender beams: a warning."""
+    slit = geometry.slit_mm()
+    limit = STRANDS.min_slit_mm.value
+    height = max(geometry.d1_mm, geometry.d2_mm) / math.cos(math.radians(geometry.alpha_deg))
+    return CheckResult(
+        name="slit between layers", status=PASS if slit >= limit else WARN, value=slit,
+        limit=limit, unit="mm",
+        source=f"model.constants.STRANDS.min_slit_mm {STRANDS.min_slit_mm.source}",
+        detail=f"h {geometry.layer_spacing_mm:.3g} mm less the strand height "
+        f"d / cos(alpha) {height:.3g} mm",
+    )
 
 
 def worst_status(results: list[CheckResult]) -> str:

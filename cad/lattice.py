@@ -240,10 +240,29 @@ class EndRing:
 
 
 def end_rings_for(geometry: LatticeGeometry) -> tuple[EndRing, EndRing]:
-    """The two collars: width and height LATTICE_SHAPE.end_ring_* times the largest d."""
+    """The two collars: width and height LATTICE_SHAPE.end_ring_* times the largest d.
+
+    On a dense lattice a collar that tall would close the windows of the first layer gap
+    (they open below the next joint, h - (1 + bulge) d / (2 cos alpha)), changing the part's
+    topology; the height is then cut so STRANDS.min_slit_mm stays open above the collar, and
+    below twice FORM3.supported_wall_mm no collar fits: ValueError.
+    """
     dmax = max(geometry.d1_mm, geometry.d2_mm)
     w = LATTICE_SHAPE.end_ring_width.value * dmax
-    t = LATTICE_SHAPE.end_ring_height.value * dmax
+    h = geometry.layer_spacing_mm
+    slit = STRANDS.min_slit_mm.value
+    joint_bottom = h - (1 + LATTICE_SHAPE.joint_bulge.value) * dmax / (
+        2 * math.cos(math.radians(geometry.alpha_deg)))
+    t = min(LATTICE_SHAPE.end_ring_height.value * dmax, 2 * (joint_bottom - slit),
+            geometry.length_mm - slit)
+    t_min = 2 * FORM3.supported_wall_mm.value
+    if t < t_min:
+        raise ValueError(
+            f"layers {h:.3g} mm apart (radius_mm {geometry.radius_mm:g}, alpha_deg "
+            f"{geometry.alpha_deg:.4g}, d {dmax:g} mm) leave room for an end collar only "
+            f"{max(t, 0):.3g} mm tall, below the {t_min:g} mm minimum: use thinner strands or a "
+            f"larger angle"
+        )
     R = geometry.radius_mm
     return tuple(EndRing(R - 0.5 * w, R + 0.5 * w, t, z) for z in (0.0, geometry.length_mm))
 
@@ -359,7 +378,7 @@ def check_printable(
                 f"{name} must be >= {dmin:g} mm, the resin's minimum strand "
                 f"(STRANDS.min_diameter_mm {STRANDS.min_diameter_mm.source}) (got {d:g})"
             )
-    smin = STRANDS.min_slit_mm.value
+    smin = STRANDS.merge_slit_mm.value
     for name, d in (("d1_mm", geometry.d1_mm), ("d2_mm", geometry.d2_mm)):
         slit = geometry.slit_mm(d)
         if slit < smin:
@@ -367,8 +386,8 @@ def check_printable(
                 f"{name} {d:g} leaves a slit h - d/cos(alpha) = {slit:.3g} mm between layers "
                 f"(h = {geometry.layer_spacing_mm:.3g} mm at radius_mm {geometry.radius_mm:g}, "
                 f"alpha_deg {geometry.alpha_deg:.4g}): must be >= {smin:g} mm "
-                f"(STRANDS.min_slit_mm) or the strands merge; use thinner strands, fewer "
-                f"layers or a larger angle"
+                f"(STRANDS.merge_slit_mm, the laser spot) or the strands merge; use thinner "
+                f"strands, fewer layers or a larger angle"
             )
     ext = part_extent_mm(geometry, end_rings)
     height = ext["z_max_mm"] - ext["z_min_mm"]

@@ -73,7 +73,7 @@ def lattice(d1: float, d2: float, radius_mm: float, angle_deg: float, layers: in
             length_mm: float | None, tolerance_mm: float, no_end_rings: bool, material: str,
             output: Path) -> int:
     """Build the printable quad-helix lattice, write it and print the printability checks."""
-    from cad.checks import check_mesh, format_results, worst_status
+    from cad.checks import check_mesh, format_results, slit_check, worst_status
     from cad.export import export_lattice, load_mesh
     from cad.lattice import build_lattice
 
@@ -87,7 +87,7 @@ def lattice(d1: float, d2: float, radius_mm: float, angle_deg: float, layers: in
         f"{built.tolerance_mm:g} mm -> {path}"
     )
     # the checks read the written file back, as the printer software will
-    results = check_mesh(load_mesh(path), material=material)
+    results = [slit_check(geom), *check_mesh(load_mesh(path), material=material)]
     click.echo(format_results(results))
     return EXIT_CHECK_FAILED if worst_status(results) == "fail" else 0
 

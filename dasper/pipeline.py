@@ -205,7 +205,7 @@ def stage_lattice(design: Design, out: Path) -> None:
     """Build, check and export the internal structure."""
     if "lattice" not in design.parts:
         return
-    from cad.checks import check_mesh
+    from cad.checks import check_mesh, slit_check
     from cad.export import export_lattice, load_mesh
     from cad.lattice import build_lattice, check_fits_actuator, check_printable
 
@@ -220,6 +220,7 @@ def stage_lattice(design: Design, out: Path) -> None:
     design.lattice_mesh = mesh
     path = out / "internal_structure.stl"
     export_lattice(path, mesh)
+    design.checks.append({"part": "internal_structure", **_check_dict(slit_check(design.lattice))})
     # checked as the printer sees it: the file read back (coincident vertices merge there)
     for c in check_mesh(load_mesh(path), material=design.spec.get("materials", "resin")):
         design.checks.append({"part": "internal_structure", **_check_dict(c)})

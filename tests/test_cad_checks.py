@@ -170,3 +170,18 @@ def test_limits_come_with_sources(tmp_path):
     for r in check_mesh(load_mesh(path)):
         assert r.source
     assert PRINT_CHECKS.max_cup_volume_mm3.source
+
+
+def test_slit_check_warns_on_dense_lattices_and_refusal_only_when_strands_merge():
+    from cad.checks import slit_check
+    from cad.lattice import check_printable
+    from model.geometry import LatticeGeometry
+
+    # the paper's 1.66 mm Table II sample: slit 0.386 mm, printable but below the 0.5 mm rule
+    dense = LatticeGeometry(5.0, 15.0, 10, 1.66, 1.66)
+    check_printable(dense)
+    result = slit_check(dense)
+    assert result.status == "warn" and result.value == pytest.approx(0.386, abs=1e-3)
+    assert slit_check(LatticeGeometry(5.0, 15.0, 10, 1.11, 1.11)).status == "pass"
+    with pytest.raises(ValueError, match=r"d1_mm 2 leaves a slit .* or the strands merge"):
+        check_printable(LatticeGeometry(5.0, 15.0, 10, 2.0, 2.0))
