@@ -11,6 +11,13 @@ import click
 
 from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input
 from model.constants import DEFAULT_SILICONE, PAPER, RESINS, SILICONES
+from model.fidelity import (
+    FIDELITIES,
+    closed_form_warnings,
+    defect_correction,
+    estimate_stiffness,
+    stiffness_scale,
+)
 from model.geometry import Actuator, LatticeGeometry, alpha_for_length_deg, layer_spacing_mm
 from model.stiffness import (
     diameter_for_stiffness_mm,
@@ -61,6 +68,9 @@ def geometry_options(fn: Any) -> Any:
                      help="Override the resin's Young's modulus (MPa)."),
         click.option("--poisson", type=float, default=None,
                      help="Override the resin's Poisson ratio."),
+        click.option("--fidelity", type=click.Choice(FIDELITIES), default="closed-form",
+                     show_default=True, help="Stiffness method: the closed form, the frame FE "
+                     "of the whole lattice, or the solid FE of the printed part (fem extra)."),
         click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout."),
     ]
     for option in reversed(options):
@@ -120,7 +130,13 @@ def emit(result: dict[str, Any], as_json: bool, lines: list[str]) -> None:
 
 def stiffness_lines(res: dict[str, Any]) -> list[str]:
     k1, k2 = res["half_stiffness_N_per_m"]
+    notes = [f"note: {w}" for w in res.get("stiffness_warnings", [])]
+    method = res.get("stiffness_method", "closed-form")
+    if method != "closed-form":
+        notes.insert(0, f"{method}: {res['stiffness_detail']}; closed form "
+                        f"{res['closed_form_stiffness_N_per_m']:.5g} N/m")
     return [
+        *notes,
         f"lattice: R {res['radius_mm']:g} mm, alpha {res['alpha_deg']:.4g} deg, "
         f"n {res['layers']} layers, length {res['length_mm']:.4g} mm, "
         f"resin {res['material']}",
@@ -130,13 +146,20 @@ def stiffness_lines(res: dict[str, Any]) -> list[str]:
     ]
 
 
-def stiffness_result(geo: LatticeGeometry, mat) -> dict[str, Any]:
-    ks = lattice_stiffness(geo.d1_mm, geo.d2_mm, geo.radius_mm, geo.alpha_deg, geo.layers, mat)
+def stiffness_result(geo: LatticeGeometry, mat, fidelity: str = "closed-form") -> dict[str, Any]:
+    ks = estimate_stiffness(geo, mat, fidelity)
+    closed = lattice_stiffness(geo.d1_mm, geo.d2_mm, geo.radius_mm, geo.alpha_deg, geo.layers,
+                               mat)
     return {
         "d1_mm": geo.d1_mm,
         "d2_mm": geo.d2_mm,
         "stiffness_N_per_m": ks.stiffness_N_per_m,
         "half_stiffness_N_per_m": list(ks.half_stiffness_N_per_m),
+        "stiffness_method": fidelity,
+        "stiffness_detail": ks.detail,
+        "stiffness_warnings": list(closed_form_warnings(geo)) if fidelity == "closed-form"
+        else [],
+        "closed_form_stiffness_N_per_m": closed.stiffness_N_per_m,
         **geometry_dict(geo),
         "material": mat.name,
         "E_Pa": mat.E_Pa,
@@ -266,7 +289,7 @@ def state_lines(states) -> list[str]:
 @reports_bad_input(OPTION_OF)
 def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm,
           d1_mm, d2_mm, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg,
-          layers, length_mm, material, E_mpa, poisson, as_json) -> None:
+          layers, length_mm, material, E_mpa, poisson, fidelity, as_json) -> None:
     """Inverse design: the strand diameter(s) that give a target stiffness or bending."""
     bending = [v is not None for v in (bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm)]
     stiff = [v is not None for v in (stiffness, half_stiffness)]
@@ -277,7 +300,7 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
             raise InputError("bending targets need --pressure-kpa P (the pressure they hold at)")
         solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, d2_mm,
                       pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg,
-                      layers, length_mm, material, E_mpa, poisson, as_json)
+                      layers, length_mm, material, E_mpa, poisson, fidelity, as_json)
         return
     if pressure_kpa is not None or d1_mm is not None or d2_mm is not None:
         raise InputError("--pressure-kpa, --d1 and --d2 go with a bending target "
@@ -292,23 +315,36 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
     if stiffness is not None:
         if not (math.isfinite(stiffness) and stiffness > 0):
             raise InputError(f"--stiffness must be a finite number > 0 N/m (got {stiffness:g})")
-        d = float(diameter_for_stiffness_mm(stiffness, *args, q=4))
-        d1, d2 = d, d
+
+        def closed_inverse(scale: tuple[float, float]) -> tuple[float, float]:
+            # a symmetric lattice: both halves scale alike
+            d = float(diameter_for_stiffness_mm(stiffness / (0.5 * sum(scale)), *args, q=4))
+            return d, d
     else:
         targets = parse_pair(half_stiffness, "--half-stiffness")
         for k in targets:
             if not (math.isfinite(k) and k > 0):
                 raise InputError(f"--half-stiffness must be finite numbers > 0 N/m (got {k:g})")
-        ds = [float(diameter_for_stiffness_mm(k, *args, q=2)) for k in targets]
-        d1, d2 = ds[0], ds[-1]
-    geo = dataclasses.replace(geo, d1_mm=d1, d2_mm=d2)
-    result = stiffness_result(geo, mat)
+        targets = [targets[0], targets[-1]]
+
+        def closed_inverse(scale: tuple[float, float]) -> tuple[float, float]:
+            d1, d2 = (float(diameter_for_stiffness_mm(k / s, *args, q=2))
+                      for k, s in zip(targets, scale, strict=True))
+            return d1, d2
+
+    fixed = defect_correction(closed_inverse,
+                              lambda d1, d2: dataclasses.replace(geo, d1_mm=d1, d2_mm=d2),
+                              mat, fidelity)
+    geo = dataclasses.replace(geo, d1_mm=fixed.d1_mm, d2_mm=fixed.d2_mm)
+    result = stiffness_result(geo, mat, fidelity)
+    if fidelity != "closed-form":
+        result["defect_correction_iterations"] = fixed.iterations
     emit(result, as_json, stiffness_lines(result))
 
 
 def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, d2_mm,
                   pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg, layers,
-                  length_mm, material, E_mpa, poisson, as_json) -> None:
+                  length_mm, material, E_mpa, poisson, fidelity, as_json) -> None:
     from model.actuation import inverse_design
 
     pressures = parse_pressures(pressure_kpa)
@@ -324,12 +360,21 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
     # the actuator is validated with the paper's diameters; the solved ones replace them
     act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
                            PAPER.d1_mm, PAPER.d2_mm)
-    inv = inverse_design(pressures[0], bend_angle_deg=bend_angle_deg,
-                         bend_radius_mm=bend_radius_mm, elongation_mm=elongation_mm,
-                         tip_mm=tip, d1_mm=d1_mm, d2_mm=d2_mm, actuator=act,
-                         silicone=silicone, resin=mat)
+    solved = {}
+
+    def closed_inverse(scale: tuple[float, float]) -> tuple[float, float]:
+        solved["inv"] = inverse_design(
+            pressures[0], bend_angle_deg=bend_angle_deg, bend_radius_mm=bend_radius_mm,
+            elongation_mm=elongation_mm, tip_mm=tip, d1_mm=d1_mm, d2_mm=d2_mm, actuator=act,
+            silicone=silicone, resin=mat, stiffness_scale=scale)
+        return solved["inv"].d1_mm, solved["inv"].d2_mm
+
+    defect_correction(closed_inverse,
+                      lambda d1, d2: dataclasses.replace(act, d1_mm=d1, d2_mm=d2).lattice,
+                      mat, fidelity)
+    inv = solved["inv"]
     act = dataclasses.replace(act, d1_mm=inv.d1_mm, d2_mm=inv.d2_mm)
-    result = {**stiffness_result(act.lattice, mat), **inv.to_dict(),
+    result = {**stiffness_result(act.lattice, mat, fidelity), **inv.to_dict(),
               "actuator": actuator_dict(act), "silicone": SILICONES[silicone].name}
     s = inv.state
     lines = [
@@ -352,7 +397,8 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
 @geometry_options
 @reports_bad_input(OPTION_OF)
 def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm,
-             angle_deg, layers, length_mm, material, E_mpa, poisson, as_json) -> int | None:
+             angle_deg, layers, length_mm, material, E_mpa, poisson, fidelity,
+             as_json) -> int | None:
     """Forward model: the lattice stiffness; with --pressure-kpa, bending and elongation.
 
     Exit code 1 when a state is physically invalid (its warnings are printed).
@@ -361,7 +407,7 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
     mat = resolve_resin(material, E_mpa, poisson)
     if pressure_kpa is None and plot_path is None:
         geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm, d1_mm, d2_mm)
-        result = stiffness_result(geo, mat)
+        result = stiffness_result(geo, mat, fidelity)
         emit(result, as_json, stiffness_lines(result))
         return
     from model.actuation import plot_shapes
@@ -370,8 +416,9 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
     pressures = parse_pressures(pressure_kpa or "20,40,60,70,80")
     act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
                            d1_mm, d2_mm)
-    res = run_model(act, pressures, silicone=silicone, resin=mat)
-    result = {**stiffness_result(act.lattice, mat), "actuator": actuator_dict(act),
+    scale = stiffness_scale(act.lattice, mat, fidelity)
+    res = run_model(act, pressures, silicone=silicone, resin=mat, stiffness_scale=scale)
+    result = {**stiffness_result(act.lattice, mat, fidelity), "actuator": actuator_dict(act),
               "silicone": SILICONES[silicone].name,
               "states": [state_dict(s) for s in res.states], "warnings": list(res.warnings)}
     if plot_path is not None:

@@ -92,8 +92,13 @@ class ActuationModel:
         d2_mm: ArrayLike | None = None,
         silicone: Silicone | str = DEFAULT_SILICONE,
         resin: Material | str = DEFAULT_RESIN,
+        stiffness_scale: tuple[float, float] = (1.0, 1.0),
     ) -> ActuationModel:
-        """Build for `actuator` (default: the paper's DAS-PER A), designs d1, d2 (broadcast)."""
+        """Build for `actuator` (default: the paper's DAS-PER A), designs d1, d2 (broadcast).
+
+        `stiffness_scale` multiplies the closed-form half stiffnesses: the defect correction
+        that carries a finer method's stiffness (model/fidelity.py) into the balance.
+        """
         act = actuator if actuator is not None else Actuator()
         d1 = np.asarray(act.d1_mm if d1_mm is None else d1_mm, dtype=float)
         d2 = np.asarray(act.d2_mm if d2_mm is None else d2_mm, dtype=float)
@@ -114,8 +119,11 @@ class ActuationModel:
         )
         section = SiliconeSection.of(act)
         C1 = sil.C1_Pa * 1e-6
-        k1L = K1 * 1e-3 * act.L_mm  # N/m -> N/mm, times L: N per unit stretch
-        k2L = K2 * 1e-3 * act.L_mm
+        s1, s2 = (float(v) for v in stiffness_scale)
+        if not (math.isfinite(s1) and math.isfinite(s2) and s1 > 0 and s2 > 0):
+            raise ValueError(f"stiffness_scale must be two numbers > 0 (got {stiffness_scale!r})")
+        k1L = s1 * K1 * 1e-3 * act.L_mm  # N/m -> N/mm, times L: N per unit stretch
+        k2L = s2 * K2 * 1e-3 * act.L_mm
         return cls(
             actuator=act,
             section=section,
@@ -522,6 +530,7 @@ def simulate(
     pressures_kPa: ArrayLike = PAPER_PRESSURES_KPA,
     silicone: Silicone | str = DEFAULT_SILICONE,
     resin: Material | str = DEFAULT_RESIN,
+    stiffness_scale: tuple[float, float] = (1.0, 1.0),
 ) -> ActuationResult:
     """Bend and elongation of one design at each pressure (default: DAS-PER A at 0..80 kPa).
 
@@ -538,7 +547,7 @@ def simulate(
     """
     act = actuator if actuator is not None else Actuator()
     p = _check_pressures(pressures_kPa)
-    m = ActuationModel.of(act, silicone=silicone, resin=resin)
+    m = ActuationModel.of(act, silicone=silicone, resin=resin, stiffness_scale=stiffness_scale)
     sol = solve_equilibrium(m, p)
     states = _states_from(m, p, sol)
     lat = act.lattice
@@ -562,6 +571,7 @@ def sweep(
     actuator: Actuator | None = None,
     silicone: Silicone | str = DEFAULT_SILICONE,
     resin: Material | str = DEFAULT_RESIN,
+    stiffness_scale: tuple[float, float] = (1.0, 1.0),
 ) -> dict[str, NDArray]:
     """The model vectorized over designs: every quantity as an array (n_pressures, *designs).
 
@@ -571,7 +581,7 @@ def sweep(
     (side_stretch_1/2, max_strain, resin_strain), ``valid`` (no warning), ``pressure_kPa``.
     """
     p = _check_pressures(pressures_kPa)
-    m = ActuationModel.of(actuator, d1_mm, d2_mm, silicone, resin)
+    m = ActuationModel.of(actuator, d1_mm, d2_mm, silicone, resin, stiffness_scale)
     sol = solve_equilibrium(m, p)
     out = dict(sol)
     out.update(_shape_quantities(sol["stretch_centre"], sol["theta_per_mm"], m.L_mm))
@@ -626,12 +636,14 @@ def solve_naive(
 class _Forward:
     """Forward evaluations at one pressure, warm-started from the nearest solved design."""
 
-    def __init__(self, actuator: Actuator, pressure_kPa: float, silicone, resin):
+    def __init__(self, actuator: Actuator, pressure_kPa: float, silicone, resin,
+                 stiffness_scale: tuple[float, float] = (1.0, 1.0)):
         self.act, self.P, self.silicone, self.resin = actuator, pressure_kPa, silicone, resin
+        self.scale = stiffness_scale
         self._seed: tuple[NDArray, NDArray, NDArray, NDArray] | None = None
 
     def grid(self, d1: NDArray, d2: NDArray) -> dict[str, NDArray]:
-        out = sweep(d1, d2, [self.P], self.act, self.silicone, self.resin)
+        out = sweep(d1, d2, [self.P], self.act, self.silicone, self.resin, self.scale)
         out = {k: (v[0] if k != "pressure_kPa" else v) for k, v in out.items()}
         self._seed = (np.ravel(np.broadcast_to(d1, out["stretch_centre"].shape)),
                       np.ravel(np.broadcast_to(d2, out["stretch_centre"].shape)),
@@ -639,7 +651,8 @@ class _Forward:
         return out
 
     def at(self, d1: float, d2: float) -> dict[str, float]:
-        m = ActuationModel.of(self.act, np.array([d1]), np.array([d2]), self.silicone, self.resin)
+        m = ActuationModel.of(self.act, np.array([d1]), np.array([d2]), self.silicone,
+                              self.resin, self.scale)
         a0, b0 = np.ones(1), np.zeros(1)
         if self._seed is not None:
             s1, s2, sa, sb = self._seed
@@ -709,6 +722,7 @@ def inverse_design(
     d_min_mm: float = STRANDS.min_diameter_mm.value,
     d_max_mm: float = STRANDS.max_diameter_mm.value,
     rtol: float = 1e-9,
+    stiffness_scale: tuple[float, float] = (1.0, 1.0),
 ) -> InverseResult:
     """Strand diameters (d1, d2) in d_min..d_max that reach bending targets at `pressure_kPa`.
 
@@ -756,7 +770,7 @@ def inverse_design(
     if two_d and (d1_mm is not None or d2_mm is not None):
         raise ValueError("two targets need both diameters free: do not fix d1_mm or d2_mm")
 
-    fwd = _Forward(act, P, silicone, resin)
+    fwd = _Forward(act, P, silicone, resin, stiffness_scale)
     targets: dict[str, Any] = {}
     if bend_angle_deg is not None:
         targets["bend_angle_deg"] = bend_angle_deg
@@ -773,7 +787,8 @@ def inverse_design(
     else:
         d1, d2 = _inverse_2d(fwd, targets, stiffer_side, d_min_mm, d_max_mm, rtol,
                              UnreachableTarget)
-    result = simulate(dataclasses.replace(act, d1_mm=d1, d2_mm=d2), [P], silicone, resin)
+    result = simulate(dataclasses.replace(act, d1_mm=d1, d2_mm=d2), [P], silicone, resin,
+                      stiffness_scale)
     state = result.states[0]
     mism = []
     for k, v in targets.items():
