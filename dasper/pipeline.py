@@ -23,6 +23,7 @@ from typing import Any
 
 from dasper.spec import Spec, SpecError, target_kind
 from model.constants import FORM3, RESINS, SILICONES, Material, Silicone
+from model.fidelity import closed_form_warnings, defect_correction, estimate_stiffness
 from model.geometry import Actuator, LatticeGeometry
 from model.stiffness import UnreachableTarget, diameter_for_stiffness_mm, lattice_stiffness
 
@@ -122,62 +123,93 @@ def resolve(spec: Spec) -> Design:
     if kind == "bending" and lattice_only:
         raise DesignError("[target]: a bending target needs an actuator; remove [lattice].layers")
     solved: dict[str, Any] = {"target": kind}
+    fidelity = spec.get("simulation", "fidelity")
     placeholder = 1.0
+
+    def lattice_of(d1: float, d2: float) -> LatticeGeometry:
+        return _lattice_geometry(spec, None if lattice_only else _actuator(spec, d1, d2), d1, d2)
+
     try:
         if kind == "diameters":
             d1 = t["d1_mm"] if t["d1_mm"] is not None else 1.5
             d2 = t["d2_mm"] if t["d2_mm"] is not None else (
                 d1 if spec.is_given("target", "d1_mm") else 2.0)
         elif kind in ("stiffness", "half-stiffness"):
-            geo = _lattice_geometry(spec, None if lattice_only else
-                                    _actuator(spec, placeholder, placeholder),
-                                    placeholder, placeholder)
+            geo = lattice_of(placeholder, placeholder)
             args = (geo.radius_mm, geo.alpha_deg, geo.layers, resin)
-            if kind == "stiffness":
-                d1 = d2 = float(diameter_for_stiffness_mm(t["stiffness_N_per_m"], *args, q=4))
-            else:
-                d1, d2 = (float(diameter_for_stiffness_mm(k, *args, q=2))
-                          for k in t["half_stiffness_N_per_m"])
+
+            def closed_inverse(scale: tuple[float, float]) -> tuple[float, float]:
+                if kind == "stiffness":
+                    d = float(diameter_for_stiffness_mm(
+                        t["stiffness_N_per_m"] / (0.5 * sum(scale)), *args, q=4))
+                    return d, d
+                k1, k2 = t["half_stiffness_N_per_m"]
+                return (float(diameter_for_stiffness_mm(k1 / scale[0], *args, q=2)),
+                        float(diameter_for_stiffness_mm(k2 / scale[1], *args, q=2)))
+
+            fixed = defect_correction(closed_inverse, lattice_of, resin, fidelity)
+            d1, d2 = fixed.d1_mm, fixed.d2_mm
         else:
             from model.actuation import inverse_design
 
             fixed_side, fixed_d = t["fixed_side"], t["fixed_d_mm"]
             act0 = _actuator(spec, fixed_d, fixed_d)
-            fixed = {}
+            fixed_d_arg = {}
             two = t["tip_mm"] is not None or t["elongation_mm"] is not None
             if not two:
-                fixed = {"d1_mm": fixed_d} if fixed_side == 1 else {"d2_mm": fixed_d}
-            inv = inverse_design(
-                t["pressure_kPa"], bend_angle_deg=t["bend_angle_deg"],
-                bend_radius_mm=t["bend_radius_mm"], elongation_mm=t["elongation_mm"],
-                tip_mm=t["tip_mm"], actuator=act0, silicone=silicone, resin=resin,
-                stiffer_side=fixed_side, **fixed)
-            d1, d2 = inv.d1_mm, inv.d2_mm
-            solved["inverse"] = inv.to_dict()
+                fixed_d_arg = {"d1_mm": fixed_d} if fixed_side == 1 else {"d2_mm": fixed_d}
+            found: dict[str, Any] = {}
+
+            def closed_inverse(scale: tuple[float, float]) -> tuple[float, float]:
+                found["inv"] = inverse_design(
+                    t["pressure_kPa"], bend_angle_deg=t["bend_angle_deg"],
+                    bend_radius_mm=t["bend_radius_mm"], elongation_mm=t["elongation_mm"],
+                    tip_mm=t["tip_mm"], actuator=act0, silicone=silicone, resin=resin,
+                    stiffer_side=fixed_side, stiffness_scale=scale, **fixed_d_arg)
+                return found["inv"].d1_mm, found["inv"].d2_mm
+
+            defect_correction(closed_inverse, lattice_of, resin, fidelity)
+            d1, d2 = found["inv"].d1_mm, found["inv"].d2_mm
+            solved["inverse"] = found["inv"].to_dict()
     except UnreachableTarget as exc:
         raise DesignError(f"[target]: {exc}") from None
-    except SpecError:
+    except (SpecError, DesignError):
         raise
-    except ValueError as exc:
+    except (ValueError, ArithmeticError) as exc:
         raise DesignError(f"[target]: {exc}") from None
     actuator = None if lattice_only else _actuator(spec, d1, d2)
     lattice = _lattice_geometry(spec, actuator, d1, d2)
-    stiff = lattice_stiffness(d1, d2, lattice.radius_mm, lattice.alpha_deg, lattice.layers, resin)
+    try:
+        stiff = estimate_stiffness(lattice, resin, fidelity)
+    except (ArithmeticError, RuntimeError) as exc:
+        raise DesignError(f"[simulation].fidelity {fidelity}: {exc}") from None
+    closed = lattice_stiffness(d1, d2, lattice.radius_mm, lattice.alpha_deg, lattice.layers,
+                               resin)
     solved.update({
         "d1_mm": d1, "d2_mm": d2,
         "stiffness_N_per_m": stiff.stiffness_N_per_m,
         "half_stiffness_N_per_m": list(stiff.half_stiffness_N_per_m),
+        "closed_form_stiffness_N_per_m": closed.stiffness_N_per_m,
+        "closed_form_half_stiffness_N_per_m": list(closed.half_stiffness_N_per_m),
         "radius_mm": lattice.radius_mm, "layers": lattice.layers,
         "alpha_requested_deg": (spec.get("actuator", "alpha_deg") if actuator is not None
                                 else lattice.alpha_deg),
         "alpha_used_deg": lattice.alpha_deg, "length_mm": lattice.length_mm,
         "layer_spacing_mm": lattice.layer_spacing_mm,
         "slit_mm": lattice.slit_mm(),
-        "stiffness_method": spec.get("simulation", "fidelity"),
+        "stiffness_method": fidelity,
+        "stiffness_detail": stiff.detail,
+        "stiffness_runtime_s": stiff.runtime_s,
+        "stiffness_scale": [f / c for f, c in zip(stiff.half_stiffness_N_per_m,
+                                                 closed.half_stiffness_N_per_m, strict=True)],
     })
+    notes = [f"stiffness: {w}" for w in closed_form_warnings(lattice)]
+    if fidelity != "closed-form":
+        notes = [f"stiffness by {fidelity}: {stiff.stiffness_N_per_m:.4g} N/m against the closed "
+                 f"form's {closed.stiffness_N_per_m:.4g} N/m"]
     return Design(spec=spec, resin=resin, silicone=silicone, actuator=actuator, lattice=lattice,
                   tolerance_mm=spec.get("printer", "tolerance_mm"), parts=parts,
-                  fidelity=spec.get("simulation", "fidelity"), target=kind, solved=solved)
+                  fidelity=fidelity, target=kind, solved=solved, notes=notes)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -192,7 +224,8 @@ def stage_simulate(design: Design) -> None:
     from model.actuation import simulate
 
     result = simulate(design.actuator, design.spec.get("simulation", "pressures_kPa"),
-                      design.silicone, design.resin)
+                      design.silicone, design.resin,
+                      stiffness_scale=tuple(design.solved["stiffness_scale"]))
     design.actuation = result
     for w in result.warnings:
         design.notes.append(f"actuation: {w}")
