@@ -1,0 +1,238 @@
+"""Solid FE reference of the lattice's axial stiffness: verification, convergence, layer fits and
+the closed forms against it (docs/solid.md). Needs the `fem` extra.
+
+    python benchmarks/bench_solid.py --out outputs/solid [--part beam|convergence|fit|all]
+
+Writes results.json (one record per solve) and the PNGs into --out; prints the tables.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from model.constants import RESINS
+from model.correction import corrected_segment_compliance_m_per_N, joint_cores_meet
+from model.geometry import LatticeGeometry
+from model.solid import (
+    axial_stiffness_of_tets,
+    fit_layers,
+    solid_stiffness_N_per_m,
+    tet_mesh,
+)
+from model.stiffness import segment_compliance_m_per_N
+
+MAT = RESINS["flexible-resin"]
+TABLE_II = [LatticeGeometry(5.0, 15.0, 10, d, d) for d in (0.74, 1.11, 1.66)]
+# a spread over the design space (d 0.5..2.5, R 3..10, alpha 5..45), each with an open slit
+SPREAD = [
+    LatticeGeometry(3.0, 30.0, 10, 0.6, 0.6),
+    LatticeGeometry(7.5, 15.0, 10, 1.5, 1.5),
+    LatticeGeometry(10.0, 10.0, 10, 2.0, 2.0),
+    LatticeGeometry(5.0, 45.0, 10, 2.5, 2.5),
+    LatticeGeometry(10.0, 5.0, 10, 0.5, 0.5),
+]
+
+
+def record(g: LatticeGeometry, r, **extra) -> dict:
+    return {
+        "R_mm": g.radius_mm, "alpha_deg": g.alpha_deg, "layers": g.layers, "d_mm": g.d1_mm,
+        "order": r.order, "mesh_size_mm": r.mesh_size_mm, "stiffness_N_per_m":
+        r.stiffness_N_per_m, "dofs": r.dofs, "elements": r.elements, "runtime_s": r.runtime_s,
+        "peak_memory_MB": r.peak_memory_MB, "converged": r.converged, "residual": r.residual,
+        "reaction_balance": r.reaction_balance, "solver": r.solver, "iterations": r.iterations,
+        "timings_s": r.timings_s, **extra,
+    }
+
+
+def beam_check(out: list[dict]) -> None:
+    """A straight strand (d 1 mm, L 8 mm), ends clamped: tension, and sideways as a guided
+    cantilever, against beam theory with the polygon's own A and I."""
+    import manifold3d as m3d
+
+    from model.solid import _refined_surface
+
+    d, L = 1.0, 8.0
+    G = MAT.G_Pa
+    kap = 6 * (1 + MAT.poisson) / (7 + 6 * MAT.poisson)
+    print("\n== straight strand, d 1 mm, L 8 mm: FE / beam theory ==")
+    print("order  h_mm  sides  dofs     axial   bending  time_s")
+    for order in (1, 2):
+        for h in (0.5, 0.33, 0.25):
+            sides = max(8, math.ceil(math.pi * d / h))
+            cyl = m3d.Manifold.cylinder(L, d / 2, d / 2, sides)
+            r = d / 2 * 1e-3
+            A = 0.5 * sides * r**2 * math.sin(2 * math.pi / sides)
+            th = 2 * math.pi / sides
+            I = sides * r**4 / 24 * math.sin(th) * (2 + math.cos(th))
+            Lm = L * 1e-3
+            k_ax = MAT.E_Pa * A / Lm
+            k_b = 1 / (Lm**3 / (12 * MAT.E_Pa * I) + Lm / (kap * G * A))
+            t0 = time.perf_counter()
+            v, f = _refined_surface(cyl, h)
+            nodes, tets = tet_mesh(v, f, h, label="cylinder")
+            ax = axial_stiffness_of_tets(nodes, tets, MAT.E_Pa, MAT.poisson, order)
+            be = axial_stiffness_of_tets(nodes, tets, MAT.E_Pa, MAT.poisson, order,
+                                         plate_motion=(1.0, 0.0, 0.0))
+            dt = time.perf_counter() - t0
+            print(f"P{order}    {h:.2f}  {sides:5d}  {ax['dofs']:7d}  "
+                  f"{ax['stiffness_N_per_m'] / k_ax:.4f}  {be['stiffness_N_per_m'] / k_b:.4f}   "
+                  f"{dt:.1f}")
+            out.append({"part": "beam", "order": order, "mesh_size_mm": h, "sides": sides,
+                        "dofs": ax["dofs"], "axial_ratio": ax["stiffness_N_per_m"] / k_ax,
+                        "bending_ratio": be["stiffness_N_per_m"] / k_b, "runtime_s": dt})
+
+
+def convergence(out: list[dict], g: LatticeGeometry, fractions, orders, tolerances) -> None:
+    print(f"\n== convergence: R {g.radius_mm} alpha {g.alpha_deg} n {g.layers} d {g.d1_mm} ==")
+    print("order  h_mm   tol_mm  dofs      K_N_per_m   time_s  mem_MB  iters")
+    for tol in tolerances:
+        for order in orders:
+            for fr in fractions:
+                r = solid_stiffness_N_per_m(g, MAT, g.d1_mm / fr, order, tolerance_mm=tol)
+                print(f"P{order}    {r.mesh_size_mm:.3f}  {tol if tol else 0.025:.3f}  "
+                      f"{r.dofs:8d}  {r.stiffness_N_per_m:10.3f}  {r.runtime_s:6.1f}  "
+                      f"{r.peak_memory_MB:6.0f}  {r.iterations}")
+                out.append(record(g, r, part="convergence", tolerance_mm=tol, fraction=fr))
+                flush(out)
+
+
+def layer_fit(out: list[dict], g: LatticeGeometry, layers, fraction: float, order: int) -> dict:
+    ks = []
+    for n in layers:
+        gn = LatticeGeometry(g.radius_mm, g.alpha_deg, n, g.d1_mm, g.d2_mm)
+        r = solid_stiffness_N_per_m(gn, MAT, g.d1_mm / fraction, order, check=True)
+        ks.append(r.stiffness_N_per_m)
+        out.append(record(gn, r, part="fit"))
+        flush(out)
+        print(f"  n {n}: K {r.stiffness_N_per_m:.3f} N/m  dofs {r.dofs}  {r.runtime_s:.1f} s  "
+              f"{r.peak_memory_MB:.0f} MB")
+    # the last three points: where end effects have decayed the most
+    fit = fit_layers(layers[-3:], ks[-3:])
+    c0 = float(segment_compliance_m_per_N(g.d1_mm, g.radius_mm, g.alpha_deg, MAT.E_Pa, MAT.poisson))
+    c1 = float(corrected_segment_compliance_m_per_N(g.d1_mm, g.radius_mm, g.alpha_deg, MAT.E_Pa,
+                                                    MAT.poisson))
+    rec = {"part": "fit-summary", "R_mm": g.radius_mm, "alpha_deg": g.alpha_deg, "d_mm": g.d1_mm,
+           "layers": list(layers), "stiffness_N_per_m": ks,
+           "segment_compliance_solid": fit.segment_compliance_m_per_N,
+           "end_compliance_solid": fit.end_compliance_m_per_N,
+           "fit_residual": fit.max_fit_residual, "segment_compliance_closed": c0,
+           "segment_compliance_corrected": c1,
+           "cores_meet": bool(joint_cores_meet(g.d1_mm, g.radius_mm, g.alpha_deg))}
+    out.append(rec)
+    flush(out)
+    print(f"  per segment: solid {fit.segment_compliance_m_per_N:.4g} m/N, closed {c0:.4g} "
+          f"({c0 / fit.segment_compliance_m_per_N - 1:+.1%}), corrected {c1:.4g} "
+          f"({c1 / fit.segment_compliance_m_per_N - 1:+.1%}); fit residual "
+          f"{fit.max_fit_residual:.1e}")
+    return rec
+
+
+def plots(out: list[dict]) -> None:
+    """solid_convergence.png (K against dofs per order), solid_layer_fit.png (1/K against n)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    conv = [r for r in out if r.get("part") == "convergence"]
+    if conv:
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for order in (1, 2):
+            pts = sorted((r["dofs"], r["stiffness_N_per_m"], r["mesh_size_mm"]) for r in conv
+                         if r["order"] == order and r.get("tolerance_mm") is None)
+            if pts:
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=f"P{order}")
+                for p in pts:
+                    ax.annotate(f"h {p[2]:.2f}", (p[0], p[1]), fontsize=7)
+        ax.set_xscale("log")
+        ax.set_xlabel("dofs")
+        ax.set_ylabel("K (N/m)")
+        r0 = conv[0]
+        ax.set_title(f"solid FE, R {r0['R_mm']} alpha {r0['alpha_deg']} n {r0['layers']} "
+                     f"d {r0['d_mm']} mm, collars on", fontsize=9)
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(OUT / "solid_convergence.png", dpi=120)
+        plt.close(fig)
+    fits = [r for r in out if r.get("part") == "fit-summary"]
+    if fits:
+        # two estimates of the interior segment: the fit over all n, and the last step
+        # 4 (1/K_n - 1/K_{n-1}), where the collars' influence has decayed the most
+        print("\n| R mm | alpha deg | d mm | K(n) N/m | c_seg solid: fit, last step m/N | "
+              "closed | err | corrected | err | fit resid |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
+        errs0, errs1 = [], []
+        for r in fits:
+            k = np.asarray(r["stiffness_N_per_m"])
+            cs = 4 * (1 / k[-1] - 1 / k[-2])
+            c0, c1 = r["segment_compliance_closed"], r["segment_compliance_corrected"]
+            e0, e1 = c0 / cs - 1, c1 / cs - 1
+            errs0.append(abs(e0))
+            errs1.append(abs(e1))
+            ks = ", ".join(f"{v:.4g}" for v in k)
+            print(f"| {r['R_mm']:g} | {r['alpha_deg']:g} | {r['d_mm']:g} | {ks} | "
+                  f"{r['segment_compliance_solid']:.4g}, {cs:.4g} | {c0:.4g} | {e0:+.0%} | "
+                  f"{c1:.4g} | {e1:+.0%} | {r['fit_residual']:.1e} |")
+        print(f"\nper-segment compliance error (against the last step) over {len(fits)} "
+              f"designs: closed form worst {max(errs0):.0%} mean {np.mean(errs0):.0%}; "
+              f"corrected worst {max(errs1):.0%} mean {np.mean(errs1):.0%}")
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for r in fits:
+            n = np.array(r["layers"])
+            ax.plot(n, 1e3 / np.array(r["stiffness_N_per_m"]), "o-",
+                    label=f"R {r['R_mm']} a {r['alpha_deg']} d {r['d_mm']}")
+        ax.set_xlabel("layers n")
+        ax.set_ylabel("1/K (mm/N)")
+        ax.set_yscale("log")
+        ax.legend(fontsize=7)
+        ax.set_title("solid FE compliance against layer count (P2)", fontsize=9)
+        fig.tight_layout()
+        fig.savefig(OUT / "solid_layer_fit.png", dpi=120)
+        plt.close(fig)
+
+
+OUT: Path = Path(".")
+
+
+def flush(out: list[dict]) -> None:
+    (OUT / "results.json").write_text(json.dumps(out, indent=1))
+
+
+def main() -> None:
+    global OUT
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--out", type=Path, default=Path("outputs/solid"))
+    ap.add_argument("--part", choices=["beam", "convergence", "fit", "plot", "all"],
+                    default="all")
+    ap.add_argument("--fraction", type=float, default=2.0, help="fit mesh size: h = d / fraction")
+    ap.add_argument("--layers", type=int, nargs="+", default=[3, 4, 5, 6])
+    ap.add_argument("--designs", choices=["table2", "spread", "all"], default="all")
+    args = ap.parse_args()
+    OUT = args.out
+    OUT.mkdir(parents=True, exist_ok=True)
+    path = OUT / "results.json"
+    out: list[dict] = json.loads(path.read_text()) if path.exists() else []
+    if args.part in ("beam", "all"):
+        beam_check(out)
+        flush(out)
+    if args.part in ("convergence", "all"):
+        g = LatticeGeometry(5.0, 15.0, 3, 1.11, 1.11)
+        convergence(out, g, (2.0, 3.0), (1, 2), (None,))
+        convergence(out, g, (1.5, 2.0), (2,), (0.05, 0.0125))
+    if args.part in ("fit", "all"):
+        designs = {"table2": TABLE_II, "spread": SPREAD, "all": TABLE_II + SPREAD}[args.designs]
+        for g in designs:
+            print(f"\n== layer fit: R {g.radius_mm} alpha {g.alpha_deg} d {g.d1_mm} ==")
+            layer_fit(out, g, args.layers, args.fraction, 2)
+    flush(out)
+    plots(out)
+
+
+if __name__ == "__main__":
+    main()
