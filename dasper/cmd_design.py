@@ -9,6 +9,7 @@ import click
 from dasper.errors import EXIT_CHECK_FAILED, EXIT_OK, InputError, one_line
 from dasper.pipeline import DesignError, exit_code, run_design
 from dasper.spec import SpecError, parse, parse_assignment, read, with_overrides
+from model.fidelity import FIDELITIES
 
 
 @click.command()
@@ -21,7 +22,7 @@ from dasper.spec import SpecError, parse, parse_assignment, read, with_overrides
 @click.option("--d2", "d2_mm", type=float, default=None, help="Override [target].d2_mm.")
 @click.option("--tolerance-mm", type=float, default=None,
               help="Override [printer].tolerance_mm.")
-@click.option("--fidelity", type=click.Choice(["closed-form", "frame", "solid"]), default=None,
+@click.option("--fidelity", type=click.Choice(FIDELITIES), default=None,
               help="Override [simulation].fidelity.")
 @click.option("--name", default=None, help="Override the design name.")
 @click.option("--set", "assignments", multiple=True, metavar="SECTION.KEY=VALUE",

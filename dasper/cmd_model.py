@@ -16,6 +16,7 @@ from model.fidelity import (
     closed_form_warnings,
     defect_correction,
     estimate_stiffness,
+    stiffness_band,
     stiffness_scale,
 )
 from model.geometry import Actuator, LatticeGeometry, alpha_for_length_deg, layer_spacing_mm
@@ -131,6 +132,10 @@ def emit(result: dict[str, Any], as_json: bool, lines: list[str]) -> None:
 def stiffness_lines(res: dict[str, Any]) -> list[str]:
     k1, k2 = res["half_stiffness_N_per_m"]
     notes = [f"note: {w}" for w in res.get("stiffness_warnings", [])]
+    band = res.get("stiffness_band_N_per_m")
+    if band and band["corrected_N_per_m"] is not None:
+        notes.append(f"band: closed form {band['closed_form_N_per_m']:.4g} N/m, joint-core "
+                     f"corrected {band['corrected_N_per_m']:.4g} N/m (docs/solid.md)")
     method = res.get("stiffness_method", "closed-form")
     if method != "closed-form":
         notes.insert(0, f"{method}: {res['stiffness_detail']}; closed form "
@@ -160,6 +165,7 @@ def stiffness_result(geo: LatticeGeometry, mat, fidelity: str = "closed-form") -
         "stiffness_warnings": list(closed_form_warnings(geo)) if fidelity == "closed-form"
         else [],
         "closed_form_stiffness_N_per_m": closed.stiffness_N_per_m,
+        "stiffness_band_N_per_m": stiffness_band(geo, mat),
         **geometry_dict(geo),
         "material": mat.name,
         "E_Pa": mat.E_Pa,

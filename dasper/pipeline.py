@@ -23,7 +23,12 @@ from typing import Any
 
 from dasper.spec import Spec, SpecError, target_kind
 from model.constants import FORM3, RESINS, SILICONES, Material, Silicone
-from model.fidelity import closed_form_warnings, defect_correction, estimate_stiffness
+from model.fidelity import (
+    closed_form_warnings,
+    defect_correction,
+    estimate_stiffness,
+    stiffness_band,
+)
 from model.geometry import Actuator, LatticeGeometry
 from model.stiffness import UnreachableTarget, diameter_for_stiffness_mm, lattice_stiffness
 
@@ -181,7 +186,7 @@ def resolve(spec: Spec) -> Design:
     lattice = _lattice_geometry(spec, actuator, d1, d2)
     try:
         stiff = estimate_stiffness(lattice, resin, fidelity)
-    except (ArithmeticError, RuntimeError) as exc:
+    except (ArithmeticError, RuntimeError, ValueError) as exc:
         raise DesignError(f"[simulation].fidelity {fidelity}: {exc}") from None
     closed = lattice_stiffness(d1, d2, lattice.radius_mm, lattice.alpha_deg, lattice.layers,
                                resin)
@@ -191,6 +196,7 @@ def resolve(spec: Spec) -> Design:
         "half_stiffness_N_per_m": list(stiff.half_stiffness_N_per_m),
         "closed_form_stiffness_N_per_m": closed.stiffness_N_per_m,
         "closed_form_half_stiffness_N_per_m": list(closed.half_stiffness_N_per_m),
+        "stiffness_band_N_per_m": stiffness_band(lattice, resin),
         "radius_mm": lattice.radius_mm, "layers": lattice.layers,
         "alpha_requested_deg": (spec.get("actuator", "alpha_deg") if actuator is not None
                                 else lattice.alpha_deg),

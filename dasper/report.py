@@ -178,6 +178,9 @@ def markdown(design: Any, data: dict[str, Any]) -> str:
               f"{_fmt(g.length_mm)} mm |",
               f"| slit between layers, h - d/cos(alpha) | {_fmt(s['slit_mm'])} mm |",
               f"| stiffness method | {s['stiffness_method']} |",
+              f"| band: closed form / joint-core corrected (whole) | "
+              f"{_fmt(s['stiffness_band_N_per_m']['closed_form_N_per_m'])} / "
+              f"{_fmt(s['stiffness_band_N_per_m']['corrected_N_per_m'])} N/m |",
               f"| resin | {design.resin.name}, E {design.resin.E_Pa / 1e6:g} MPa, "
               f"nu {design.resin.poisson:g} |", ""]
     if "inverse" in s:

@@ -22,6 +22,7 @@ from model.constants import (
     RESINS,
     SILICONES,
 )
+from model.fidelity import FIDELITIES
 
 
 class SpecError(ValueError):
@@ -125,8 +126,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
                              "actuation table and plot (at most the model's stated limit).",
                              low=0, high=MAX_PRESSURE_KPA.value),
         "fidelity": Key("str", "closed-form", "-", "Stiffness method: the closed form, the "
-                        "frame model, or the solid FE (needs the fem extra).",
-                        choices=("closed-form", "frame", "solid")),
+                        "closed form with rigid joint cores, the frame model, or the solid FE "
+                        "(needs the fem extra; minutes).",
+                        choices=FIDELITIES),
     },
     "output": {
         "parts": Key("strs", ["lattice", "mold"], "-", "Parts to make: lattice, mold.",

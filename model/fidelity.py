@@ -1,7 +1,8 @@
 """Which stiffness method a design gets, and what the cheap one cannot be trusted for.
 
-Three methods of increasing cost (docs/speed-accuracy.md places each on a runtime/error chart):
+Four methods (docs/speed-accuracy.md places each on a runtime/error chart):
 - "closed-form": Castigliano for one segment, assembled (model/stiffness.py), ~0.02 us;
+- "corrected": the same with rigid joint cores, derived from the geometry (model/correction.py);
 - "frame": beam finite elements of the whole lattice with clamped ends (model/frame.py), ~30 ms;
 - "solid": tetrahedral finite elements of the printed part (model/solid.py, the `fem` extra),
   tens of seconds.
@@ -22,7 +23,7 @@ from model.constants import Limit, Material
 from model.geometry import LatticeGeometry
 from model.stiffness import lattice_stiffness, resolve_material
 
-FIDELITIES = ("closed-form", "frame", "solid")
+FIDELITIES = ("closed-form", "corrected", "frame", "solid")
 
 #: The closed form's error bound the charts are read against, and the design measures beyond
 #: which the solid reference shows it is exceeded (docs/speed-accuracy.md, docs/failures.md).
@@ -30,12 +31,16 @@ CLOSED_FORM_BOUND = Limit(0.10, "-", "[choice] 10 %: the spread of the paper's o
                           "and of a printed resin's modulus is of this order")
 #: Joint zones: two strands crossing at 2 alpha merge over about d / sin(2 alpha); when that is
 #: a large share of the segment's arc length the segment is no slender beam between points.
-MAX_JOINT_FRACTION = Limit(0.35, "-", "[measured] solid FE vs closed form, docs/solid.md")
+MAX_JOINT_FRACTION = Limit(
+    0.12, "-", "[measured] solid FE (docs/solid.md, `python benchmarks/bench_solid.py --part "
+    "fit`): every lattice measured, joint fractions 0.13..0.27, had the closed form's segment "
+    "compliance 47..344 % above the solid's")
 #: Strand thickness against the helix's radius of curvature R / cos^2(alpha): curved-beam
 #: (Winkler) corrections grow as (d / rho)^2.
 MAX_D_OVER_CURVATURE = Limit(0.35, "-", "[choice] curved-beam correction (d/rho)^2/8 < 1.5 %")
 #: Dense lattices: strand height d / cos(alpha) against the layer spacing h.
-MAX_DENSITY = Limit(0.80, "-", "[measured] solid FE vs closed form, docs/solid.md")
+MAX_DENSITY = Limit(0.80, "-", "[choice] strand height 80 % of the layer spacing: the slit "
+                    "is then under a quarter of h (the paper's 1.66 mm sample: 82 %)")
 
 
 def joint_fraction(geometry: LatticeGeometry) -> float:
@@ -64,7 +69,8 @@ def closed_form_warnings(geometry: LatticeGeometry) -> list[str]:
     jf = joint_fraction(geometry)
     if jf > MAX_JOINT_FRACTION.value:
         out.append(f"joint zones take {jf:.0%} of each segment (> {MAX_JOINT_FRACTION.value:.0%}"
-                   "): fused joints stiffen the lattice beyond the beam model")
+                   "): fused joints stiffen the printed lattice well beyond the beam model (the "
+                   "solid FE measured 1.5..4.4 x at 13..27 %)")
     den = density(geometry)
     if den > MAX_DENSITY.value:
         out.append(f"strands fill {den:.0%} of the layer spacing (> {MAX_DENSITY.value:.0%}): "
@@ -75,7 +81,8 @@ def closed_form_warnings(geometry: LatticeGeometry) -> list[str]:
                    f"(> {MAX_D_OVER_CURVATURE.value:g}): outside slender curved-beam theory")
     if out:
         out.append(f"the closed form may be off by more than {CLOSED_FORM_BOUND.value:.0%}; "
-                   "use --fidelity frame or solid for a finer estimate")
+                   "--fidelity corrected (joint cores, instant) or solid (minutes) is finer; "
+                   "the frame model shares the beam assumptions")
     return out
 
 
@@ -108,6 +115,21 @@ def estimate_stiffness(geometry: LatticeGeometry, material: Material | str = "fl
         return StiffnessEstimate(fidelity, closed.stiffness_N_per_m,
                                  closed.half_stiffness_N_per_m, time.perf_counter() - t0,
                                  warnings, "Castigliano closed form, segments in series")
+    if fidelity == "corrected":
+        from model.correction import corrected_lattice_stiffness_N_per_m, joint_cores_meet
+
+        for d in (g.d1_mm, g.d2_mm):
+            if bool(joint_cores_meet(d, g.radius_mm, g.alpha_deg)):
+                raise ValueError(
+                    f"fidelity corrected: the rigid joint cores of a {d:g} mm strand meet within "
+                    f"a segment at radius_mm {g.radius_mm:g}, alpha_deg {g.alpha_deg:.4g}: no "
+                    "beam is left to bend; use --fidelity solid")
+        k1, k2 = (float(corrected_lattice_stiffness_N_per_m(d, g.radius_mm, g.alpha_deg,
+                                                            g.layers, mat.E_Pa, mat.poisson,
+                                                            q=2))
+                  for d in (g.d1_mm, g.d2_mm))
+        return StiffnessEstimate(fidelity, k1 + k2, (k1, k2), time.perf_counter() - t0, (),
+                                 "closed form with rigid joint cores r / sin(2 alpha)")
     if fidelity == "frame":
         from model.frame import FrameSolveError, lattice_frame
 
@@ -120,16 +142,34 @@ def estimate_stiffness(geometry: LatticeGeometry, material: Material | str = "fl
                                  tuple(res.half_stiffness_N_per_m), time.perf_counter() - t0,
                                  (), f"frame FE, {res.elements} Timoshenko elements, clamped "
                                  f"ends, residual {res.residual:.1e}")
-    from model.solid import solid_stiffness_N_per_m
-
-    res = solid_stiffness_N_per_m(g, mat)
-    k = res.stiffness_N_per_m
+    k, detail = _solid_stiffness(g, mat)
     k1, k2 = closed.half_stiffness_N_per_m
     share = k1 / (k1 + k2)
     return StiffnessEstimate(fidelity, k, (k * share, k * (1 - share)),
-                             time.perf_counter() - t0, (),
-                             f"solid FE, {res.dofs} unknowns, order {res.order}, "
-                             f"residual {res.residual:.1e}")
+                             time.perf_counter() - t0, (), detail)
+
+
+#: Above this many layers the solid model is not solved whole (about 1e5 unknowns a layer at
+#: the default P2 mesh, docs/solid.md: 16 layers would need ~1.6 M unknowns and ~10 GB) but
+#: at 3 and 4 layers, extrapolated with 1/K = a + b n.
+SOLID_MAX_WHOLE_LAYERS = 4
+
+
+def _solid_stiffness(g: LatticeGeometry, mat: Material) -> tuple[float, str]:
+    from model.solid import solid_layer_fit, solid_stiffness_N_per_m
+
+    if g.layers <= SOLID_MAX_WHOLE_LAYERS:
+        res = solid_stiffness_N_per_m(g, mat, check=True)
+        return res.stiffness_N_per_m, (f"solid FE, {res.dofs} unknowns, P{res.order}, residual "
+                                       f"{res.residual:.1e}, {res.runtime_s:.0f} s")
+    fit, results = solid_layer_fit(g, (3, 4), mat)
+    k = 1.0 / (fit.end_compliance_m_per_N + fit.layer_compliance_m_per_N * g.layers)
+    if not (math.isfinite(k) and k > 0):
+        raise ArithmeticError(f"solid layer fit gave no positive stiffness at n {g.layers} "
+                              f"(K at 3, 4 layers: {fit.stiffness_N_per_m})")
+    total = sum(r.runtime_s for r in results)
+    return k, (f"solid FE at 3 and 4 layers ({max(r.dofs for r in results)} unknowns, P2, "
+               f"{total:.0f} s), extrapolated to n {g.layers} by 1/K = a + b n")
 
 
 def stiffness_scale(geometry: LatticeGeometry, material: Material | str,
@@ -162,7 +202,7 @@ def defect_correction(
     material: Material | str,
     fidelity: str,
     rtol: float = 1e-4,
-    max_iterations: int = 8,
+    max_iterations: int = 12,
 ) -> CorrectedSolve:
     """Solve an inverse problem with a finer stiffness method at closed-form cost per step.
 
@@ -173,16 +213,46 @@ def defect_correction(
     `max_iterations` raises ArithmeticError rather than returning an unconverged design.
     """
     scale = (1.0, 1.0)
-    d1, d2 = solve(scale)
+    x = solve(scale)
     if fidelity == "closed-form":
-        return CorrectedSolve(d1, d2, scale, 0, 0.0)
+        return CorrectedSolve(x[0], x[1], scale, 0, 0.0)
+
+    def fixed_point_map(d: tuple[float, float]) -> tuple[tuple[float, float], tuple[float, float]]:
+        sc = stiffness_scale(lattice_of(*d), material, fidelity)
+        return solve(sc), sc
+
+    # x* = F(x*), F(x) = closed-form inverse with the fine/closed ratio measured at x. Plain
+    # iteration contracts only by (dln ratio / dln d) / (dln K / dln d), slow where the ratio
+    # grows fast with d (the joint-core correction); a per-side secant on F(x) - x is quick.
+    prev_x = prev_h = None
     change = math.inf
     for it in range(1, max_iterations + 1):
-        scale = stiffness_scale(lattice_of(d1, d2), material, fidelity)
-        n1, n2 = solve(scale)
-        change = max(abs(n1 - d1) / d1, abs(n2 - d2) / d2)
-        d1, d2 = n1, n2
+        y, scale = fixed_point_map(x)
+        h = (y[0] - x[0], y[1] - x[1])
+        change = max(abs(h[0]) / x[0], abs(h[1]) / x[1])
         if change < rtol:
-            return CorrectedSolve(d1, d2, scale, it, change)
+            return CorrectedSolve(y[0], y[1], scale, it, change)
+        nxt = list(y)
+        if prev_x is not None:
+            for i in (0, 1):
+                dh = h[i] - prev_h[i]
+                if dh != 0 and x[i] != prev_x[i]:
+                    nxt[i] = x[i] - h[i] * (x[i] - prev_x[i]) / dh
+        if not all(math.isfinite(v) and v > 0 for v in nxt):
+            nxt = list(y)
+        prev_x, prev_h, x = x, h, (nxt[0], nxt[1])
     raise ArithmeticError(f"{fidelity} defect correction did not settle in {max_iterations} "
                           f"iterations (last relative change {change:.1e})")
+
+
+def stiffness_band(geometry: LatticeGeometry, material: Material | str) -> dict[str, float | None]:
+    """The two closed forms side by side, whole lattice (N/m): the plain one (the paper's model
+    class, the default) and the joint-core corrected one (None where the cores meet). The solid
+    reference lay above the plain form and near or above the corrected one in every lattice
+    measured (docs/solid.md): reported as a band, not swapped in."""
+    plain = estimate_stiffness(geometry, material, "closed-form").stiffness_N_per_m
+    try:
+        corrected = estimate_stiffness(geometry, material, "corrected").stiffness_N_per_m
+    except ValueError:
+        corrected = None
+    return {"closed_form_N_per_m": plain, "corrected_N_per_m": corrected}

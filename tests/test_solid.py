@@ -159,3 +159,18 @@ def test_coarse_lattice_solid_against_closed_forms():
     c1 = float(corrected_segment_compliance_m_per_N(0.8, 3.0, 30.0, MAT.E_Pa, MAT.poisson))
     k_corr = 4 / (2 * c1)
     assert k_plain < k_corr < r.stiffness_N_per_m
+
+
+def test_coarse_solid_exceeds_the_bound_exactly_where_the_closed_form_says_so():
+    """The closed form's self-diagnosis against the solid reference: on a coarse two-layer
+    lattice the plain closed form is off by more than CLOSED_FORM_BOUND, and
+    closed_form_warnings flags the design (it may not stay silent where it is wrong)."""
+    from model.fidelity import CLOSED_FORM_BOUND, closed_form_warnings
+
+    solid = _fem()
+    g = LatticeGeometry(radius_mm=3.0, alpha_deg=30.0, layers=2, d1_mm=0.8, d2_mm=0.8)
+    r = solid.solid_stiffness_N_per_m(g, mesh_size_mm=0.4, order=2, check=True)
+    k_plain = float(lattice_stiffness_N_per_m(0.8, 3.0, 30.0, 2))
+    error = abs(k_plain / r.stiffness_N_per_m - 1)
+    assert error > CLOSED_FORM_BOUND.value
+    assert closed_form_warnings(g), f"closed form off by {error:.0%} but no warning"
