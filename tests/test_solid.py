@@ -147,13 +147,19 @@ def test_fit_layers_recovers_end_and_layer_compliance():
         fit_layers([3, 3], [1.0, 1.0])
 
 
-def test_coarse_lattice_solid_against_closed_forms():
+@pytest.fixture(scope="module")
+def coarse_solid():
+    """One coarse solve shared by the tests below (it is the suite's most expensive step)."""
+    solid = _fem()
+    g = LatticeGeometry(radius_mm=3.0, alpha_deg=30.0, layers=2, d1_mm=0.8, d2_mm=0.8)
+    return g, solid.solid_stiffness_N_per_m(g, mesh_size_mm=0.4, order=2, check=True)
+
+
+def test_coarse_lattice_solid_against_closed_forms(coarse_solid):
     """A two-layer lattice with its end collars, coarse P2 mesh: the solve converges, and the
     solid is stiffer than the joint-corrected closed form, itself stiffer than the plain one
     (rigid joint cores, then the end collars and clamps, only add stiffness: docs/solid.md)."""
-    solid = _fem()
-    g = LatticeGeometry(radius_mm=3.0, alpha_deg=30.0, layers=2, d1_mm=0.8, d2_mm=0.8)
-    r = solid.solid_stiffness_N_per_m(g, mesh_size_mm=0.4, order=2, check=True)
+    g, r = coarse_solid
     assert r.converged and r.residual < 1e-7 and r.reaction_balance < 1e-5
     k_plain = float(lattice_stiffness_N_per_m(0.8, 3.0, 30.0, 2))
     c1 = float(corrected_segment_compliance_m_per_N(0.8, 3.0, 30.0, MAT.E_Pa, MAT.poisson))
@@ -161,15 +167,13 @@ def test_coarse_lattice_solid_against_closed_forms():
     assert k_plain < k_corr < r.stiffness_N_per_m
 
 
-def test_coarse_solid_exceeds_the_bound_exactly_where_the_closed_form_says_so():
+def test_coarse_solid_exceeds_the_bound_exactly_where_the_closed_form_says_so(coarse_solid):
     """The closed form's self-diagnosis against the solid reference: on a coarse two-layer
     lattice the plain closed form is off by more than CLOSED_FORM_BOUND, and
     closed_form_warnings flags the design (it may not stay silent where it is wrong)."""
     from model.fidelity import CLOSED_FORM_BOUND, closed_form_warnings
 
-    solid = _fem()
-    g = LatticeGeometry(radius_mm=3.0, alpha_deg=30.0, layers=2, d1_mm=0.8, d2_mm=0.8)
-    r = solid.solid_stiffness_N_per_m(g, mesh_size_mm=0.4, order=2, check=True)
+    g, r = coarse_solid
     k_plain = float(lattice_stiffness_N_per_m(0.8, 3.0, 30.0, 2))
     error = abs(k_plain / r.stiffness_N_per_m - 1)
     assert error > CLOSED_FORM_BOUND.value
