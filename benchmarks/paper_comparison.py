@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from model.castigliano_quadrature import segment_compliance_quadrature_m_per_N
 from model.constants import RESINS
-from model.geometry import layer_spacing_mm, printable_diameter_range_mm
+from model.fidelity import defect_correction, estimate_stiffness
+from model.geometry import LatticeGeometry, layer_spacing_mm, printable_diameter_range_mm
 from model.stiffness import (
     diameter_for_stiffness_mm,
     lattice_stiffness_N_per_m,
@@ -82,6 +83,23 @@ def main() -> None:
                                               "guided", span_rad=3.141592653589793 / 4)
     print(f"| guided, integrated over phi 0..pi/4 only | | {4.0 / (LAYERS * c):.3f} | | "
           f"{25.0 / (4.0 / (LAYERS * c)):.2f} |")
+    print()
+    print("The same points with the joint-core corrected closed form (model/correction.py):")
+    print("| paper kd (N/m) | paper Dm (mm) | corrected K at Dm (N/m) | paper kd / corrected K | "
+          "corrected d for kd (mm) |")
+    print("|---|---|---|---|---|")
+    for kd, dm in TABLE_II:
+        g = LatticeGeometry(R_MM, ALPHA_DEG, LAYERS, dm, dm)
+        k = estimate_stiffness(g, resin, "corrected").stiffness_N_per_m
+
+        def inverse(scale, kd=kd):
+            d = float(diameter_for_stiffness_mm(kd / (0.5 * sum(scale)), R_MM, ALPHA_DEG, LAYERS,
+                                                d_max_mm=R_MM))
+            return d, d
+
+        d = defect_correction(inverse, lambda a, b: LatticeGeometry(R_MM, ALPHA_DEG, LAYERS, a, b),
+                              resin, "corrected").d1_mm
+        print(f"| {kd:g} | {dm:.2f} | {k:.3f} | {kd / k:.2f} | {d:.3f} |")
     print_details()
 
 

@@ -345,7 +345,21 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
     result = stiffness_result(geo, mat, fidelity)
     if fidelity != "closed-form":
         result["defect_correction_iterations"] = fixed.iterations
-    emit(result, as_json, stiffness_lines(result))
+    # the band: what the other closed form would ask for (docs/speed-accuracy.md, defaults)
+    other = "corrected" if fidelity == "closed-form" else "closed-form"
+    try:
+        alt = defect_correction(closed_inverse,
+                                lambda d1, d2: dataclasses.replace(geo, d1_mm=d1, d2_mm=d2),
+                                mat, other)
+        result["diameter_band_mm"] = {fidelity: [geo.d1_mm, geo.d2_mm],
+                                      other: [alt.d1_mm, alt.d2_mm]}
+    except (ValueError, ArithmeticError) as exc:
+        result["diameter_band_mm"] = {fidelity: [geo.d1_mm, geo.d2_mm], other: str(exc)}
+    lines = stiffness_lines(result)
+    alt = result["diameter_band_mm"][other]
+    if isinstance(alt, list):
+        lines.append(f"band: the {other} form asks for d1 {alt[0]:.4g} mm, d2 {alt[1]:.4g} mm")
+    emit(result, as_json, lines)
 
 
 def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, d2_mm,
