@@ -1,7 +1,7 @@
 """Where the actuation solvers fail: convergence and residual of our continuation-Newton solver and
 of the naive fsolve on (bend radius, bend angle) over a (d1, d2, pressure) grid.
 
-    python benchmarks/actuation_map.py [--n 40] [--pressures 9] [--out docs/actuation_map.png]
+    python -m benchmarks.actuation_map [--n 40] [--pressures 9] [--out docs/actuation_map.png]
 
 Prints a markdown table (one row per pressure) and writes the figure.
 """

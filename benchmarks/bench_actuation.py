@@ -1,6 +1,6 @@
 """Speed of the actuation model, beside the naive methods, in one run (medians of repeats).
 
-    python benchmarks/bench_actuation.py [--repeats 30]
+    python -m benchmarks.bench_actuation [--repeats 30]
 
 - sweep: DAS-PER B (d1 1.0, d2 2.0) at 0..80 kPa in 10 kPa steps (9 points). Ours: continuation
   with a tangent predictor and Newton on (lambda_c, theta) with the analytic Jacobian. Naive:

@@ -1,20 +1,20 @@
 """Speed and scale of the printable lattice: build + export (+ checks) of DAS-PER A at the
 default tolerance, and how time, triangles and file size go with tolerance and length.
 
-Run from the repository root:  python benchmarks/bench_lattice.py
+Run from the repository root:  python -m benchmarks.bench_lattice
 """
 
 from __future__ import annotations
 
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np
 
+from benchmarks.timing import median_time
 from cad.checks import check_mesh
 from cad.export import export_lattice, load_mesh
 from cad.lattice import build_lattice, measure_deviation
@@ -24,13 +24,7 @@ from model.geometry import Actuator, LatticeGeometry
 DASPER_A = Actuator(Ris_mm=7.5, alpha_deg=15.0, L_mm=50.0, d1_mm=1.5, d2_mm=2.0).lattice
 
 
-def _median_time(fn, repeat: int) -> tuple[float, object]:
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times)), out
+
 
 
 def tolerance_sweep(
@@ -45,10 +39,10 @@ def tolerance_sweep(
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for tol in tolerances_mm:
-            t_build, lm = _median_time(lambda t=tol: build_lattice(geometry, tolerance_mm=t),
+            t_build, lm = median_time(lambda t=tol: build_lattice(geometry, tolerance_mm=t),
                                        repeat)
             path = Path(tmp) / "l.stl"
-            t_export, _ = _median_time(lambda lm=lm, path=path: export_lattice(path, lm), repeat)
+            t_export, _ = median_time(lambda lm=lm, path=path: export_lattice(path, lm), repeat)
             dev = measure_deviation(lm, samples=deviation_samples)
             rows.append({
                 "tolerance_mm": tol, "triangles": lm.triangles, "build_s": t_build,
@@ -68,10 +62,10 @@ def layer_sweep(layers=(5, 10, 20, 50, 100, 200), repeat: int = 3) -> list[dict]
     with tempfile.TemporaryDirectory() as tmp:
         for n in layers:
             g = LatticeGeometry(7.5, 15.0, n, 1.5, 2.0)
-            t_build, lm = _median_time(
+            t_build, lm = median_time(
                 lambda g=g: build_lattice(g, refuse_unprintable=False), repeat)
             path = Path(tmp) / "l.stl"
-            t_export, _ = _median_time(lambda lm=lm, path=path: export_lattice(path, lm), repeat)
+            t_export, _ = median_time(lambda lm=lm, path=path: export_lattice(path, lm), repeat)
             rows.append({"layers": n, "triangles": lm.triangles, "build_s": t_build,
                          "export_s": t_export, "stl_bytes": path.stat().st_size})
     return rows
@@ -81,11 +75,11 @@ def dasper_a(repeat: int = 5) -> dict:
     """DAS-PER A at the default tolerance: build, export (STL and 3MF), read back + checks."""
     with tempfile.TemporaryDirectory() as tmp:
         stl, tmf = Path(tmp) / "a.stl", Path(tmp) / "a.3mf"
-        t_build, lm = _median_time(lambda: build_lattice(DASPER_A), repeat)
-        t_stl, _ = _median_time(lambda: export_lattice(stl, lm), repeat)
-        t_3mf, _ = _median_time(lambda: export_lattice(tmf, lm), repeat)
-        t_both, _ = _median_time(lambda: export_lattice(stl, build_lattice(DASPER_A)), repeat)
-        t_check, _ = _median_time(lambda: check_mesh(load_mesh(stl)), max(1, repeat // 2))
+        t_build, lm = median_time(lambda: build_lattice(DASPER_A), repeat)
+        t_stl, _ = median_time(lambda: export_lattice(stl, lm), repeat)
+        t_3mf, _ = median_time(lambda: export_lattice(tmf, lm), repeat)
+        t_both, _ = median_time(lambda: export_lattice(stl, build_lattice(DASPER_A)), repeat)
+        t_check, _ = median_time(lambda: check_mesh(load_mesh(stl)), max(1, repeat // 2))
         return {"geometry": DASPER_A, "tolerance_mm": DEFAULT_TOLERANCE_MM,
                 "triangles": lm.triangles, "build_s": t_build, "export_stl_s": t_stl,
                 "export_3mf_s": t_3mf, "build_plus_stl_s": t_both, "check_s": t_check,

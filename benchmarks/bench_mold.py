@@ -10,11 +10,8 @@ check_mold; the aim is build_mold under AIM_S seconds for each design.
 from __future__ import annotations
 
 import argparse
-import math
-import time
-from collections.abc import Callable
-from typing import Any
 
+from benchmarks.timing import best_time
 from cad.lattice import build_lattice
 from model.constants import DEFAULT_TOLERANCE_MM
 from model.geometry import Actuator
@@ -24,13 +21,7 @@ DESIGNS = {"DAS-PER A": (1.5, 2.0), "DAS-PER B": (1.0, 2.0)}
 AIM_S = 1.0
 
 
-def _best(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
-    best, out = math.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+
 
 
 def main() -> int:
@@ -45,9 +36,9 @@ def main() -> int:
           f"{'mold/lattice':>12s} {'triangles':>10s} {'silicone cm3':>12s}")
     for name, (d1, d2) in DESIGNS.items():
         act = Actuator(d1_mm=d1, d2_mm=d2)
-        t_lat, lat = _best(lambda a=act: build_lattice(a.lattice, tol, actuator=a), args.repeat)
-        t_mold, parts = _best(lambda a=act, la=lat: build_mold(a, tol, lattice=la), args.repeat)
-        t_chk, checks = _best(lambda p=parts: check_mold(p), 1)
+        t_lat, lat = best_time(lambda a=act: build_lattice(a.lattice, tol, actuator=a), args.repeat)
+        t_mold, parts = best_time(lambda a=act, la=lat: build_mold(a, tol, lattice=la), args.repeat)
+        t_chk, checks = best_time(lambda p=parts: check_mold(p), 1)
         tris = sum(p.num_tri() for p in parts.parts.values())
         print(f"{name:10s} {t_lat:10.3f} {t_mold:8.3f} {t_chk:9.3f} {t_mold / t_lat:12.2f} "
               f"{tris:10d} {parts.silicone_volume_mm3 / 1000:12.2f}")

@@ -1,7 +1,7 @@
 """Solid FE reference of the lattice's axial stiffness: verification, convergence, layer fits and
 the closed forms against it (docs/solid.md). Needs the `fem` extra.
 
-    python benchmarks/bench_solid.py --out outputs/solid [--part beam|convergence|fit|all]
+    python -m benchmarks.bench_solid --out outputs/solid [--part beam|convergence|fit|all]
 
 Writes results.json (one record per solve) and the PNGs into --out; prints the tables.
 """

@@ -13,12 +13,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from benchmarks.timing import best_time
 from model.constants import RESINS
 from model.frame import (
     DEFAULT_ELEMENTS_PER_SEGMENT,
@@ -35,21 +34,14 @@ AIM_US_PER_DESIGN = 20.0
 AIM_SPEEDUP = 1.0e4
 
 
-def _best_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
-    """Least wall time of `repeat` calls (the least is the one least disturbed by the machine)."""
-    best, out = math.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+
 
 
 def time_closed_form(n_designs: int = 100_000, repeat: int = 7) -> tuple[float, np.ndarray]:
     """Seconds for one vectorized closed-form call over `n_designs` diameters, and its output."""
     d = np.linspace(0.6, 2.4, n_designs)
     c = CASE
-    return _best_time(
+    return best_time(
         lambda: lattice_stiffness_N_per_m(d, c["radius_mm"], c["alpha_deg"], c["layers"]), repeat
     )
 
@@ -69,7 +61,7 @@ def time_frame(
             raise ArithmeticError(f"frame benchmark solve did not converge: {res}")
         return res.stiffness_N_per_m
 
-    return _best_time(run, repeat)
+    return best_time(run, repeat)
 
 
 def speed_accuracy_points(

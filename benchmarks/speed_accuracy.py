@@ -6,7 +6,7 @@ Three charts (PNG in --out) and the tables of docs/speed-accuracy.md, printed as
 1. stiffness: runtime against error relative to the solid FE reference for the closed form,
    the joint-core corrected closed form, the frame model at 2..32 elements per segment and the
    solid FE at several orders and mesh sizes. The solid solves take minutes each, so they are
-   read from benchmarks/results/solid_records.json, which `python benchmarks/bench_solid.py
+   read from benchmarks/results/solid_records.json, which `python -m benchmarks.bench_solid
    --out DIR --part convergence|fit` writes (the file holds each solve's K, runtime and
    convergence flags); every cheaper method is run here, live, on the same lattices.
 2. geometry: chordal tolerance against triangles, build time, file size and the deviation
@@ -19,11 +19,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks.timing import best_time
 from model.constants import RESINS
 from model.fidelity import estimate_stiffness
 from model.frame import lattice_frame
@@ -34,13 +34,7 @@ MAT = RESINS["flexible-resin"]
 FRAME_ELEMENTS = (2, 4, 8, 16, 32)
 
 
-def _timed(fn, repeat: int = 5) -> tuple[float, object]:
-    best, value = float("inf"), None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        value = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, value
+
 
 
 def solid_references(records: list[dict]) -> dict[tuple, dict]:
@@ -77,10 +71,10 @@ def stiffness_points(records: list[dict], quick: bool = False) -> list[dict]:
                          "error": k / k_ref - 1.0, "reference_N_per_m": k_ref})
 
         for fid in ("closed-form", "corrected"):
-            t, est = _timed(lambda fid=fid, g=g: estimate_stiffness(g, MAT, fid), 20)
+            t, est = best_time(lambda fid=fid, g=g: estimate_stiffness(g, MAT, fid), 20)
             add(fid, t, est.stiffness_N_per_m)
         for ne in FRAME_ELEMENTS:
-            t, res = _timed(lambda ne=ne, g=g: lattice_frame(
+            t, res = best_time(lambda ne=ne, g=g: lattice_frame(
                 g.d1_mm, g.d2_mm, g.radius_mm, g.alpha_deg, g.layers, MAT,
                 elements_per_segment=ne, estimate_condition=False), 1 if quick else 3)
             add(f"frame N={ne}", t, res.stiffness_N_per_m)

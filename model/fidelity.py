@@ -32,7 +32,7 @@ CLOSED_FORM_BOUND = Limit(0.10, "-", "[choice] 10 %: the spread of the paper's o
 #: Joint zones: two strands crossing at 2 alpha merge over about d / sin(2 alpha); when that is
 #: a large share of the segment's arc length the segment is no slender beam between points.
 MAX_JOINT_FRACTION = Limit(
-    0.12, "-", "[measured] solid FE (docs/solid.md, `python benchmarks/bench_solid.py --part "
+    0.12, "-", "[measured] solid FE (docs/solid.md, `python -m benchmarks.bench_solid --part "
     "fit`): every lattice measured, joint fractions 0.13..0.27, had the closed form's segment "
     "compliance 47..344 % above the solid's")
 #: Strand thickness against the helix's radius of curvature R / cos^2(alpha): curved-beam
