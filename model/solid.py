@@ -297,8 +297,13 @@ def _assemble_reference(mesh, element, E_MPa: float, poisson: float, order: int)
 
 
 def _amg_cg(A, b, xyz, comp, rtol: float, smooth: str, blocks: bool = True
-            ) -> tuple[NDArray, int, bool]:
-    """CG preconditioned by smoothed-aggregation AMG; (x, iterations, reached tolerance)."""
+            ) -> tuple[NDArray, int, bool, bool]:
+    """CG preconditioned by smoothed-aggregation AMG.
+
+    Returns (x, iterations, reached tolerance, matrix found indefinite). CG aborts when it
+    meets p.A p < 0: the reduced stiffness of a valid mesh is positive definite, so that means
+    inverted or degenerate elements, and no later solve of the same matrix can be trusted.
+    """
     import warnings
 
     import pyamg
@@ -317,14 +322,14 @@ def _amg_cg(A, b, xyz, comp, rtol: float, smooth: str, blocks: bool = True
         coarse_solver="splu" if blocked else "pinv",
     )
     residuals: list[float] = []
-    with warnings.catch_warnings():
-        # pyamg warns and stops when CG meets an indefinite preconditioner: the residual
-        # check below reports that as a failure instead
-        warnings.simplefilter("ignore", UserWarning)
+    with warnings.catch_warnings(record=True) as caught:
+        # pyamg warns and stops when CG meets p.A p < 0: recorded, and reported as a failure
+        warnings.simplefilter("always", UserWarning)
         x = ml.solve(b, tol=rtol, accel="cg", maxiter=_CG_MAXITER, residuals=residuals)
+    indefinite = any("Indefinite matrix" in str(w.message) for w in caught)
     bn = float(np.linalg.norm(b))
     ok = bn == 0 or float(np.linalg.norm(b - A @ x)) <= 10 * rtol * bn
-    return x, len(residuals) - 1, ok
+    return x, len(residuals) - 1, ok, indefinite
 
 
 def axial_stiffness_of_tets(
@@ -392,15 +397,20 @@ def axial_stiffness_of_tets(
         x = spsolve(A.tocsc(), b)
     else:
         solver = "amg-cg"
-        x, iterations, ok = _amg_cg(A, b, xyz[:, free], comp[free], rtol, smooth="energy")
-        if not ok:
-            # CG met an indefinite preconditioner on the thick d 1.66 mm lattice (measured);
+        x, iterations, ok, indefinite = _amg_cg(A, b, xyz[:, free], comp[free], rtol,
+                                                smooth="energy")
+        if not ok and not indefinite:
             # retry with a plainer hierarchy: point (not block) smoothing, Jacobi prolongation
             solver = "amg-cg (point, jacobi)"
-            x, more, ok = _amg_cg(A, b, xyz[:, free], comp[free], rtol, smooth="jacobi",
-                                  blocks=False)
+            x, more, ok, indefinite = _amg_cg(A, b, xyz[:, free], comp[free], rtol,
+                                              smooth="jacobi", blocks=False)
             iterations += more
-        if not ok and free.size <= _DIRECT_FALLBACK_MAX_DOFS:
+        if indefinite:
+            # measured on the d 1.66 mm Table II lattice and on R 10, alpha 10, d 2: a result
+            # that balances its reactions but comes from a matrix that is not positive definite
+            solver += " (stiffness matrix indefinite: invalid elements)"
+            ok = False
+        if not ok and not indefinite and free.size <= _DIRECT_FALLBACK_MAX_DOFS:
             # aggregation can fail on a strand only a few elements thick (measured: an
             # 8-sided strand stalled at residual 6e-2); a direct solve is still affordable
             solver = "amg-cg failed, direct"
@@ -415,7 +425,8 @@ def axial_stiffness_of_tets(
     f_bottom = float(sum(motion[i] * f[bottom[comp[bottom] == i]].sum() for i in range(3)))
     balance = abs(f_top + f_bottom) / abs(f_top) if f_top != 0 else math.inf
     # the end reactions balance to ~ residual * sqrt(dofs); 1e-4 is far inside the 1 % target
-    converged = bool(residual <= 10 * rtol and balance <= 1e-4 and f_top > 0)
+    converged = bool(residual <= 10 * rtol and balance <= 1e-4 and f_top > 0
+                     and "indefinite" not in solver)
     return {
         "stiffness_N_per_m": f_top / delta * 1e3,  # N/mm -> N/m
         "dofs": int(basis.N),

@@ -178,3 +178,30 @@ def test_coarse_solid_exceeds_the_bound_exactly_where_the_closed_form_says_so(co
     error = abs(k_plain / r.stiffness_N_per_m - 1)
     assert error > CLOSED_FORM_BOUND.value
     assert closed_form_warnings(g), f"closed form off by {error:.0%} but no warning"
+
+
+def test_indefinite_matrix_in_cg_is_reported_not_retried(monkeypatch):
+    """pyamg's CG aborts with a warning when p.A p < 0 (a matrix that is not positive definite:
+    invalid elements). That must come back as a failure flag, not be retried into an answer."""
+    import warnings
+
+    import numpy as np
+    import scipy.sparse as sp
+
+    pytest.importorskip("pyamg")
+    import pyamg
+
+    from model import solid
+
+    class Aborting:
+        def solve(self, b, **kwargs):
+            warnings.warn("\nIndefinite matrix detected in CG, aborting\n", UserWarning,
+                          stacklevel=1)
+            return np.zeros_like(b)
+
+    monkeypatch.setattr(pyamg, "smoothed_aggregation_solver", lambda *a, **k: Aborting())
+    n = 30
+    A = sp.identity(n, format="csr")
+    xyz = np.repeat(np.arange(n // 3, dtype=float)[None, :], 3, axis=0).repeat(3, axis=1)
+    x, _, ok, indefinite = solid._amg_cg(A, np.ones(n), xyz, np.arange(n) % 3, 1e-8, "energy")
+    assert indefinite and not ok
