@@ -133,6 +133,32 @@ def layer_fit(out: list[dict], g: LatticeGeometry, layers, fraction: float, orde
     return rec
 
 
+def summarize(out: list[dict]) -> None:
+    """(Re)build the fit-summary records from the converged "fit" solves in `out`, per design
+    with at least two layer counts, the same computation as `layer_fit`."""
+    out[:] = [r for r in out if r.get("part") != "fit-summary"]
+    groups: dict[tuple, dict[int, float]] = {}
+    for r in out:
+        if r.get("part") == "fit" and r.get("converged") and not r.get("error"):
+            key = (r["R_mm"], r["alpha_deg"], r["d_mm"])
+            groups.setdefault(key, {})[r["layers"]] = r["stiffness_N_per_m"]
+    for (R, a, d), by_n in groups.items():
+        if len(by_n) < 2:
+            continue
+        layers = sorted(by_n)
+        ks = [by_n[n] for n in layers]
+        fit = fit_layers(layers[-3:], ks[-3:])
+        c0 = float(segment_compliance_m_per_N(d, R, a, MAT.E_Pa, MAT.poisson))
+        c1 = float(corrected_segment_compliance_m_per_N(d, R, a, MAT.E_Pa, MAT.poisson))
+        out.append({"part": "fit-summary", "R_mm": R, "alpha_deg": a, "d_mm": d,
+                    "layers": layers, "stiffness_N_per_m": ks,
+                    "segment_compliance_solid": fit.segment_compliance_m_per_N,
+                    "end_compliance_solid": fit.end_compliance_m_per_N,
+                    "fit_residual": fit.max_fit_residual, "segment_compliance_closed": c0,
+                    "segment_compliance_corrected": c1,
+                    "cores_meet": bool(joint_cores_meet(d, R, a))})
+
+
 def plots(out: list[dict]) -> None:
     """solid_convergence.png (K against dofs per order), solid_layer_fit.png (1/K against n)."""
     import matplotlib
@@ -230,6 +256,7 @@ def main() -> None:
         for g in designs:
             print(f"\n== layer fit: R {g.radius_mm} alpha {g.alpha_deg} d {g.d1_mm} ==")
             layer_fit(out, g, args.layers, args.fraction, 2)
+    summarize(out)
     flush(out)
     plots(out)
 

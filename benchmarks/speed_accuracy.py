@@ -6,8 +6,8 @@ Three charts (PNG in --out) and the tables of docs/speed-accuracy.md, printed as
 1. stiffness: runtime against error relative to the solid FE reference for the closed form,
    the joint-core corrected closed form, the frame model at 2..32 elements per segment and the
    solid FE at several orders and mesh sizes. The solid solves take minutes each, so they are
-   read from benchmarks/results/solid_records.json, which `python -m benchmarks.bench_solid
-   --out DIR --part convergence|fit` writes (the file holds each solve's K, runtime and
+   read from benchmarks/results/results.json, which `python -m benchmarks.bench_solid
+   --out benchmarks/results --part convergence|fit` writes (each solve's K, runtime and
    convergence flags); every cheaper method is run here, live, on the same lattices.
 2. geometry: chordal tolerance against triangles, build time, file size and the deviation
    measured against the exact surface (cad/, DAS-PER A).
@@ -29,7 +29,7 @@ from model.fidelity import estimate_stiffness
 from model.frame import lattice_frame
 from model.geometry import LatticeGeometry
 
-RECORDS = Path(__file__).parent / "results" / "solid_records.json"
+RECORDS = Path(__file__).parent / "results" / "results.json"
 MAT = RESINS["flexible-resin"]
 FRAME_ELEMENTS = (2, 4, 8, 16, 32)
 
