@@ -59,6 +59,7 @@ class Design:
     timings_s: dict[str, float] = field(default_factory=dict)
     files: dict[str, int] = field(default_factory=dict)
     mold_summary: dict[str, Any] | None = None
+    lattice_file: Path | None = None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -244,8 +245,8 @@ def stage_lattice(design: Design, out: Path) -> None:
     """Build, check and export the internal structure."""
     if "lattice" not in design.parts:
         return
-    from cad.checks import check_mesh, slit_check
-    from cad.export import export_lattice, load_mesh
+    from cad.checks import slit_check
+    from cad.export import export_lattice
     from cad.lattice import build_lattice, check_fits_actuator, check_printable
 
     end_rings = design.spec.get("lattice", "end_rings")
@@ -260,8 +261,19 @@ def stage_lattice(design: Design, out: Path) -> None:
     path = out / "internal_structure.stl"
     export_lattice(path, mesh)
     design.checks.append({"part": "internal_structure", **_check_dict(slit_check(design.lattice))})
-    # checked as the printer sees it: the file read back (coincident vertices merge there)
-    for c in check_mesh(load_mesh(path), material=design.spec.get("materials", "resin")):
+    design.lattice_file = path
+
+
+def stage_checks(design: Design) -> None:
+    """The lattice's printability checks, on the file as the printer sees it: read back, where
+    coincident vertices merge (the mold's own checks ran with its build)."""
+    if design.lattice_file is None:
+        return
+    from cad.checks import check_mesh
+    from cad.export import load_mesh
+
+    material = design.spec.get("materials", "resin")
+    for c in check_mesh(load_mesh(design.lattice_file), material=material):
         design.checks.append({"part": "internal_structure", **_check_dict(c)})
 
 
@@ -300,7 +312,7 @@ def _check_dict(c: Any) -> dict[str, Any]:
 # running it
 
 
-STAGES = ("solve", "simulate", "lattice", "mold", "report")
+STAGES = ("solve", "simulate", "lattice", "mold", "checks", "report")
 
 
 def versions() -> dict[str, str]:
@@ -369,6 +381,7 @@ def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
     _timed(design, "simulate", say, stage_simulate, design)
     _timed(design, "lattice", say, stage_lattice, design, work)
     _timed(design, "mold", say, stage_mold, design, work)
+    _timed(design, "checks", say, stage_checks, design)
     _timed(design, "report", say, write_report, design, work)
     # the report stage cannot time itself: add its own time to report.json afterwards
     report = json.loads((work / "report.json").read_text())

@@ -83,5 +83,6 @@ def render_meshes_png(
     if title:
         ax.set_title(title, fontsize=10)
     ax.legend(handles=handles, fontsize=8, loc="lower right")
-    fig.tight_layout()
+    # fixed margins: tight_layout measures every text extent, a third of the plot's time
+    fig.subplots_adjust(left=0.02, right=0.98, bottom=0.02, top=0.94)
     fig.savefig(path, dpi=130)

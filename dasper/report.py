@@ -28,6 +28,17 @@ def plot_stiffness(design: Any, path: Path) -> None:
     ax = fig.add_subplot(1, 1, 1)
     ax.semilogy(d, whole, color="tab:blue", label="whole lattice, d1 = d2 (q = 4)")
     ax.semilogy(d, half, color="tab:green", label="one half (q = 2)")
+    # the band: the joint-core corrected closed form (docs/solid.md), where its cores stay apart
+    from model.correction import corrected_lattice_stiffness_N_per_m, joint_cores_meet
+
+    dc = np.linspace(d[0], d[-1], 15)  # smooth; each point is a 48-point quadrature
+    dc = dc[~np.asarray(joint_cores_meet(dc, g.radius_mm, g.alpha_deg), dtype=bool)]
+    if dc.size:
+        kc = [float(corrected_lattice_stiffness_N_per_m(v, g.radius_mm, g.alpha_deg, g.layers,
+                                                        design.resin.E_Pa, design.resin.poisson))
+              for v in dc]
+        ax.semilogy(dc, kc, color="tab:blue", ls="--", lw=1,
+                    label="whole, joint-core corrected (band)")
     ax.axvspan(lo, hi, color="0.92", label=f"printable {lo:.2g}..{hi:.3g} mm")
     k1, k2 = design.solved["half_stiffness_N_per_m"]
     ax.plot([g.d1_mm], [k1], "o", color="tab:red", label=f"side 1: d1 {g.d1_mm:.3g} mm, "
@@ -43,7 +54,8 @@ def plot_stiffness(design: Any, path: Path) -> None:
                  f"n {g.layers}, {design.resin.name}", fontsize=8)
     ax.grid(True, which="both", lw=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
+    # fixed margins: tight_layout measures every text extent, a third of the plot's time
+    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.12, top=0.92)
     fig.savefig(path, dpi=130)
 
 

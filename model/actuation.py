@@ -1024,7 +1024,8 @@ def plot_shapes(states: Sequence[ActuationState], actuator: Actuator, path: str)
     ax.set_title(f"DAS-PER d1 {a.d1_mm:g} mm, d2 {a.d2_mm:g} mm (model)", fontsize=10)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
     ax.grid(True, lw=0.3)
-    fig.tight_layout()
+    # fixed margins (the legend sits right of the axes): tight_layout measures every text
+    fig.subplots_adjust(left=0.1, right=0.6, bottom=0.08, top=0.95)
     fig.savefig(path, dpi=150)
 
 

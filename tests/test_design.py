@@ -39,7 +39,8 @@ def test_every_example_designs(example, tmp_path):
     assert all((out / n).stat().st_size > 0 for n in names)
     failed = [c for c in report["checks"] if c["status"] == "fail"]
     assert res.exit_code == (1 if failed else 0)
-    assert set(report["timings_s"]) == {"solve", "simulate", "lattice", "mold", "report"}
+    assert set(report["timings_s"]) == {"solve", "simulate", "lattice", "mold", "checks",
+                                           "report"}
     solved = report["solved"]
     assert solved["stiffness_N_per_m"] == pytest.approx(sum(solved["half_stiffness_N_per_m"]))
     if report["actuator"] is not None:
