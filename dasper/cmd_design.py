@@ -32,7 +32,8 @@ def design(spec_file, out, force, quiet, d1_mm, d2_mm, tolerance_mm, fidelity, n
     """Run solve -> lattice -> mold -> checks -> report and write outputs/<name>/.
 
     Exit codes: 0 done; 1 done but a printability check failed (the report says which);
-    2 bad input or an unreachable target (nothing is written).
+    2 bad input or an unreachable target (nothing is written); 70 a bug in dasper, reported in
+    one line (DASPER_DEBUG=1 shows the traceback; nothing is written).
     """
     try:
         spec = read(spec_file) if spec_file else parse({}, source="built-in default (DAS-PER A)")
