@@ -25,7 +25,7 @@ import numpy as np
 
 from benchmarks.timing import best_time
 from model.constants import RESINS
-from model.fidelity import estimate_stiffness
+from model.fidelity import estimate_stiffness_uncached
 from model.frame import lattice_frame
 from model.geometry import LatticeGeometry
 
@@ -71,7 +71,7 @@ def stiffness_points(records: list[dict], quick: bool = False) -> list[dict]:
                          "error": k / k_ref - 1.0, "reference_N_per_m": k_ref})
 
         for fid in ("closed-form", "corrected"):
-            t, est = best_time(lambda fid=fid, g=g: estimate_stiffness(g, MAT, fid), 20)
+            t, est = best_time(lambda fid=fid, g=g: estimate_stiffness_uncached(g, MAT, fid), 20)
             add(fid, t, est.stiffness_N_per_m)
         for ne in FRAME_ELEMENTS:
             t, res = best_time(lambda ne=ne, g=g: lattice_frame(

@@ -14,6 +14,7 @@ by defect correction: the closed form scaled by the ratio fine / closed at the c
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable
@@ -98,6 +99,16 @@ class StiffnessEstimate:
 
 def estimate_stiffness(geometry: LatticeGeometry, material: Material | str = "flexible-resin",
                        fidelity: str = "closed-form") -> StiffnessEstimate:
+    """Whole and half stiffness of a lattice by the chosen method (cached: a solid estimate
+    takes minutes, and the defect correction and the report ask for the same design again)."""
+    if fidelity not in FIDELITIES:
+        raise ValueError(f"fidelity must be one of {', '.join(FIDELITIES)} (got {fidelity!r})")
+    return _estimate_cached(geometry, resolve_material(material), fidelity)
+
+
+@functools.lru_cache(maxsize=256)
+def _estimate_cached(geometry: LatticeGeometry, material: Material,
+                     fidelity: str) -> StiffnessEstimate:
     """Whole and half stiffness of a lattice by the chosen method.
 
     Halves: the closed form treats them as independent; the frame model reports the share of
@@ -256,3 +267,7 @@ def stiffness_band(geometry: LatticeGeometry, material: Material | str) -> dict[
     except ValueError:
         corrected = None
     return {"closed_form_N_per_m": plain, "corrected_N_per_m": corrected}
+
+
+#: the estimate without the cache, for timing it (benchmarks/speed_accuracy.py)
+estimate_stiffness_uncached = _estimate_cached.__wrapped__
