@@ -89,12 +89,18 @@ def stiffness_points(records: list[dict], quick: bool = False) -> list[dict]:
     return rows
 
 
-def plot_stiffness(rows: list[dict], path: Path) -> None:
+def _figure(width_in: float, height_in: float):
+    """A matplotlib figure on the Agg canvas (no display, no pyplot state)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(7.5, 5.0))
+    fig = Figure(figsize=(width_in, height_in))
     FigureCanvasAgg(fig)
+    return fig
+
+
+def plot_stiffness(rows: list[dict], path: Path) -> None:
+    fig = _figure(7.5, 5.0)
     ax = fig.add_subplot(1, 1, 1)
     styles = {"closed-form": ("o", "tab:blue"), "corrected": ("s", "tab:green"),
               "frame": ("^", "tab:orange"), "solid P1": ("v", "tab:red"),
@@ -129,12 +135,8 @@ def geometry_points(quick: bool = False) -> list[dict]:
 
 
 def plot_geometry(rows: list[dict], path: Path) -> None:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     tol = np.array([r["tolerance_mm"] for r in rows]) * 1e3
-    fig = Figure(figsize=(7.5, 5.0))
-    FigureCanvasAgg(fig)
+    fig = _figure(7.5, 5.0)
     axes = fig.subplots(2, 2)
     series = [("triangles", "triangles", 1.0), ("build_s", "build time (s)", 1.0),
               ("stl_bytes", "STL size (MB)", 1e-6), ("deviation_max_mm", "max deviation (um)",
@@ -161,11 +163,7 @@ def actuation_points() -> list[dict]:
 
 
 def plot_actuation(rows: list[dict], path: Path) -> None:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(6.0, 4.2))
-    FigureCanvasAgg(fig)
+    fig = _figure(6.0, 4.2)
     ax = fig.add_subplot(1, 1, 1)
     gauss = [r for r in rows if r["method"] == "gauss"]
     closed = [r for r in rows if r["method"] == "closed"]
