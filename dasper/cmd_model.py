@@ -163,7 +163,7 @@ def stiffness_result(geo: LatticeGeometry, mat, fidelity: str = "closed-form") -
         "stiffness_method": fidelity,
         "stiffness_detail": ks.detail,
         "stiffness_warnings": list(closed_form_warnings(geo)) if fidelity == "closed-form"
-        else [],
+        else list(ks.warnings),
         "closed_form_stiffness_N_per_m": closed.stiffness_N_per_m,
         "stiffness_band_N_per_m": stiffness_band(geo, mat),
         **geometry_dict(geo),

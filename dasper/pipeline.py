@@ -214,6 +214,7 @@ def resolve(spec: Spec) -> Design:
     if fidelity != "closed-form":
         notes = [f"stiffness by {fidelity}: {stiff.stiffness_N_per_m:.4g} N/m against the closed "
                  f"form's {closed.stiffness_N_per_m:.4g} N/m"]
+        notes += [f"stiffness: {w}" for w in stiff.warnings]
     return Design(spec=spec, resin=resin, silicone=silicone, actuator=actuator, lattice=lattice,
                   tolerance_mm=spec.get("printer", "tolerance_mm"), parts=parts,
                   fidelity=fidelity, target=kind, solved=solved, notes=notes)

@@ -26,6 +26,10 @@ from model.stiffness import lattice_stiffness, resolve_material
 
 FIDELITIES = ("closed-form", "corrected", "frame", "solid")
 
+#: what the solid reference found of the corrected closed form (docs/solid.md, 8 lattices)
+CORRECTED_SPREAD = ("the corrected form's segment compliance was within 10 % of the solid FE on 4 "
+                    "of 8 lattices measured, mean 18 %, worst +57 % (R 5, alpha 15, d 1.11)")
+
 #: The closed form's error bound the charts are read against, and the design measures beyond
 #: which the solid reference shows it is exceeded (docs/speed-accuracy.md, docs/failures.md).
 CLOSED_FORM_BOUND = Limit(0.10, "-", "[choice] 10 %: the spread of the paper's own samples "
@@ -33,9 +37,10 @@ CLOSED_FORM_BOUND = Limit(0.10, "-", "[choice] 10 %: the spread of the paper's o
 #: Joint zones: two strands crossing at 2 alpha merge over about d / sin(2 alpha); when that is
 #: a large share of the segment's arc length the segment is no slender beam between points.
 MAX_JOINT_FRACTION = Limit(
-    0.12, "-", "[measured] solid FE (docs/solid.md, `python -m benchmarks.bench_solid --part "
-    "fit`): every lattice measured, joint fractions 0.13..0.27, had the closed form's segment "
-    "compliance 47..344 % above the solid's")
+    0.03, "-", "[measured] solid FE (docs/solid.md, `python -m benchmarks.bench_solid --out "
+    "benchmarks/results --part plot`): the closed form's segment compliance is 20 % above the "
+    "solid's at joint fraction 0.064, 47..344 % at 0.13..0.27, about 3.6..13 x the fraction; "
+    "the 10 % bound is crossed near 0.03 (below every lattice measured)")
 #: Strand thickness against the helix's radius of curvature R / cos^2(alpha): curved-beam
 #: (Winkler) corrections grow as (d / rho)^2.
 MAX_D_OVER_CURVATURE = Limit(0.35, "-", "[choice] curved-beam correction (d/rho)^2/8 < 1.5 %")
@@ -70,8 +75,8 @@ def closed_form_warnings(geometry: LatticeGeometry) -> list[str]:
     jf = joint_fraction(geometry)
     if jf > MAX_JOINT_FRACTION.value:
         out.append(f"joint zones take {jf:.0%} of each segment (> {MAX_JOINT_FRACTION.value:.0%}"
-                   "): fused joints stiffen the printed lattice well beyond the beam model (the "
-                   "solid FE measured 1.5..4.4 x at 13..27 %)")
+                   "): fused joints stiffen the printed lattice beyond the beam model (the "
+                   "solid FE measured 1.2..4.4 x at 6..27 %)")
     den = density(geometry)
     if den > MAX_DENSITY.value:
         out.append(f"strands fill {den:.0%} of the layer spacing (> {MAX_DENSITY.value:.0%}): "
@@ -139,7 +144,8 @@ def _estimate_cached(geometry: LatticeGeometry, material: Material,
                                                             g.layers, mat.E_Pa, mat.poisson,
                                                             q=2))
                   for d in (g.d1_mm, g.d2_mm))
-        return StiffnessEstimate(fidelity, k1 + k2, (k1, k2), time.perf_counter() - t0, (),
+        return StiffnessEstimate(fidelity, k1 + k2, (k1, k2), time.perf_counter() - t0,
+                                 (CORRECTED_SPREAD,),
                                  "closed form with rigid joint cores r / sin(2 alpha)")
     if fidelity == "frame":
         from model.frame import FrameSolveError, lattice_frame

@@ -17,12 +17,14 @@ from model.geometry import LatticeGeometry
 from model.stiffness import diameter_for_stiffness_mm
 
 TABLE_II = LatticeGeometry(5.0, 15.0, 10, 1.11, 1.11)
-SLENDER = LatticeGeometry(10.0, 30.0, 10, 0.6, 0.6)  # joint fraction 0.04
+SLENDER = LatticeGeometry(10.0, 45.0, 10, 0.6, 0.6)  # joint fraction 0.027
 
 
 def test_closed_form_flags_dense_lattices_not_slender_ones():
     assert any("joint zones" in w for w in closed_form_warnings(TABLE_II))
     assert closed_form_warnings(SLENDER) == []
+    # the lattice where the solid found the closed form least off (+20 %) is still flagged
+    assert closed_form_warnings(LatticeGeometry(10.0, 30.0, 4, 1.0, 1.0))
 
 
 @pytest.mark.parametrize("g", [TABLE_II, SLENDER, LatticeGeometry(7.5, 14.86, 16, 1.5, 2.0)])
@@ -31,8 +33,9 @@ def test_band_orders_the_methods(g):
     frame = estimate_stiffness(g, fidelity="frame")
     # rigid joint cores only stiffen; the frame model shares the beam assumptions
     assert band["corrected_N_per_m"] > band["closed_form_N_per_m"]
-    # ... within the clamped ends' effect (docs/model.md sec. 2: up to 5 % at alpha 30, n 10)
-    assert frame.stiffness_N_per_m == pytest.approx(band["closed_form_N_per_m"], rel=0.06)
+    # ... within the clamped ends' effect (docs/model.md sec. 2: K_frame = 4 / (c (n - delta)),
+    # delta 0.66 layers at alpha 45: 7 % at n 10)
+    assert frame.stiffness_N_per_m == pytest.approx(band["closed_form_N_per_m"], rel=0.08)
     assert sum(frame.half_stiffness_N_per_m) == pytest.approx(frame.stiffness_N_per_m)
 
 

@@ -159,7 +159,7 @@ def test_coarse_lattice_solid_against_closed_forms(coarse_solid):
     """A two-layer lattice with its end collars, coarse P2 mesh: the solve converges, and the
     solid is stiffer than the joint-corrected closed form, itself stiffer than the plain one
     (rigid joint cores, then the end collars and clamps, only add stiffness: docs/solid.md)."""
-    g, r = coarse_solid
+    _g, r = coarse_solid
     assert r.converged and r.residual < 1e-7 and r.reaction_balance < 1e-5
     k_plain = float(lattice_stiffness_N_per_m(0.8, 3.0, 30.0, 2))
     c1 = float(corrected_segment_compliance_m_per_N(0.8, 3.0, 30.0, MAT.E_Pa, MAT.poisson))
@@ -203,5 +203,5 @@ def test_indefinite_matrix_in_cg_is_reported_not_retried(monkeypatch):
     n = 30
     A = sp.identity(n, format="csr")
     xyz = np.repeat(np.arange(n // 3, dtype=float)[None, :], 3, axis=0).repeat(3, axis=1)
-    x, _, ok, indefinite = solid._amg_cg(A, np.ones(n), xyz, np.arange(n) % 3, 1e-8, "energy")
+    _x, _, ok, indefinite = solid._amg_cg(A, np.ones(n), xyz, np.arange(n) % 3, 1e-8, "energy")
     assert indefinite and not ok
