@@ -4,14 +4,13 @@ checks on any STL)."""
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import click
 
 from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input
 from model.constants import DEFAULT_RESIN, DEFAULT_TOLERANCE_MM, PAPER, RESINS
-from model.geometry import LatticeGeometry, alpha_for_length_deg, layer_spacing_mm
+from model.geometry import LatticeGeometry, lattice_for_length
 
 _OPTION_OF = {
     "d1_mm": "--d1",
@@ -29,23 +28,14 @@ _OPTION_OF = {
 def resolve_geometry(d1: float, d2: float, radius_mm: float, angle_deg: float,
                      layers: int | None, length_mm: float | None) -> LatticeGeometry:
     """The lattice the options describe: with --layers, n and alpha as given; otherwise the
-    layer count nearest the length (as model.geometry.Actuator rounds it) and the alpha that
-    makes n h equal the length exactly."""
+    whole layers nearest the length, alpha adjusted to span it (model.geometry)."""
     if layers is not None and length_mm is not None:
         raise InputError("give --layers or --length-mm, not both")
     if layers is not None:
         return LatticeGeometry(radius_mm=radius_mm, alpha_deg=angle_deg, layers=layers,
                                d1_mm=d1, d2_mm=d2)
-    L = PAPER.L_mm if length_mm is None else float(length_mm)
-    LatticeGeometry(radius_mm=radius_mm, alpha_deg=angle_deg, layers=1, d1_mm=d1, d2_mm=d2)
-    h = layer_spacing_mm(radius_mm, angle_deg)
-    if not (math.isfinite(L) and L > 0):
-        raise ValueError(f"L_mm must be > 0 (got {L:g})")
-    n = round(L / h)
-    if n < 1:
-        raise ValueError(f"L_mm must hold at least one layer gap h = {h:.4g} mm (got {L:g})")
-    return LatticeGeometry(radius_mm=radius_mm, alpha_deg=alpha_for_length_deg(radius_mm, n, L),
-                           layers=n, d1_mm=d1, d2_mm=d2)
+    return lattice_for_length(radius_mm, angle_deg,
+                              PAPER.L_mm if length_mm is None else length_mm, d1, d2)
 
 
 @click.command("lattice")

@@ -19,7 +19,7 @@ from model.fidelity import (
     stiffness_band,
     stiffness_scale,
 )
-from model.geometry import Actuator, LatticeGeometry, alpha_for_length_deg, layer_spacing_mm
+from model.geometry import Actuator, LatticeGeometry, lattice_for_length
 from model.stiffness import (
     diameter_for_stiffness_mm,
     lattice_stiffness,
@@ -83,14 +83,7 @@ def resolve_geometry(radius_mm: float, angle_deg: float, layers: int | None, len
                      d1_mm: float, d2_mm: float) -> LatticeGeometry:
     """Layers given: use alpha as given. Otherwise round L / h and adjust alpha to span L."""
     if layers is None:
-        if not (math.isfinite(length_mm) and length_mm > 0):
-            raise InputError(f"--length-mm must be a finite number > 0 (got {length_mm:g})")
-        if not (math.isfinite(radius_mm) and radius_mm > 0 and 0 < angle_deg < 90):
-            # let the dataclass name the offending value
-            LatticeGeometry(radius_mm, angle_deg, 1, d1_mm, d2_mm)
-        n = max(1, round(length_mm / layer_spacing_mm(radius_mm, angle_deg)))
-        angle_deg = alpha_for_length_deg(radius_mm, n, length_mm)
-        layers = n
+        return lattice_for_length(radius_mm, angle_deg, length_mm, d1_mm, d2_mm)
     return LatticeGeometry(radius_mm=radius_mm, alpha_deg=angle_deg, layers=layers,
                            d1_mm=d1_mm, d2_mm=d2_mm)
 

@@ -42,6 +42,25 @@ def printable_diameter_range_mm(radius_mm: float, alpha_deg: float) -> tuple[flo
     return STRANDS.min_diameter_mm.value, min(STRANDS.max_diameter_mm.value, merge, radius_mm)
 
 
+def lattice_for_length(radius_mm: float, alpha_deg: float, length_mm: float, d1_mm: float,
+                       d2_mm: float) -> LatticeGeometry:
+    """The lattice of whole layers nearest `length_mm` at the requested angle, with the angle
+    then adjusted so that n h equals the length exactly (the model and the CAD use the same n
+    and alpha; the report states both)."""
+    # validate radius, angle and diameters first, so the error names what the user typed
+    LatticeGeometry(radius_mm=radius_mm, alpha_deg=alpha_deg, layers=1, d1_mm=d1_mm,
+                    d2_mm=d2_mm)
+    L = _finite("L_mm", length_mm)
+    if not L > 0:
+        raise ValueError(f"L_mm must be > 0 (got {L:g})")
+    h = layer_spacing_mm(radius_mm, alpha_deg)
+    n = round(L / h)
+    if n < 1:
+        raise ValueError(f"L_mm must hold at least one layer gap h = {h:.4g} mm (got {L:g})")
+    return LatticeGeometry(radius_mm=radius_mm, alpha_deg=alpha_for_length_deg(radius_mm, n, L),
+                           layers=n, d1_mm=d1_mm, d2_mm=d2_mm)
+
+
 @dataclass(frozen=True)
 class LatticeGeometry:
     """The quad-helix lattice: four strands on radius R at strand angle alpha, n layer gaps.
@@ -160,10 +179,5 @@ class Actuator:
 
     @property
     def lattice(self) -> LatticeGeometry:
-        return LatticeGeometry(
-            radius_mm=self.Ris_mm,
-            alpha_deg=self.alpha_used_deg,
-            layers=self.layers,
-            d1_mm=self.d1_mm,
-            d2_mm=self.d2_mm,
-        )
+        return lattice_for_length(self.Ris_mm, self.alpha_deg, self.L_mm, self.d1_mm,
+                                  self.d2_mm)
