@@ -28,7 +28,7 @@ FIDELITIES = ("closed-form", "corrected", "frame", "solid")
 
 #: what the solid reference found of the corrected closed form (docs/solid.md, 8 lattices)
 CORRECTED_SPREAD = ("the corrected form's segment compliance was within 10 % of the solid FE on 4 "
-                    "of 8 lattices measured, mean 18 %, worst +57 % (R 5, alpha 15, d 1.11)")
+                    "of 9 lattices measured, mean 18 %, worst +57 % (R 5, alpha 15, d 1.11)")
 
 #: The closed form's error bound the charts are read against, and the design measures beyond
 #: which the solid reference shows it is exceeded (docs/speed-accuracy.md, docs/failures.md).
