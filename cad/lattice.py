@@ -267,6 +267,17 @@ def end_rings_for(geometry: LatticeGeometry) -> tuple[EndRing, EndRing]:
     return tuple(EndRing(R - 0.5 * w, R + 0.5 * w, t, z) for z in (0.0, geometry.length_mm))
 
 
+def _full_ring_height_mm(geometry: LatticeGeometry) -> float:
+    return LATTICE_SHAPE.end_ring_height.value * max(geometry.d1_mm, geometry.d2_mm)
+
+
+def end_planes_mm(geometry: LatticeGeometry, rings: tuple[EndRing, ...]) -> tuple[float, float]:
+    """The planes that bound the part: the collar faces, or z = 0 and L without collars."""
+    if rings:
+        return rings[0].z_min_mm, rings[1].z_max_mm
+    return 0.0, geometry.length_mm
+
+
 def _ring_manifold(ring: EndRing, sides: int) -> manifold3d.Manifold:
     k = straddle_scale(sides)
     cs = manifold3d.CrossSection.square((k * (ring.outer_radius_mm - ring.inner_radius_mm),
@@ -489,10 +500,13 @@ def build_lattice(
             raise LatticeBuildError(f"a lattice part is not a valid manifold: {p.status()}")
 
     body = manifold3d.Manifold.batch_boolean(parts, manifold3d.OpType.Add)
-    if not end_rings:
-        # flat feet at the end joints: cut the overrun off at z = 0 and z = L
-        body = body.trim_by_plane((0.0, 0.0, 1.0), 0.0).trim_by_plane(
-            (0.0, 0.0, -1.0), -geometry.length_mm)
+    z_lo, z_hi = end_planes_mm(geometry, rings)
+    if not end_rings or rings[0].height_mm < _full_ring_height_mm(geometry):
+        # flat feet: without collars cut the overrun off at z = 0 and z = L; with a collar cut
+        # short on a dense lattice, the end joints reach past its faces (measured: 0.39 mm at
+        # d 1.66, R 5, alpha 15) and are cut flush with them, so the part stands and clamps
+        # on the whole collar face
+        body = body.trim_by_plane((0.0, 0.0, 1.0), z_lo).trim_by_plane((0.0, 0.0, -1.0), -z_hi)
     if body.status() != manifold3d.Error.NoError:
         raise LatticeBuildError(f"lattice union failed: {body.status()}")
     bodies = len(body.decompose())
@@ -596,14 +610,13 @@ def exact_signed_distance_mm(lattice: LatticeMesh, points: np.ndarray) -> np.nda
         dist = np.minimum(dist, _strand_signed_distance(s, pts))
     for r in lattice.rings:
         dist = np.minimum(dist, _ring_signed_distance(r, pts))
-    if not lattice.end_rings:
-        dist = np.maximum(dist, _cut_signed_distance(lattice, pts))
-    return dist
+    return np.maximum(dist, _cut_signed_distance(lattice, pts))
 
 
 def _cut_signed_distance(lattice: LatticeMesh, pts: np.ndarray) -> np.ndarray:
-    """Without collars the part is cut flat at z = 0 and z = L."""
-    return np.maximum(-pts[:, 2], pts[:, 2] - lattice.geometry.length_mm)
+    """The part is cut flat at its end planes (nothing reaches past a full-height collar)."""
+    z_lo, z_hi = end_planes_mm(lattice.geometry, lattice.rings)
+    return np.maximum(z_lo - pts[:, 2], pts[:, 2] - z_hi)
 
 
 @dataclass(frozen=True)
@@ -640,10 +653,9 @@ def measure_deviation(lattice: LatticeMesh, samples: int = 50_000, seed: int = 0
     union = stack.min(axis=0)
     margin = 2.0 * lattice.tolerance_mm if crease_margin_mm is None else crease_margin_mm
     near = (np.abs(stack) < margin).sum(axis=0)
-    if not lattice.end_rings:
-        cut = _cut_signed_distance(lattice, pts)
-        union = np.maximum(union, cut)
-        near = near + (np.abs(cut) < margin)
+    cut = _cut_signed_distance(lattice, pts)
+    union = np.maximum(union, cut)
+    near = near + (np.abs(cut) < margin)
     dist = np.abs(union)
     clean = dist[near <= 1]
     return DeviationReport(

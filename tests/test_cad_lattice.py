@@ -20,7 +20,7 @@ from cad.lattice import (
     expected_genus,
     measure_deviation,
 )
-from cad.tessellation import circle_sides, polygon_deviation_mm, tube_tessellation
+from cad.tessellation import circle_sides, polygon_deviation_mm, straddle_scale, tube_tessellation
 from model.constants import STRANDS
 from model.geometry import Actuator, LatticeGeometry
 
@@ -147,6 +147,31 @@ def test_end_rings_are_documented_size_and_flat_base():
     assert z0 == pytest.approx(-ring.height_mm / 2, abs=1e-6)
     assert z1 == pytest.approx(SMALL.length_mm + ring.height_mm / 2, abs=1e-6)
 
+
+
+@pytest.mark.parametrize("g", [
+    LatticeGeometry(5.0, 15.0, 3, 1.66, 1.66),  # Table II's thickest: collar cut to 1.23 mm
+    LatticeGeometry(10.0, 10.0, 2, 2.0, 2.0),
+    SMALL,  # full-height collar
+])
+def test_part_ends_on_the_whole_collar_face(g):
+    """The end joints of a dense lattice reach past a shortened collar; they are cut flush, so
+    the part stands, seats and is clamped on the collar's full annulus, not on strand tips
+    (before the cut the solid FE bench clamped a few tip nodes: a singular stiffness)."""
+    lm = build_lattice(g, tolerance_mm=0.05)
+    lo, hi = lm.rings[0], lm.rings[1]
+    z0, z1 = lm.z_range_mm
+    assert z0 == pytest.approx(lo.z_min_mm, abs=1e-9)
+    assert z1 == pytest.approx(hi.z_max_mm, abs=1e-9)
+    mesh = lm.to_trimesh()
+    # the collar is a revolved polygon of ring_sides sides, its radii scaled to straddle
+    n, k = lm.ring_sides, straddle_scale(lm.ring_sides)
+    annulus = 0.5 * n * math.sin(2 * math.pi / n) * k**2 * (
+        lo.outer_radius_mm**2 - lo.inner_radius_mm**2)
+    for z, sign in ((z0, -1.0), (z1, 1.0)):
+        on_face = (np.abs(mesh.triangles[:, :, 2] - z).max(axis=1) < 1e-9) & (
+            mesh.face_normals[:, 2] * sign > 0.99)
+        assert mesh.area_faces[on_face].sum() == pytest.approx(annulus, rel=1e-9)
 
 @pytest.mark.parametrize(
     ("kwargs", "param"),
