@@ -301,8 +301,9 @@ def _amg_cg(A, b, xyz, comp, rtol: float, smooth: str, blocks: bool = True
     """CG preconditioned by smoothed-aggregation AMG.
 
     Returns (x, iterations, reached tolerance, matrix found indefinite). CG aborts when it
-    meets p.A p < 0: the reduced stiffness of a valid mesh is positive definite, so that means
-    inverted or degenerate elements, and no later solve of the same matrix can be trusted.
+    meets p.A p < 0: the reduced stiffness of a valid, fully supported mesh is positive
+    definite, so that means a rigid-body mode the supports leave free (round-off then gives
+    either sign) or degenerate elements; no solve of that matrix can be trusted.
     """
     import warnings
 
@@ -376,6 +377,16 @@ def axial_stiffness_of_tets(
     top = np.flatnonzero(xyz[2] >= z_hi - tol)
     if bottom.size == 0 or top.size == 0:
         raise ValueError("the solid has no end faces at z_min and z_max to clamp and load")
+    for name, dofs in (("z_min", bottom), ("z_max", top)):
+        # a face that is only a point or a line leaves a rigid-body rotation free: a singular
+        # matrix (measured: strand tips that reached past a shortened collar, now cut flush)
+        xy = xyz[:2, dofs] - xyz[:2, dofs].mean(axis=1, keepdims=True)
+        spread = np.linalg.svd(xy, compute_uv=False) / math.sqrt(dofs.size)
+        if spread.size < 2 or spread[1] < 1e-3 * (z_hi - z_lo):
+            raise ValueError(
+                f"the solid's {name} face is a point or a line (in-plane spread "
+                f"{spread[-1]:.2g} mm): clamping it leaves a rigid-body mode"
+            )
     delta = 1.0  # mm; the problem is linear, so any value gives the same K
     motion = np.asarray(plate_motion, dtype=float)
     if motion.shape != (3,) or not np.isclose(np.linalg.norm(motion), 1.0):
@@ -406,9 +417,10 @@ def axial_stiffness_of_tets(
                                               smooth="jacobi", blocks=False)
             iterations += more
         if indefinite:
-            # measured on the d 1.66 mm Table II lattice and on R 10, alpha 10, d 2: a result
-            # that balances its reactions but comes from a matrix that is not positive definite
-            solver += " (stiffness matrix indefinite: invalid elements)"
+            # met on the d 1.66 mm Table II lattice and on R 10, alpha 10, d 2 while their
+            # strand tips reached past the collars: a result that balances its reactions but
+            # comes from a matrix that is not positive definite
+            solver += " (stiffness matrix indefinite: a free rigid-body mode or bad elements)"
             ok = False
         if not ok and not indefinite and free.size <= _DIRECT_FALLBACK_MAX_DOFS:
             # aggregation can fail on a strand only a few elements thick (measured: an

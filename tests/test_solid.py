@@ -205,3 +205,18 @@ def test_indefinite_matrix_in_cg_is_reported_not_retried(monkeypatch):
     xyz = np.repeat(np.arange(n // 3, dtype=float)[None, :], 3, axis=0).repeat(3, axis=1)
     _x, _, ok, indefinite = solid._amg_cg(A, np.ones(n), xyz, np.arange(n) % 3, 1e-8, "energy")
     assert indefinite and not ok
+
+
+def test_clamping_a_line_is_refused_not_solved():
+    """A part that touches its z_min plane only along an edge (a cube on its edge) cannot be
+    clamped there: the rotation about that edge stays free and the matrix is singular. The
+    bench refuses it (the dense-lattice strand tips that once did this are now cut flush)."""
+    solid = _fem()
+    import manifold3d as m3d
+
+    cube = m3d.Manifold.cube((2, 2, 2), center=True).rotate((45.0, 0.0, 0.0)).to_mesh64()
+    v = np.asarray(cube.vert_properties)[:, :3]
+    f = np.asarray(cube.tri_verts, dtype=np.int64)
+    nodes, tets = solid.tet_mesh(v, f, 0.5, label="cube on its edge")
+    with pytest.raises(ValueError, match="z_min face is a point or a line"):
+        solid.axial_stiffness_of_tets(nodes, tets, MAT.E_Pa, MAT.poisson, 1)
