@@ -29,14 +29,19 @@ from model.stiffness import segment_compliance_m_per_N
 
 MAT = RESINS["flexible-resin"]
 TABLE_II = [LatticeGeometry(5.0, 15.0, 10, d, d) for d in (0.74, 1.11, 1.66)]
-# a spread over the design space (d 0.5..2.5, R 3..10, alpha 5..45), each with an open slit
+# a spread over the design space (d 0.6..2.5, R 3..10, alpha 7..45), each with an open slit;
+# the corner R 10 / alpha 5 / d 0.5 is kept to record the CAD's refusal (no room for a collar)
 SPREAD = [
-    LatticeGeometry(3.0, 30.0, 10, 0.6, 0.6),
-    LatticeGeometry(7.5, 15.0, 10, 1.5, 1.5),
-    LatticeGeometry(10.0, 10.0, 10, 2.0, 2.0),
-    LatticeGeometry(5.0, 45.0, 10, 2.5, 2.5),
-    LatticeGeometry(10.0, 5.0, 10, 0.5, 0.5),
+    LatticeGeometry(R, a, 10, d, d) for R, a, d in (
+        (3.0, 30.0, 0.6), (7.5, 15.0, 1.5), (10.0, 10.0, 2.0), (5.0, 45.0, 2.5),
+        (10.0, 5.0, 0.5), (3.0, 15.0, 0.6), (10.0, 30.0, 1.0), (7.5, 35.0, 2.0),
+        (7.5, 10.0, 1.0), (10.0, 8.0, 0.8), (3.0, 45.0, 1.5), (5.0, 25.0, 1.0),
+        (10.0, 20.0, 1.5), (7.5, 45.0, 1.0), (10.0, 12.0, 1.2), (3.0, 20.0, 1.0),
+        (7.5, 20.0, 0.6), (10.0, 15.0, 2.5), (10.0, 7.0, 0.6), (7.5, 25.0, 2.5),
+    )
 ]
+#: layer counts the validation table reports whole-lattice errors at (the issue's n 5..30)
+TABLE_LAYERS = (5, 10, 30)
 
 
 def record(g: LatticeGeometry, r, **extra) -> dict:
@@ -46,7 +51,9 @@ def record(g: LatticeGeometry, r, **extra) -> dict:
         r.stiffness_N_per_m, "dofs": r.dofs, "elements": r.elements, "runtime_s": r.runtime_s,
         "peak_memory_MB": r.peak_memory_MB, "converged": r.converged, "residual": r.residual,
         "reaction_balance": r.reaction_balance, "solver": r.solver, "iterations": r.iterations,
-        "timings_s": r.timings_s, **extra,
+        "timings_s": r.timings_s, "layer_compliance_m_per_N": list(r.layer_compliance_m_per_N),
+        "interior_segment_compliance_m_per_N": r.interior_segment_compliance_m_per_N(),
+        **extra,
     }
 
 
@@ -102,35 +109,22 @@ def convergence(out: list[dict], g: LatticeGeometry, fractions, orders, toleranc
                 flush(out)
 
 
-def layer_fit(out: list[dict], g: LatticeGeometry, layers, fraction: float, order: int) -> dict:
-    ks = []
+def layer_fit(out: list[dict], g: LatticeGeometry, layers, fraction: float, order: int) -> None:
+    """Solve g at each layer count (failures recorded, not raised: the map of where the
+    reference fails is part of the result), then rebuild the summaries."""
     for n in layers:
         gn = LatticeGeometry(g.radius_mm, g.alpha_deg, n, g.d1_mm, g.d2_mm)
-        r = solid_stiffness_N_per_m(gn, MAT, g.d1_mm / fraction, order, check=True)
-        ks.append(r.stiffness_N_per_m)
-        out.append(record(gn, r, part="fit"))
+        try:
+            r = solid_stiffness_N_per_m(gn, MAT, g.d1_mm / fraction, order)
+        except (ValueError, RuntimeError, ArithmeticError) as exc:
+            out.append({"part": "fit", "R_mm": g.radius_mm, "alpha_deg": g.alpha_deg,
+                        "layers": n, "d_mm": g.d1_mm, "error": f"{type(exc).__name__}: {exc}"})
+            print(f"  n {n}: {out[-1]['error']}")
+        else:
+            out.append(record(gn, r, part="fit"))
+            print(f"  n {n}: K {r.stiffness_N_per_m:.4g} N/m  dofs {r.dofs}  "
+                  f"{r.runtime_s:.1f} s  {r.peak_memory_MB:.0f} MB  converged {r.converged}")
         flush(out)
-        print(f"  n {n}: K {r.stiffness_N_per_m:.3f} N/m  dofs {r.dofs}  {r.runtime_s:.1f} s  "
-              f"{r.peak_memory_MB:.0f} MB")
-    # the last three points: where end effects have decayed the most
-    fit = fit_layers(layers[-3:], ks[-3:])
-    c0 = float(segment_compliance_m_per_N(g.d1_mm, g.radius_mm, g.alpha_deg, MAT.E_Pa, MAT.poisson))
-    c1 = float(corrected_segment_compliance_m_per_N(g.d1_mm, g.radius_mm, g.alpha_deg, MAT.E_Pa,
-                                                    MAT.poisson))
-    rec = {"part": "fit-summary", "R_mm": g.radius_mm, "alpha_deg": g.alpha_deg, "d_mm": g.d1_mm,
-           "layers": list(layers), "stiffness_N_per_m": ks,
-           "segment_compliance_solid": fit.segment_compliance_m_per_N,
-           "end_compliance_solid": fit.end_compliance_m_per_N,
-           "fit_residual": fit.max_fit_residual, "segment_compliance_closed": c0,
-           "segment_compliance_corrected": c1,
-           "cores_meet": bool(joint_cores_meet(g.d1_mm, g.radius_mm, g.alpha_deg))}
-    out.append(rec)
-    flush(out)
-    print(f"  per segment: solid {fit.segment_compliance_m_per_N:.4g} m/N, closed {c0:.4g} "
-          f"({c0 / fit.segment_compliance_m_per_N - 1:+.1%}), corrected {c1:.4g} "
-          f"({c1 / fit.segment_compliance_m_per_N - 1:+.1%}); fit residual "
-          f"{fit.max_fit_residual:.1e}")
-    return rec
 
 
 def summarize(out: list[dict]) -> None:
@@ -157,6 +151,84 @@ def summarize(out: list[dict]) -> None:
                     "fit_residual": fit.max_fit_residual, "segment_compliance_closed": c0,
                     "segment_compliance_corrected": c1,
                     "cores_meet": bool(joint_cores_meet(d, R, a))})
+
+
+def _last_step(r: dict) -> tuple[float, float]:
+    """End compliance a and per-layer compliance b of 1/K = a + b n from the last two layer
+    counts, where the collars' influence has decayed the most."""
+    n, k = r["layers"][-2:], r["stiffness_N_per_m"][-2:]
+    b = (1 / k[1] - 1 / k[0]) / (n[1] - n[0])
+    return 1 / k[1] - b * n[1], b
+
+
+def validation_table(out: list[dict]) -> str:
+    """The closed forms against the solid reference, per design and over the design space:
+    per-segment compliance, and whole-lattice K at TABLE_LAYERS (collars included in the
+    solid, absent from the closed forms). Markdown, with the failures listed under it."""
+    from model.fidelity import joint_fraction
+
+    fits = [r for r in out if r.get("part") == "fit-summary"]
+    cols = " | ".join(f"K err n {n}: closed, corr." for n in TABLE_LAYERS)
+    lines = [
+        "| R mm | alpha deg | d mm | joint fraction | K(n) N/m, n = | c_seg solid m/N | "
+        f"closed | err | corrected | err | {cols} |",
+        "|" + "---|" * (10 + len(TABLE_LAYERS)),
+    ]
+    seg = {"closed": [], "corrected": []}
+    whole = {n: {"closed": [], "corrected": []} for n in TABLE_LAYERS}
+    untrusted = []
+    for r in sorted(fits, key=lambda r: (r["R_mm"], r["alpha_deg"], r["d_mm"])):
+        k = r["stiffness_N_per_m"]
+        g = LatticeGeometry(r["R_mm"], r["alpha_deg"], 10, r["d_mm"], r["d_mm"])
+        ks = ", ".join(f"{v:.4g}" for v in k) + " (" + ", ".join(map(str, r["layers"])) + ")"
+        if not all(k1 < k0 for k0, k1 in zip(k, k[1:])):
+            # a longer lattice cannot be stiffer: the reference itself is wrong here
+            untrusted.append(f"R {r['R_mm']:g} / alpha {r['alpha_deg']:g} / d {r['d_mm']:g}: "
+                             f"K(n) = {ks} rises with n, not used")
+            continue
+        a, b = _last_step(r)
+        cs = 4 * b
+        c0, c1 = r["segment_compliance_closed"], r["segment_compliance_corrected"]
+        e0, e1 = c0 / cs - 1, c1 / cs - 1
+        seg["closed"].append(e0)
+        seg["corrected"].append(e1)
+        cells = []
+        for n in TABLE_LAYERS:
+            k_solid = 1 / (a + b * n)
+            w0, w1 = 4 / (n * c0) / k_solid - 1, 4 / (n * c1) / k_solid - 1
+            whole[n]["closed"].append(w0)
+            whole[n]["corrected"].append(w1)
+            cells.append(f"{w0:+.0%}, {w1:+.0%}")
+        lines.append(
+            f"| {r['R_mm']:g} | {r['alpha_deg']:g} | {r['d_mm']:g} | {joint_fraction(g):.3f} | "
+            f"{ks} | {cs:.4g} | {c0:.4g} | {e0:+.0%} | {c1:.4g} | {e1:+.0%} | "
+            + " | ".join(cells) + " |")
+
+    def stats(errs: list[float]) -> str:
+        e = np.abs(errs)
+        i = int(np.argmax(e))
+        return (f"worst {errs[i]:+.0%}, mean {e.mean():.0%}, within 10 % on "
+                f"{int(np.sum(e <= 0.10))} of {e.size}")
+
+    lines.append("")
+    m = len(seg["closed"])
+    lines.append(f"Per-segment compliance over {m} designs (solid: last layer step):")
+    for name in ("closed", "corrected"):
+        lines.append(f"- {name}: {stats(seg[name])}")
+    for n in TABLE_LAYERS:
+        lines.append(f"Whole lattice at n = {n} (solid: 1/K = a + b n from the last step):")
+        for name in ("closed", "corrected"):
+            lines.append(f"- {name}: {stats(whole[n][name])}")
+    failures = untrusted + sorted({
+        f"R {r['R_mm']:g} / alpha {r['alpha_deg']:g} / d {r['d_mm']:g}, n {r['layers']}: "
+        + (r.get("error") or f"not converged ({r.get('solver')})")
+        for r in out if r.get("part") == "fit" and (r.get("error") or not r.get("converged"))
+    })
+    if failures:
+        lines.append("")
+        lines.append("Not used (the reference failed or the CAD refused):")
+        lines.extend(f"- {f}" for f in failures)
+    return "\n".join(lines) + "\n"
 
 
 def plots(out: list[dict]) -> None:
@@ -188,36 +260,37 @@ def plots(out: list[dict]) -> None:
         plt.close(fig)
     fits = [r for r in out if r.get("part") == "fit-summary"]
     if fits:
-        # two estimates of the interior segment: the fit over all n, and the last step
-        # 4 (1/K_n - 1/K_{n-1}), where the collars' influence has decayed the most
-        print("\n| R mm | alpha deg | d mm | K(n) N/m | c_seg solid: fit, last step m/N | "
-              "closed | err | corrected | err | fit resid |")
-        print("|---|---|---|---|---|---|---|---|---|---|")
-        errs0, errs1 = [], []
-        for r in fits:
-            k = np.asarray(r["stiffness_N_per_m"])
-            cs = 4 * (1 / k[-1] - 1 / k[-2])
-            c0, c1 = r["segment_compliance_closed"], r["segment_compliance_corrected"]
-            e0, e1 = c0 / cs - 1, c1 / cs - 1
-            errs0.append(abs(e0))
-            errs1.append(abs(e1))
-            ks = ", ".join(f"{v:.4g}" for v in k)
-            print(f"| {r['R_mm']:g} | {r['alpha_deg']:g} | {r['d_mm']:g} | {ks} | "
-                  f"{r['segment_compliance_solid']:.4g}, {cs:.4g} | {c0:.4g} | {e0:+.0%} | "
-                  f"{c1:.4g} | {e1:+.0%} | {r['fit_residual']:.1e} |")
-        print(f"\nper-segment compliance error (against the last step) over {len(fits)} "
-              f"designs: closed form worst {max(errs0):.0%} mean {np.mean(errs0):.0%}; "
-              f"corrected worst {max(errs1):.0%} mean {np.mean(errs1):.0%}")
-        fig, ax = plt.subplots(figsize=(6, 4))
+        table = validation_table(out)
+        print("\n" + table)
+        (OUT / "solid_validation.md").write_text(table)
+        from model.fidelity import joint_fraction
+
+        fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
         for r in fits:
             n = np.array(r["layers"])
-            ax.plot(n, 1e3 / np.array(r["stiffness_N_per_m"]), "o-",
-                    label=f"R {r['R_mm']} a {r['alpha_deg']} d {r['d_mm']}")
+            ax.plot(n, 1e3 / np.array(r["stiffness_N_per_m"]), "o-", lw=0.8, ms=3)
         ax.set_xlabel("layers n")
         ax.set_ylabel("1/K (mm/N)")
         ax.set_yscale("log")
-        ax.legend(fontsize=7)
-        ax.set_title("solid FE compliance against layer count (P2)", fontsize=9)
+        ax.set_title(f"solid FE compliance against layer count, {len(fits)} designs (P2)",
+                     fontsize=9)
+        for key, label, mark in (("segment_compliance_closed", "closed form", "o"),
+                                 ("segment_compliance_corrected", "corrected", "s")):
+            xs, ys = [], []
+            for r in fits:
+                k = r["stiffness_N_per_m"]
+                if not all(k1 < k0 for k0, k1 in zip(k, k[1:])):
+                    continue
+                g = LatticeGeometry(r["R_mm"], r["alpha_deg"], 10, r["d_mm"], r["d_mm"])
+                xs.append(joint_fraction(g))
+                ys.append(100 * (r[key] / (4 * _last_step(r)[1]) - 1))
+            bx.plot(xs, ys, mark, label=label, mfc="none")
+        bx.axhspan(-10, 10, color="0.9", label="10 % bound")
+        bx.axvline(0.03, color="0.5", ls=":", lw=0.8)
+        bx.set_xlabel("joint fraction d / sin(2 alpha) / arc")
+        bx.set_ylabel("per-segment compliance error vs solid (%)")
+        bx.set_title("closed forms against the solid reference", fontsize=9)
+        bx.legend(fontsize=8)
         fig.tight_layout()
         fig.savefig(OUT / "solid_layer_fit.png", dpi=120)
         plt.close(fig)

@@ -67,6 +67,10 @@ class SolidResult:
     solver : str                       "direct", "amg-cg" or "amg-cg failed, direct"
     iterations : int                   CG iterations (0 for the direct solve)
     timings_s : dict                   wall time per phase: "mesh", "assemble", "solve"
+    layer_compliance_m_per_N : tuple   compliance of each layer gap between the joint planes
+                                       z = k h (k = 0..n): 2 U_k / F^2 from the strain energy
+                                       U_k of the elements whose centroids lie in the gap
+    plate_force_N : float, N           the plate's reaction for a 1 mm plate motion
     """
 
     stiffness_N_per_m: float
@@ -83,6 +87,19 @@ class SolidResult:
     solver: str
     iterations: int
     timings_s: dict[str, float] = field(default_factory=dict)
+    layer_compliance_m_per_N: tuple[float, ...] = ()
+    plate_force_N: float = math.nan
+
+    def interior_segment_compliance_m_per_N(self) -> float:
+        """Per-segment compliance (4 x the layer's: four segments share a layer's load) of
+        the middle layer gap(s), the ones farthest from the collars' end effects. Interior
+        gaps are congruent (a quarter-turn screw maps each onto the next when d1 = d2), so
+        away from the ends they hold equal energy."""
+        c = np.asarray(self.layer_compliance_m_per_N, dtype=float)
+        if c.size == 0:
+            return math.nan
+        mid = c[(c.size - 1) // 2: c.size // 2 + 1]
+        return float(4.0 * mid.mean())
 
 
 # --------------------------------------------------------------------------------------------
@@ -242,16 +259,16 @@ def _rigid_body_modes(xyz: NDArray, comp: NDArray) -> NDArray:
     return B
 
 
-def _assemble(mesh, element, E_MPa: float, poisson: float, order: int):
-    """Global stiffness of isotropic linear elasticity on scikit-fem's basis.
+def _element_matrices(mesh, element, E_MPa: float, poisson: float, order: int):
+    """Yield (basis, element dofs (ndofs_local, ne_chunk), element matrices (ne_chunk, nl, nl))
+    per chunk of _ASSEMBLY_CHUNK elements, for isotropic linear elasticity.
 
     scikit-fem numbers the dofs and evaluates the shape-function gradients; the element
-    matrices are then one einsum per chunk of elements,
+    matrices are then one batched product per chunk,
     K_e[i, j] = sum_q w_q (lambda tr(eps_i) tr(eps_j) + 2 mu eps_i : eps_j), which is ~10x faster
     than evaluating a BilinearForm per dof pair (measured on P2: docs/solid.md) and gives the
-    same matrix (tests/test_solid.py checks it against skfem.asm).
+    same matrix (tests/test_solid.py checks it against skfem.asm); chunking bounds the memory.
     """
-    from scipy.sparse import coo_matrix
     from skfem import Basis
 
     lam = E_MPa * poisson / ((1.0 + poisson) * (1.0 - 2.0 * poisson))
@@ -261,7 +278,6 @@ def _assemble(mesh, element, E_MPa: float, poisson: float, order: int):
     intorder = max(1, 2 * (order - 1))
     basis = Basis(mesh, element, intorder=intorder)
     ne = mesh.t.shape[1]
-    K = None
     for start in range(0, ne, _ASSEMBLY_CHUNK):
         idx = np.arange(start, min(start + _ASSEMBLY_CHUNK, ne))
         part = Basis(mesh, element, intorder=intorder, elements=idx)
@@ -279,12 +295,30 @@ def _assemble(mesh, element, E_MPa: float, poisson: float, order: int):
         X = voigt.transpose(2, 0, 1, 3).reshape(len(idx), g.shape[0], -1)
         T = tr.transpose(1, 0, 2)
         ke = 2.0 * mu * (X @ X.transpose(0, 2, 1)) + lam * (T @ T.transpose(0, 2, 1))
-        dofs = part.element_dofs  # (ndofs_local, ne)
+        yield basis, part.element_dofs, ke
+
+
+def _assemble(mesh, element, E_MPa: float, poisson: float, order: int):
+    """Global stiffness (CSR, N/mm with E in MPa and lengths in mm) and the basis."""
+    from scipy.sparse import coo_matrix
+
+    K = None
+    for basis, dofs, ke in _element_matrices(mesh, element, E_MPa, poisson, order):
         rows = np.broadcast_to(dofs.T[:, :, None], ke.shape).ravel()
         cols = np.broadcast_to(dofs.T[:, None, :], ke.shape).ravel()
         chunk = coo_matrix((ke.ravel(), (rows, cols)), shape=(basis.N, basis.N)).tocsr()
         K = chunk if K is None else K + chunk
     return basis, K
+
+
+def _element_energies(mesh, element, E_MPa: float, poisson: float, order: int,
+                      u: NDArray) -> NDArray:
+    """Strain energy 0.5 u_e . K_e u_e of every element (N mm for u in mm)."""
+    parts = []
+    for _basis, dofs, ke in _element_matrices(mesh, element, E_MPa, poisson, order):
+        ue = u[dofs.T]  # (ne_chunk, nl)
+        parts.append(0.5 * np.einsum("ei,eij,ej->e", ue, ke, ue))
+    return np.concatenate(parts)
 
 
 def _assemble_reference(mesh, element, E_MPa: float, poisson: float, order: int):
@@ -342,6 +376,7 @@ def axial_stiffness_of_tets(
     rtol: float = 1e-8,
     end_tol_mm: float | None = None,
     plate_motion: ArrayLike = (0.0, 0.0, 1.0),
+    planes_z_mm: ArrayLike = (),
 ) -> dict:
     """Clamp the z_min face, move the z_max face by a rigid plate, return the reaction.
 
@@ -351,8 +386,13 @@ def axial_stiffness_of_tets(
     (unit vector) moves the plate in another direction instead, K = F . m / delta (a sideways
     plate makes a guided cantilever: the bending check in tests/test_solid.py).
 
+    `planes_z_mm` (ascending): also return the compliance 2 U_k / F^2 of the solid between
+    consecutive planes ("layer_compliance_m_per_N"), U_k the strain energy of the elements
+    whose centroids lie between them: the layers are in series, so the interior ones give the
+    lattice's compliance away from its ends.
+
     Returns a dict: stiffness_N_per_m, dofs, residual, reaction_balance, solver, iterations,
-    timings_s (assemble, solve), converged.
+    timings_s (assemble, solve), converged, layer_compliance_m_per_N, plate_force_N.
     """
     from scipy.sparse.linalg import spsolve
     from skfem import ElementTetP1, ElementTetP2, ElementVector, MeshTet
@@ -439,7 +479,19 @@ def axial_stiffness_of_tets(
     # the end reactions balance to ~ residual * sqrt(dofs); 1e-4 is far inside the 1 % target
     converged = bool(residual <= 10 * rtol and balance <= 1e-4 and f_top > 0
                      and "indefinite" not in solver)
+    layers: tuple[float, ...] = ()
+    planes = np.asarray(planes_z_mm, dtype=float).ravel()
+    if planes.size >= 2 and f_top > 0:
+        energy = _element_energies(mesh, element, E_MPa, poisson, order, u)
+        centroid_z = p[t, 2].mean(axis=1)
+        gap = np.searchsorted(planes, centroid_z, side="right") - 1
+        inside = (gap >= 0) & (gap < planes.size - 1)
+        per_gap = np.bincount(gap[inside], weights=energy[inside], minlength=planes.size - 1)
+        # U in N mm, F in N: 2 U / F^2 in mm/N
+        layers = tuple(float(v) for v in 2.0 * per_gap / f_top**2 * 1e-3)
     return {
+        "layer_compliance_m_per_N": layers,
+        "plate_force_N": f_top,
         "stiffness_N_per_m": f_top / delta * 1e3,  # N/mm -> N/m
         "dofs": int(basis.N),
         "residual": residual,
@@ -467,6 +519,7 @@ def solid_stiffness_of_surface(
     rtol: float = 1e-8,
     label: str = "solid",
     check: bool = False,
+    planes_z_mm: ArrayLike = (),
 ) -> SolidResult:
     """Axial stiffness (clamped base, rigid plate on top) of a closed surface, in N/m.
 
@@ -480,7 +533,8 @@ def solid_stiffness_of_surface(
         t0 = time.perf_counter()
         nodes, tets = tet_mesh(vertices, faces, mesh_size_mm, label=label)
         t_mesh = time.perf_counter() - t0
-        out = axial_stiffness_of_tets(nodes, tets, mat.E_Pa, mat.poisson, order, rtol)
+        out = axial_stiffness_of_tets(nodes, tets, mat.E_Pa, mat.poisson, order, rtol,
+                                      planes_z_mm=planes_z_mm)
         runtime = time.perf_counter() - start
     result = SolidResult(
         stiffness_N_per_m=out["stiffness_N_per_m"],
@@ -497,6 +551,8 @@ def solid_stiffness_of_surface(
         solver=out["solver"],
         iterations=out["iterations"],
         timings_s={"mesh": t_mesh, **out["timings_s"]},
+        layer_compliance_m_per_N=out["layer_compliance_m_per_N"],
+        plate_force_N=out["plate_force_N"],
     )
     if check and not result.converged:
         raise SolidSolveError(
@@ -568,8 +624,11 @@ def solid_stiffness_N_per_m(
     man = _lattice_manifold(geometry, tolerance_mm, end_rings)
     v, f = _refined_surface(man, h)
     t_cad = time.perf_counter() - start
+    # the joint planes z = k h bound the layer gaps; the collars' outer halves lie outside
+    planes = geometry.layer_spacing_mm * np.arange(geometry.layers + 1)
     res = solid_stiffness_of_surface(
-        v, f, material, h, order, rtol, label=_describe(geometry), check=check
+        v, f, material, h, order, rtol, label=_describe(geometry), check=check,
+        planes_z_mm=planes,
     )
     timings = {"cad": t_cad, **res.timings_s}
     return SolidResult(**{**res.__dict__, "runtime_s": res.runtime_s + t_cad, "timings_s": timings})

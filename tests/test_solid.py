@@ -220,3 +220,31 @@ def test_clamping_a_line_is_refused_not_solved():
     nodes, tets = solid.tet_mesh(v, f, 0.5, label="cube on its edge")
     with pytest.raises(ValueError, match="z_min face is a point or a line"):
         solid.axial_stiffness_of_tets(nodes, tets, MAT.E_Pa, MAT.poisson, 1)
+
+
+def test_element_energies_sum_to_the_work_of_the_plate():
+    """The per-element strain energies behind the layer compliances add up to 0.5 u.K u."""
+    solid = _fem()
+    from skfem import ElementTetP2, ElementVector, MeshTet
+
+    v, f, _A, _I = _polygon_strand(solid, 1.0, 4.0, 0.5)
+    nodes, tets = solid.tet_mesh(v, f, 0.5, label="strand")
+    mesh = MeshTet(nodes.T.copy(), tets.T.copy())
+    el = ElementVector(ElementTetP2())
+    _, K = solid._assemble(mesh, el, 10.05, 0.45, 2)
+    u = np.random.default_rng(1).normal(size=K.shape[0])
+    energy = solid._element_energies(mesh, el, 10.05, 0.45, 2, u)
+    assert energy.min() >= -1e-12 * energy.max()  # each element matrix is semidefinite
+    assert energy.sum() == pytest.approx(0.5 * u @ (K @ u), rel=1e-12)
+
+
+def test_layer_compliances_partition_the_lattice(coarse_solid):
+    """The layers are in series: their energy compliances add up to nearly 1/K (the rest is in
+    the collars' outer halves, beyond the end joint planes), and the two gaps of the
+    symmetric two-layer lattice hold the same energy (it is symmetric end to end)."""
+    _g, r = coarse_solid
+    c = np.asarray(r.layer_compliance_m_per_N)
+    assert c.size == 2 and np.all(c > 0)
+    assert 0.95 < c.sum() * r.stiffness_N_per_m <= 1.0 + 1e-9
+    assert c[0] == pytest.approx(c[1], rel=0.03)
+    assert r.interior_segment_compliance_m_per_N() == pytest.approx(2 * c.sum())
