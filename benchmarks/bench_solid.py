@@ -42,6 +42,8 @@ SPREAD = [
 ]
 #: layer counts the validation table reports whole-lattice errors at (the issue's n 5..30)
 TABLE_LAYERS = (5, 10, 30)
+#: the interior solves: the middle two of six gaps lie two gaps from either collar
+INTERIOR_LAYERS = 6
 
 
 def record(g: LatticeGeometry, r, **extra) -> dict:
@@ -127,6 +129,27 @@ def layer_fit(out: list[dict], g: LatticeGeometry, layers, fraction: float, orde
         flush(out)
 
 
+def interior(out: list[dict], g: LatticeGeometry, layers: int, fraction: float,
+             order: int) -> None:
+    """One solve long enough that its middle layer gaps are clear of the collars' end
+    effects (measured on P1 out to n 12: docs/solid.md); their strain energy gives the
+    interior segment's compliance."""
+    gn = LatticeGeometry(g.radius_mm, g.alpha_deg, layers, g.d1_mm, g.d2_mm)
+    try:
+        r = solid_stiffness_N_per_m(gn, MAT, g.d1_mm / fraction, order)
+    except (ValueError, RuntimeError, ArithmeticError) as exc:
+        out.append({"part": "interior", "R_mm": g.radius_mm, "alpha_deg": g.alpha_deg,
+                    "layers": layers, "d_mm": g.d1_mm, "error": f"{type(exc).__name__}: {exc}"})
+        print(f"  n {layers}: {out[-1]['error']}")
+    else:
+        out.append(record(gn, r, part="interior"))
+        c = 4 * np.asarray(r.layer_compliance_m_per_N)
+        print(f"  n {layers}: K {r.stiffness_N_per_m:.4g} N/m, per-segment compliance by gap "
+              + " ".join(f"{v:.4g}" for v in c) + f" m/N; dofs {r.dofs} {r.runtime_s:.0f} s "
+              f"{r.peak_memory_MB:.0f} MB converged {r.converged}")
+    flush(out)
+
+
 def summarize(out: list[dict]) -> None:
     """(Re)build the fit-summary records from the converged "fit" solves in `out`, per design
     with at least two layer counts, the same computation as `layer_fit`."""
@@ -161,47 +184,86 @@ def _last_step(r: dict) -> tuple[float, float]:
     return 1 / k[1] - b * n[1], b
 
 
+def _interior_records(out: list[dict]) -> dict[tuple, dict]:
+    """The converged interior solve per design (R, alpha, d), the longest if several."""
+    best: dict[tuple, dict] = {}
+    for r in out:
+        if r.get("part") == "interior" and r.get("converged") and not r.get("error"):
+            key = (r["R_mm"], r["alpha_deg"], r["d_mm"])
+            if key not in best or r["layers"] > best[key]["layers"]:
+                best[key] = r
+    return best
+
+
+def _reference(r_fit: dict | None, r_int: dict | None):
+    """The solid's interior per-segment compliance and its whole-lattice compliance 1/K(n):
+    from the interior solve where there is one (its middle gaps; other lengths by adding or
+    removing interior layers), else from the last step of the short layer fits."""
+    if r_int is not None:
+        cs = r_int["interior_segment_compliance_m_per_N"]
+        n0, k0 = r_int["layers"], r_int["stiffness_N_per_m"]
+        return cs, (lambda n: 1 / k0 + (n - n0) * cs / 4), f"gaps of n {n0}"
+    a, b = _last_step(r_fit)
+    return 4 * b, (lambda n: a + b * n), "last step"
+
+
+def _monotone(r: dict | None) -> bool:
+    k = r["stiffness_N_per_m"] if r else []
+    return all(k1 < k0 for k0, k1 in zip(k, k[1:]))
+
+
 def validation_table(out: list[dict]) -> str:
     """The closed forms against the solid reference, per design and over the design space:
     per-segment compliance, and whole-lattice K at TABLE_LAYERS (collars included in the
     solid, absent from the closed forms). Markdown, with the failures listed under it."""
     from model.fidelity import joint_fraction
 
-    fits = [r for r in out if r.get("part") == "fit-summary"]
+    fits = {(r["R_mm"], r["alpha_deg"], r["d_mm"]): r for r in out
+            if r.get("part") == "fit-summary"}
+    ints = _interior_records(out)
     cols = " | ".join(f"K err n {n}: closed, corr." for n in TABLE_LAYERS)
     lines = [
-        "| R mm | alpha deg | d mm | joint fraction | K(n) N/m, n = | c_seg solid m/N | "
+        "| R mm | alpha deg | d mm | joint fraction | K(n) N/m, n = | c_seg solid m/N (from) | "
         f"closed | err | corrected | err | {cols} |",
         "|" + "---|" * (10 + len(TABLE_LAYERS)),
     ]
     seg = {"closed": [], "corrected": []}
     whole = {n: {"closed": [], "corrected": []} for n in TABLE_LAYERS}
     untrusted = []
-    for r in sorted(fits, key=lambda r: (r["R_mm"], r["alpha_deg"], r["d_mm"])):
-        k = r["stiffness_N_per_m"]
-        g = LatticeGeometry(r["R_mm"], r["alpha_deg"], 10, r["d_mm"], r["d_mm"])
-        ks = ", ".join(f"{v:.4g}" for v in k) + " (" + ", ".join(map(str, r["layers"])) + ")"
-        if not all(k1 < k0 for k0, k1 in zip(k, k[1:])):
+    for key in sorted(set(fits) | set(ints)):
+        R, alpha, d = key
+        r_fit, r_int = fits.get(key), ints.get(key)
+        pts = {}
+        if r_fit:
+            pts.update(zip(r_fit["layers"], r_fit["stiffness_N_per_m"]))
+        if r_int:
+            pts[r_int["layers"]] = r_int["stiffness_N_per_m"]
+        ns = sorted(pts)
+        ks = ", ".join(f"{pts[n]:.4g}" for n in ns) + " (" + ", ".join(map(str, ns)) + ")"
+        if not _monotone({"stiffness_N_per_m": [pts[n] for n in ns]}):
             # a longer lattice cannot be stiffer: the reference itself is wrong here
-            untrusted.append(f"R {r['R_mm']:g} / alpha {r['alpha_deg']:g} / d {r['d_mm']:g}: "
-                             f"K(n) = {ks} rises with n, not used")
+            untrusted.append(f"R {R:g} / alpha {alpha:g} / d {d:g}: K(n) = {ks} rises with "
+                             "n, not used")
             continue
-        a, b = _last_step(r)
-        cs = 4 * b
-        c0, c1 = r["segment_compliance_closed"], r["segment_compliance_corrected"]
+        if r_int is None and (r_fit is None or len(r_fit["layers"]) < 2):
+            continue
+        g = LatticeGeometry(R, alpha, 10, d, d)
+        cs, compliance_at, source = _reference(r_fit, r_int)
+        c0 = float(segment_compliance_m_per_N(d, R, alpha, MAT.E_Pa, MAT.poisson))
+        c1 = float(corrected_segment_compliance_m_per_N(d, R, alpha, MAT.E_Pa, MAT.poisson))
         e0, e1 = c0 / cs - 1, c1 / cs - 1
         seg["closed"].append(e0)
         seg["corrected"].append(e1)
         cells = []
         for n in TABLE_LAYERS:
-            k_solid = 1 / (a + b * n)
+            k_solid = 1 / compliance_at(n)
             w0, w1 = 4 / (n * c0) / k_solid - 1, 4 / (n * c1) / k_solid - 1
             whole[n]["closed"].append(w0)
             whole[n]["corrected"].append(w1)
             cells.append(f"{w0:+.0%}, {w1:+.0%}")
         lines.append(
-            f"| {r['R_mm']:g} | {r['alpha_deg']:g} | {r['d_mm']:g} | {joint_fraction(g):.3f} | "
-            f"{ks} | {cs:.4g} | {c0:.4g} | {e0:+.0%} | {c1:.4g} | {e1:+.0%} | "
+            f"| {R:g} | {alpha:g} | {d:g} | {joint_fraction(g):.3f} | {ks} | {cs:.4g} "
+            f"({source}) | {c0:.4g} | {e0:+.0%} | {c1:.4g} | {e1:+.0%} | "
             + " | ".join(cells) + " |")
 
     def stats(errs: list[float]) -> str:
@@ -212,17 +274,18 @@ def validation_table(out: list[dict]) -> str:
 
     lines.append("")
     m = len(seg["closed"])
-    lines.append(f"Per-segment compliance over {m} designs (solid: last layer step):")
+    lines.append(f"Per-segment compliance over {m} designs:")
     for name in ("closed", "corrected"):
         lines.append(f"- {name}: {stats(seg[name])}")
     for n in TABLE_LAYERS:
-        lines.append(f"Whole lattice at n = {n} (solid: 1/K = a + b n from the last step):")
+        lines.append(f"Whole lattice at n = {n} (collars in the solid only):")
         for name in ("closed", "corrected"):
             lines.append(f"- {name}: {stats(whole[n][name])}")
     failures = untrusted + sorted({
-        f"R {r['R_mm']:g} / alpha {r['alpha_deg']:g} / d {r['d_mm']:g}, n {r['layers']}: "
-        + (r.get("error") or f"not converged ({r.get('solver')})")
-        for r in out if r.get("part") == "fit" and (r.get("error") or not r.get("converged"))
+        f"R {r['R_mm']:g} / alpha {r['alpha_deg']:g} / d {r['d_mm']:g}, n {r['layers']} "
+        f"({r['part']}): " + (r.get("error") or f"not converged ({r.get('solver')})")
+        for r in out if r.get("part") in ("fit", "interior")
+        and (r.get("error") or not r.get("converged"))
     })
     if failures:
         lines.append("")
@@ -277,13 +340,14 @@ def plots(out: list[dict]) -> None:
         for key, label, mark in (("segment_compliance_closed", "closed form", "o"),
                                  ("segment_compliance_corrected", "corrected", "s")):
             xs, ys = [], []
+            ints = _interior_records(out)
             for r in fits:
-                k = r["stiffness_N_per_m"]
-                if not all(k1 < k0 for k0, k1 in zip(k, k[1:])):
+                if not _monotone(r):
                     continue
+                cs, _, _ = _reference(r, ints.get((r["R_mm"], r["alpha_deg"], r["d_mm"])))
                 g = LatticeGeometry(r["R_mm"], r["alpha_deg"], 10, r["d_mm"], r["d_mm"])
                 xs.append(joint_fraction(g))
-                ys.append(100 * (r[key] / (4 * _last_step(r)[1]) - 1))
+                ys.append(100 * (r[key] / cs - 1))
             bx.plot(xs, ys, mark, label=label, mfc="none")
         bx.axhspan(-10, 10, color="0.9", label="10 % bound")
         bx.axvline(0.03, color="0.5", ls=":", lw=0.8)
@@ -307,11 +371,14 @@ def main() -> None:
     global OUT
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--out", type=Path, default=Path("outputs/solid"))
-    ap.add_argument("--part", choices=["beam", "convergence", "fit", "plot", "all"],
+    ap.add_argument("--part", choices=["beam", "convergence", "fit", "interior", "plot", "all"],
                     default="all")
     ap.add_argument("--fraction", type=float, default=2.0, help="fit mesh size: h = d / fraction")
     ap.add_argument("--layers", type=int, nargs="+", default=[3, 4, 5, 6])
     ap.add_argument("--designs", choices=["table2", "spread", "all"], default="all")
+    ap.add_argument("--only", default="", help="'R,alpha,d;R,alpha,d...': just these designs")
+    ap.add_argument("--interior-layers", type=int, default=INTERIOR_LAYERS,
+                    help="layer count of the interior solves (part interior)")
     args = ap.parse_args()
     OUT = args.out
     OUT.mkdir(parents=True, exist_ok=True)
@@ -324,11 +391,18 @@ def main() -> None:
         g = LatticeGeometry(5.0, 15.0, 3, 1.11, 1.11)
         convergence(out, g, (2.0, 3.0), (1, 2), (None,))
         convergence(out, g, (1.5, 2.0), (2,), (0.05, 0.0125))
+    designs = {"table2": TABLE_II, "spread": SPREAD, "all": TABLE_II + SPREAD}[args.designs]
+    if args.only:
+        wanted = {tuple(float(v) for v in item.split(",")) for item in args.only.split(";")}
+        designs = [g for g in designs if (g.radius_mm, g.alpha_deg, g.d1_mm) in wanted]
     if args.part in ("fit", "all"):
-        designs = {"table2": TABLE_II, "spread": SPREAD, "all": TABLE_II + SPREAD}[args.designs]
         for g in designs:
             print(f"\n== layer fit: R {g.radius_mm} alpha {g.alpha_deg} d {g.d1_mm} ==")
             layer_fit(out, g, args.layers, args.fraction, 2)
+    if args.part in ("interior", "all"):
+        for g in designs:
+            print(f"\n== interior: R {g.radius_mm} alpha {g.alpha_deg} d {g.d1_mm} ==")
+            interior(out, g, args.interior_layers, args.fraction, 2)
     summarize(out)
     flush(out)
     plots(out)

@@ -167,26 +167,30 @@ def _estimate_cached(geometry: LatticeGeometry, material: Material,
 
 
 #: Above this many layers the solid model is not solved whole (about 1e5 unknowns a layer at
-#: the default P2 mesh, docs/solid.md: 16 layers would need ~1.6 M unknowns and ~10 GB) but
-#: at 3 and 4 layers, extrapolated with 1/K = a + b n.
-SOLID_MAX_WHOLE_LAYERS = 4
+#: the default P2 mesh, docs/solid.md: 16 layers would need ~1.6 M unknowns and ~10 GB) but at
+#: this many, whose middle two layer gaps lie two gaps from either collar; the missing layers
+#: are added with those gaps' energy compliance (docs/solid.md: end effects measured out to
+#: n 12 on P1 had decayed within two gaps to a few %).
+SOLID_MAX_WHOLE_LAYERS = 6
 
 
 def _solid_stiffness(g: LatticeGeometry, mat: Material) -> tuple[float, str]:
-    from model.solid import solid_layer_fit, solid_stiffness_N_per_m
+    from model.solid import solid_stiffness_N_per_m
 
-    if g.layers <= SOLID_MAX_WHOLE_LAYERS:
-        res = solid_stiffness_N_per_m(g, mat, check=True)
-        return res.stiffness_N_per_m, (f"solid FE, {res.dofs} unknowns, P{res.order}, residual "
-                                       f"{res.residual:.1e}, {res.runtime_s:.0f} s")
-    fit, results = solid_layer_fit(g, (3, 4), mat)
-    k = 1.0 / (fit.end_compliance_m_per_N + fit.layer_compliance_m_per_N * g.layers)
+    n0 = min(g.layers, SOLID_MAX_WHOLE_LAYERS)
+    short = LatticeGeometry(g.radius_mm, g.alpha_deg, n0, g.d1_mm, g.d2_mm)
+    res = solid_stiffness_N_per_m(short, mat, check=True)
+    cost = (f"{res.dofs} unknowns, P{res.order}, residual {res.residual:.1e}, "
+            f"{res.runtime_s:.0f} s")
+    if g.layers == n0:
+        return res.stiffness_N_per_m, f"solid FE, {cost}"
+    c_layer = res.interior_segment_compliance_m_per_N() / 4
+    k = 1.0 / (1.0 / res.stiffness_N_per_m + (g.layers - n0) * c_layer)
     if not (math.isfinite(k) and k > 0):
-        raise ArithmeticError(f"solid layer fit gave no positive stiffness at n {g.layers} "
-                              f"(K at 3, 4 layers: {fit.stiffness_N_per_m})")
-    total = sum(r.runtime_s for r in results)
-    return k, (f"solid FE at 3 and 4 layers ({max(r.dofs for r in results)} unknowns, P2, "
-               f"{total:.0f} s), extrapolated to n {g.layers} by 1/K = a + b n")
+        raise ArithmeticError(f"solid FE at {n0} layers gave no usable interior compliance "
+                              f"({c_layer!r} m/N per layer)")
+    return k, (f"solid FE at {n0} layers ({cost}), its middle layer gaps repeated to "
+               f"n {g.layers}")
 
 
 def stiffness_scale(geometry: LatticeGeometry, material: Material | str,

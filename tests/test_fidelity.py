@@ -73,3 +73,29 @@ def test_cli_fidelity_and_band():
     res = CliRunner().invoke(main, ["simulate", "--d1", "1.11", "--radius-mm", "5",
                                     "--layers", "10"])
     assert "note: joint zones take 27%" in res.stdout and "band: closed form 6.923" in res.stdout
+
+
+def test_solid_fidelity_solves_six_layers_and_repeats_the_middle_gaps(monkeypatch):
+    """A long lattice is solved at SOLID_MAX_WHOLE_LAYERS; the missing layers are added in
+    series with the middle gaps' compliance. The FE is replaced by a record here (its own
+    checks live in test_solid.py), so this checks the bookkeeping exactly."""
+    import model.solid as solid
+    from model.fidelity import SOLID_MAX_WHOLE_LAYERS, _solid_stiffness
+    from model.stiffness import resolve_material
+
+    asked = []
+    gaps = (1e-3, 3e-3, 4e-3, 4e-3, 3e-3, 1e-3)  # m/N per gap, ends stiffened by the collars
+
+    def fake(g, material, *a, **k):
+        asked.append(g.layers)
+        return solid.SolidResult(1 / sum(gaps), 1000, 1.0, 1.0, True, 1e-9, 1e-9, 2, 0.5, 1,
+                                 1, "direct", 0, layer_compliance_m_per_N=gaps[:g.layers])
+
+    monkeypatch.setattr(solid, "solid_stiffness_N_per_m", fake)
+    mat = resolve_material("flexible-resin")
+    k, detail = _solid_stiffness(LatticeGeometry(5.0, 15.0, 10, 1.11, 1.11), mat)
+    assert asked == [SOLID_MAX_WHOLE_LAYERS] == [6]
+    assert k == pytest.approx(1 / (sum(gaps) + 4 * 4e-3))
+    assert "repeated to n 10" in detail
+    k_short, _ = _solid_stiffness(LatticeGeometry(5.0, 15.0, 4, 1.11, 1.11), mat)
+    assert asked[-1] == 4 and k_short == pytest.approx(1 / sum(gaps))
