@@ -55,6 +55,7 @@ def record(g: LatticeGeometry, r, **extra) -> dict:
         "reaction_balance": r.reaction_balance, "solver": r.solver, "iterations": r.iterations,
         "timings_s": r.timings_s, "layer_compliance_m_per_N": list(r.layer_compliance_m_per_N),
         "interior_segment_compliance_m_per_N": r.interior_segment_compliance_m_per_N(),
+        "mesher": r.mesher,
         **extra,
     }
 
@@ -148,6 +149,30 @@ def interior(out: list[dict], g: LatticeGeometry, layers: int, fraction: float,
               + " ".join(f"{v:.4g}" for v in c) + f" m/N; dofs {r.dofs} {r.runtime_s:.0f} s "
               f"{r.peak_memory_MB:.0f} MB converged {r.converged}")
     flush(out)
+
+
+#: designs spanning the joint fraction (0.06..0.41) for the check of the interior estimate
+INTERIOR_CHECK = [LatticeGeometry(R, a, 10, d, d) for R, a, d in (
+    (10.0, 30.0, 1.0), (3.0, 30.0, 0.6), (5.0, 25.0, 1.0), (5.0, 15.0, 0.74),
+    (5.0, 15.0, 1.11), (10.0, 15.0, 2.5), (5.0, 15.0, 1.66))]
+
+
+def interior_check(out: list[dict], layers=(6, 12), fraction: float = 2.0) -> None:
+    """How far the middle gaps of a six-layer solve are from the interior of a long lattice:
+    P1 (cheap; it locks, but the end effects it shows are the geometry's) at 6 and 12 layers,
+    the middle gaps' per-segment compliance of each."""
+    print("\n== interior estimate: middle gaps at n 6 against n 12 (P1) ==")
+    for g in INTERIOR_CHECK:
+        cs = []
+        for n in layers:
+            gn = LatticeGeometry(g.radius_mm, g.alpha_deg, n, g.d1_mm, g.d2_mm)
+            r = solid_stiffness_N_per_m(gn, MAT, g.d1_mm / fraction, 1)
+            out.append(record(gn, r, part="interior-check"))
+            cs.append(r.interior_segment_compliance_m_per_N())
+            flush(out)
+        print(f"  R {g.radius_mm:g} alpha {g.alpha_deg:g} d {g.d1_mm:g}: "
+              + ", ".join(f"n {n}: {c:.4g}" for n, c in zip(layers, cs))
+              + f" m/N; n {layers[0]} / n {layers[-1]} = {cs[0] / cs[-1]:.3f}")
 
 
 def summarize(out: list[dict]) -> None:
@@ -371,7 +396,8 @@ def main() -> None:
     global OUT
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--out", type=Path, default=Path("outputs/solid"))
-    ap.add_argument("--part", choices=["beam", "convergence", "fit", "interior", "plot", "all"],
+    ap.add_argument("--part", choices=["beam", "convergence", "fit", "interior",
+                                       "interior-check", "plot", "all"],
                     default="all")
     ap.add_argument("--fraction", type=float, default=2.0, help="fit mesh size: h = d / fraction")
     ap.add_argument("--layers", type=int, nargs="+", default=[3, 4, 5, 6])
@@ -399,6 +425,8 @@ def main() -> None:
         for g in designs:
             print(f"\n== layer fit: R {g.radius_mm} alpha {g.alpha_deg} d {g.d1_mm} ==")
             layer_fit(out, g, args.layers, args.fraction, 2)
+    if args.part in ("interior-check", "all"):
+        interior_check(out)
     if args.part in ("interior", "all"):
         for g in designs:
             print(f"\n== interior: R {g.radius_mm} alpha {g.alpha_deg} d {g.d1_mm} ==")

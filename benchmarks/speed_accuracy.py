@@ -41,7 +41,7 @@ def solid_references(records: list[dict]) -> dict[tuple, dict]:
     """The solid reference per lattice (R, alpha, n, d): the finest converged P2 solve."""
     refs: dict[tuple, dict] = {}
     for r in records:
-        if r.get("part") not in ("fit", "convergence") or r.get("order") != 2:
+        if r.get("part") not in ("fit", "convergence", "interior") or r.get("order") != 2:
             continue
         if not r.get("converged") or r.get("error"):
             continue
@@ -87,6 +87,18 @@ def stiffness_points(records: list[dict], quick: bool = False) -> list[dict]:
                 r["stiffness_N_per_m"])
         add(f"solid P2 h={ref['mesh_size_mm']:.3g} (reference)", ref["runtime_s"], k_ref)
     return rows
+
+
+def method_summary(rows: list[dict]) -> list[tuple[str, list[dict]]]:
+    """Rows grouped by method family (the solid's non-reference solves by order and mesh
+    fraction are too few per lattice to summarize, so they are left to the full table)."""
+    groups: dict[str, list[dict]] = {}
+    for r in rows:
+        m = r["method"]
+        if m.startswith("solid"):
+            continue
+        groups.setdefault(m, []).append(r)
+    return list(groups.items())
 
 
 def _figure(width_in: float, height_in: float):
@@ -195,7 +207,18 @@ def main() -> None:
 
     stiff = stiffness_points(records, args.quick)
     plot_stiffness(stiff, out / "speed_accuracy_stiffness.png")
-    print("## Stiffness (error vs the solid reference at the same lattice)\n")
+    print("## Stiffness: each method over the lattices (error vs the solid at the same "
+          "lattice)\n")
+    print("| method | lattices | median runtime s | worst error | mean abs error | "
+          "within 10 % |")
+    print("|---|---|---|---|---|---|")
+    for method, group in method_summary(stiff):
+        errs = np.array([r["error"] for r in group])
+        worst = errs[np.argmax(np.abs(errs))]
+        print(f"| {method} | {len(group)} | {np.median([r['runtime_s'] for r in group]):.3g} "
+              f"| {worst:+.0%} | {np.mean(np.abs(errs)):.0%} | "
+              f"{int(np.sum(np.abs(errs) <= 0.10))} |")
+    print("\n## Stiffness (error vs the solid reference at the same lattice)\n")
     print("| lattice | method | runtime s | K N/m | error |")
     print("|---|---|---|---|---|")
     for r in stiff:

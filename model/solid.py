@@ -71,6 +71,8 @@ class SolidResult:
                                        z = k h (k = 0..n): 2 U_k / F^2 from the strain energy
                                        U_k of the elements whose centroids lie in the gap
     plate_force_N : float, N           the plate's reaction for a 1 mm plate motion
+    mesher : str                       TetGen's switches: "-pq", or "-pqY (retry)" where the
+                                       first try failed (kept surface: ~2.5 % stiffer)
     """
 
     stiffness_N_per_m: float
@@ -89,6 +91,7 @@ class SolidResult:
     timings_s: dict[str, float] = field(default_factory=dict)
     layer_compliance_m_per_N: tuple[float, ...] = ()
     plate_force_N: float = math.nan
+    mesher: str = "tetgen -pq"
 
     def interior_segment_compliance_m_per_N(self) -> float:
         """Per-segment compliance (4 x the layer's: four segments share a layer's load) of
@@ -167,6 +170,7 @@ def tet_mesh(
     mesh_size_mm: float,
     label: str = "solid",
     min_ratio: float = 2.0,
+    report: dict | None = None,
 ) -> tuple[NDArray, NDArray]:
     """Tetrahedralize a closed triangle surface with TetGen (constrained Delaunay + quality).
 
@@ -177,6 +181,7 @@ def tet_mesh(
     mesh_size_mm : float, mm        target edge length; the surface should already be split to it
     label : str                     names the geometry in error messages
     min_ratio : float               TetGen's radius-edge quality bound (its -q switch)
+    report : dict, optional         receives "mesher": the TetGen switches that succeeded
 
     Returns
     -------
@@ -196,25 +201,45 @@ def tet_mesh(
     f = np.asarray(faces, dtype=np.int64)
     scale = float(np.ptp(v, axis=0).max()) if len(v) else 1.0
     v, f = _weld(v, f, 1e-7 * scale)
-    try:
-        tg = tetgen.TetGen(v, f.astype(np.int32))
-        # TetGen writes _skipped.node/.face into the working directory when it finds
-        # intersecting faces: keep them out of the user's tree
-        with tempfile.TemporaryDirectory() as tmp, contextlib.chdir(tmp):
-            nodes, tets, *_ = tg.tetrahedralize(
-                quality=True,
-                minratio=min_ratio,
-                maxvolume=_TET_VOLUME_PER_EDGE3 * mesh_size_mm**3,
-                steinerleft=-1,
-                quiet=True,
-                nowarning=True,
-            )
-    except Exception as exc:  # TetGen raises RuntimeError with its own code for each failure
+    nodes = tets = None
+    errors = []
+    # TetGen's quality refinement may split boundary segments, and it fails inside
+    # split_segment where strands cross at a shallow angle (measured: alpha 7..8 deg, d 0.6..0.8,
+    # R 10). The surface is already split to the mesh size, so a retry that keeps it as it is
+    # (-Y) loses nothing; the first attempt stays the plain one so earlier meshes are unchanged.
+    for preserve_surface in (False, True):
+        try:
+            tg = tetgen.TetGen(v, f.astype(np.int32))
+            # TetGen writes _skipped.node/.face into the working directory when it finds
+            # intersecting faces: keep them out of the user's tree
+            with tempfile.TemporaryDirectory() as tmp, contextlib.chdir(tmp):
+                nodes, tets, *_ = tg.tetrahedralize(
+                    quality=True,
+                    minratio=min_ratio,
+                    maxvolume=_TET_VOLUME_PER_EDGE3 * mesh_size_mm**3,
+                    steinerleft=-1,
+                    nobisect=preserve_surface,
+                    quiet=True,
+                    nowarning=True,
+                )
+            if report is not None:
+                # measured on a 2-layer lattice: the -Y mesh is coarser at the surface and
+                # 2.5 % stiffer (P2, h 0.4 mm), so the result says which mesher it had
+                report["mesher"] = "tetgen -pqY (retry)" if preserve_surface else "tetgen -pq"
+            break
+        except Exception as exc:  # TetGen raises RuntimeError with its own code per failure
+            errors.append(f"{'-Y retry' if preserve_surface else 'first try'}: {exc}")
+            if "split_segment" not in str(exc):
+                # only that failure is the refinement's; -Y on self-intersecting input
+                # crashes TetGen (a segfault, measured on two overlapping cubes)
+                break
+    if nodes is None:
         raise SolidMeshError(
-            f"TetGen could not mesh {label} at mesh_size_mm {mesh_size_mm:g}: {exc}. "
-            "Self-intersecting or tangent surfaces (e.g. joint spheres tangent to strands) or "
-            "strands thinner than the mesh can resolve are the usual causes."
-        ) from exc
+            f"TetGen could not mesh {label} at mesh_size_mm {mesh_size_mm:g} "
+            f"({'; '.join(errors)}). Self-intersecting or tangent surfaces (e.g. joint spheres "
+            "tangent to strands) or strands thinner than the mesh can resolve are the usual "
+            "causes."
+        )
     nodes = np.asarray(nodes, dtype=float)
     tets = np.asarray(tets, dtype=np.int64)
     if len(tets) == 0:
@@ -531,7 +556,8 @@ def solid_stiffness_of_surface(
     with _PeakRSS() as mem:
         start = time.perf_counter()
         t0 = time.perf_counter()
-        nodes, tets = tet_mesh(vertices, faces, mesh_size_mm, label=label)
+        meshed: dict = {}
+        nodes, tets = tet_mesh(vertices, faces, mesh_size_mm, label=label, report=meshed)
         t_mesh = time.perf_counter() - t0
         out = axial_stiffness_of_tets(nodes, tets, mat.E_Pa, mat.poisson, order, rtol,
                                       planes_z_mm=planes_z_mm)
@@ -552,6 +578,7 @@ def solid_stiffness_of_surface(
         iterations=out["iterations"],
         timings_s={"mesh": t_mesh, **out["timings_s"]},
         layer_compliance_m_per_N=out["layer_compliance_m_per_N"],
+        mesher=meshed["mesher"],
         plate_force_N=out["plate_force_N"],
     )
     if check and not result.converged:

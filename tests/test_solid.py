@@ -248,3 +248,15 @@ def test_layer_compliances_partition_the_lattice(coarse_solid):
     assert 0.95 < c.sum() * r.stiffness_N_per_m <= 1.0 + 1e-9
     assert c[0] == pytest.approx(c[1], rel=0.03)
     assert r.interior_segment_compliance_m_per_N() == pytest.approx(2 * c.sum())
+
+
+def test_shallow_crossing_is_meshed_by_the_surface_keeping_retry():
+    """At alpha 8 deg TetGen's refinement fails inside split_segment; the retry that keeps the
+    (already split) surface meshes it, and says so."""
+    solid = _fem()
+    g = LatticeGeometry(radius_mm=10.0, alpha_deg=8.0, layers=2, d1_mm=0.8, d2_mm=0.8)
+    v, f = solid._refined_surface(solid._lattice_manifold(g, None, True), 0.4)
+    report: dict = {}
+    nodes, tets = solid.tet_mesh(v, f, 0.4, label="shallow", report=report)
+    assert report["mesher"] == "tetgen -pqY (retry)"
+    assert len(tets) > 0 and solid._tet_volumes(nodes, tets).min() > 0
