@@ -26,9 +26,19 @@ from model.stiffness import lattice_stiffness, resolve_material
 
 FIDELITIES = ("closed-form", "corrected", "frame", "solid")
 
-#: what the solid reference found of the corrected closed form (docs/solid.md, 8 lattices)
-CORRECTED_SPREAD = ("the corrected form's segment compliance was within 10 % of the solid FE on 4 "
-                    "of 9 lattices measured, mean 18 %, worst +57 % (R 5, alpha 15, d 1.11)")
+#: Where the solid reference found the corrected closed form inside CLOSED_FORM_BOUND, and where
+#: it found it far outside (docs/solid.md, `python -m benchmarks.bench_solid --out
+#: benchmarks/results --part plot`), by the strand density d / cos(alpha) / h.
+CORRECTED_MAX_DENSITY_IN_BOUND = Limit(
+    0.30, "-", "[measured] solid FE, per-segment compliance: the corrected form within "
+    "CORRECTED_IN_BOUND_ERROR up to this density")
+CORRECTED_IN_BOUND_ERROR = "13 %"
+CORRECTED_MID_ERROR = "35 %"
+CORRECTED_MAX_DENSITY = Limit(
+    0.70, "-", "[measured] solid FE: above this density the corrected form was 113..174 % too "
+    "compliant (d 1.66 mm Table II; R 10, alpha 10, d 2)")
+CORRECTED_DENSE_ERROR = "113..174 %"
+
 
 #: The closed form's error bound the charts are read against, and the design measures beyond
 #: which the solid reference shows it is exceeded (docs/speed-accuracy.md, docs/failures.md).
@@ -69,6 +79,21 @@ def d_over_curvature(geometry: LatticeGeometry) -> float:
     return d / rho
 
 
+def corrected_form_warnings(geometry: LatticeGeometry) -> list[str]:
+    """What the solid reference found of the corrected closed form at this lattice's density."""
+    den = density(geometry)
+    if den <= CORRECTED_MAX_DENSITY_IN_BOUND.value:
+        return []
+    if den <= CORRECTED_MAX_DENSITY.value:
+        return [f"strands fill {den:.0%} of the layer spacing: at "
+                f"{CORRECTED_MAX_DENSITY_IN_BOUND.value:.0%}..{CORRECTED_MAX_DENSITY.value:.0%} the "
+                f"solid FE found the corrected form off by up to {CORRECTED_MID_ERROR} per "
+                "segment (docs/solid.md)"]
+    return [f"strands fill {den:.0%} of the layer spacing (> {CORRECTED_MAX_DENSITY.value:.0%}): "
+            f"the solid FE found the corrected form {CORRECTED_DENSE_ERROR} too compliant "
+            "there; only --fidelity solid is near the printed part"]
+
+
 def closed_form_warnings(geometry: LatticeGeometry) -> list[str]:
     """Why the closed form may be outside CLOSED_FORM_BOUND for this lattice (empty: inside)."""
     out = []
@@ -86,9 +111,11 @@ def closed_form_warnings(geometry: LatticeGeometry) -> list[str]:
         out.append(f"strand diameter is {dr:.2f} of the helix's radius of curvature "
                    f"(> {MAX_D_OVER_CURVATURE.value:g}): outside slender curved-beam theory")
     if out:
+        finer = ("--fidelity solid (minutes) is near the printed part; the corrected form is "
+                 "also far off at this density" if density(geometry) > CORRECTED_MAX_DENSITY.value
+                 else "--fidelity corrected (joint cores, instant) or solid (minutes) is finer")
         out.append(f"the closed form may be off by more than {CLOSED_FORM_BOUND.value:.0%}; "
-                   "--fidelity corrected (joint cores, instant) or solid (minutes) is finer; "
-                   "the frame model shares the beam assumptions")
+                   f"{finer}; the frame model shares the beam assumptions")
     return out
 
 
@@ -145,7 +172,7 @@ def _estimate_cached(geometry: LatticeGeometry, material: Material,
                                                             q=2))
                   for d in (g.d1_mm, g.d2_mm))
         return StiffnessEstimate(fidelity, k1 + k2, (k1, k2), time.perf_counter() - t0,
-                                 (CORRECTED_SPREAD,),
+                                 tuple(corrected_form_warnings(g)),
                                  "closed form with rigid joint cores r / sin(2 alpha)")
     if fidelity == "frame":
         from model.frame import FrameSolveError, lattice_frame

@@ -99,3 +99,16 @@ def test_solid_fidelity_solves_six_layers_and_repeats_the_middle_gaps(monkeypatc
     assert "repeated to n 10" in detail
     k_short, _ = _solid_stiffness(LatticeGeometry(5.0, 15.0, 4, 1.11, 1.11), mat)
     assert asked[-1] == 4 and k_short == pytest.approx(1 / sum(gaps))
+
+
+def test_corrected_form_says_where_the_solid_found_it_off():
+    from model.fidelity import corrected_form_warnings
+
+    assert corrected_form_warnings(SLENDER) == []  # density 0.05
+    mid = corrected_form_warnings(TABLE_II)  # density 0.55
+    assert len(mid) == 1 and "up to" in mid[0]
+    dense = LatticeGeometry(5.0, 15.0, 10, 1.66, 1.66)  # density 0.82
+    assert "only --fidelity solid" in corrected_form_warnings(dense)[0]
+    assert "corrected form is also far off" in closed_form_warnings(dense)[-1]
+    assert estimate_stiffness(dense, fidelity="corrected").warnings == tuple(
+        corrected_form_warnings(dense))
