@@ -354,9 +354,14 @@ def plots(out: list[dict]) -> None:
         from model.fidelity import joint_fraction
 
         fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
+        ints = _interior_records(out)
         for r in fits:
-            n = np.array(r["layers"])
-            ax.plot(n, 1e3 / np.array(r["stiffness_N_per_m"]), "o-", lw=0.8, ms=3)
+            pts = dict(zip(r["layers"], r["stiffness_N_per_m"]))
+            ri = ints.get((r["R_mm"], r["alpha_deg"], r["d_mm"]))
+            if ri:
+                pts[ri["layers"]] = ri["stiffness_N_per_m"]
+            n = np.array(sorted(pts))
+            ax.plot(n, [1e3 / pts[k] for k in n], "o-", lw=0.8, ms=3)
         ax.set_xlabel("layers n")
         ax.set_ylabel("1/K (mm/N)")
         ax.set_yscale("log")
@@ -365,19 +370,18 @@ def plots(out: list[dict]) -> None:
         for key, label, mark in (("segment_compliance_closed", "closed form", "o"),
                                  ("segment_compliance_corrected", "corrected", "s")):
             xs, ys = [], []
-            ints = _interior_records(out)
             for r in fits:
                 if not _monotone(r):
                     continue
                 cs, _, _ = _reference(r, ints.get((r["R_mm"], r["alpha_deg"], r["d_mm"])))
                 g = LatticeGeometry(r["R_mm"], r["alpha_deg"], 10, r["d_mm"], r["d_mm"])
                 xs.append(joint_fraction(g))
-                ys.append(100 * (r[key] / cs - 1))
-            bx.plot(xs, ys, mark, label=label, mfc="none")
-        bx.axhspan(-10, 10, color="0.9", label="10 % bound")
+                ys.append(r[key] / cs)
+            bx.semilogy(xs, ys, mark, label=label, mfc="none")
+        bx.axhspan(0.9, 1.1, color="0.85", label="10 % bound")
         bx.axvline(0.03, color="0.5", ls=":", lw=0.8)
         bx.set_xlabel("joint fraction d / sin(2 alpha) / arc")
-        bx.set_ylabel("per-segment compliance error vs solid (%)")
+        bx.set_ylabel("per-segment compliance: closed form / solid")
         bx.set_title("closed forms against the solid reference", fontsize=9)
         bx.legend(fontsize=8)
         fig.tight_layout()

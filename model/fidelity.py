@@ -26,18 +26,23 @@ from model.stiffness import lattice_stiffness, resolve_material
 
 FIDELITIES = ("closed-form", "corrected", "frame", "solid")
 
-#: Where the solid reference found the corrected closed form inside CLOSED_FORM_BOUND, and where
-#: it found it far outside (docs/solid.md, `python -m benchmarks.bench_solid --out
-#: benchmarks/results --part plot`), by the strand density d / cos(alpha) / h.
-CORRECTED_MAX_DENSITY_IN_BOUND = Limit(
-    0.30, "-", "[measured] solid FE, per-segment compliance: the corrected form within "
-    "CORRECTED_IN_BOUND_ERROR up to this density")
-CORRECTED_IN_BOUND_ERROR = "13 %"
-CORRECTED_MID_ERROR = "35 %"
+#: What the solid reference found of the corrected closed form's per-segment compliance, by the
+#: strand density d / cos(alpha) / h: the error range (fractions) measured in each band
+#: (docs/solid.md; `python -m benchmarks.bench_solid --out benchmarks/results --part plot`
+#: prints the table these come from, and tests/test_fidelity.py checks them against it).
+CORRECTED_MAX_DENSITY_LOW = Limit(
+    0.30, "-", "[measured] solid FE: up to this density the corrected form was within "
+    "-13..+2 % (6 lattices, density 0.12..0.30)")
 CORRECTED_MAX_DENSITY = Limit(
-    0.70, "-", "[measured] solid FE: above this density the corrected form was 113..174 % too "
-    "compliant (d 1.66 mm Table II; R 10, alpha 10, d 2)")
-CORRECTED_DENSE_ERROR = "113..174 %"
+    0.70, "-", "[measured] solid FE: between 0.30 and 0.62 the corrected form was off by "
+    "-23..+47 % (12 lattices); at 0.73 and 0.82 by +174 and +113 % (R 10, alpha 10, d 2; the "
+    "d 1.66 mm Table II lattice), the rigid cores then nearly filling the segment")
+CORRECTED_ERROR_RANGES = {"low": (-0.13, 0.02), "mid": (-0.23, 0.47), "dense": (1.13, 1.74)}
+
+
+def _pct_range(band: str) -> str:
+    lo, hi = CORRECTED_ERROR_RANGES[band]
+    return f"{lo:+.0%}..{hi:+.0%}".replace("%", " %")
 
 
 #: The closed form's error bound the charts are read against, and the design measures beyond
@@ -48,9 +53,10 @@ CLOSED_FORM_BOUND = Limit(0.10, "-", "[choice] 10 %: the spread of the paper's o
 #: a large share of the segment's arc length the segment is no slender beam between points.
 MAX_JOINT_FRACTION = Limit(
     0.03, "-", "[measured] solid FE (docs/solid.md, `python -m benchmarks.bench_solid --out "
-    "benchmarks/results --part plot`): the closed form's segment compliance is 20 % above the "
-    "solid's at joint fraction 0.064, 47..344 % at 0.13..0.27, about 3.6..13 x the fraction; "
-    "the 10 % bound is crossed near 0.03 (below every lattice measured)")
+    "benchmarks/results --part plot`): the closed form's segment compliance is 14..20 % above "
+    "the solid's at joint fraction 0.060..0.064 and 46..1070 % at 0.13..0.41, 2.3..29 x the "
+    "fraction; at the smallest ratio the 10 % bound is crossed at 0.043 (below every lattice "
+    "measured), taken down to 0.03 for margin")
 #: Strand thickness against the helix's radius of curvature R / cos^2(alpha): curved-beam
 #: (Winkler) corrections grow as (d / rho)^2.
 MAX_D_OVER_CURVATURE = Limit(0.35, "-", "[choice] curved-beam correction (d/rho)^2/8 < 1.5 %")
@@ -79,19 +85,30 @@ def d_over_curvature(geometry: LatticeGeometry) -> float:
     return d / rho
 
 
+def corrected_band(geometry: LatticeGeometry) -> str:
+    """The density band of CORRECTED_ERROR_RANGES this lattice falls in."""
+    den = density(geometry)
+    if den <= CORRECTED_MAX_DENSITY_LOW.value:
+        return "low"
+    return "mid" if den <= CORRECTED_MAX_DENSITY.value else "dense"
+
+
 def corrected_form_warnings(geometry: LatticeGeometry) -> list[str]:
     """What the solid reference found of the corrected closed form at this lattice's density."""
     den = density(geometry)
-    if den <= CORRECTED_MAX_DENSITY_IN_BOUND.value:
-        return []
-    if den <= CORRECTED_MAX_DENSITY.value:
+    band = corrected_band(geometry)
+    if band == "low":
+        return [f"at strand densities up to {CORRECTED_MAX_DENSITY_LOW.value:.0%} (this "
+                f"lattice: {den:.0%}) the solid FE found the corrected form's per-segment "
+                f"compliance off by {_pct_range('low')}"]
+    if band == "mid":
         return [f"strands fill {den:.0%} of the layer spacing: at "
-                f"{CORRECTED_MAX_DENSITY_IN_BOUND.value:.0%}..{CORRECTED_MAX_DENSITY.value:.0%} the "
-                f"solid FE found the corrected form off by up to {CORRECTED_MID_ERROR} per "
-                "segment (docs/solid.md)"]
+                f"{CORRECTED_MAX_DENSITY_LOW.value:.0%}..{CORRECTED_MAX_DENSITY.value:.0%} the "
+                f"solid FE found the corrected form's per-segment compliance off by "
+                f"{_pct_range('mid')} (docs/solid.md)"]
     return [f"strands fill {den:.0%} of the layer spacing (> {CORRECTED_MAX_DENSITY.value:.0%}): "
-            f"the solid FE found the corrected form {CORRECTED_DENSE_ERROR} too compliant "
-            "there; only --fidelity solid is near the printed part"]
+            f"the solid FE found the corrected form {_pct_range('dense')} too compliant there; "
+            "only --fidelity solid is near the printed part"]
 
 
 def closed_form_warnings(geometry: LatticeGeometry) -> list[str]:
@@ -101,7 +118,7 @@ def closed_form_warnings(geometry: LatticeGeometry) -> list[str]:
     if jf > MAX_JOINT_FRACTION.value:
         out.append(f"joint zones take {jf:.0%} of each segment (> {MAX_JOINT_FRACTION.value:.0%}"
                    "): fused joints stiffen the printed lattice beyond the beam model (the "
-                   "solid FE measured 1.2..4.4 x at 6..27 %)")
+                   "solid FE measured 1.14..11.7 x at 6..41 %)")
     den = density(geometry)
     if den > MAX_DENSITY.value:
         out.append(f"strands fill {den:.0%} of the layer spacing (> {MAX_DENSITY.value:.0%}): "

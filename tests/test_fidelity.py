@@ -104,11 +104,36 @@ def test_solid_fidelity_solves_six_layers_and_repeats_the_middle_gaps(monkeypatc
 def test_corrected_form_says_where_the_solid_found_it_off():
     from model.fidelity import corrected_form_warnings
 
-    assert corrected_form_warnings(SLENDER) == []  # density 0.05
+    assert "off by -13 %..+2 %" in corrected_form_warnings(SLENDER)[0]  # density 0.05
     mid = corrected_form_warnings(TABLE_II)  # density 0.55
-    assert len(mid) == 1 and "up to" in mid[0]
+    assert len(mid) == 1 and "-23 %..+47 %" in mid[0]
     dense = LatticeGeometry(5.0, 15.0, 10, 1.66, 1.66)  # density 0.82
     assert "only --fidelity solid" in corrected_form_warnings(dense)[0]
     assert "corrected form is also far off" in closed_form_warnings(dense)[-1]
     assert estimate_stiffness(dense, fidelity="corrected").warnings == tuple(
         corrected_form_warnings(dense))
+
+
+def test_corrected_error_ranges_are_the_solid_records():
+    """The ranges the corrected form's warnings quote are what the recorded solid solves give
+    (benchmarks/results/results.json), band by band: the text cannot drift from the data."""
+    import json
+
+    from benchmarks.bench_solid import MAT, _interior_records, _monotone, _reference, summarize
+    from benchmarks.speed_accuracy import RECORDS
+    from model.correction import corrected_segment_compliance_m_per_N
+    from model.fidelity import CORRECTED_ERROR_RANGES, corrected_band
+
+    out = json.loads(RECORDS.read_text())
+    summarize(out)
+    interior = _interior_records(out)
+    errors = {band: [] for band in CORRECTED_ERROR_RANGES}
+    for r in out:
+        if r.get("part") != "fit-summary" or not _monotone(r):
+            continue
+        R, alpha, d = r["R_mm"], r["alpha_deg"], r["d_mm"]
+        c_solid, _, _ = _reference(r, interior.get((R, alpha, d)))
+        c_corr = float(corrected_segment_compliance_m_per_N(d, R, alpha, MAT.E_Pa, MAT.poisson))
+        errors[corrected_band(LatticeGeometry(R, alpha, 10, d, d))].append(c_corr / c_solid - 1)
+    for band, (lo, hi) in CORRECTED_ERROR_RANGES.items():
+        assert (round(min(errors[band]), 2), round(max(errors[band]), 2)) == (lo, hi), band
