@@ -112,22 +112,31 @@ def convergence(out: list[dict], g: LatticeGeometry, fractions, orders, toleranc
                 flush(out)
 
 
+def _solve_recorded(out: list[dict], g: LatticeGeometry, layers: int, fraction: float,
+                    order: int, part: str):
+    """Solve g at `layers` and append its record; a failure is recorded, not raised (the map
+    of where the reference fails is part of the result). Returns the SolidResult or None."""
+    gn = LatticeGeometry(g.radius_mm, g.alpha_deg, layers, g.d1_mm, g.d2_mm)
+    try:
+        r = solid_stiffness_N_per_m(gn, MAT, g.d1_mm / fraction, order)
+    except (ValueError, RuntimeError, ArithmeticError) as exc:
+        out.append({"part": part, "R_mm": g.radius_mm, "alpha_deg": g.alpha_deg,
+                    "layers": layers, "d_mm": g.d1_mm, "error": f"{type(exc).__name__}: {exc}"})
+        print(f"  n {layers}: {out[-1]['error']}")
+        r = None
+    else:
+        out.append(record(gn, r, part=part))
+    flush(out)
+    return r
+
+
 def layer_fit(out: list[dict], g: LatticeGeometry, layers, fraction: float, order: int) -> None:
-    """Solve g at each layer count (failures recorded, not raised: the map of where the
-    reference fails is part of the result), then rebuild the summaries."""
+    """Solve g at each layer count."""
     for n in layers:
-        gn = LatticeGeometry(g.radius_mm, g.alpha_deg, n, g.d1_mm, g.d2_mm)
-        try:
-            r = solid_stiffness_N_per_m(gn, MAT, g.d1_mm / fraction, order)
-        except (ValueError, RuntimeError, ArithmeticError) as exc:
-            out.append({"part": "fit", "R_mm": g.radius_mm, "alpha_deg": g.alpha_deg,
-                        "layers": n, "d_mm": g.d1_mm, "error": f"{type(exc).__name__}: {exc}"})
-            print(f"  n {n}: {out[-1]['error']}")
-        else:
-            out.append(record(gn, r, part="fit"))
+        r = _solve_recorded(out, g, n, fraction, order, "fit")
+        if r is not None:
             print(f"  n {n}: K {r.stiffness_N_per_m:.4g} N/m  dofs {r.dofs}  "
                   f"{r.runtime_s:.1f} s  {r.peak_memory_MB:.0f} MB  converged {r.converged}")
-        flush(out)
 
 
 def interior(out: list[dict], g: LatticeGeometry, layers: int, fraction: float,
@@ -135,20 +144,12 @@ def interior(out: list[dict], g: LatticeGeometry, layers: int, fraction: float,
     """One solve long enough that its middle layer gaps are clear of the collars' end
     effects (measured on P1 out to n 12: docs/solid.md); their strain energy gives the
     interior segment's compliance."""
-    gn = LatticeGeometry(g.radius_mm, g.alpha_deg, layers, g.d1_mm, g.d2_mm)
-    try:
-        r = solid_stiffness_N_per_m(gn, MAT, g.d1_mm / fraction, order)
-    except (ValueError, RuntimeError, ArithmeticError) as exc:
-        out.append({"part": "interior", "R_mm": g.radius_mm, "alpha_deg": g.alpha_deg,
-                    "layers": layers, "d_mm": g.d1_mm, "error": f"{type(exc).__name__}: {exc}"})
-        print(f"  n {layers}: {out[-1]['error']}")
-    else:
-        out.append(record(gn, r, part="interior"))
+    r = _solve_recorded(out, g, layers, fraction, order, "interior")
+    if r is not None:
         c = 4 * np.asarray(r.layer_compliance_m_per_N)
         print(f"  n {layers}: K {r.stiffness_N_per_m:.4g} N/m, per-segment compliance by gap "
               + " ".join(f"{v:.4g}" for v in c) + f" m/N; dofs {r.dofs} {r.runtime_s:.0f} s "
               f"{r.peak_memory_MB:.0f} MB converged {r.converged}")
-    flush(out)
 
 
 #: designs spanning the joint fraction (0.06..0.41) for the check of the interior estimate

@@ -351,7 +351,8 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
     lines = stiffness_lines(result)
     alt = result["diameter_band_mm"][other]
     if isinstance(alt, list):
-        lines.append(f"band: the {other} form asks for d1 {alt[0]:.4g} mm, d2 {alt[1]:.4g} mm")
+        name = {"corrected": "joint-core corrected form", "closed-form": "plain closed form"}
+        lines.append(f"band: the {name[other]} asks for d1 {alt[0]:.4g} mm, d2 {alt[1]:.4g} mm")
     emit(result, as_json, lines)
 
 
