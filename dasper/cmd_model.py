@@ -12,6 +12,7 @@ import click
 from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input
 from model.constants import DEFAULT_SILICONE, PAPER, RESINS, SILICONES
 from model.fidelity import (
+    DEFAULT_FIDELITY,
     FIDELITIES,
     closed_form_warnings,
     defect_correction,
@@ -69,7 +70,7 @@ def geometry_options(fn: Any) -> Any:
                      help="Override the resin's Young's modulus (MPa)."),
         click.option("--poisson", type=float, default=None,
                      help="Override the resin's Poisson ratio."),
-        click.option("--fidelity", type=click.Choice(FIDELITIES), default="closed-form",
+        click.option("--fidelity", type=click.Choice(FIDELITIES), default=DEFAULT_FIDELITY,
                      show_default=True, help="Stiffness method: the closed form, the frame FE "
                      "of the whole lattice, or the solid FE of the printed part (fem extra)."),
         click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout."),
@@ -144,7 +145,8 @@ def stiffness_lines(res: dict[str, Any]) -> list[str]:
     ]
 
 
-def stiffness_result(geo: LatticeGeometry, mat, fidelity: str = "closed-form") -> dict[str, Any]:
+def stiffness_result(geo: LatticeGeometry, mat,
+                     fidelity: str = DEFAULT_FIDELITY) -> dict[str, Any]:
     ks = estimate_stiffness(geo, mat, fidelity)
     closed = lattice_stiffness(geo.d1_mm, geo.d2_mm, geo.radius_mm, geo.alpha_deg, geo.layers,
                                mat)

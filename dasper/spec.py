@@ -22,7 +22,7 @@ from model.constants import (
     RESINS,
     SILICONES,
 )
-from model.fidelity import FIDELITIES
+from model.fidelity import DEFAULT_FIDELITY, FIDELITIES
 
 
 class SpecError(ValueError):
@@ -125,7 +125,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "pressures_kPa": Key("floats", DEFAULT_PRESSURES_KPA, "kPa", "Pressures of the "
                              "actuation table and plot (at most the model's stated limit).",
                              low=0, high=MAX_PRESSURE_KPA.value),
-        "fidelity": Key("str", "closed-form", "-", "Stiffness method: the closed form, the "
+        "fidelity": Key("str", DEFAULT_FIDELITY, "-", "Stiffness method: the closed form, the "
                         "closed form with rigid joint cores, the frame model, or the solid FE "
                         "(needs the fem extra; minutes).",
                         choices=FIDELITIES),

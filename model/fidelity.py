@@ -25,6 +25,9 @@ from model.geometry import LatticeGeometry
 from model.stiffness import lattice_stiffness, resolve_material
 
 FIDELITIES = ("closed-form", "corrected", "frame", "solid")
+#: The design basis unless asked otherwise: the paper's model class, until prints say otherwise
+#: (../shared/design/quad-helix.md sec. 4); the finer ones are reported beside it as a band.
+DEFAULT_FIDELITY = "closed-form"
 
 #: What the solid reference found of the corrected closed form's per-segment compliance, by the
 #: strand density d / cos(alpha) / h: the error range (fractions) measured in each band
@@ -147,7 +150,7 @@ class StiffnessEstimate:
 
 
 def estimate_stiffness(geometry: LatticeGeometry, material: Material | str = "flexible-resin",
-                       fidelity: str = "closed-form") -> StiffnessEstimate:
+                       fidelity: str = DEFAULT_FIDELITY) -> StiffnessEstimate:
     """Whole and half stiffness of a lattice by the chosen method (cached: a solid estimate
     takes minutes, and the defect correction and the report ask for the same design again)."""
     if fidelity not in FIDELITIES:
