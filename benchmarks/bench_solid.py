@@ -18,7 +18,7 @@ import numpy as np
 
 from model.constants import RESINS
 from model.correction import corrected_segment_compliance_m_per_N, joint_cores_meet
-from model.geometry import LatticeGeometry
+from model.geometry import Actuator, LatticeGeometry
 from model.solid import (
     axial_stiffness_of_tets,
     fit_layers,
@@ -40,6 +40,9 @@ SPREAD = [
         (7.5, 20.0, 0.6), (10.0, 15.0, 2.5), (10.0, 7.0, 0.6), (7.5, 25.0, 2.5),
     )
 ]
+#: the two paper designs' lattices (d1 != d2), solved at INTERIOR_LAYERS: the closed forms'
+#: treatment of unequal halves against the solid
+ASYMMETRIC = [Actuator(d1_mm=d1).lattice for d1 in (1.5, 1.0)]
 #: layer counts the validation table reports whole-lattice errors at (the issue's n 5..30)
 TABLE_LAYERS = (5, 10, 30)
 #: the interior solves: the middle two of six gaps lie two gaps from either collar
@@ -49,7 +52,7 @@ INTERIOR_LAYERS = 6
 def record(g: LatticeGeometry, r, **extra) -> dict:
     return {
         "R_mm": g.radius_mm, "alpha_deg": g.alpha_deg, "layers": g.layers, "d_mm": g.d1_mm,
-        "order": r.order, "mesh_size_mm": r.mesh_size_mm, "stiffness_N_per_m":
+        "d2_mm": g.d2_mm, "order": r.order, "mesh_size_mm": r.mesh_size_mm, "stiffness_N_per_m":
         r.stiffness_N_per_m, "dofs": r.dofs, "elements": r.elements, "runtime_s": r.runtime_s,
         "peak_memory_MB": r.peak_memory_MB, "converged": r.converged, "residual": r.residual,
         "reaction_balance": r.reaction_balance, "solver": r.solver, "iterations": r.iterations,
@@ -140,11 +143,11 @@ def layer_fit(out: list[dict], g: LatticeGeometry, layers, fraction: float, orde
 
 
 def interior(out: list[dict], g: LatticeGeometry, layers: int, fraction: float,
-             order: int) -> None:
+             order: int, part: str = "interior") -> None:
     """One solve long enough that its middle layer gaps are clear of the collars' end
     effects (measured on P1 out to n 12: docs/solid.md); their strain energy gives the
     interior segment's compliance."""
-    r = _solve_recorded(out, g, layers, fraction, order, "interior")
+    r = _solve_recorded(out, g, layers, fraction, order, part)
     if r is not None:
         c = 4 * np.asarray(r.layer_compliance_m_per_N)
         print(f"  n {layers}: K {r.stiffness_N_per_m:.4g} N/m, per-segment compliance by gap "
@@ -174,6 +177,27 @@ def interior_check(out: list[dict], layers=(6, 12), fraction: float = 2.0) -> No
         print(f"  R {g.radius_mm:g} alpha {g.alpha_deg:g} d {g.d1_mm:g}: "
               + ", ".join(f"n {n}: {c:.4g}" for n, c in zip(layers, cs))
               + f" m/N; n {layers[0]} / n {layers[-1]} = {cs[0] / cs[-1]:.3f}")
+
+
+def asymmetric_table(out: list[dict]) -> str:
+    """Per-layer interior compliance of the whole lattice with unequal halves: the solid's
+    middle gaps against 1 / (2 / c_seg(d1) + 2 / c_seg(d2)) of each closed form (the halves
+    in parallel, each as q = 2)."""
+    lines = ["| R mm | alpha deg | d1, d2 mm | n | solid c_layer m/N | closed | err | corrected | "
+             "err |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in out:
+        if r.get("part") != "asymmetric" or r.get("error") or not r.get("converged"):
+            continue
+        R, a, d1, d2 = r["R_mm"], r["alpha_deg"], r["d_mm"], r["d2_mm"]
+        c_solid = r["interior_segment_compliance_m_per_N"] / 4
+        cells = []
+        for fn in (segment_compliance_m_per_N, corrected_segment_compliance_m_per_N):
+            c = [float(fn(d, R, a, MAT.E_Pa, MAT.poisson)) for d in (d1, d2)]
+            c_layer = 1 / (2 / c[0] + 2 / c[1])
+            cells.append(f"{c_layer:.4g} | {c_layer / c_solid - 1:+.0%}")
+        lines.append(f"| {R:g} | {a:.4g} | {d1:g}, {d2:g} | {r['layers']} | {c_solid:.4g} | "
+                     + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def summarize(out: list[dict]) -> None:
@@ -347,6 +371,8 @@ def plots(out: list[dict]) -> None:
         fig.tight_layout()
         fig.savefig(OUT / "solid_convergence.png", dpi=120)
         plt.close(fig)
+    if any(r.get("part") == "asymmetric" for r in out):
+        print("\n" + asymmetric_table(out))
     fits = [r for r in out if r.get("part") == "fit-summary"]
     if fits:
         table = validation_table(out)
@@ -402,7 +428,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--out", type=Path, default=Path("outputs/solid"))
     ap.add_argument("--part", choices=["beam", "convergence", "fit", "interior",
-                                       "interior-check", "plot", "all"],
+                                       "interior-check", "asymmetric", "plot", "all"],
                     default="all")
     ap.add_argument("--fraction", type=float, default=2.0, help="fit mesh size: h = d / fraction")
     ap.add_argument("--layers", type=int, nargs="+", default=[3, 4, 5, 6])
@@ -430,6 +456,11 @@ def main() -> None:
         for g in designs:
             print(f"\n== layer fit: R {g.radius_mm} alpha {g.alpha_deg} d {g.d1_mm} ==")
             layer_fit(out, g, args.layers, args.fraction, 2)
+    if args.part in ("asymmetric", "all"):
+        for g in ASYMMETRIC:
+            print(f"\n== asymmetric: R {g.radius_mm} alpha {g.alpha_deg:.4g} d {g.d1_mm}, "
+                  f"{g.d2_mm} ==")
+            interior(out, g, args.interior_layers, args.fraction, 2, part="asymmetric")
     if args.part in ("interior-check", "all"):
         interior_check(out)
     if args.part in ("interior", "all"):

@@ -221,23 +221,38 @@ def _estimate_cached(geometry: LatticeGeometry, material: Material,
 SOLID_MAX_WHOLE_LAYERS = 6
 
 
-def _solid_stiffness(g: LatticeGeometry, mat: Material) -> tuple[float, str]:
-    from model.solid import solid_stiffness_N_per_m
+#: Lengths tried in turn for a long lattice's solid solve: TetGen's refinement fails on some
+#: lengths and not on the next (measured on the DAS-PER A lattice: 6 layers fail in
+#: split_subface, 5 and 7 mesh; DAS-PER B: 5 and 6 fail, 7 meshes), and the middle gaps'
+#: compliance does not depend on which.
+SOLID_LENGTHS = (SOLID_MAX_WHOLE_LAYERS, SOLID_MAX_WHOLE_LAYERS + 1, SOLID_MAX_WHOLE_LAYERS - 1,
+                 SOLID_MAX_WHOLE_LAYERS + 2)
 
-    n0 = min(g.layers, SOLID_MAX_WHOLE_LAYERS)
-    short = LatticeGeometry(g.radius_mm, g.alpha_deg, n0, g.d1_mm, g.d2_mm)
-    res = solid_stiffness_N_per_m(short, mat, check=True)
-    cost = (f"{res.dofs} unknowns, P{res.order}, residual {res.residual:.1e}, "
-            f"{res.runtime_s:.0f} s")
-    if g.layers == n0:
-        return res.stiffness_N_per_m, f"solid FE, {cost}"
-    c_layer = res.interior_segment_compliance_m_per_N() / 4
-    k = 1.0 / (1.0 / res.stiffness_N_per_m + (g.layers - n0) * c_layer)
-    if not (math.isfinite(k) and k > 0):
-        raise ArithmeticError(f"solid FE at {n0} layers gave no usable interior compliance "
-                              f"({c_layer!r} m/N per layer)")
-    return k, (f"solid FE at {n0} layers ({cost}), its middle layer gaps repeated to "
-               f"n {g.layers}")
+
+def _solid_stiffness(g: LatticeGeometry, mat: Material) -> tuple[float, str]:
+    from model.solid import SolidMeshError, solid_stiffness_N_per_m
+
+    if g.layers <= SOLID_MAX_WHOLE_LAYERS:
+        res = solid_stiffness_N_per_m(g, mat, check=True)
+        return res.stiffness_N_per_m, (f"solid FE, {res.dofs} unknowns, P{res.order}, residual "
+                                       f"{res.residual:.1e}, {res.mesher}, {res.runtime_s:.0f} s")
+    failures = []
+    for n0 in (n for n in SOLID_LENGTHS if n < g.layers):
+        short = LatticeGeometry(g.radius_mm, g.alpha_deg, n0, g.d1_mm, g.d2_mm)
+        try:
+            res = solid_stiffness_N_per_m(short, mat, check=True)
+        except SolidMeshError as exc:
+            failures.append(f"{n0} layers: {exc}")
+            continue
+        c_layer = res.interior_segment_compliance_m_per_N() / 4
+        k = 1.0 / (1.0 / res.stiffness_N_per_m + (g.layers - n0) * c_layer)
+        if not (math.isfinite(k) and k > 0):
+            raise ArithmeticError(f"solid FE at {n0} layers gave no usable interior "
+                                  f"compliance ({c_layer!r} m/N per layer)")
+        return k, (f"solid FE at {n0} layers ({res.dofs} unknowns, P{res.order}, residual "
+                   f"{res.residual:.1e}, {res.mesher}, {res.runtime_s:.0f} s), its middle "
+                   f"layer gaps repeated to n {g.layers}")
+    raise SolidMeshError("no length of the lattice meshed: " + "; ".join(failures))
 
 
 def stiffness_scale(geometry: LatticeGeometry, material: Material | str,

@@ -137,3 +137,32 @@ def test_corrected_error_ranges_are_the_solid_records():
         errors[corrected_band(LatticeGeometry(R, alpha, 10, d, d))].append(c_corr / c_solid - 1)
     for band, (lo, hi) in CORRECTED_ERROR_RANGES.items():
         assert (round(min(errors[band]), 2), round(max(errors[band]), 2)) == (lo, hi), band
+
+
+def test_solid_fidelity_tries_the_next_length_when_one_does_not_mesh(monkeypatch):
+    """TetGen fails on some lattice lengths and not the next (DAS-PER A: 6 layers); the solid
+    estimate moves on to 7, then 5, then 8, and says which length it used."""
+    import model.solid as solid
+    from model.fidelity import _solid_stiffness
+    from model.stiffness import resolve_material
+
+    asked = []
+
+    def fake(g, material, *a, **k):
+        asked.append(g.layers)
+        if g.layers in (6, 7):
+            raise solid.SolidMeshError(f"no mesh at {g.layers}")
+        gaps = (1e-3,) + (4e-3,) * (g.layers - 2) + (1e-3,)
+        return solid.SolidResult(1 / sum(gaps), 1000, 1.0, 1.0, True, 1e-9, 1e-9, 2, 0.5, 1,
+                                 1, "direct", 0, layer_compliance_m_per_N=gaps)
+
+    monkeypatch.setattr(solid, "solid_stiffness_N_per_m", fake)
+    mat = resolve_material("flexible-resin")
+    k, detail = _solid_stiffness(LatticeGeometry(7.5, 15.0, 16, 1.5, 2.0), mat)
+    assert asked == [6, 7, 5]
+    assert k == pytest.approx(1 / (2e-3 + 14 * 4e-3)) and "at 5 layers" in detail
+    asked.clear()
+    monkeypatch.setattr(solid, "solid_stiffness_N_per_m",
+                        lambda g, *a, **k: (_ for _ in ()).throw(solid.SolidMeshError("x")))
+    with pytest.raises(solid.SolidMeshError, match="no length of the lattice meshed"):
+        _solid_stiffness(LatticeGeometry(7.5, 15.0, 16, 1.5, 2.0), mat)
