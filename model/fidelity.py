@@ -233,7 +233,7 @@ def _solid_stiffness(g: LatticeGeometry, mat: Material) -> tuple[float, str]:
     from model.solid import SolidMeshError, solid_stiffness_N_per_m
 
     if g.layers <= SOLID_MAX_WHOLE_LAYERS:
-        res = solid_stiffness_N_per_m(g, mat, check=True)
+        res = solid_stiffness_N_per_m(g, mat, check=True, layer_compliances=False)
         return res.stiffness_N_per_m, (f"solid FE, {res.dofs} unknowns, P{res.order}, residual "
                                        f"{res.residual:.1e}, {res.mesher}, {res.runtime_s:.0f} s")
     failures = []

@@ -206,7 +206,8 @@ def tet_mesh(
     # TetGen's quality refinement may split boundary segments, and it fails inside
     # split_segment where strands cross at a shallow angle (measured: alpha 7..8 deg, d 0.6..0.8,
     # R 10). The surface is already split to the mesh size, so a retry that keeps it as it is
-    # (-Y) loses nothing; the first attempt stays the plain one so earlier meshes are unchanged.
+    # (-Y) loses little (measured +2.5 % in K, below); the first attempt stays the plain one so
+    # earlier meshes are unchanged.
     for preserve_surface in (False, True):
         try:
             tg = tetgen.TetGen(v, f.astype(np.int32))
@@ -626,6 +627,7 @@ def solid_stiffness_N_per_m(
     end_rings: bool = True,
     rtol: float = 1e-8,
     check: bool = False,
+    layer_compliances: bool = True,
 ) -> SolidResult:
     """Solid FE axial stiffness of the printed lattice (cad.lattice's solid, end rings included).
 
@@ -639,6 +641,9 @@ def solid_stiffness_N_per_m(
     end_rings : bool                     build the end rings (the printed part has them)
     rtol : float                         relative residual tolerance of the CG solve
     check : bool                         raise SolidSolveError instead of returning converged=False
+    layer_compliances : bool             also partition the strain energy by layer gap: a second
+                                         pass over the element matrices, about the assembly's
+                                         cost (the assembly took 4..14 % of the six-layer solves)
 
     Returns
     -------
@@ -652,7 +657,7 @@ def solid_stiffness_N_per_m(
     v, f = _refined_surface(man, h)
     t_cad = time.perf_counter() - start
     # the joint planes z = k h bound the layer gaps; the collars' outer halves lie outside
-    planes = geometry.layer_spacing_mm * np.arange(geometry.layers + 1)
+    planes = geometry.layer_spacing_mm * np.arange(geometry.layers + 1) if layer_compliances else ()
     res = solid_stiffness_of_surface(
         v, f, material, h, order, rtol, label=_describe(geometry), check=check,
         planes_z_mm=planes,
