@@ -189,7 +189,11 @@ def asymmetric_table(out: list[dict]) -> str:
         if r.get("part") != "asymmetric" or r.get("error") or not r.get("converged"):
             continue
         R, a, d1, d2 = r["R_mm"], r["alpha_deg"], r["d_mm"], r["d2_mm"]
-        c_solid = r["interior_segment_compliance_m_per_N"] / 4
+        c = np.asarray(r["layer_compliance_m_per_N"])
+        m = c.size // 2
+        # pairs of gaps repeat when d1 != d2 (model.solid: period 2)
+        c_solid = ((c[m - 1] + 2 * c[m] + c[m + 1]) / 4 if c.size % 2 else
+                   (c[m - 1] + c[m]) / 2)
         cells = []
         for fn in (segment_compliance_m_per_N, corrected_segment_compliance_m_per_N):
             c = [float(fn(d, R, a, MAT.E_Pa, MAT.poisson)) for d in (d1, d2)]
@@ -371,11 +375,12 @@ def plots(out: list[dict]) -> None:
         fig.tight_layout()
         fig.savefig(OUT / "solid_convergence.png", dpi=120)
         plt.close(fig)
-    if any(r.get("part") == "asymmetric" for r in out):
-        print("\n" + asymmetric_table(out))
     fits = [r for r in out if r.get("part") == "fit-summary"]
     if fits:
         table = validation_table(out)
+        if any(r.get("part") == "asymmetric" for r in out):
+            table += ("\nThe paper designs' lattices, unequal halves (interior per layer, whole "
+                      "lattice):\n\n" + asymmetric_table(out))
         print("\n" + table)
         (OUT / "solid_validation.md").write_text(table)
         from model.fidelity import joint_fraction

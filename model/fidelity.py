@@ -244,7 +244,7 @@ def _solid_stiffness(g: LatticeGeometry, mat: Material) -> tuple[float, str]:
         except SolidMeshError as exc:
             failures.append(f"{n0} layers: {exc}")
             continue
-        c_layer = res.interior_segment_compliance_m_per_N() / 4
+        c_layer = res.interior_segment_compliance_m_per_N(1 if g.symmetric else 2) / 4
         k = 1.0 / (1.0 / res.stiffness_N_per_m + (g.layers - n0) * c_layer)
         if not (math.isfinite(k) and k > 0):
             raise ArithmeticError(f"solid FE at {n0} layers gave no usable interior "

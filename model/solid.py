@@ -93,14 +93,24 @@ class SolidResult:
     plate_force_N: float = math.nan
     mesher: str = "tetgen -pq"
 
-    def interior_segment_compliance_m_per_N(self) -> float:
+    def interior_segment_compliance_m_per_N(self, period: int = 1) -> float:
         """Per-segment compliance (4 x the layer's: four segments share a layer's load) of
-        the middle layer gap(s), the ones farthest from the collars' end effects. Interior
-        gaps are congruent (a quarter-turn screw maps each onto the next when d1 = d2), so
-        away from the ends they hold equal energy."""
+        the middle layer gap(s), the ones farthest from the collars' end effects.
+
+        With d1 = d2 interior gaps are congruent (a quarter-turn screw maps each onto the next)
+        and hold equal energy away from the ends: the middle gap, or the middle two (period
+        1). With d1 != d2 the thick side alternates between the gaps' two strand pairs, so
+        only pairs of gaps repeat (period 2; measured on DAS-PER A at 7 layers: middle gaps
+        0.00555, 0.00522, 0.00557 m/N): the middle pair, or for an odd count the mean of the
+        two overlapping middle pairs."""
         c = np.asarray(self.layer_compliance_m_per_N, dtype=float)
         if c.size == 0:
             return math.nan
+        if period not in (1, 2):
+            raise ValueError(f"period must be 1 or 2 gaps (got {period!r})")
+        m = c.size // 2
+        if period == 2 and c.size % 2 == 1 and c.size >= 3:
+            return float(4.0 * (c[m - 1] + 2.0 * c[m] + c[m + 1]) / 4.0)
         mid = c[(c.size - 1) // 2: c.size // 2 + 1]
         return float(4.0 * mid.mean())
 

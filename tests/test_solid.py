@@ -260,3 +260,20 @@ def test_shallow_crossing_is_meshed_by_the_surface_keeping_retry():
     nodes, tets = solid.tet_mesh(v, f, 0.4, label="shallow", report=report)
     assert report["mesher"] == "tetgen -pqY (retry)"
     assert len(tets) > 0 and solid._tet_volumes(nodes, tets).min() > 0
+
+
+def test_interior_of_unequal_halves_averages_whole_pairs_of_gaps():
+    """With d1 != d2 only pairs of gaps repeat: an odd count is read as the mean of the two
+    overlapping middle pairs, which cancels the alternation; with d1 = d2 the middle gap."""
+    from model.solid import SolidResult
+
+    gaps = (1e-4, 5.0e-3, 5.4e-3, 4.6e-3, 5.4e-3, 5.0e-3, 1e-4)  # alternating about 5e-3
+    r = SolidResult(1.0, 1, 1.0, 1.0, True, 0.0, 0.0, 2, 0.5, 1, 1, "direct", 0,
+                    layer_compliance_m_per_N=gaps)
+    assert r.interior_segment_compliance_m_per_N(2) == pytest.approx(4 * 5.0e-3)
+    assert r.interior_segment_compliance_m_per_N(1) == pytest.approx(4 * 4.6e-3)
+    even = SolidResult(1.0, 1, 1.0, 1.0, True, 0.0, 0.0, 2, 0.5, 1, 1, "direct", 0,
+                       layer_compliance_m_per_N=gaps[1:])
+    assert even.interior_segment_compliance_m_per_N(2) == pytest.approx(4 * 5.0e-3)
+    with pytest.raises(ValueError, match="period"):
+        r.interior_segment_compliance_m_per_N(3)
