@@ -41,6 +41,9 @@ CORRECTED_MAX_DENSITY = Limit(
     "-23..+47 % (12 lattices); at 0.73 and 0.82 by +174 and +113 % (R 10, alpha 10, d 2; the "
     "d 1.66 mm Table II lattice), the rigid cores then nearly filling the segment")
 CORRECTED_ERROR_RANGES = {"low": (-0.13, 0.02), "mid": (-0.23, 0.47), "dense": (1.13, 1.74)}
+#: the same, per interior layer of the whole lattice, on the paper designs' lattices with unequal
+#: halves (DAS-PER A and B: d1 1.5 and 1.0 mm, d2 2.0 mm; density 0.66), solved at 7 layers
+CORRECTED_ASYMMETRIC_RANGE = (0.58, 0.62)
 
 
 def _pct_range(band: str) -> str:
@@ -98,6 +101,16 @@ def corrected_band(geometry: LatticeGeometry) -> str:
 
 def corrected_form_warnings(geometry: LatticeGeometry) -> list[str]:
     """What the solid reference found of the corrected closed form at this lattice's density."""
+    out = []
+    if not geometry.symmetric:
+        lo, hi = CORRECTED_ASYMMETRIC_RANGE
+        out.append(f"the density bands were measured with d1 = d2; on the paper designs' "
+                   f"lattices with unequal halves the solid FE found the corrected form "
+                   f"{lo:+.0%}..{hi:+.0%} too compliant per layer".replace("%", " %"))
+    return out + _corrected_band_warning(geometry)
+
+
+def _corrected_band_warning(geometry: LatticeGeometry) -> list[str]:
     den = density(geometry)
     band = corrected_band(geometry)
     if band == "low":

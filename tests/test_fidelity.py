@@ -166,3 +166,22 @@ def test_solid_fidelity_tries_the_next_length_when_one_does_not_mesh(monkeypatch
                         lambda g, *a, **k: (_ for _ in ()).throw(solid.SolidMeshError("x")))
     with pytest.raises(solid.SolidMeshError, match="no length of the lattice meshed"):
         _solid_stiffness(LatticeGeometry(7.5, 15.0, 16, 1.5, 2.0), mat)
+
+
+def test_corrected_error_on_unequal_halves_is_the_solid_records():
+    """The range quoted for lattices with d1 != d2 is what the recorded solves give."""
+    import json
+    import re
+
+    from benchmarks.bench_solid import asymmetric_table
+    from benchmarks.speed_accuracy import RECORDS
+    from model.fidelity import CORRECTED_ASYMMETRIC_RANGE, corrected_form_warnings
+
+    rows = [line for line in asymmetric_table(json.loads(RECORDS.read_text())).splitlines()
+            if re.match(r"\| \d", line)]
+    errors = [float(line.split("|")[-2].strip().rstrip("%")) / 100 for line in rows]
+    assert len(errors) == 2
+    assert (round(min(errors), 2), round(max(errors), 2)) == CORRECTED_ASYMMETRIC_RANGE
+    das_per_a = LatticeGeometry(7.5, 14.86, 16, 1.5, 2.0)
+    assert "unequal halves" in corrected_form_warnings(das_per_a)[0]
+    assert not any("unequal" in w for w in corrected_form_warnings(TABLE_II))
