@@ -22,6 +22,7 @@ from model.geometry import Actuator, LatticeGeometry
 from model.solid import (
     axial_stiffness_of_tets,
     fit_layers,
+    interior_segment_compliance_m_per_N,
     solid_stiffness_N_per_m,
     tet_mesh,
 )
@@ -189,11 +190,8 @@ def asymmetric_table(out: list[dict]) -> str:
         if r.get("part") != "asymmetric" or r.get("error") or not r.get("converged"):
             continue
         R, a, d1, d2 = r["R_mm"], r["alpha_deg"], r["d_mm"], r["d2_mm"]
-        c = np.asarray(r["layer_compliance_m_per_N"])
-        m = c.size // 2
-        # pairs of gaps repeat when d1 != d2 (model.solid: period 2)
-        c_solid = ((c[m - 1] + 2 * c[m] + c[m + 1]) / 4 if c.size % 2 else
-                   (c[m - 1] + c[m]) / 2)
+        # pairs of gaps repeat when d1 != d2 (period 2)
+        c_solid = interior_segment_compliance_m_per_N(r["layer_compliance_m_per_N"], 2) / 4
         cells = []
         for fn in (segment_compliance_m_per_N, corrected_segment_compliance_m_per_N):
             c = [float(fn(d, R, a, MAT.E_Pa, MAT.poisson)) for d in (d1, d2)]

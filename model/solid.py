@@ -94,25 +94,32 @@ class SolidResult:
     mesher: str = "tetgen -pq"
 
     def interior_segment_compliance_m_per_N(self, period: int = 1) -> float:
-        """Per-segment compliance (4 x the layer's: four segments share a layer's load) of
-        the middle layer gap(s), the ones farthest from the collars' end effects.
+        """Per-segment compliance of the middle layer gap(s): see interior_segment_compliance."""
+        return interior_segment_compliance_m_per_N(self.layer_compliance_m_per_N, period)
 
-        With d1 = d2 interior gaps are congruent (a quarter-turn screw maps each onto the next)
-        and hold equal energy away from the ends: the middle gap, or the middle two (period
-        1). With d1 != d2 the thick side alternates between the gaps' two strand pairs, so
-        only pairs of gaps repeat (period 2; measured on DAS-PER A at 7 layers: middle gaps
-        0.00555, 0.00522, 0.00557 m/N): the middle pair, or for an odd count the mean of the
-        two overlapping middle pairs."""
-        c = np.asarray(self.layer_compliance_m_per_N, dtype=float)
-        if c.size == 0:
-            return math.nan
-        if period not in (1, 2):
-            raise ValueError(f"period must be 1 or 2 gaps (got {period!r})")
-        m = c.size // 2
-        if period == 2 and c.size % 2 == 1 and c.size >= 3:
-            return float(4.0 * (c[m - 1] + 2.0 * c[m] + c[m + 1]) / 4.0)
-        mid = c[(c.size - 1) // 2: c.size // 2 + 1]
-        return float(4.0 * mid.mean())
+
+def interior_segment_compliance_m_per_N(layer_compliance_m_per_N: Sequence[float],
+                                        period: int = 1) -> float:
+    """Per-segment compliance (4 x the layer's: four segments share a layer's load) of the
+    middle layer gap(s), the ones farthest from the collars' end effects.
+
+    With d1 = d2 interior gaps are congruent (a quarter-turn screw maps each onto the next)
+    and hold equal energy away from the ends: the middle gap, or the middle two (period 1).
+    With d1 != d2 the thick side alternates between the gaps' two strand pairs, so only pairs
+    of gaps repeat (period 2; measured on DAS-PER A at 7 layers: middle gaps 0.00555, 0.00522,
+    0.00557 m/N): the middle pair, or for an odd count the mean of the two overlapping middle
+    pairs.
+    """
+    c = np.asarray(layer_compliance_m_per_N, dtype=float)
+    if c.size == 0:
+        return math.nan
+    if period not in (1, 2):
+        raise ValueError(f"period must be 1 or 2 gaps (got {period!r})")
+    m = c.size // 2
+    if period == 2 and c.size % 2 == 1 and c.size >= 3:
+        return float(4.0 * (c[m - 1] + 2.0 * c[m] + c[m + 1]) / 4.0)
+    mid = c[(c.size - 1) // 2: c.size // 2 + 1]
+    return float(4.0 * mid.mean())
 
 
 # --------------------------------------------------------------------------------------------
@@ -778,22 +785,3 @@ def fit_layers(layers: Sequence[int], stiffness_N_per_m: Sequence[float]) -> Lay
         float(4 * b),
         float(np.max(np.abs(1.0 - fit * k))),
     )
-
-
-def solid_layer_fit(
-    geometry: LatticeGeometry,
-    layers: Sequence[int] = (2, 3, 4),
-    material: Material | str = "flexible-resin",
-    mesh_size_mm: float | None = None,
-    order: int = 2,
-    tolerance_mm: float | None = None,
-) -> tuple[LayerFit, list[SolidResult]]:
-    """Solid K at each layer count (the geometry's other fields kept), and the 1/K = a + b n fit."""
-    results = []
-    for n in layers:
-        g = LatticeGeometry(geometry.radius_mm, geometry.alpha_deg, n, geometry.d1_mm,
-                            geometry.d2_mm)
-        results.append(
-            solid_stiffness_N_per_m(g, material, mesh_size_mm, order, tolerance_mm, check=True)
-        )
-    return fit_layers(layers, [r.stiffness_N_per_m for r in results]), results
