@@ -1,0 +1,983 @@
+"""Geometrically nonlinear frame of the quad-helix: corotational 3D beams, Newton under
+displacement control with load stepping and cut-back, and the free-coupon pull test.
+
+Public API
+----------
+FrameModel(nodes_m, elements, diameter_m, E_Pa, poisson, shear_flexible=True)
+    A frame in its reference (stress-free) configuration. `FrameModel.from_mesh(mesh, material)`
+    takes a model.frame.LatticeMesh. DOF k of node i is 6 i + k, k = ux, uy, uz, rx, ry, rz.
+Boundary(fixed, prescribed, prescribed_per_unit, tied=(), radial_nodes=(), load_per_unit=None)
+    Boundary conditions as data. At path parameter lam the DOFs `prescribed` are displaced by
+    lam * prescribed_per_unit (m or rad); `fixed` DOFs stay at zero; each array in `tied` is a
+    set of free DOFs that share one unknown (a rigid, non-rotating plate); `radial_nodes` are
+    held on the cylinder of their reference radius about the z axis (they may slide along z
+    and around it); `load_per_unit` is a dead nodal load lam * F (N, N m) on free DOFs.
+solve_path(model, boundary, targets, ...) -> Path
+    Newton equilibrium at every lam in `targets` (increasing), stepping with cut-back in
+    between. Every state carries `converged` and `residual`; when cut-back is exhausted the
+    path ends with a flagged state and NonlinearFrameError is raised unless
+    raise_on_failure=False (then Path.completed is False).
+FrameState: lam, converged, residual, iterations, positions_m, rotations, reaction (the force
+    conjugate to lam: sum of prescribed_per_unit * internal force, N for a stroke in m),
+    tangent (d reaction / d lam at the state), element axial force and strain fields.
+coupon_boundary(mesh, plate="clamped") -> Boundary; coupon_test(...) -> CouponCurve
+    The paper's pull test: layer-0 joints clamped, layer-n joints on a rigid plate pulled
+    along z (plate="clamped": no lateral motion, the paper's grips; "guided": free to slide
+    in x, y), plate rotation held, every other node free (the radius may shrink).
+element_forces(model, positions_m, rotations) -> (ne, 12) global element end forces.
+
+Formulation (docs/model.md, "Nonlinear frame"): the consistent corotational element of
+Crisfield (1990) in the form of Battini and Pacoste (2002): a corotated frame follows the
+chord and the mean of the nodal triads; the local deformations (elongation, the two nodal
+rotation vectors relative to that frame) drive the linear Timoshenko element of
+model/frame.py, whose 12x12 stiffness is reused here. Nodal rotations are stored as
+rotation matrices and updated by spins (exponential map); the internal force is analytic;
+the tangent is the central-difference derivative of the analytic internal force (done for
+all elements at once), so Newton converges quadratically to round-off without a hand-derived
+geometric stiffness.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from numpy.typing import NDArray
+
+from model.constants import Material
+from model.frame import LatticeMesh, element_stiffness_global, lattice_mesh
+from model.stiffness import MM, resolve_material
+
+#: Equilibrium is accepted when the scaled free-DOF residual, relative to the scaled internal
+#: forces at the supports plus FORCE_FLOOR, is below this. The finite-difference tangent is
+#: good to ~1e-9 relative, so Newton reaches 1e-10 in two or three iterations after its
+#: quadratic phase.
+RESIDUAL_TOL = 1.0e-8
+
+#: Round-off leaves ~1e-13 N of residual in a lattice at rest (lengths and rotation logs near
+#: the identity); the reference force therefore never drops below the force that strains the
+#: stiffest strand by this much (times its EA), so a state at a tiny stroke is not refused for
+#: noise. It changes nothing once the support forces exceed it.
+FORCE_FLOOR_STRAIN = 1.0e-6
+
+#: Newton iterations per increment before the increment is called failed and cut back.
+MAX_ITERATIONS = 25
+
+#: Halvings of the increment allowed below its starting size before the path is given up.
+MAX_CUTBACKS = 10
+
+#: An increment is rejected if a local (deformational) rotation exceeds this (rad): the
+#: rotation-vector logarithm is unique only below pi, and an element rotating that far
+#: relative to its chord means the mesh is too coarse for the deformation.
+MAX_LOCAL_ROTATION = 2.0
+
+#: Relative central-difference step of the tangent (translations: times the element length).
+_FD_STEP = 1.0e-6
+
+#: local DOF order of model.frame.element_stiffness_global's 12x12 matrix that the natural
+#: deformations (elongation; rotations rx, ry, rz at node 1; rx, ry, rz at node 2) map to
+_NATURAL = np.array([6, 3, 4, 5, 9, 10, 11])
+
+
+class NonlinearFrameError(ArithmeticError):
+    """The path could not be continued: cut-back exhausted. `.path` holds the states so far."""
+
+    def __init__(self, message: str, path: Path) -> None:
+        super().__init__(message)
+        self.path = path
+
+
+# --------------------------------------------------------------------------------------------
+# rotations
+
+
+def _skew(w: NDArray) -> NDArray:
+    z = np.zeros(w.shape[:-1])
+    return np.stack(
+        [
+            np.stack([z, -w[..., 2], w[..., 1]], axis=-1),
+            np.stack([w[..., 2], z, -w[..., 0]], axis=-1),
+            np.stack([-w[..., 1], w[..., 0], z], axis=-1),
+        ],
+        axis=-2,
+    )
+
+
+def rotation_exp(w: NDArray) -> NDArray:
+    """Rotation matrices exp(S(w)) of rotation vectors w (..., 3) (Rodrigues)."""
+    t2 = np.einsum("...i,...i->...", w, w)
+    t = np.sqrt(t2)
+    small = t < 1e-4
+    ts = np.where(small, 1.0, t)
+    a = np.where(small, 1.0 - t2 / 6.0, np.sin(ts) / ts)
+    b = np.where(small, 0.5 - t2 / 24.0, (1.0 - np.cos(ts)) / ts**2)
+    S = _skew(w)
+    eye = np.broadcast_to(np.eye(3), S.shape)
+    return eye + a[..., None, None] * S + b[..., None, None] * (S @ S)
+
+
+def rotation_log(R: NDArray) -> NDArray:
+    """Rotation vectors (..., 3) of rotation matrices R (..., 3, 3), angle in [0, pi].
+
+    Through the unit quaternion (Shepperd's choice of the largest component, so no branch loses
+    precision), then theta = 2 atan2(|v|, w) v / |v|.
+    """
+    tr = np.trace(R, axis1=-2, axis2=-1)
+    d = np.stack([tr, R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]], axis=-1)
+    k = np.argmax(d, axis=-1)
+    q = np.empty(R.shape[:-2] + (4,))
+    # w largest
+    m = k == 0
+    if np.any(m):
+        r = R[m]
+        w = 0.5 * np.sqrt(1.0 + tr[m])
+        q[m] = np.stack(
+            [w, (r[:, 2, 1] - r[:, 1, 2]) / (4 * w), (r[:, 0, 2] - r[:, 2, 0]) / (4 * w),
+             (r[:, 1, 0] - r[:, 0, 1]) / (4 * w)], axis=-1)
+    for i in range(3):
+        m = k == i + 1
+        if not np.any(m):
+            continue
+        r = R[m]
+        j, l = (i + 1) % 3, (i + 2) % 3
+        s = 0.5 * np.sqrt(1.0 + r[:, i, i] - r[:, j, j] - r[:, l, l])
+        qq = np.empty((r.shape[0], 4))
+        qq[:, 0] = (r[:, l, j] - r[:, j, l]) / (4 * s)
+        qq[:, 1 + i] = s
+        qq[:, 1 + j] = (r[:, j, i] + r[:, i, j]) / (4 * s)
+        qq[:, 1 + l] = (r[:, l, i] + r[:, i, l]) / (4 * s)
+        q[m] = qq
+    q *= np.where(q[..., :1] < 0, -1.0, 1.0)
+    v = q[..., 1:]
+    s = np.linalg.norm(v, axis=-1)
+    small = s < 1e-8
+    angle = 2.0 * np.arctan2(s, q[..., 0])
+    factor = np.where(small, 2.0 / np.maximum(q[..., 0], 1e-300), angle / np.where(small, 1, s))
+    return factor[..., None] * v
+
+
+def _ts_inverse(theta: NDArray) -> NDArray:
+    """Inverse of the left tangent operator: d(theta) = T_s^-1(theta) (spin of R), (..., 3, 3).
+
+    .. math:: T_s^{-1} = I - \\tfrac12 S(\\theta) + \\eta S(\\theta)^2, \\quad
+              \\eta = \\frac{2 \\sin t - t (1 + \\cos t)}{2 t^2 \\sin t}
+    """
+    t2 = np.einsum("...i,...i->...", theta, theta)
+    t = np.sqrt(t2)
+    small = t < 1e-3
+    ts = np.where(small, 1.0, t)
+    eta = np.where(
+        small, 1.0 / 12.0 + t2 / 720.0,
+        (2.0 * np.sin(ts) - ts * (1.0 + np.cos(ts))) / (2.0 * ts**2 * np.sin(ts)),
+    )
+    S = _skew(theta)
+    return np.eye(3) - 0.5 * S + eta[..., None, None] * (S @ S)
+
+
+# --------------------------------------------------------------------------------------------
+# the model
+
+
+@dataclass(frozen=True)
+class FrameModel:
+    """A frame of straight circular beams in its stress-free reference configuration.
+
+    Attributes
+    ----------
+    nodes_m : (nn, 3) float, m
+    elements : (ne, 2) int
+    diameter_m : (ne,) float, m
+    E_Pa, poisson : float
+    shear_flexible : bool        False: Euler-Bernoulli core (Phi = 0)
+    """
+
+    nodes_m: NDArray
+    elements: NDArray
+    diameter_m: NDArray
+    E_Pa: float
+    poisson: float
+    shear_flexible: bool = True
+    # derived in __post_init__
+    length0_m: NDArray = field(init=False, repr=False)
+    frame0: NDArray = field(init=False, repr=False)  # (ne, 3, 3), columns e1 e2 e3
+    k_natural: NDArray = field(init=False, repr=False)  # (ne, 7, 7)
+    dofs: NDArray = field(init=False, repr=False)  # (ne, 12)
+
+    def __post_init__(self) -> None:
+        nodes = np.asarray(self.nodes_m, dtype=float)
+        el = np.asarray(self.elements, dtype=int)
+        d = np.broadcast_to(np.asarray(self.diameter_m, dtype=float), (len(el),)).copy()
+        if nodes.ndim != 2 or nodes.shape[1] != 3:
+            raise ValueError(f"nodes_m must have shape (nn, 3) (got {nodes.shape})")
+        if el.ndim != 2 or el.shape[1] != 2 or el.min() < 0 or el.max() >= len(nodes):
+            raise ValueError("elements must be (ne, 2) indices into nodes_m")
+        if not np.all(d > 0):
+            raise ValueError("diameter_m must be > 0 for every element")
+        if not self.E_Pa > 0:
+            raise ValueError(f"E_Pa must be > 0 (got {self.E_Pa!r})")
+        if not 0.0 <= self.poisson < 0.5:
+            raise ValueError(f"poisson must be in [0, 0.5) (got {self.poisson!r})")
+        dx = nodes[el[:, 1]] - nodes[el[:, 0]]
+        L = np.linalg.norm(dx, axis=1)
+        if not np.all(L > 0):
+            raise ValueError("elements must have two distinct nodes")
+        e1 = dx / L[:, None]
+        # any perpendicular pair will do (circular section); same choice as model/frame.py
+        ref = np.broadcast_to(np.array([0.0, 0.0, 1.0]), e1.shape).copy()
+        ref[np.abs(e1[:, 2]) > 0.99] = (1.0, 0.0, 0.0)
+        e2 = np.cross(ref, e1)
+        e2 /= np.linalg.norm(e2, axis=1)[:, None]
+        e3 = np.cross(e1, e2)
+        # the linear element along the local x axis: its stiffness in local coordinates
+        zero = np.zeros((len(el), 3))
+        xl = np.column_stack([L, np.zeros(len(el)), np.zeros(len(el))])
+        k12 = element_stiffness_global(
+            zero, xl, d, self.E_Pa, self.poisson, shear_flexible=self.shear_flexible
+        )
+        set_ = object.__setattr__
+        set_(self, "nodes_m", nodes)
+        set_(self, "elements", el)
+        set_(self, "diameter_m", d)
+        set_(self, "length0_m", L)
+        set_(self, "frame0", np.stack([e1, e2, e3], axis=-1))
+        set_(self, "k_natural", k12[:, _NATURAL][:, :, _NATURAL])
+        base = 6 * el[:, :, None] + np.arange(6)[None, None, :]
+        set_(self, "dofs", base.reshape(len(el), 12))
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.nodes_m)
+
+    @property
+    def n_dofs(self) -> int:
+        return 6 * len(self.nodes_m)
+
+    @classmethod
+    def from_mesh(cls, mesh: LatticeMesh, material: Material | str = "flexible-resin",
+                  shear_flexible: bool = True) -> FrameModel:
+        mat = resolve_material(material)
+        return cls(mesh.nodes, mesh.elements, mesh.diameter_m, mat.E_Pa, mat.poisson,
+                   shear_flexible)
+
+
+# --------------------------------------------------------------------------------------------
+# the element
+
+
+@dataclass(frozen=True)
+class _ElementState:
+    force: NDArray  # (ne, 12) global end forces (N, N m)
+    natural_force: NDArray  # (ne, 7) axial force N, end moments (local x, y, z) at 1 and 2
+    local_rotation: NDArray  # (ne, 2, 3) rad
+    elongation_m: NDArray  # (ne,)
+
+
+def _element_state(
+    x1: NDArray, x2: NDArray, R1: NDArray, R2: NDArray, L0: NDArray, k_nat: NDArray,
+) -> _ElementState:
+    """Internal forces of corotational elements; R1, R2 are the current nodal element triads."""
+    dx = x2 - x1
+    ln = np.linalg.norm(dx, axis=-1)
+    e1 = dx / ln[..., None]
+    q1, q2 = R1[..., :, 1], R2[..., :, 1]
+    q = 0.5 * (q1 + q2)
+    e3 = np.cross(e1, q)
+    e3 /= np.linalg.norm(e3, axis=-1)[..., None]
+    e2 = np.cross(e3, e1)
+    Rr = np.stack([e1, e2, e3], axis=-1)
+    RrT = np.swapaxes(Rr, -1, -2)
+    th1 = rotation_log(RrT @ R1)
+    th2 = rotation_log(RrT @ R2)
+    u = ln - L0
+    dnat = np.concatenate([u[..., None], th1, th2], axis=-1)
+    fl = np.einsum("...ij,...j->...i", k_nat, dnat)
+
+    # B (7 x 12) in local components: d(natural) = B d(q_local)
+    ql = np.einsum("...ji,...j->...i", Rr, q)  # (q . e1, q . e2, 0)
+    q1l = np.einsum("...ji,...j->...i", Rr, q1)
+    q2l = np.einsum("...ji,...j->...i", Rr, q2)
+    qn = ql[..., 1]
+    eta = ql[..., 0] / qn
+    shape = ln.shape
+    G = np.zeros(shape + (3, 12))  # spin of the corotated frame (local components)
+    G[..., 1, 2], G[..., 1, 8] = 1.0 / ln, -1.0 / ln
+    G[..., 2, 1], G[..., 2, 7] = -1.0 / ln, 1.0 / ln
+    G[..., 0, 2], G[..., 0, 8] = eta / ln, -eta / ln
+    G[..., 0, 3], G[..., 0, 4] = 0.5 * q1l[..., 1] / qn, -0.5 * q1l[..., 0] / qn
+    G[..., 0, 9], G[..., 0, 10] = 0.5 * q2l[..., 1] / qn, -0.5 * q2l[..., 0] / qn
+    P1 = -G.copy()
+    P1[..., 0, 3] += 1.0
+    P1[..., 1, 4] += 1.0
+    P1[..., 2, 5] += 1.0
+    P2 = -G
+    P2[..., 0, 9] += 1.0
+    P2[..., 1, 10] += 1.0
+    P2[..., 2, 11] += 1.0
+    B1 = _ts_inverse(th1) @ P1
+    B2 = _ts_inverse(th2) @ P2
+    # f_local = B^T fl, with the axial row r = (-1 at x1, +1 at x2)
+    f_local = np.einsum("...ki,...k->...i", B1, fl[..., 1:4]) + np.einsum(
+        "...ki,...k->...i", B2, fl[..., 4:7]
+    )
+    f_local[..., 0] -= fl[..., 0]
+    f_local[..., 6] += fl[..., 0]
+    f = np.einsum("...ij,...bj->...bi", Rr, f_local.reshape(shape + (4, 3)))
+    return _ElementState(
+        force=f.reshape(shape + (12,)),
+        natural_force=fl,
+        local_rotation=np.stack([th1, th2], axis=-2),
+        elongation_m=u,
+    )
+
+
+def _triads(model: FrameModel, rotations: NDArray) -> tuple[NDArray, NDArray]:
+    el = model.elements
+    return rotations[el[:, 0]] @ model.frame0, rotations[el[:, 1]] @ model.frame0
+
+
+def element_forces(model: FrameModel, positions_m: NDArray, rotations: NDArray) -> NDArray:
+    """(ne, 12) global end forces (N, N m) of every element at nodal positions and rotations."""
+    el = model.elements
+    R1, R2 = _triads(model, rotations)
+    return _element_state(
+        positions_m[el[:, 0]], positions_m[el[:, 1]], R1, R2, model.length0_m, model.k_natural
+    ).force
+
+
+def _element_tangent(model: FrameModel, x: NDArray, Q: NDArray) -> NDArray:
+    """(ne, 12, 12) d(element force)/d(element DOF), central differences, all at once.
+
+    Translations are perturbed by h L0, rotations by spins h about the global axes (the
+    variables Newton updates in), so this is the consistent tangent of the spin update.
+    """
+    el = model.elements
+    ne = len(el)
+    x1, x2 = x[el[:, 0]], x[el[:, 1]]
+    R1, R2 = _triads(model, Q)
+    L0 = model.length0_m
+    h_t = _FD_STEP * L0
+    h_r = _FD_STEP
+    # batch (2 signs, 12 dofs, ne)
+    X1 = np.broadcast_to(x1, (2, 12, ne, 3)).copy()
+    X2 = np.broadcast_to(x2, (2, 12, ne, 3)).copy()
+    T1 = np.broadcast_to(R1, (2, 12, ne, 3, 3)).copy()
+    T2 = np.broadcast_to(R2, (2, 12, ne, 3, 3)).copy()
+    for s, sign in enumerate((1.0, -1.0)):
+        for k in range(3):
+            X1[s, k, :, k] += sign * h_t
+            X2[s, 6 + k, :, k] += sign * h_t
+            w = np.zeros(3)
+            w[k] = sign * h_r
+            Rw = rotation_exp(w)
+            T1[s, 3 + k] = Rw @ T1[s, 3 + k]
+            T2[s, 9 + k] = Rw @ T2[s, 9 + k]
+    st = _element_state(X1, X2, T1, T2, L0, np.broadcast_to(model.k_natural, (2, 12) +
+                                                           model.k_natural.shape))
+    step = np.concatenate([np.tile(h_t[:, None], (1, 3)), np.full((ne, 3), h_r)] * 2, axis=1)
+    d = (st.force[0] - st.force[1]) / (2.0 * step.T[:, :, None])  # (12 dofs, ne, 12 forces)
+    return np.transpose(d, (1, 2, 0))
+
+
+# --------------------------------------------------------------------------------------------
+# boundary conditions
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """Boundary conditions as data (see the module docstring).
+
+    Attributes
+    ----------
+    fixed : (nf,) int                 DOFs held at zero displacement/rotation
+    prescribed : (np,) int            DOFs moved with the path parameter lam
+    prescribed_per_unit : (np,) float their displacement (m) or rotation (rad) per unit lam
+    tied : tuple of (k,) int arrays   free DOFs sharing one unknown each (rigid plate, no spin)
+    radial_nodes : (nr,) int          nodes held at their reference distance from the z axis
+    load_per_unit : (6 nn,) float     dead load (N, N m) per unit lam on free DOFs, or None
+    """
+
+    fixed: NDArray
+    prescribed: NDArray
+    prescribed_per_unit: NDArray
+    tied: tuple[NDArray, ...] = ()
+    radial_nodes: NDArray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    load_per_unit: NDArray | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "fixed", np.asarray(self.fixed, dtype=int).ravel())
+        set_(self, "prescribed", np.asarray(self.prescribed, dtype=int).ravel())
+        set_(self, "prescribed_per_unit", np.broadcast_to(
+            np.asarray(self.prescribed_per_unit, dtype=float), self.prescribed.shape).copy())
+        set_(self, "tied", tuple(np.asarray(t, dtype=int).ravel() for t in self.tied))
+        set_(self, "radial_nodes", np.asarray(self.radial_nodes, dtype=int).ravel())
+        used = np.concatenate([self.fixed, self.prescribed, *self.tied])
+        if len(np.unique(used)) != len(used):
+            raise ValueError("a DOF is named twice among fixed, prescribed and tied")
+
+
+class _Reduction:
+    """u_full = T a + lam g: the map from the unknowns a to all DOFs, for one model + Boundary.
+
+    Rows of radial nodes' x, y translations are re-pointed at every configuration: their two
+    DOFs become one unknown along the current hoop direction (the radial one is held).
+    """
+
+    def __init__(self, model: FrameModel, bc: Boundary) -> None:
+        n = model.n_dofs
+        if len(bc.fixed) and (bc.fixed.min() < 0 or bc.fixed.max() >= n):
+            raise ValueError("fixed DOF out of range")
+        if len(bc.prescribed) and (bc.prescribed.min() < 0 or bc.prescribed.max() >= n):
+            raise ValueError("prescribed DOF out of range")
+        col = np.full(n, -1)
+        taken = np.zeros(n, dtype=bool)
+        taken[bc.fixed] = True
+        taken[bc.prescribed] = True
+        radial = bc.radial_nodes
+        rx, ry = 6 * radial, 6 * radial + 1
+        if np.any(taken[rx]) or np.any(taken[ry]):
+            raise ValueError("a radial node's x or y DOF is also fixed or prescribed")
+        m = 0
+        for group in bc.tied:
+            if np.any(taken[group]):
+                raise ValueError("a tied DOF is also fixed or prescribed")
+            col[group] = m
+            taken[group] = True
+            m += 1
+        # radial nodes: one hoop unknown for ux, uy
+        taken_r = np.zeros(n, dtype=bool)
+        taken_r[rx] = taken_r[ry] = True
+        col[rx] = m + np.arange(len(radial))
+        col[ry] = col[rx]
+        m += len(radial)
+        free = np.flatnonzero(~taken & ~taken_r)
+        col[free] = m + np.arange(len(free))
+        m += len(free)
+        self.n_unknowns = m
+        self.rows = np.flatnonzero(col >= 0)
+        self.cols = col[self.rows]
+        self.radial = radial
+        self.radial_row_x = np.searchsorted(self.rows, rx)
+        self.radial_row_y = np.searchsorted(self.rows, ry)
+        self.g = np.zeros(n)
+        self.g[bc.prescribed] = bc.prescribed_per_unit
+        self.constrained = np.concatenate([bc.fixed, bc.prescribed])
+        self.load = None if bc.load_per_unit is None else np.asarray(bc.load_per_unit, float)
+        self.n = n
+        self.radius_m = np.hypot(model.nodes_m[radial, 0], model.nodes_m[radial, 1])
+
+    def T(self, x: NDArray) -> sp.csr_matrix:
+        vals = np.ones(len(self.rows))
+        if len(self.radial):
+            phi = np.arctan2(x[self.radial, 1], x[self.radial, 0])
+            vals[self.radial_row_x] = -np.sin(phi)
+            vals[self.radial_row_y] = np.cos(phi)
+        return sp.csr_matrix((vals, (self.rows, self.cols)), shape=(self.n, self.n_unknowns))
+
+    def project(self, x: NDArray) -> None:
+        """Put radial nodes back on their cylinder (second-order drift of a hoop step)."""
+        if len(self.radial):
+            r = np.hypot(x[self.radial, 0], x[self.radial, 1])
+            x[self.radial, :2] *= (self.radius_m / r)[:, None]
+
+
+# --------------------------------------------------------------------------------------------
+# states and the path
+
+
+@dataclass(frozen=True)
+class FrameState:
+    """One equilibrium state (or the last attempt at one) on the path.
+
+    Attributes
+    ----------
+    lam : float                     path parameter (the coupon: stroke in m)
+    converged : bool                Newton reached RESIDUAL_TOL at this lam
+    residual : float                scaled free-DOF residual / scaled support forces
+    iterations : int                Newton iterations of the last increment
+    positions_m : (nn, 3) float
+    rotations : (nn, 3, 3) float    nodal rotation from the reference configuration
+    reaction : float                sum over prescribed DOFs of prescribed_per_unit * internal
+                                    force: the force conjugate to lam (N per m of lam)
+    tangent : float                 d reaction / d lam with the free DOFs in equilibrium
+    axial_force_N : (ne,) float
+    axial_strain : (ne,) float      elongation / reference length
+    surface_strain : (ne,) float    axial strain + largest bending strain at either end
+                                    (|M| d / (2 E I)): the strand's peak fibre strain
+    max_local_rotation_rad : float
+    """
+
+    lam: float
+    converged: bool
+    residual: float
+    iterations: int
+    positions_m: NDArray = field(repr=False)
+    rotations: NDArray = field(repr=False)
+    reaction: float = math.nan
+    tangent: float = math.nan
+    axial_force_N: NDArray = field(default=None, repr=False)
+    axial_strain: NDArray = field(default=None, repr=False)
+    surface_strain: NDArray = field(default=None, repr=False)
+    max_local_rotation_rad: float = math.nan
+
+
+@dataclass(frozen=True)
+class Path:
+    """States at the requested lam values (`states`) and at every accepted increment (`all`)."""
+
+    states: list[FrameState]
+    all: list[FrameState]
+    completed: bool
+    increments: int
+    cutbacks: int
+    newton_iterations: int
+    message: str = ""
+
+
+class _Solver:
+    def __init__(self, model: FrameModel, bc: Boundary) -> None:
+        self.model = model
+        self.red = _Reduction(model, bc)
+        el = model.elements
+        self.rows = np.repeat(model.dofs, 12, axis=1).ravel()
+        self.cols = np.tile(model.dofs, (1, 12)).ravel()
+        # moments are scaled by a length so N and N m weigh alike in the residual norm
+        self.l_ref = float(np.mean(model.length0_m))
+        self.weight = np.tile([1.0, 1.0, 1.0, 1 / self.l_ref, 1 / self.l_ref, 1 / self.l_ref],
+                              model.n_nodes)
+        self.el = el
+        EA = model.E_Pa * math.pi * model.diameter_m**2 / 4.0
+        self.force_floor = FORCE_FLOOR_STRAIN * float(np.max(EA))
+
+    def internal(self, x: NDArray, Q: NDArray) -> tuple[NDArray, _ElementState]:
+        m = self.model
+        R1, R2 = _triads(m, Q)
+        st = _element_state(x[self.el[:, 0]], x[self.el[:, 1]], R1, R2, m.length0_m,
+                            m.k_natural)
+        f = np.bincount(m.dofs.ravel(), weights=st.force.ravel(), minlength=m.n_dofs)
+        return f, st
+
+    def tangent(self, x: NDArray, Q: NDArray) -> sp.csr_matrix:
+        ke = _element_tangent(self.model, x, Q)
+        n = self.model.n_dofs
+        return sp.coo_matrix((ke.ravel(), (self.rows, self.cols)), shape=(n, n)).tocsr()
+
+    def residual(self, f: NDArray, lam: float) -> tuple[NDArray, float]:
+        r = f.copy()
+        if self.red.load is not None:
+            r -= lam * self.red.load
+        w = self.weight
+        ref = np.linalg.norm(w[self.red.constrained] * f[self.red.constrained])
+        if self.red.load is not None:
+            ref = max(ref, np.linalg.norm(w * lam * self.red.load))
+        return r, float(ref) + self.force_floor
+
+    @staticmethod
+    def update(x: NDArray, Q: NDArray, du: NDArray) -> tuple[NDArray, NDArray]:
+        d = du.reshape(-1, 6)
+        return x + d[:, :3], rotation_exp(d[:, 3:]) @ Q
+
+    def solve_reduced(self, K: sp.csr_matrix, T: sp.csr_matrix, rhs: NDArray) -> NDArray:
+        Kr = (T.T @ K @ T).tocsc()
+        diag = np.abs(Kr.diagonal())
+        if np.any(diag == 0) or not np.all(np.isfinite(diag)):
+            raise np.linalg.LinAlgError("tangent has a zero diagonal: a free mechanism")
+        s = 1.0 / np.sqrt(diag)
+        S = sp.diags(s)
+        lu = spla.splu((S @ Kr @ S).tocsc(), permc_spec="COLAMD")
+        return s * lu.solve(s * rhs)
+
+    def condensed_tangent(self, x: NDArray, Q: NDArray) -> float:
+        """d reaction / d lam at equilibrium: g^T K g - g^T K T Kr^-1 T^T K g."""
+        K = self.tangent(x, Q)
+        T = self.red.T(x)
+        g = self.red.g
+        Kg = K @ g
+        a = self.solve_reduced(K, T, -(T.T @ Kg))
+        return float(g @ (Kg + K @ (T @ a)))
+
+
+def _state(solver: _Solver, x: NDArray, Q: NDArray, lam: float, converged: bool,
+           residual: float, iterations: int, with_tangent: bool) -> FrameState:
+    f, st = solver.internal(x, Q)
+    m = solver.model
+    I = math.pi * m.diameter_m**4 / 64.0
+    M1 = np.hypot(st.natural_force[:, 2], st.natural_force[:, 3])
+    M2 = np.hypot(st.natural_force[:, 5], st.natural_force[:, 6])
+    bending = np.maximum(M1, M2) * m.diameter_m / (2.0 * m.E_Pa * I)
+    axial = st.elongation_m / m.length0_m
+    tangent = math.nan
+    if with_tangent and converged:
+        try:
+            tangent = solver.condensed_tangent(x, Q)
+        except (np.linalg.LinAlgError, RuntimeError):
+            tangent = math.nan
+    return FrameState(
+        lam=float(lam), converged=bool(converged), residual=float(residual),
+        iterations=int(iterations), positions_m=x, rotations=Q,
+        reaction=float(solver.red.g @ f), tangent=tangent,
+        axial_force_N=st.natural_force[:, 0].copy(), axial_strain=axial,
+        surface_strain=axial + bending,
+        max_local_rotation_rad=float(np.max(np.linalg.norm(st.local_rotation, axis=-1))),
+    )
+
+
+def solve_path(
+    model: FrameModel,
+    boundary: Boundary,
+    targets: Sequence[float],
+    first_increment: float | None = None,
+    max_increment: float | None = None,
+    raise_on_failure: bool = True,
+    progress: Callable[[float, float], None] | None = None,
+    with_tangent: bool = True,
+) -> Path:
+    """Equilibrium path under displacement (or load) control, from the reference state.
+
+    Parameters
+    ----------
+    targets : increasing lam values (> 0) at which states are reported; lam = 0 is the
+              reference configuration, reported first.
+    first_increment : starting increment of lam (default: the first target / 4)
+    max_increment : largest increment (default: the first target, or the spacing of targets)
+    raise_on_failure : raise NonlinearFrameError when cut-back is exhausted (default), else
+                       return the path with a last, flagged state and completed=False
+    progress : called as progress(lam, lam_end) after every accepted increment
+    with_tangent : compute each reported state's condensed tangent (one more factorization)
+
+    Returns
+    -------
+    Path. Each increment starts from the tangent predictor at the last equilibrium; Newton
+    iterates until the residual is below RESIDUAL_TOL. An increment that fails (MAX_ITERATIONS,
+    a growing or non-finite residual, a singular tangent, or a local rotation above
+    MAX_LOCAL_ROTATION) is halved, at most MAX_CUTBACKS times below its starting size; after
+    an easy increment (<= 4 iterations) the next one doubles, up to max_increment.
+    """
+    targets = [float(t) for t in targets]
+    if not targets or any(not math.isfinite(t) for t in targets) or targets[0] <= 0 or any(
+        b <= a for a, b in zip(targets, targets[1:], strict=False)
+    ):
+        raise ValueError(f"targets must be increasing finite values > 0 (got {targets!r})")
+    solver = _Solver(model, boundary)
+    spacing = min([targets[0]] + [b - a for a, b in zip(targets, targets[1:], strict=False)])
+    dl_max = float(max_increment) if max_increment else spacing
+    dl = float(first_increment) if first_increment else min(dl_max, targets[0] / 4.0)
+    dl_min = dl / 2.0**MAX_CUTBACKS
+    x = model.nodes_m.copy()
+    Q = np.broadcast_to(np.eye(3), (model.n_nodes, 3, 3)).copy()
+    lam = 0.0
+    s0 = _state(solver, x, Q, 0.0, True, 0.0, 0, with_tangent)
+    states, accepted = [s0], [s0]
+    increments = cutbacks = total_iter = 0
+    end = targets[-1]
+    ti = 0
+    K = solver.tangent(x, Q)
+    while ti < len(targets):
+        target = targets[ti]
+        step = min(dl, target - lam)
+        ok, x_new, Q_new, res, iters, K_new, why = _increment(solver, x, Q, K, lam, step)
+        total_iter += iters
+        if not ok:
+            cutbacks += 1
+            dl = step / 2.0
+            if dl < dl_min:
+                failed = _state(solver, x_new, Q_new, lam + step, False, res, iters, False)
+                states.append(failed)
+                accepted.append(failed)
+                msg = (f"cut-back exhausted at lam {lam + step:.6g} (last equilibrium at "
+                       f"{lam:.6g}, increment {step:.3g} after {MAX_CUTBACKS} halvings): {why}")
+                path = Path(states, accepted, False, increments, cutbacks, total_iter, msg)
+                if raise_on_failure:
+                    raise NonlinearFrameError(msg, path)
+                return path
+            continue
+        increments += 1
+        x, Q, lam, K = x_new, Q_new, lam + step, K_new
+        at_target = abs(lam - target) <= 1e-12 * max(abs(target), 1.0)
+        if at_target:
+            lam = target
+        st = _state(solver, x, Q, lam, True, res, iters, with_tangent and at_target)
+        accepted.append(st)
+        if at_target:
+            states.append(st)
+            ti += 1
+        if progress is not None:
+            progress(lam, end)
+        if iters <= 4:
+            dl = min(2.0 * step, dl_max) if step >= dl else dl
+    return Path(states, accepted, True, increments, cutbacks, total_iter)
+
+
+def _increment(
+    solver: _Solver, x: NDArray, Q: NDArray, K: sp.csr_matrix, lam: float, step: float,
+) -> tuple[bool, NDArray, NDArray, float, int, sp.csr_matrix, str]:
+    """One increment: tangent predictor from (x, Q, K) at lam, then Newton at lam + step."""
+    red = solver.red
+    lam1 = lam + step
+    res = math.inf
+    try:
+        T = red.T(x)
+        rhs = -(T.T @ (K @ red.g)) * step
+        if red.load is not None:
+            rhs = rhs + (T.T @ red.load) * step
+        a = solver.solve_reduced(K, T, rhs)
+        du = T @ a + step * red.g
+        x1, Q1 = solver.update(x, Q, du)
+        red.project(x1)
+        history = []
+        for it in range(1, MAX_ITERATIONS + 1):
+            f, st = solver.internal(x1, Q1)
+            rot = float(np.max(np.linalg.norm(st.local_rotation, axis=-1)))
+            if not math.isfinite(rot) or rot > MAX_LOCAL_ROTATION:
+                return False, x1, Q1, res, it, K, (
+                    f"a local rotation of {rot:.2f} rad exceeds {MAX_LOCAL_ROTATION} rad")
+            r, ref = solver.residual(f, lam1)
+            T = red.T(x1)
+            wr = _weighted(T, solver.weight, r)
+            res = float(np.linalg.norm(wr) / ref)
+            if not math.isfinite(res):
+                return False, x1, Q1, res, it, K, "non-finite residual"
+            if res < RESIDUAL_TOL:
+                K1 = solver.tangent(x1, Q1)
+                return True, x1, Q1, res, it, K1, ""
+            history.append(res)
+            if len(history) >= 3 and res > 10.0 * history[0] and res > history[-2]:
+                return False, x1, Q1, res, it, K, f"residual growing ({res:.1e})"
+            K1 = solver.tangent(x1, Q1)
+            a = solver.solve_reduced(K1, T, -(T.T @ r))
+            x1, Q1 = solver.update(x1, Q1, T @ a)
+            red.project(x1)
+        return False, x1, Q1, res, MAX_ITERATIONS, K, (
+            f"no convergence in {MAX_ITERATIONS} iterations (residual {res:.1e})")
+    except (np.linalg.LinAlgError, RuntimeError) as exc:
+        return False, x, Q, res, 0, K, f"singular tangent ({exc})"
+
+
+def _weighted(T: sp.csr_matrix, w: NDArray, r: NDArray) -> NDArray:
+    """Free-DOF residual with moments scaled by 1 / l_ref (units of N throughout)."""
+    # T's columns are unit combinations of same-kind DOFs, so weighting then reducing is exact
+    return T.T @ (w * r)
+
+
+# --------------------------------------------------------------------------------------------
+# the coupon
+
+
+#: plate conditions of the pulled end: "clamped" holds x and y (the paper's grips on a linear
+#: stage), "guided" leaves the plate free to slide sideways; the plate never rotates.
+COUPON_PLATES = ("clamped", "guided")
+
+
+def coupon_boundary(mesh: LatticeMesh, plate: str = "clamped") -> Boundary:
+    """The free coupon: layer-0 joints clamped, layer-n joints on a rigid plate pulled along z.
+
+    lam is the plate's axial displacement in m, so a state's reaction is the pull in N.
+    """
+    if plate not in COUPON_PLATES:
+        raise ValueError(f"plate must be one of {list(COUPON_PLATES)} (got {plate!r})")
+    bottom = mesh.joints[0]
+    top = mesh.joints[-1]
+    fixed = [6 * bottom[:, None] + np.arange(6)]
+    fixed.append(6 * top[:, None] + np.arange(3, 6))
+    tied: tuple[NDArray, ...] = ()
+    if plate == "clamped":
+        fixed.append(6 * top[:, None] + np.arange(2))
+    else:
+        tied = (6 * top, 6 * top + 1)
+    return Boundary(
+        fixed=np.concatenate([f.ravel() for f in fixed]),
+        prescribed=6 * top + 2,
+        prescribed_per_unit=np.ones(len(top)),
+        tied=tied,
+    )
+
+
+@dataclass(frozen=True)
+class CouponCurve:
+    """The simulated pull test of one lattice coupon.
+
+    Attributes
+    ----------
+    stroke_mm : (k,) float          plate displacement at the reported states (0 first)
+    force_N : (k,) float            pull force there
+    tangent_N_per_m : (k,) float    d force / d stroke there
+    converged : (k,) bool, residual : (k,) float
+    small_strain_stiffness_N_per_m : float   tangent at zero stroke (the linear frame's)
+    max_surface_strain : (k,) float largest strand fibre strain up to each reported state
+                                    (over every accepted increment, not only the reported)
+    max_axial_strain : (k,) float   the same for the strands' axial (membrane) strain
+    contact_stroke_mm : float       first stroke where two strands touch (nan: none)
+    contact_gap_mm : (k,) float     smallest surface gap between non-adjacent strands
+    length_mm : float               lattice length n h
+    elements : int
+    path : Path
+    """
+
+    stroke_mm: NDArray
+    force_N: NDArray
+    tangent_N_per_m: NDArray
+    converged: NDArray
+    residual: NDArray
+    small_strain_stiffness_N_per_m: float
+    max_surface_strain: NDArray
+    max_axial_strain: NDArray
+    contact_stroke_mm: float
+    contact_gap_mm: NDArray
+    length_mm: float
+    elements: int
+    completed: bool
+    message: str
+    path: Path = field(repr=False)
+
+
+#: elements per quarter-turn segment for the nonlinear coupon; docs/speed-accuracy.md
+#: (benchmarks/bench_corotational.py) measures the force at 30 mm against finer meshes.
+DEFAULT_COUPON_ELEMENTS = 8
+
+
+def coupon_test(
+    d1_mm: float,
+    d2_mm: float,
+    radius_mm: float,
+    alpha_deg: float,
+    layers: int,
+    stroke_mm: float = 30.0,
+    step_mm: float = 5.0,
+    material: Material | str = "flexible-resin",
+    elements_per_segment: int = DEFAULT_COUPON_ELEMENTS,
+    plate: str = "clamped",
+    max_increment_mm: float | None = None,
+    raise_on_failure: bool = True,
+    progress: Callable[[float, float], None] | None = None,
+) -> CouponCurve:
+    """Pull a lattice coupon to `stroke_mm` in `step_mm` increments (the paper's protocol).
+
+    Returns the force at every step, the tangent there, the strand strains and the contact
+    check along the way; see CouponCurve. Raises NonlinearFrameError if the path cannot be
+    followed (raise_on_failure=False returns the partial curve, completed=False).
+    """
+    for name, v in (("d1_mm", d1_mm), ("d2_mm", d2_mm), ("radius_mm", radius_mm),
+                    ("stroke_mm", stroke_mm), ("step_mm", step_mm)):
+        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            raise ValueError(f"{name} must be a finite number > 0 (got {v!r})")
+    if not radius_mm > max(d1_mm, d2_mm) / 2:
+        raise ValueError(f"radius_mm must exceed d/2 = {max(d1_mm, d2_mm) / 2:g} "
+                         f"(got {radius_mm:g})")
+    if not 0.0 < alpha_deg < 90.0:
+        raise ValueError(f"alpha_deg must be in (0, 90) (got {alpha_deg:g})")
+    if isinstance(layers, bool) or int(layers) != layers or layers < 1:
+        raise ValueError(f"layers must be a whole number >= 1 (got {layers!r})")
+    if isinstance(elements_per_segment, bool) or int(elements_per_segment) != \
+            elements_per_segment or elements_per_segment < 2:
+        raise ValueError(
+            f"elements_per_segment must be a whole number >= 2 (got {elements_per_segment!r})")
+    if step_mm > stroke_mm:
+        raise ValueError(f"step_mm must not exceed stroke_mm (got {step_mm:g} > {stroke_mm:g})")
+    mesh = lattice_mesh(d1_mm, d2_mm, radius_mm, alpha_deg, int(layers),
+                        int(elements_per_segment))
+    model = FrameModel.from_mesh(mesh, material)
+    bc = coupon_boundary(mesh, plate)
+    n_steps = int(math.floor(stroke_mm / step_mm + 1e-9))
+    targets_mm = [step_mm * (i + 1) for i in range(n_steps)]
+    if stroke_mm - targets_mm[-1] > 1e-9 * stroke_mm:
+        targets_mm.append(stroke_mm)
+    h_mm = 0.5 * math.pi * radius_mm * math.tan(math.radians(alpha_deg))
+    length_mm = layers * h_mm
+    # increments of at most a tenth of the lattice length (or of the step) keep the
+    # predictor near the path; the first is small, the stiff start is the most linear part
+    dmax_mm = max_increment_mm or min(step_mm, 0.1 * length_mm)
+    path = solve_path(
+        model, bc, [t * MM for t in targets_mm], first_increment=min(dmax_mm, 0.02 * length_mm)
+        * MM, max_increment=dmax_mm * MM, raise_on_failure=raise_on_failure,
+        progress=progress,
+    )
+    contact = _contact_tracker(mesh, model)
+    gaps = [contact(s.positions_m) for s in path.all]
+    strokes_all = np.array([s.lam for s in path.all]) / MM
+    gap_all = np.array(gaps)
+    surf_all = np.array([np.max(s.surface_strain) for s in path.all])
+    ax_all = np.array([np.max(np.abs(s.axial_strain)) for s in path.all])
+    touching = np.flatnonzero(gap_all < 0)
+    contact_stroke = math.nan
+    if len(touching):
+        i = touching[0]
+        # linear interpolation of the gap between the last apart and the first touching state
+        g0, g1 = gap_all[i - 1], gap_all[i]
+        s0, s1 = strokes_all[i - 1], strokes_all[i]
+        contact_stroke = float(s0 + (s1 - s0) * g0 / (g0 - g1))
+    st = path.states
+    idx = [int(np.searchsorted(strokes_all, s.lam / MM - 1e-12)) for s in st]
+    return CouponCurve(
+        stroke_mm=np.array([s.lam for s in st]) / MM,
+        force_N=np.array([s.reaction for s in st]),
+        tangent_N_per_m=np.array([s.tangent for s in st]),
+        converged=np.array([s.converged for s in st]),
+        residual=np.array([s.residual for s in st]),
+        small_strain_stiffness_N_per_m=float(st[0].tangent),
+        max_surface_strain=np.array([surf_all[: i + 1].max() for i in idx]),
+        max_axial_strain=np.array([ax_all[: i + 1].max() for i in idx]),
+        contact_stroke_mm=contact_stroke,
+        contact_gap_mm=np.array([gap_all[: i + 1].min() for i in idx]),
+        length_mm=float(length_mm),
+        elements=len(mesh.elements),
+        completed=path.completed,
+        message=path.message,
+        path=path,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# contact between strands
+
+
+def _segment_distances(p0: NDArray, p1: NDArray, q0: NDArray, q1: NDArray) -> NDArray:
+    """Closest distance between segments p0-p1 and q0-q1 (vectorized, Ericson 5.1.9)."""
+    d1 = p1 - p0
+    d2 = q1 - q0
+    r = p0 - q0
+    a = np.einsum("ij,ij->i", d1, d1)
+    e = np.einsum("ij,ij->i", d2, d2)
+    f = np.einsum("ij,ij->i", d2, r)
+    c = np.einsum("ij,ij->i", d1, r)
+    b = np.einsum("ij,ij->i", d1, d2)
+    denom = a * e - b * b
+    s = np.where(denom > 1e-30 * a * e, np.clip((b * f - c * e) / np.where(
+        denom > 0, denom, 1.0), 0.0, 1.0), 0.0)
+    t = (b * s + f) / e
+    t_c = np.clip(t, 0.0, 1.0)
+    s = np.where(t < 0, np.clip(-c / a, 0.0, 1.0), np.where(t > 1, np.clip((b - c) / a, 0.0,
+                                                                             1.0), s))
+    cp = p0 + d1 * s[:, None]
+    cq = q0 + d2 * t_c[:, None]
+    return np.linalg.norm(cp - cq, axis=1)
+
+
+def _contact_tracker(mesh: LatticeMesh, model: FrameModel) -> Callable[[NDArray], float]:
+    """Smallest surface gap (mm) between strands that stand apart as printed.
+
+    Which pairs count: two elements whose centrelines are, in the as-printed lattice, at
+    least twice the sum of their radii apart. Pairs closer than that meet at a fused joint
+    (or are neighbours along a strand) and overlap by design; a pair that was apart and comes
+    within the sum of radii is a contact the frame cannot carry. The gap is the centreline
+    distance minus the sum of radii; negative means touching.
+    """
+    el = model.elements
+    ne = len(el)
+    i, j = np.triu_indices(ne, k=1)
+    x = model.nodes_m
+    rsum = 0.5 * (model.diameter_m[i] + model.diameter_m[j])
+    d0 = _segment_distances(x[el[i, 0]], x[el[i, 1]], x[el[j, 0]], x[el[j, 1]])
+    keep = d0 >= 2.0 * rsum
+    i, j, rsum = i[keep], j[keep], rsum[keep]
+
+    def gap_mm(pos: NDArray) -> float:
+        if len(i) == 0:
+            return math.inf
+        d = _segment_distances(pos[el[i, 0]], pos[el[i, 1]], pos[el[j, 0]], pos[el[j, 1]])
+        return float(np.min(d - rsum) / MM)
+
+    return gap_mm
