@@ -39,6 +39,7 @@ geometric stiffness.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -129,7 +130,7 @@ def rotation_log(R: NDArray) -> NDArray:
     tr = np.trace(R, axis1=-2, axis2=-1)
     d = np.stack([tr, R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]], axis=-1)
     k = np.argmax(d, axis=-1)
-    q = np.empty(R.shape[:-2] + (4,))
+    q = np.empty((*R.shape[:-2], 4))
     # w largest
     m = k == 0
     if np.any(m):
@@ -303,7 +304,7 @@ def _element_state(
     qn = ql[..., 1]
     eta = ql[..., 0] / qn
     shape = ln.shape
-    G = np.zeros(shape + (3, 12))  # spin of the corotated frame (local components)
+    G = np.zeros((*shape, 3, 12))  # spin of the corotated frame (local components)
     G[..., 1, 2], G[..., 1, 8] = 1.0 / ln, -1.0 / ln
     G[..., 2, 1], G[..., 2, 7] = -1.0 / ln, 1.0 / ln
     G[..., 0, 2], G[..., 0, 8] = eta / ln, -eta / ln
@@ -325,9 +326,9 @@ def _element_state(
     )
     f_local[..., 0] -= fl[..., 0]
     f_local[..., 6] += fl[..., 0]
-    f = np.einsum("...ij,...bj->...bi", Rr, f_local.reshape(shape + (4, 3)))
+    f = np.einsum("...ij,...bj->...bi", Rr, f_local.reshape((*shape, 4, 3)))
     return _ElementState(
-        force=f.reshape(shape + (12,)),
+        force=f.reshape((*shape, 12)),
         natural_force=fl,
         local_rotation=np.stack([th1, th2], axis=-2),
         elongation_m=u,
@@ -375,8 +376,8 @@ def _element_tangent(model: FrameModel, x: NDArray, Q: NDArray) -> NDArray:
             Rw = rotation_exp(w)
             T1[s, 3 + k] = Rw @ T1[s, 3 + k]
             T2[s, 9 + k] = Rw @ T2[s, 9 + k]
-    st = _element_state(X1, X2, T1, T2, L0, np.broadcast_to(model.k_natural, (2, 12) +
-                                                           model.k_natural.shape))
+    k_nat = np.broadcast_to(model.k_natural, (2, 12, *model.k_natural.shape))
+    st = _element_state(X1, X2, T1, T2, L0, k_nat)
     step = np.concatenate([np.tile(h_t[:, None], (1, 3)), np.full((ne, 3), h_r)] * 2, axis=1)
     d = (st.force[0] - st.force[1]) / (2.0 * step.T[:, :, None])  # (12 dofs, ne, 12 forces)
     return np.transpose(d, (1, 2, 0))
@@ -659,11 +660,11 @@ def solve_path(
     """
     targets = [float(t) for t in targets]
     if not targets or any(not math.isfinite(t) for t in targets) or targets[0] <= 0 or any(
-        b <= a for a, b in zip(targets, targets[1:], strict=False)
+        b <= a for a, b in itertools.pairwise(targets)
     ):
         raise ValueError(f"targets must be increasing finite values > 0 (got {targets!r})")
     solver = _Solver(model, boundary)
-    spacing = min([targets[0]] + [b - a for a, b in zip(targets, targets[1:], strict=False)])
+    spacing = min([targets[0]] + [b - a for a, b in itertools.pairwise(targets)])
     dl_max = float(max_increment) if max_increment else spacing
     dl = float(first_increment) if first_increment else min(dl_max, targets[0] / 4.0)
     dl_min = dl / 2.0**MAX_CUTBACKS
@@ -881,7 +882,7 @@ def coupon_test(
                         int(elements_per_segment))
     model = FrameModel.from_mesh(mesh, material)
     bc = coupon_boundary(mesh, plate)
-    n_steps = int(math.floor(stroke_mm / step_mm + 1e-9))
+    n_steps = math.floor(stroke_mm / step_mm + 1e-9)
     targets_mm = [step_mm * (i + 1) for i in range(n_steps)]
     if stroke_mm - targets_mm[-1] > 1e-9 * stroke_mm:
         targets_mm.append(stroke_mm)
