@@ -280,59 +280,99 @@ class _ElementState:
 def _element_state(
     x1: NDArray, x2: NDArray, R1: NDArray, R2: NDArray, L0: NDArray, k_nat: NDArray,
 ) -> _ElementState:
-    """Internal forces of corotational elements; R1, R2 are the current nodal element triads."""
+    r"""Internal forces of corotational elements; R1, R2 are the current nodal element triads.
+
+    The corotated frame: e1 along the chord, e3 = e1 x q / |e1 x q|, e2 = e3 x e1, with q the
+    mean of the triads' second axes (Crisfield). Local rotations theta_i = log(Rr^T R_i). The
+    variation of the natural deformations is d(theta_i) = T_s^-1(theta_i) (dw_i - w_r) in
+    local components, w_r the spin of the corotated frame (Battini and Pacoste 2002):
+
+    .. math:: w_{r1} = \eta (dz_1 - dz_2) / l_n + \tfrac12 (\eta_{12} dw_{11}
+              - \eta_{11} dw_{12} + \eta_{22} dw_{21} - \eta_{21} dw_{22}),
+              \; w_{r2} = (dz_1 - dz_2) / l_n, \; w_{r3} = (dy_2 - dy_1) / l_n
+
+    with eta = q.e1 / q.e2 and eta_ij = q_i.e_j / q.e2; f = B^T K_nat d is built from these
+    rows directly (no 7 x 12 matrix).
+    """
     dx = x2 - x1
-    ln = np.linalg.norm(dx, axis=-1)
+    ln = np.sqrt(np.sum(dx * dx, axis=-1))
     e1 = dx / ln[..., None]
     q1, q2 = R1[..., :, 1], R2[..., :, 1]
     q = 0.5 * (q1 + q2)
     e3 = np.cross(e1, q)
-    e3 /= np.linalg.norm(e3, axis=-1)[..., None]
+    e3 /= np.sqrt(np.sum(e3 * e3, axis=-1))[..., None]
     e2 = np.cross(e3, e1)
     Rr = np.stack([e1, e2, e3], axis=-1)
     RrT = np.swapaxes(Rr, -1, -2)
-    th1 = rotation_log(RrT @ R1)
-    th2 = rotation_log(RrT @ R2)
+    th1 = _log_small(RrT @ R1)
+    th2 = _log_small(RrT @ R2)
     u = ln - L0
     dnat = np.concatenate([u[..., None], th1, th2], axis=-1)
-    fl = np.einsum("...ij,...j->...i", k_nat, dnat)
+    fl = (k_nat @ dnat[..., None])[..., 0]
 
-    # B (7 x 12) in local components: d(natural) = B d(q_local)
-    ql = np.einsum("...ji,...j->...i", Rr, q)  # (q . e1, q . e2, 0)
-    q1l = np.einsum("...ji,...j->...i", Rr, q1)
-    q2l = np.einsum("...ji,...j->...i", Rr, q2)
-    qn = ql[..., 1]
-    eta = ql[..., 0] / qn
+    qn = np.sum(q * e2, axis=-1)
+    eta = np.sum(q * e1, axis=-1) / qn
+    a1 = 0.5 * np.sum(q1 * e2, axis=-1) / qn  # eta_12 / 2
+    b1 = 0.5 * np.sum(q1 * e1, axis=-1) / qn  # eta_11 / 2
+    a2 = 0.5 * np.sum(q2 * e2, axis=-1) / qn
+    b2 = 0.5 * np.sum(q2 * e1, axis=-1) / qn
+    m1 = _ts_inverse_transpose_apply(th1, fl[..., 1:4])
+    m2 = _ts_inverse_transpose_apply(th2, fl[..., 4:7])
+    s = m1 + m2  # the moments the corotated frame's spin takes away
+    N = fl[..., 0]
     shape = ln.shape
-    G = np.zeros((*shape, 3, 12))  # spin of the corotated frame (local components)
-    G[..., 1, 2], G[..., 1, 8] = 1.0 / ln, -1.0 / ln
-    G[..., 2, 1], G[..., 2, 7] = -1.0 / ln, 1.0 / ln
-    G[..., 0, 2], G[..., 0, 8] = eta / ln, -eta / ln
-    G[..., 0, 3], G[..., 0, 4] = 0.5 * q1l[..., 1] / qn, -0.5 * q1l[..., 0] / qn
-    G[..., 0, 9], G[..., 0, 10] = 0.5 * q2l[..., 1] / qn, -0.5 * q2l[..., 0] / qn
-    P1 = -G.copy()
-    P1[..., 0, 3] += 1.0
-    P1[..., 1, 4] += 1.0
-    P1[..., 2, 5] += 1.0
-    P2 = -G
-    P2[..., 0, 9] += 1.0
-    P2[..., 1, 10] += 1.0
-    P2[..., 2, 11] += 1.0
-    B1 = _ts_inverse(th1) @ P1
-    B2 = _ts_inverse(th2) @ P2
-    # f_local = B^T fl, with the axial row r = (-1 at x1, +1 at x2)
-    f_local = np.einsum("...ki,...k->...i", B1, fl[..., 1:4]) + np.einsum(
-        "...ki,...k->...i", B2, fl[..., 4:7]
-    )
-    f_local[..., 0] -= fl[..., 0]
-    f_local[..., 6] += fl[..., 0]
-    f = np.einsum("...ij,...bj->...bi", Rr, f_local.reshape((*shape, 4, 3)))
+    fL = np.empty((*shape, 12))
+    fL[..., 0] = -N
+    fL[..., 6] = N
+    fL[..., 1] = s[..., 2] / ln
+    fL[..., 7] = -fL[..., 1]
+    fL[..., 2] = -(eta * s[..., 0] + s[..., 1]) / ln
+    fL[..., 8] = -fL[..., 2]
+    fL[..., 3:6] = m1
+    fL[..., 3] -= a1 * s[..., 0]
+    fL[..., 4] += b1 * s[..., 0]
+    fL[..., 9:12] = m2
+    fL[..., 9] -= a2 * s[..., 0]
+    fL[..., 10] += b2 * s[..., 0]
+    f = (Rr[..., None, :, :] @ fL.reshape((*shape, 4, 3, 1)))[..., 0]
     return _ElementState(
         force=f.reshape((*shape, 12)),
         natural_force=fl,
         local_rotation=np.stack([th1, th2], axis=-2),
         elongation_m=u,
     )
+
+
+def _log_small(R: NDArray) -> NDArray:
+    """rotation_log for angles below ~2.5 rad (the local rotations), without branches.
+
+    The quaternion's scalar part w = sqrt(1 + tr R) / 2 = cos(angle / 2) is then >= 0.3, so
+    dividing by it loses nothing; an angle near pi gives w ~ 0 and an angle the caller rejects
+    (MAX_LOCAL_ROTATION), never a silent wrong one.
+    """
+    tr = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]
+    w = 0.5 * np.sqrt(np.maximum(1.0 + tr, 1e-30))
+    v = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0],
+                  R[..., 1, 0] - R[..., 0, 1]], axis=-1) / (4.0 * w[..., None])
+    sv = np.sqrt(np.sum(v * v, axis=-1))
+    small = sv < 1e-8
+    angle = 2.0 * np.arctan2(sv, w)
+    factor = np.where(small, 2.0 / w, angle / np.where(small, 1.0, sv))
+    return factor[..., None] * v
+
+
+def _ts_inverse_transpose_apply(theta: NDArray, m: NDArray) -> NDArray:
+    """T_s^-T(theta) m = m + theta x m / 2 + eta theta x (theta x m), see _ts_inverse."""
+    t2 = np.sum(theta * theta, axis=-1)
+    t = np.sqrt(t2)
+    small = t < 1e-3
+    ts = np.where(small, 1.0, t)
+    eta = np.where(
+        small, 1.0 / 12.0 + t2 / 720.0,
+        (2.0 * np.sin(ts) - ts * (1.0 + np.cos(ts))) / (2.0 * ts**2 * np.sin(ts)),
+    )
+    c = np.cross(theta, m)
+    return m + 0.5 * c + eta[..., None] * np.cross(theta, c)
 
 
 def _triads(model: FrameModel, rotations: NDArray) -> tuple[NDArray, NDArray]:

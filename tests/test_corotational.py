@@ -304,3 +304,27 @@ def test_a_mechanism_is_flagged() -> None:
     bc = cr.Boundary(fixed=np.arange(6), prescribed=[6], prescribed_per_unit=[1.0])
     path = cr.solve_path(model, bc, [1e-3], raise_on_failure=False)
     assert not path.completed and "singular" in path.message
+
+
+# --------------------------------------------------------------------------------------------
+# an independent implementation (optional: the crosscheck extra)
+
+
+def _opensees_available() -> bool:
+    try:
+        import openseespy.opensees  # noqa: F401
+    except (ImportError, RuntimeError):  # RuntimeError: installed but its libraries missing
+        return False
+    return True
+
+
+@pytest.mark.skipif(not _opensees_available(), reason="openseespy not installed (crosscheck)")
+def test_opensees_corotational_agrees_over_the_stroke() -> None:
+    """OpenSeesPy's Corotational transformation on the same mesh: within 2 % at every step of
+    a pull to 2.3 x the coupon's length (benchmarks/crosscheck_opensees.py runs the full one)."""
+    from benchmarks.crosscheck_opensees import TOLERANCE, crosscheck
+
+    r = crosscheck(1.11, 1.11, 5.0, 15.0, 4, stroke_mm=12.0, step_mm=3.0,
+                   elements_per_segment=4)
+    assert r["max_rel_diff"] < TOLERANCE
+    assert np.all(np.diff(r["opensees_N"]) > 0)
