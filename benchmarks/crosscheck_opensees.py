@@ -94,7 +94,7 @@ def crosscheck(d1_mm: float, d2_mm: float, radius_mm: float, alpha_deg: float, l
                stroke_mm: float, step_mm: float, elements_per_segment: int = 8,
                material: str = "flexible-resin") -> dict:
     mesh = lattice_mesh(d1_mm, d2_mm, radius_mm, alpha_deg, layers, elements_per_segment)
-    strokes = [step_mm * (i + 1) for i in range(int(round(stroke_mm / step_mm)))]
+    strokes = [step_mm * (i + 1) for i in range(round(stroke_mm / step_mm))]
     t0 = time.perf_counter()
     f_ours = ours(mesh, material, strokes)
     t1 = time.perf_counter()

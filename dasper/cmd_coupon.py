@@ -112,6 +112,10 @@ def coupon_result(curve, geo, mat, plate: str, rule: str, tol: float,
         "small_strain_stiffness_N_per_m": curve.small_strain_stiffness_N_per_m,
         "closed_form_stiffness_N_per_m": float(lattice_stiffness(
             geo.d1_mm, geo.d2_mm, geo.radius_mm, geo.alpha_deg, geo.layers, mat).stiffness_N_per_m),
+        # every strand straight: beyond this stroke the strands themselves must stretch
+        "straight_strand_stroke_mm": float(
+            geo.layers * 0.5 * math.pi * geo.radius_mm / math.cos(math.radians(geo.alpha_deg))
+            - curve.length_mm),
         "completed": curve.completed,
         "message": curve.message,
         "solve_time_s": seconds,
@@ -161,6 +165,8 @@ def result_lines(res: dict[str, Any]) -> list[str]:
         flag += "  (beyond contact)" if r["beyond_contact"] else ""
         lines.append(f"{r['stroke_mm']:9.3g} {r['force_N']:10.4g} {slope:>10} {tang:>11} "
                      f"{100 * r['max_strand_strain']:8.2f} {r['residual']:9.1e}{flag}")
+    lines.append(f"strands straight at a stroke of {res['straight_strand_stroke_mm']:.1f} mm "
+                 "(strand length minus lattice length)")
     lines.append(f"small-strain stiffness: {res['small_strain_stiffness_N_per_m']:.4g} N/m "
                  "(tangent at zero stroke: the linear frame); closed form (the paper's method): "
                  f"{res['closed_form_stiffness_N_per_m']:.4g} N/m")
@@ -172,7 +178,8 @@ def result_lines(res: dict[str, Any]) -> list[str]:
     ms = res["max_strand_strain"]
     verdict = "EXCEEDS it" if ms["exceeds_break"] else "below it"
     lines.append(f"largest strand strain: {100 * ms['value']:.1f} % (axial "
-                 f"{100 * ms['axial_only']:.2f} %) at {ms['at_stroke_mm']:g} mm; resin elongation at break "
+                 f"{100 * ms['axial_only']:.2f} %) at {ms['at_stroke_mm']:g} mm; resin elongation "
+                 "at break "
                  f"{100 * ms['elongation_at_break']:.0f} %: {verdict}")
     c = res["contact"]
     if c["stroke_mm"] is None:
@@ -279,6 +286,11 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
     if linear_region != "auto" and linear_region != "all" and not re.fullmatch(
             r"first-\d+", linear_region):
         raise InputError(f"--linear-region must be auto, all or first-N (got {linear_region!r})")
+    m = re.fullmatch(r"first-(\d+)", linear_region)
+    n_increments = math.ceil(stroke_mm / step_mm - 1e-9)
+    if m and not 1 <= int(m.group(1)) <= n_increments:
+        raise InputError(f"--linear-region: first-N needs 1 <= N <= {n_increments} increments "
+                         f"(got {linear_region!r})")
     if layers is not None and length_mm is not None:
         raise InputError("give --layers or --length-mm, not both")
     mat = resolve_resin(material, E_mpa, poisson)

@@ -1,0 +1,177 @@
+"""`dasper coupon` through click's CliRunner: the paper's protocol, its reports and refusals."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import model.corotational as cr
+from dasper.cli import main
+from dasper.cmd_coupon import linear_region
+from model.frame import lattice_frame
+
+FAST = ["--elements-per-segment", "4"]
+
+
+def run(*args: str):
+    return CliRunner().invoke(main, list(args))
+
+
+@pytest.mark.parametrize("lattice", [
+    ["--d", "0.74"], ["--d", "1.11"], ["--d", "1.66"],  # the paper's Table II coupons
+    ["--d1", "1.5", "--d2", "2.0", "--radius-mm", "7.5", "--length-mm", "50"],  # DAS-PER A
+])
+def test_paper_coupons_follow_the_protocol(lattice: list[str]) -> None:
+    res = run("coupon", *lattice, *FAST, "--json")
+    assert res.exit_code == 0, res.output
+    assert res.stderr == ""  # --json: silent
+    out = json.loads(res.stdout)
+    curve = out["curve"]
+    assert [r["stroke_mm"] for r in curve] == pytest.approx([0, 5, 10, 15, 20, 25, 30])
+    assert all(r["converged"] and r["residual"] < cr.RESIDUAL_TOL for r in curve)
+    force = [r["force_N"] for r in curve]
+    assert np.all(np.diff(force) > 0)
+    slopes = [r["increment_slope_N_per_m"] for r in curve[1:]]
+    assert slopes == pytest.approx(list(np.diff(force) / 5e-3))
+    lat = out["lattice"]
+    linear = lattice_frame(lat["d1_mm"], lat["d2_mm"], lat["radius_mm"], lat["alpha_deg"],
+                           lat["layers"], elements_per_segment=4).stiffness_N_per_m
+    assert out["small_strain_stiffness_N_per_m"] == pytest.approx(linear, rel=1e-6)
+    # the curve stiffens, so the protocol's average sits between the start and the end
+    assert linear < out["protocol_stiffness_N_per_m"] < slopes[-1]
+    region = out["linear_region"]
+    assert out["protocol_stiffness_N_per_m"] == pytest.approx(
+        np.mean(slopes[:region["increments"]]))
+    assert 0 < out["max_strand_strain"]["value"] < out["max_strand_strain"]["elongation_at_break"]
+    assert out["contact"]["stroke_mm"] is None
+    assert out["completed"]
+
+
+def test_das_per_a_is_the_lattice_of_50_mm() -> None:
+    res = run("coupon", "--d1", "1.5", "--d2", "2.0", "--radius-mm", "7.5", "--length-mm", "50",
+              *FAST, "--stroke-mm", "5", "--json")
+    out = json.loads(res.stdout)
+    assert out["lattice"]["length_mm"] == pytest.approx(50.0)
+    assert out["lattice"]["layers"] == 16
+
+
+def test_linear_region_rules() -> None:
+    slopes = [10.0, 10.5, 11.0, 14.0, 20.0]
+    assert linear_region(slopes, "auto", 0.10)[0] == 3  # 14 is 25 % above the run's mean
+    assert linear_region(slopes, "auto", 0.01)[0] == 1  # at least the first increment
+    assert linear_region(slopes, "auto", 0.50)[0] == 4
+    assert linear_region(slopes, "all", 0.10)[0] == 5
+    assert linear_region(slopes, "first-2", 0.10)[0] == 2
+
+
+def test_linear_region_option_changes_the_protocol_stiffness() -> None:
+    args = ["coupon", "--d", "1.11", "--layers", "4", *FAST, "--stroke-mm", "9", "--step-mm",
+            "3", "--json"]
+    allr = json.loads(run(*args, "--linear-region", "all").stdout)
+    first = json.loads(run(*args, "--linear-region", "first-1").stdout)
+    f = [r["force_N"] for r in allr["curve"]]
+    assert allr["protocol_stiffness_N_per_m"] == pytest.approx(f[-1] / 9e-3)  # the secant
+    assert first["protocol_stiffness_N_per_m"] == pytest.approx(f[1] / 3e-3)
+    assert first["protocol_stiffness_N_per_m"] < allr["protocol_stiffness_N_per_m"]
+
+
+def test_text_report_names_every_figure() -> None:
+    res = run("coupon", "--d", "1.11", "--layers", "4", *FAST, "--stroke-mm", "6", "--step-mm",
+              "3", "--quiet")
+    assert res.exit_code == 0, res.output
+    assert res.stderr == ""
+    for needle in ("small-strain stiffness:", "protocol stiffness:", "linear region auto",
+                   "largest strand strain:", "elongation at break 60 %", "contact: none",
+                   "strands straight at"):
+        assert needle in res.stdout
+
+
+def test_strand_strain_above_break_is_reported() -> None:
+    """Pulled until the strands are straight (4 layers, 40 mm): they must stretch past 60 %."""
+    res = run("coupon", "--d", "1.11", "--layers", "4", "--elements-per-segment", "2",
+              "--stroke-mm", "40", "--step-mm", "10")
+    assert res.exit_code == 0, res.output
+    assert "EXCEEDS" in res.stdout
+    assert "exceeds the resin's elongation at break" in res.stderr
+    out = json.loads(run("coupon", "--d", "1.11", "--layers", "4", "--elements-per-segment",
+                         "2", "--stroke-mm", "40", "--step-mm", "10", "--json").stdout)
+    assert out["max_strand_strain"]["exceeds_break"]
+    assert out["straight_strand_stroke_mm"] < 40
+
+
+def test_contact_is_reported_and_marks_the_states_beyond() -> None:
+    res = run("coupon", "--d", "1.4", "--radius-mm", "2.5", "--angle-deg", "30", "--layers", "4",
+              *FAST, "--stroke-mm", "12", "--step-mm", "2", "--json")
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    touch = out["contact"]["stroke_mm"]
+    assert touch is not None and 4 < touch < 12
+    assert [r["beyond_contact"] for r in out["curve"]] == [
+        r["stroke_mm"] > touch for r in out["curve"]]
+    text = run("coupon", "--d", "1.4", "--radius-mm", "2.5", "--angle-deg", "30", "--layers",
+               "4", *FAST, "--stroke-mm", "12", "--step-mm", "2")
+    assert "strands touch at" in text.stderr
+
+
+def test_exhausted_cutback_exits_1_with_the_partial_curve(monkeypatch) -> None:
+    """Newton allowed one iteration only: no increment converges, the command says so."""
+    monkeypatch.setattr(cr, "MAX_ITERATIONS", 1)
+    res = run("coupon", "--d", "1.11", "--layers", "4", *FAST, "--stroke-mm", "6", "--step-mm",
+              "3", "--json")
+    assert res.exit_code == 1
+    out = json.loads(res.stdout)
+    assert not out["completed"] and "cut-back exhausted" in out["message"]
+    assert not out["curve"][-1]["converged"]
+    assert "error: the nonlinear solve stopped" in res.stderr
+
+
+def test_plot_is_written(tmp_path) -> None:
+    png = tmp_path / "coupon.png"
+    res = run("coupon", "--d", "1.11", "--layers", "4", *FAST, "--stroke-mm", "6", "--step-mm",
+              "3", "--quiet", "--plot", str(png))
+    assert res.exit_code == 0, res.output
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["coupon.png"]  # no temporary left
+
+
+@pytest.mark.parametrize(("args", "needle"), [
+    (["--d", "0"], "--d1: d1_mm must be"),
+    (["--d", "-1"], "--d1: d1_mm must be"),
+    ([], "give the strand diameter"),
+    (["--d1", "1.0"], "give the strand diameter"),
+    (["--d", "1", "--d1", "1"], "not both"),
+    (["--d", "1", "--step-mm", "40"], "--step-mm must not exceed --stroke-mm"),
+    (["--d", "1", "--stroke-mm", "0"], "--stroke-mm must be a finite number > 0"),
+    (["--d", "1", "--stroke-mm", "nan"], "--stroke-mm must be a finite number > 0"),
+    (["--d", "1", "--stroke-mm", "500"], "--stroke-mm must be at most 5 x"),
+    (["--d", "1", "--linear-region", "middle"], "--linear-region must be auto, all or first-N"),
+    (["--d", "1", "--linear-region", "first-9"], "first-N needs 1 <= N <= 6"),
+    (["--d", "1", "--linearity-tol", "0"], "--linearity-tol must be in (0, 1)"),
+    (["--d", "1", "--layers", "4", "--length-mm", "20"], "--layers or --length-mm"),
+    (["--d", "3", "--radius-mm", "1"], "--radius-mm: radius_mm must exceed d/2"),
+    (["--d", "1", "--angle-deg", "95"], "--angle-deg: alpha_deg must be in (0, 90)"),
+    (["--d", "1", "--layers", "0"], "--layers"),
+    (["--d", "1", "--elements-per-segment", "1"], "--elements-per-segment"),
+    (["--d", "1", "--material", "steel"], "--material"),
+    (["--d", "1", "--E-mpa", "-3"], "--E-mpa must be a finite number > 0"),
+])
+def test_bad_input_is_one_line_exit_2(args: list[str], needle: str, tmp_path) -> None:
+    png = tmp_path / "never.png"
+    res = run("coupon", *args, "--stroke-mm" if "--stroke-mm" not in args else "--quiet",
+              *(["30"] if "--stroke-mm" not in args else []), "--plot", str(png))
+    assert res.exit_code == 2, res.output
+    assert res.stdout == ""
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:")
+    assert needle in lines[0], lines[0]
+    assert not png.exists()
+
+
+def test_plot_into_a_missing_folder_is_refused(tmp_path) -> None:
+    res = run("coupon", "--d", "1.11", "--layers", "2", *FAST, "--stroke-mm", "2", "--step-mm",
+              "1", "--plot", str(tmp_path / "nope" / "c.png"))
+    assert res.exit_code == 2
+    assert res.stderr.startswith("error:") and len(res.stderr.strip().splitlines()) == 1
