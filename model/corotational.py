@@ -390,7 +390,15 @@ def element_forces(model: FrameModel, positions_m: NDArray, rotations: NDArray) 
 
 
 def _element_tangent(model: FrameModel, x: NDArray, Q: NDArray) -> NDArray:
-    """(ne, 12, 12) d(element force)/d(element DOF), central differences, all at once.
+    """(ne, 12, 12) d(element force)/d(element DOF) for spin updates, analytic."""
+    el = model.elements
+    R1, R2 = _triads(model, Q)
+    return _element_tangent_local(x[el[:, 0]], x[el[:, 1]], R1, R2, model.length0_m,
+                                  model.k_natural)
+
+
+def _element_tangent_fd(model: FrameModel, x: NDArray, Q: NDArray) -> NDArray:
+    """(ne, 12, 12) the same by central differences of the internal force (the check).
 
     Translations are perturbed by h L0, rotations by spins h about the global axes (the
     variables Newton updates in), so this is the consistent tangent of the spin update.
@@ -421,6 +429,131 @@ def _element_tangent(model: FrameModel, x: NDArray, Q: NDArray) -> NDArray:
     step = np.concatenate([np.tile(h_t[:, None], (1, 3)), np.full((ne, 3), h_r)] * 2, axis=1)
     d = (st.force[0] - st.force[1]) / (2.0 * step.T[:, :, None])  # (12 dofs, ne, 12 forces)
     return np.transpose(d, (1, 2, 0))
+
+
+def _eta_and_derivative(theta: NDArray) -> tuple[NDArray, NDArray]:
+    """eta(t) of T_s^-1 and eta'(t) / t, t = |theta| (series below 1e-2: no cancellation)."""
+    t2 = np.sum(theta * theta, axis=-1)
+    t = np.sqrt(t2)
+    small = t < 1e-2
+    ts = np.where(small, 1.0, t)
+    sn, cs = np.sin(ts), np.cos(ts)
+    num = 2.0 * sn - ts * (1.0 + cs)
+    den = 2.0 * ts**2 * sn
+    dnum = cs - 1.0 + ts * sn
+    dden = 4.0 * ts * sn + 2.0 * ts**2 * cs
+    eta = np.where(small, 1.0 / 12.0 + t2 / 720.0 + t2**2 / 30240.0, num / den)
+    deta_over_t = np.where(small, 1.0 / 360.0 + t2 / 7560.0,
+                           (dnum * den - num * dden) / den**2 / ts)
+    return eta, deta_over_t
+
+
+def _element_tangent_local(
+    x1: NDArray, x2: NDArray, R1: NDArray, R2: NDArray, L0: NDArray, k_nat: NDArray,
+) -> NDArray:
+    """(ne, 12, 12) consistent tangent d f / d q of the corotational element, analytic.
+
+    The variation of f = E f_L (E = blockdiag(Rr)) has three parts: the spin of the corotated
+    frame turning f_L (-S(f_L,b) G per node block), the material part K_nat B, and the
+    variation of the operators in B: T_s^-T (through eta(theta)), the frame's eta, eta_ij
+    (through the nodal triads relative to the frame) and 1 / l_n. Same notation as
+    _element_state; checked against central differences of the analytic internal force
+    (tests/test_corotational.py).
+    """
+    dx = x2 - x1
+    ln = np.sqrt(np.sum(dx * dx, axis=-1))
+    e1 = dx / ln[..., None]
+    q1, q2 = R1[..., :, 1], R2[..., :, 1]
+    q = 0.5 * (q1 + q2)
+    e3 = np.cross(e1, q)
+    e3 /= np.sqrt(np.sum(e3 * e3, axis=-1))[..., None]
+    e2 = np.cross(e3, e1)
+    Rr = np.stack([e1, e2, e3], axis=-1)
+    RrT = np.swapaxes(Rr, -1, -2)
+    th = (_log_small(RrT @ R1), _log_small(RrT @ R2))
+    dnat = np.concatenate([(ln - L0)[..., None], th[0], th[1]], axis=-1)
+    fl = (k_nat @ dnat[..., None])[..., 0]
+    ql = (RrT @ q[..., None])[..., 0]
+    qil = ((RrT @ q1[..., None])[..., 0], (RrT @ q2[..., None])[..., 0])
+    qn = ql[..., 1]
+    eta = ql[..., 0] / qn
+    a = [0.5 * qil[i][..., 1] / qn for i in range(2)]
+    b = [0.5 * qil[i][..., 0] / qn for i in range(2)]
+    shape = ln.shape
+    G = np.zeros((*shape, 3, 12))  # spin of the corotated frame, local components
+    G[..., 1, 2], G[..., 1, 8] = 1.0 / ln, -1.0 / ln
+    G[..., 2, 1], G[..., 2, 7] = -1.0 / ln, 1.0 / ln
+    G[..., 0, 2], G[..., 0, 8] = eta / ln, -eta / ln
+    G[..., 0, 3], G[..., 0, 4] = a[0], -b[0]
+    G[..., 0, 9], G[..., 0, 10] = a[1], -b[1]
+    P = []
+    for i in range(2):
+        Pi = -G.copy()
+        for k in range(3):
+            Pi[..., k, 3 + 6 * i + k] += 1.0
+        P.append(Pi)
+    Tinv = [_ts_inverse(th[i]) for i in range(2)]
+    Bth = [Tinv[i] @ P[i] for i in range(2)]
+    r = np.zeros(12)
+    r[0], r[6] = -1.0, 1.0
+    B = np.concatenate([np.broadcast_to(r, (*shape, 1, 12)), Bth[0], Bth[1]], axis=-2)
+    dfl = k_nat @ B  # (..., 7, 12)
+    m, dm = [], []
+    for i in range(2):
+        t_, Mi = th[i], fl[..., 1 + 3 * i:4 + 3 * i]
+        e_, de_t = _eta_and_derivative(t_)
+        c = np.cross(t_, Mi)
+        cc = np.cross(t_, c)
+        m.append(Mi + 0.5 * c + e_[..., None] * cc)
+        tM = np.sum(t_ * Mi, axis=-1)
+        # d(T_s^-T(theta) M) / d theta at fixed M
+        H = (-0.5 * _skew(Mi)
+             + e_[..., None, None] * (tM[..., None, None] * np.eye(3)
+                                      + t_[..., :, None] * Mi[..., None, :]
+                                      - 2.0 * Mi[..., :, None] * t_[..., None, :])
+             + de_t[..., None, None] * cc[..., :, None] * t_[..., None, :])
+        dm.append(np.swapaxes(Tinv[i], -1, -2) @ dfl[..., 1 + 3 * i:4 + 3 * i, :]
+                  + H @ Bth[i])
+    s = m[0] + m[1]
+    ds = dm[0] + dm[1]
+    N, dN = fl[..., 0], dfl[..., 0, :]
+    dln = np.broadcast_to(r, (*shape, 12))
+    dqil = [-_skew(qil[i]) @ P[i] for i in range(2)]  # (..., 3, 12)
+    dq0 = 0.5 * (dqil[0][..., 0, :] + dqil[1][..., 0, :])
+    dqn = 0.5 * (dqil[0][..., 1, :] + dqil[1][..., 1, :])
+    qn_ = qn[..., None]
+    deta = (dq0 - eta[..., None] * dqn) / qn_
+    da = [0.5 * dqil[i][..., 1, :] / qn_ - a[i][..., None] * dqn / qn_ for i in range(2)]
+    db = [0.5 * dqil[i][..., 0, :] / qn_ - b[i][..., None] * dqn / qn_ for i in range(2)]
+    fL = np.zeros((*shape, 12))
+    J = np.zeros((*shape, 12, 12))  # d f_L / d q_local
+    fL[..., 0], fL[..., 6] = -N, N
+    J[..., 0, :], J[..., 6, :] = -dN, dN
+    L = ln[..., None]
+    fL[..., 1] = s[..., 2] / ln
+    J[..., 1, :] = ds[..., 2, :] / L - (s[..., 2] / ln**2)[..., None] * dln
+    fL[..., 7], J[..., 7, :] = -fL[..., 1], -J[..., 1, :]
+    w = eta * s[..., 0] + s[..., 1]
+    fL[..., 2] = -w / ln
+    J[..., 2, :] = (-(deta * s[..., 0, None] + eta[..., None] * ds[..., 0, :] + ds[..., 1, :]) / L
+                    + (w / ln**2)[..., None] * dln)
+    fL[..., 8], J[..., 8, :] = -fL[..., 2], -J[..., 2, :]
+    for i in range(2):
+        o = 3 + 6 * i
+        s0, ds0 = s[..., 0, None], ds[..., 0, :]
+        fL[..., o] = m[i][..., 0] - a[i] * s[..., 0]
+        J[..., o, :] = dm[i][..., 0, :] - da[i] * s0 - a[i][..., None] * ds0
+        fL[..., o + 1] = m[i][..., 1] + b[i] * s[..., 0]
+        J[..., o + 1, :] = dm[i][..., 1, :] + db[i] * s0 + b[i][..., None] * ds0
+        fL[..., o + 2] = m[i][..., 2]
+        J[..., o + 2, :] = dm[i][..., 2, :]
+    # the corotated frame's spin turns f_L: -S(f_L of block b) G
+    Sf = _skew(fL.reshape(*shape, 4, 3))  # (..., 4, 3, 3)
+    Kl = -(Sf @ G[..., None, :, :]).reshape(*shape, 12, 12) + J
+    # to global components: E Kl E^T, E = blockdiag(Rr)
+    Kb = np.swapaxes(Kl.reshape(*shape, 4, 3, 4, 3), -3, -2)  # (..., 4, 4, 3, 3)
+    Kg = Rr[..., None, None, :, :] @ Kb @ RrT[..., None, None, :, :]
+    return np.swapaxes(Kg, -3, -2).reshape(*shape, 12, 12)
 
 
 # --------------------------------------------------------------------------------------------
@@ -629,7 +762,10 @@ class _Solver:
             raise np.linalg.LinAlgError("tangent has a zero diagonal: a free mechanism")
         s = 1.0 / np.sqrt(diag)
         S = sp.diags(s)
-        lu = spla.splu((S @ Kr @ S).tocsc(), permc_spec="COLAMD")
+        # the tangent is symmetric at equilibrium and nearly so between: a symmetric ordering
+        # halves the fill of COLAMD; the pivot threshold still guards the iterates between
+        lu = spla.splu((S @ Kr @ S).tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1,
+                       options={"SymmetricMode": True})
         return s * lu.solve(s * rhs)
 
     def condensed_tangent(self, x: NDArray, Q: NDArray) -> float:
@@ -1018,7 +1154,18 @@ def _contact_tracker(mesh: LatticeMesh, model: FrameModel) -> Callable[[NDArray]
     def gap_mm(pos: NDArray) -> float:
         if len(i) == 0:
             return math.inf
-        d = _segment_distances(pos[el[i, 0]], pos[el[i, 1]], pos[el[j, 0]], pos[el[j, 1]])
-        return float(np.min(d - rsum) / MM)
+        a, b = pos[el[:, 0]], pos[el[:, 1]]
+        mid = 0.5 * (a + b)
+        half = 0.5 * np.linalg.norm(b - a, axis=1)
+        # two segments are no closer than their midpoints' distance minus both half lengths,
+        # and no farther than their midpoints' distance: the smallest gap is at most `upper`,
+        # so only pairs whose lower bound is below it need the exact distance
+        centre = np.linalg.norm(mid[i] - mid[j], axis=1)
+        lower = centre - half[i] - half[j] - rsum
+        upper = np.min(centre - rsum)
+        near = lower <= upper
+        ii, jj = i[near], j[near]
+        d = _segment_distances(a[ii], b[ii], a[jj], b[jj])
+        return float(np.min(d - rsum[near]) / MM)
 
     return gap_mm

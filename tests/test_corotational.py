@@ -328,3 +328,16 @@ def test_opensees_corotational_agrees_over_the_stroke() -> None:
                    elements_per_segment=4)
     assert r["max_rel_diff"] < TOLERANCE
     assert np.all(np.diff(r["opensees_N"]) > 0)
+
+
+def test_analytic_tangent_equals_finite_differences() -> None:
+    """The consistent tangent Newton uses, against central differences of the internal force,
+    on a state far from the reference (local rotations ~0.5 rad)."""
+    rng = np.random.default_rng(7)
+    mesh = lattice_mesh(1.0, 2.0, 5.0, 15.0, 3, 4)
+    model = cr.FrameModel.from_mesh(mesh)
+    x = mesh.nodes + rng.normal(scale=3e-4, size=mesh.nodes.shape)
+    Q = cr.rotation_exp(rng.normal(scale=0.5, size=(model.n_nodes, 3)))
+    K = cr._element_tangent(model, x, Q)
+    K_fd = cr._element_tangent_fd(model, x, Q)
+    assert np.abs(K - K_fd).max() < 1e-7 * np.abs(K_fd).max()
