@@ -1,0 +1,120 @@
+"""The nonlinear (corotational) frame: its cost beside the linear frame, and its element-count
+convergence at working stretch (docs/speed-accuracy.md, "Nonlinear frame").
+
+    python -m benchmarks.bench_corotational --cost         # coupon solves, Table II + DAS-PER A
+    python -m benchmarks.bench_corotational --convergence  # force vs elements per segment
+    python -m benchmarks.bench_corotational --scaling      # cost vs element count (layers)
+
+Times are the least of `--repeat` runs (the machine is shared; benchmarks/timing.py), wall
+clock; CPU time is printed beside it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+from benchmarks.timing import best_time
+from model import corotational as cr
+from model.frame import lattice_frame
+from model.geometry import lattice_for_length
+
+#: the paper's Table II coupons (R 5, alpha 15, n 10) and DAS-PER A's lattice (L 50)
+CASES = {
+    "Table II d 0.74": (0.74, 0.74, 5.0, 15.0, 10),
+    "Table II d 1.11": (1.11, 1.11, 5.0, 15.0, 10),
+    "Table II d 1.66": (1.66, 1.66, 5.0, 15.0, 10),
+}
+
+
+def _das_per_a() -> tuple[float, float, float, float, int]:
+    g = lattice_for_length(7.5, 15.0, 50.0, 1.5, 2.0)
+    return (g.d1_mm, g.d2_mm, g.radius_mm, g.alpha_deg, g.layers)
+
+
+def _cpu_and_wall(fn):
+    c0, w0 = time.process_time(), time.perf_counter()
+    out = fn()
+    return time.process_time() - c0, time.perf_counter() - w0, out
+
+
+def cost(repeat: int) -> None:
+    cases = dict(CASES)
+    cases["DAS-PER A 1.5/2.0"] = _das_per_a()
+    print("| lattice | elements | nonlinear 30 mm coupon, s (CPU s) | increments | Newton "
+          "iterations | linear frame, s | ratio |")
+    print("|---|---|---|---|---|---|---|")
+    for name, (d1, d2, R, a, n) in cases.items():
+        runs = []
+        for _ in range(repeat):
+            runs.append(_cpu_and_wall(lambda d1=d1, d2=d2, R=R, a=a, n=n: cr.coupon_test(
+                d1, d2, R, a, n)))
+        cpu, wall, curve = min(runs, key=lambda r: r[1])
+        t_lin, _ = best_time(lambda d1=d1, d2=d2, R=R, a=a, n=n: lattice_frame(
+            d1, d2, R, a, n, elements_per_segment=cr.DEFAULT_COUPON_ELEMENTS,
+            estimate_condition=False), repeat)
+        p = curve.path
+        print(f"| {name} | {curve.elements} | {wall:.2f} ({cpu:.2f}) | {p.increments} | "
+              f"{p.newton_iterations} | {t_lin:.4f} | {wall / t_lin:.0f} |")
+
+
+def convergence(N_list: list[int]) -> None:
+    """Force at the stretch the coupon works at, against elements per segment."""
+    for name, (d1, d2, R, a, n) in {"Table II d 1.11": CASES["Table II d 1.11"],
+                                    "DAS-PER A 1.5/2.0": _das_per_a()}.items():
+        h = 0.5 * math.pi * R * math.tan(math.radians(a))
+        L = n * h
+        strokes = [0.5 * L, 30.0]  # stretch 1.5 (the actuator's working range) and 30 mm
+        rows = []
+        for N in N_list:
+            t0 = time.perf_counter()
+            c = cr.coupon_test(d1, d2, R, a, n, stroke_mm=30.0, step_mm=30.0,
+                               elements_per_segment=N)
+            mid = cr.coupon_test(d1, d2, R, a, n, stroke_mm=strokes[0], step_mm=strokes[0],
+                                 elements_per_segment=N)
+            rows.append((N, c.elements, c.small_strain_stiffness_N_per_m, mid.force_N[-1],
+                         c.force_N[-1], c.max_surface_strain[-1], time.perf_counter() - t0))
+        ref = rows[-1]
+        print(f"\n{name}: L {L:.2f} mm; stroke {strokes[0]:.2f} mm (stretch 1.5) and 30 mm "
+              f"(stretch {1 + 30 / L:.2f}); error against N = {ref[0]}")
+        print("| N per segment | elements | K0 N/m | F(stretch 1.5) N | error | F(30 mm) N | "
+              "error | peak strand strain | s (both solves) |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        for N, ne, k0, f15, f30, eps, s in rows:
+            print(f"| {N} | {ne} | {k0:.4g} | {f15:.5g} | {100 * (f15 / ref[3] - 1):+.2f} % | "
+                  f"{f30:.5g} | {100 * (f30 / ref[4] - 1):+.2f} % | {100 * eps:.2f} % | "
+                  f"{s:.1f} |")
+
+
+def scaling(layers_list: list[int]) -> None:
+    """Cost of a 30 mm pull (d 1.11, R 5, alpha 15) against the element count."""
+    print("| layers | elements | DOFs | s (CPU s) | s per increment | Newton iterations |")
+    print("|---|---|---|---|---|---|")
+    for n in layers_list:
+        cpu, wall, c = _cpu_and_wall(lambda n=n: cr.coupon_test(1.11, 1.11, 5.0, 15.0, n,
+                                                                 stroke_mm=30.0, step_mm=5.0))
+        nodes = c.path.states[0].positions_m.shape[0]
+        print(f"| {n} | {c.elements} | {6 * nodes} | {wall:.2f} ({cpu:.2f}) | "
+              f"{wall / c.path.increments:.3f} | {c.path.newton_iterations} |")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--cost", action="store_true")
+    ap.add_argument("--convergence", action="store_true")
+    ap.add_argument("--scaling", action="store_true")
+    ap.add_argument("--repeat", type=int, default=3)
+    a = ap.parse_args()
+    if not (a.cost or a.convergence or a.scaling):
+        a.cost = True
+    if a.cost:
+        cost(a.repeat)
+    if a.convergence:
+        convergence([2, 4, 8, 16, 32])
+    if a.scaling:
+        scaling([5, 10, 20, 40])
+
+
+if __name__ == "__main__":
+    main()
