@@ -293,6 +293,11 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
                          f"(got {linear_region!r})")
     if layers is not None and length_mm is not None:
         raise InputError("give --layers or --length-mm, not both")
+    # checked here too: the shared resolver's checks are moving into the options (trust-cli)
+    if E_mpa is not None and not (math.isfinite(E_mpa) and E_mpa > 0):
+        raise InputError(f"--E-mpa must be a finite number > 0 (got {E_mpa:g})")
+    if poisson is not None and not (math.isfinite(poisson) and 0 <= poisson < 0.5):
+        raise InputError(f"--poisson must be in [0, 0.5) (got {poisson:g})")
     mat = resolve_resin(material, E_mpa, poisson)
     if layers is None and length_mm is None:
         layers = 10

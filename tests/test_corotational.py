@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
 
@@ -341,3 +343,28 @@ def test_analytic_tangent_equals_finite_differences() -> None:
     K = cr._element_tangent(model, x, Q)
     K_fd = cr._element_tangent_fd(model, x, Q)
     assert np.abs(K - K_fd).max() < 1e-7 * np.abs(K_fd).max()
+
+
+# --------------------------------------------------------------------------------------------
+# over the design space
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    d1=st.floats(0.5, 2.0), d2=st.floats(0.5, 2.0), radius=st.floats(3.0, 10.0),
+    alpha=st.floats(8.0, 40.0), layers=st.integers(2, 4),
+)
+def test_coupon_over_the_design_space(d1: float, d2: float, radius: float, alpha: float,
+                                      layers: int) -> None:
+    """Any printable lattice pulled by a fifth of its length: converged at every step, the
+    start equal to the linear frame, the force rising and stiffening, strains positive."""
+    h = 0.5 * math.pi * radius * math.tan(math.radians(alpha))
+    stroke = 0.2 * layers * h
+    c = cr.coupon_test(d1, d2, radius, alpha, layers, stroke_mm=stroke, step_mm=stroke / 2,
+                       elements_per_segment=4)
+    assert c.completed and np.all(c.converged)
+    linear = lattice_frame(d1, d2, radius, alpha, layers, elements_per_segment=4)
+    assert c.small_strain_stiffness_N_per_m == pytest.approx(linear.stiffness_N_per_m, rel=1e-5)
+    assert np.all(np.diff(c.force_N) > 0)
+    assert c.tangent_N_per_m[-1] > c.tangent_N_per_m[0]
+    assert np.all(c.max_surface_strain[1:] > 0)
