@@ -4,9 +4,15 @@
 
 Prints the stiffness at the paper's diameters, the diameters for the paper's targets, and the
 same segment under other boundary conditions at the loaded joint (docs/model.md explains).
+`--coupon` adds the coupon protocol simulated by the nonlinear frame (docs/model.md sec. 5):
+small-strain, protocol and whole-stroke stiffness beside the paper's design points.
 """
 
 from __future__ import annotations
+
+import sys
+
+import numpy as np
 
 from model.castigliano_quadrature import segment_compliance_quadrature_m_per_N
 from model.constants import RESINS
@@ -101,6 +107,39 @@ def main() -> None:
                               resin, "corrected").d1_mm
         print(f"| {kd:g} | {dm:.2f} | {k:.3f} | {kd / k:.2f} | {d:.3f} |")
     print_details()
+    if "--coupon" in sys.argv[1:]:
+        print_coupon()
+
+
+def coupon_rows() -> list[dict]:
+    """The paper's protocol (5 mm steps to 30 mm) on the nonlinear frame, at the paper's Dm."""
+    from dasper.cmd_coupon import DEFAULT_LINEARITY_TOL, linear_region
+    from model.corotational import coupon_test
+
+    out = []
+    for kd, dm in TABLE_II:
+        c = coupon_test(dm, dm, R_MM, ALPHA_DEG, LAYERS)
+        slopes = list(np.diff(c.force_N) / 5e-3)
+        k, _ = linear_region(slopes, "auto", DEFAULT_LINEARITY_TOL)
+        out.append({"paper_kd": kd, "paper_Dm": dm, "closed_form": float(
+            lattice_stiffness_N_per_m(dm, R_MM, ALPHA_DEG, LAYERS)),
+            "small_strain": c.small_strain_stiffness_N_per_m,
+            "protocol": float(np.mean(slopes[:k])), "region_mm": 5.0 * k,
+            "secant_30": float(c.force_N[-1] / 30e-3)})
+    return out
+
+
+def print_coupon() -> None:
+    print()
+    print("The coupon protocol on the nonlinear frame (dasper coupon; 8 elements per segment, "
+          "clamped plate), N/m:")
+    print("| paper kd | paper Dm (mm) | closed form | small-strain (frame) | protocol, auto | "
+          "linear region | secant 0-30 mm |")
+    print("|---|---|---|---|---|---|---|")
+    for r in coupon_rows():
+        print(f"| {r['paper_kd']:g} | {r['paper_Dm']:.2f} | {r['closed_form']:.3f} | "
+              f"{r['small_strain']:.3f} | {r['protocol']:.3f} | 0-{r['region_mm']:g} mm | "
+              f"{r['secant_30']:.3f} |")
 
 
 def energy_split_rows() -> list[tuple[str, dict[str, float]]]:

@@ -12,9 +12,9 @@ Boundary(fixed, prescribed, prescribed_per_unit, tied=(), radial_nodes=(), load_
     set of free DOFs that share one unknown (a rigid, non-rotating plate); `radial_nodes` are
     held on the cylinder of their reference radius about the z axis (they may slide along z
     and around it); `load_per_unit` is a dead nodal load lam * F (N, N m) on free DOFs.
-solve_path(model, boundary, targets, ...) -> Path
+solve_path(model, boundary, targets, ..., start=None) -> Path
     Newton equilibrium at every lam in `targets` (increasing), stepping with cut-back in
-    between. Every state carries `converged` and `residual`; when cut-back is exhausted the
+    between; `start` continues from a converged state (e.g. under another Boundary). Every state carries `converged` and `residual`; when cut-back is exhausted the
     path ends with a flagged state and NonlinearFrameError is raised unless
     raise_on_failure=False (then Path.completed is False).
 FrameState: lam, converged, residual, iterations, positions_m, rotations, reaction (the force
@@ -812,6 +812,7 @@ def solve_path(
     raise_on_failure: bool = True,
     progress: Callable[[float, float], None] | None = None,
     with_tangent: bool = True,
+    start: FrameState | None = None,
 ) -> Path:
     """Equilibrium path under displacement (or load) control, from the reference state.
 
@@ -825,6 +826,11 @@ def solve_path(
                        return the path with a last, flagged state and completed=False
     progress : called as progress(lam, lam_end) after every accepted increment
     with_tangent : compute each reported state's condensed tangent (one more factorization)
+    start : continue from this converged state (of the same model) instead of the reference;
+            targets must then exceed start.lam. The boundary may differ from the one that
+            produced it (e.g. a load applied first, then a stroke): prescribed and fixed
+            DOFs then move by (lam - start.lam) * prescribed_per_unit (resp. stay) from where
+            the start state has them; a dead load stays lam * load_per_unit in total.
 
     Returns
     -------
@@ -835,19 +841,27 @@ def solve_path(
     an easy increment (<= 4 iterations) the next one doubles, up to max_increment.
     """
     targets = [float(t) for t in targets]
-    if not targets or any(not math.isfinite(t) for t in targets) or targets[0] <= 0 or any(
+    lam0 = 0.0 if start is None else float(start.lam)
+    if start is not None and not start.converged:
+        raise ValueError("start must be a converged state")
+    if not targets or any(not math.isfinite(t) for t in targets) or targets[0] <= lam0 or any(
         b <= a for a, b in itertools.pairwise(targets)
     ):
-        raise ValueError(f"targets must be increasing finite values > 0 (got {targets!r})")
+        raise ValueError(f"targets must be increasing finite values > {lam0:g} "
+                         f"(got {targets!r})")
     solver = _Solver(model, boundary)
-    spacing = min([targets[0]] + [b - a for a, b in itertools.pairwise(targets)])
+    spacing = min([targets[0] - lam0] + [b - a for a, b in itertools.pairwise(targets)])
     dl_max = float(max_increment) if max_increment else spacing
-    dl = float(first_increment) if first_increment else min(dl_max, targets[0] / 4.0)
+    dl = float(first_increment) if first_increment else min(dl_max, (targets[0] - lam0) / 4.0)
     dl_min = dl / 2.0**MAX_CUTBACKS
-    x = model.nodes_m.copy()
-    Q = np.broadcast_to(np.eye(3), (model.n_nodes, 3, 3)).copy()
-    lam = 0.0
-    s0 = _state(solver, x, Q, 0.0, True, 0.0, 0, with_tangent)
+    if start is None:
+        x = model.nodes_m.copy()
+        Q = np.broadcast_to(np.eye(3), (model.n_nodes, 3, 3)).copy()
+    else:
+        x, Q = start.positions_m.copy(), start.rotations.copy()
+    lam = lam0
+    s0 = _state(solver, x, Q, lam0, True, 0.0 if start is None else start.residual, 0,
+                with_tangent)
     states, accepted = [s0], [s0]
     increments = cutbacks = total_iter = 0
     end = targets[-1]

@@ -368,3 +368,17 @@ def test_coupon_over_the_design_space(d1: float, d2: float, radius: float, alpha
     assert np.all(np.diff(c.force_N) > 0)
     assert c.tangent_N_per_m[-1] > c.tangent_N_per_m[0]
     assert np.all(c.max_surface_strain[1:] > 0)
+
+
+def test_continuing_from_a_state_equals_one_path() -> None:
+    mesh = lattice_mesh(1.11, 1.11, 5.0, 15.0, 3, 4)
+    model = cr.FrameModel.from_mesh(mesh)
+    bc = cr.coupon_boundary(mesh)
+    direct = cr.solve_path(model, bc, [2e-3, 4e-3]).states[-1]
+    half = cr.solve_path(model, bc, [2e-3]).states[-1]
+    cont = cr.solve_path(model, bc, [4e-3], start=half).states[-1]
+    assert cont.lam == pytest.approx(4e-3)
+    assert cont.reaction == pytest.approx(direct.reaction, rel=1e-8)
+    assert np.abs(cont.positions_m - direct.positions_m).max() < 1e-12
+    with pytest.raises(ValueError, match="targets"):
+        cr.solve_path(model, bc, [1e-3], start=half)
