@@ -14,9 +14,10 @@ Boundary(fixed, prescribed, prescribed_per_unit, tied=(), radial_nodes=(), load_
     and around it); `load_per_unit` is a dead nodal load lam * F (N, N m) on free DOFs.
 solve_path(model, boundary, targets, ..., start=None) -> Path
     Newton equilibrium at every lam in `targets` (increasing), stepping with cut-back in
-    between; `start` continues from a converged state (e.g. under another Boundary). Every state carries `converged` and `residual`; when cut-back is exhausted the
-    path ends with a flagged state and NonlinearFrameError is raised unless
-    raise_on_failure=False (then Path.completed is False).
+    between; `start` continues from a converged state (e.g. under another Boundary). Every
+    state carries `converged` and `residual`; when cut-back is exhausted the path ends with a
+    flagged state and NonlinearFrameError is raised unless raise_on_failure=False (then
+    Path.completed is False).
 FrameState: lam, converged, residual, iterations, positions_m, rotations, reaction (the force
     conjugate to lam: sum of prescribed_per_unit * internal force, N for a stroke in m),
     tangent (d reaction / d lam at the state), element axial force and strain fields.
