@@ -4,6 +4,8 @@ convergence at working stretch (docs/speed-accuracy.md, "Nonlinear frame").
     python -m benchmarks.bench_corotational --cost         # coupon solves, Table II + DAS-PER A
     python -m benchmarks.bench_corotational --convergence  # force vs elements per segment
     python -m benchmarks.bench_corotational --scaling      # cost vs element count (layers)
+    python -m benchmarks.bench_corotational --convergence --plot docs
+                      # also the charts docs/speed_accuracy_nonlinear.png, docs/coupon_curves.png
 
 Times are the least of `--repeat` runs (the machine is shared; benchmarks/timing.py), wall
 clock; CPU time is printed beside it.
@@ -59,8 +61,9 @@ def cost(repeat: int) -> None:
               f"{p.newton_iterations} | {t_lin:.4f} | {wall / t_lin:.0f} |")
 
 
-def convergence(N_list: list[int]) -> None:
+def convergence(N_list: list[int]) -> dict:
     """Force at the stretch the coupon works at, against elements per segment."""
+    data = {}
     for name, (d1, d2, R, a, n) in {"Table II d 1.11": CASES["Table II d 1.11"],
                                     "DAS-PER A 1.5/2.0": _das_per_a()}.items():
         h = 0.5 * math.pi * R * math.tan(math.radians(a))
@@ -76,6 +79,7 @@ def convergence(N_list: list[int]) -> None:
             rows.append((N, c.elements, c.small_strain_stiffness_N_per_m, mid.force_N[-1],
                          c.force_N[-1], c.max_surface_strain[-1], time.perf_counter() - t0))
         ref = rows[-1]
+        data[name] = rows
         print(f"\n{name}: L {L:.2f} mm; stroke {strokes[0]:.2f} mm (stretch 1.5) and 30 mm "
               f"(stretch {1 + 30 / L:.2f}); error against N = {ref[0]}")
         print("| N per segment | elements | K0 N/m | F(stretch 1.5) N | error | F(30 mm) N | "
@@ -85,6 +89,57 @@ def convergence(N_list: list[int]) -> None:
             print(f"| {N} | {ne} | {k0:.4g} | {f15:.5g} | {100 * (f15 / ref[3] - 1):+.2f} % | "
                   f"{f30:.5g} | {100 * (f30 / ref[4] - 1):+.2f} % | {100 * eps:.2f} % | "
                   f"{s:.1f} |")
+    return data
+
+
+def plot_convergence(data: dict, out_dir: str) -> None:
+    """Runtime against error at stretch 1.5 (against the finest mesh), one line per lattice."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for name, rows in data.items():
+        ref = rows[-1][3]
+        pts = [(r[6], abs(r[3] / ref - 1)) for r in rows[:-1]]
+        ax.loglog([p[0] for p in pts], [100 * p[1] for p in pts], "o-", label=name)
+        for r, p in zip(rows[:-1], pts, strict=True):
+            ax.annotate(f"N={r[0]}", (p[0], 100 * p[1]), fontsize=7,
+                        textcoords="offset points", xytext=(4, 4))
+    ax.axhline(1.0, color="k", lw=0.6, ls=":")
+    ax.set_xlabel("wall time of two coupon solves (s, shared machine)")
+    ax.set_ylabel("|F / F(N=32) - 1| at stretch 1.5 (%)")
+    ax.set_title("nonlinear frame: elements per segment N")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(f"{out_dir}/speed_accuracy_nonlinear.png", dpi=120)
+    plt.close(fig)
+
+
+def plot_curves(out_dir: str) -> None:
+    """Force-elongation of the Table II coupons and DAS-PER A's lattice, with their
+    small-strain lines: how far from linear the protocol's 30 mm goes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cases = dict(CASES)
+    cases["DAS-PER A 1.5/2.0"] = _das_per_a()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for name, (d1, d2, R, a, n) in cases.items():
+        c = cr.coupon_test(d1, d2, R, a, n, stroke_mm=30.0, step_mm=2.5)
+        line, = ax.semilogy(c.stroke_mm[1:], c.force_N[1:], "o-", ms=3, label=name)
+        ax.semilogy(c.stroke_mm[1:], c.small_strain_stiffness_N_per_m * c.stroke_mm[1:] * 1e-3,
+                    "--", color=line.get_color(), lw=0.8)
+    ax.set_xlabel("elongation (mm)")
+    ax.set_ylabel("force (N)")
+    ax.set_title("coupon pull, nonlinear frame (dashed: small-strain stiffness)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(f"{out_dir}/coupon_curves.png", dpi=120)
+    plt.close(fig)
 
 
 def scaling(layers_list: list[int]) -> None:
@@ -105,13 +160,18 @@ def main() -> None:
     ap.add_argument("--convergence", action="store_true")
     ap.add_argument("--scaling", action="store_true")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--plot", metavar="DIR", default=None,
+                    help="with --convergence: write the charts into DIR")
     a = ap.parse_args()
     if not (a.cost or a.convergence or a.scaling):
         a.cost = True
     if a.cost:
         cost(a.repeat)
     if a.convergence:
-        convergence([2, 4, 8, 16, 32])
+        data = convergence([2, 4, 8, 16, 32])
+        if a.plot:
+            plot_convergence(data, a.plot)
+            plot_curves(a.plot)
     if a.scaling:
         scaling([5, 10, 20, 40])
 

@@ -191,6 +191,55 @@ def result_lines(res: dict[str, Any]) -> list[str]:
     return lines
 
 
+#: fidelities whose small-strain stiffness `solve --at-stroke-mm` can carry to a stroke: the
+#: solid one takes minutes per design and the carry needs several designs
+AT_STROKE_FIDELITIES = ("closed-form", "corrected", "frame")
+
+
+def diameter_at_stroke(geo, mat, fidelity: str, target_N_per_m: float, stroke_mm: float,
+                       elements_per_segment: int = DEFAULT_COUPON_ELEMENTS) -> dict[str, Any]:
+    """The symmetric lattice whose stiffness at `stroke_mm` of the coupon pull is the target.
+
+    The stiffness at a stroke S is the secant F(S) / S of the free coupon (clamped plate) on
+    the nonlinear frame. It is carried to the chosen fidelity through the frame's stiffening
+    factor: K_S(d) = K_fidelity(d) * (F(S) / S) / K_0,frame(d), so the small-strain design basis
+    (closed form, corrected, frame) keeps its meaning and only the large-stretch factor is the
+    frame's. Solved for d by fixed-point steps d <- d (target / K_S(d))^(1/4) (K ~ d^4 at small
+    strain), from `geo`'s diameter, to 1e-4 relative.
+    """
+    import dataclasses
+
+    from model.fidelity import estimate_stiffness
+
+    if fidelity not in AT_STROKE_FIDELITIES:
+        raise InputError(f"--at-stroke-mm works with --fidelity {', '.join(AT_STROKE_FIDELITIES)}"
+                         f" (got {fidelity!r})")
+    if not (math.isfinite(stroke_mm) and stroke_mm > 0):
+        raise InputError(f"--at-stroke-mm must be a finite number > 0 mm (got {stroke_mm:g})")
+    d = geo.d1_mm
+    history = []
+    for _ in range(12):
+        g = dataclasses.replace(geo, d1_mm=d, d2_mm=d)
+        k_small = estimate_stiffness(g, mat, fidelity).stiffness_N_per_m
+        curve = coupon_test(d, d, g.radius_mm, g.alpha_deg, g.layers, stroke_mm, stroke_mm, mat,
+                            elements_per_segment)
+        factor = curve.force_N[-1] / (stroke_mm * 1e-3) / curve.small_strain_stiffness_N_per_m
+        k_at = k_small * factor
+        history.append((d, k_at))
+        if abs(k_at / target_N_per_m - 1.0) < 1e-4:
+            return {"geometry": g, "stroke_mm": stroke_mm, "stiffness_at_stroke_N_per_m": k_at,
+                    "small_strain_stiffness_N_per_m": k_small, "stiffening_factor": factor,
+                    "max_strand_strain": float(curve.max_surface_strain[-1]),
+                    "contact_stroke_mm": None if math.isnan(curve.contact_stroke_mm)
+                    else float(curve.contact_stroke_mm),
+                    "iterations": len(history),
+                    "method": "secant F(S)/S of the free coupon on the nonlinear frame, as a "
+                              f"factor on the {fidelity} small-strain stiffness"}
+        d *= (target_N_per_m / k_at) ** 0.25
+    raise ArithmeticError(f"--at-stroke-mm: no diameter found in {len(history)} steps "
+                          f"(last d {history[-1][0]:.4g} mm, K {history[-1][1]:.4g} N/m)")
+
+
 def write_plot(res: dict[str, Any], plot_path: str) -> None:
     import matplotlib
 
