@@ -139,6 +139,8 @@ def coupon_result(curve, geo, mat, plate: str, rule: str, tol: float,
         "at_stroke_mm": float(stroke[i_max]),
         "elongation_at_break": mat.elongation_at_break,
         "exceeds_break": bool(strain > mat.elongation_at_break),
+        "break_stroke_mm": None if strain <= mat.elongation_at_break
+        else curve.stroke_at_strain_mm(mat.elongation_at_break),
     }
     result["contact"] = {
         "stroke_mm": None if math.isnan(contact) else float(contact),
@@ -176,7 +178,8 @@ def result_lines(res: dict[str, Any]) -> list[str]:
                      f"gradient over {lr['increments']} increment(s), 0-{lr['stroke_mm'][1]:g} "
                      f"mm; linear region {lr['how']})")
     ms = res["max_strand_strain"]
-    verdict = "EXCEEDS it" if ms["exceeds_break"] else "below it"
+    verdict = (f"EXCEEDS it from {ms['break_stroke_mm']:.1f} mm" if ms["exceeds_break"]
+               else "below it")
     lines.append(f"largest strand strain: {100 * ms['value']:.1f} % (axial "
                  f"{100 * ms['axial_only']:.2f} %) at {ms['at_stroke_mm']:g} mm; resin elongation "
                  "at break "

@@ -1004,6 +1004,8 @@ class CouponCurve:
     max_axial_strain : (k,) float   the same for the strands' axial (membrane) strain
     contact_stroke_mm : float       first stroke where two strands touch (nan: none)
     contact_gap_mm : (k,) float     smallest surface gap between non-adjacent strands
+    stroke_all_mm, surface_strain_all : (m,) float   stroke and largest fibre strain at every
+                                    accepted increment (finer than the reported states)
     length_mm : float               lattice length n h
     elements : int
     path : Path
@@ -1024,6 +1026,20 @@ class CouponCurve:
     completed: bool
     message: str
     path: Path = field(repr=False)
+    stroke_all_mm: NDArray = field(default=None, repr=False)
+    surface_strain_all: NDArray = field(default=None, repr=False)
+
+    def stroke_at_strain_mm(self, strain: float) -> float:
+        """First stroke (interpolated between increments) where the largest fibre strain
+        reaches `strain`; nan if it never does along the path."""
+        s, e = self.stroke_all_mm, self.surface_strain_all
+        above = np.flatnonzero(e >= strain)
+        if not len(above):
+            return math.nan
+        i = int(above[0])
+        if i == 0:
+            return float(s[0])
+        return float(s[i - 1] + (s[i] - s[i - 1]) * (strain - e[i - 1]) / (e[i] - e[i - 1]))
 
 
 #: elements per quarter-turn segment for the nonlinear coupon; docs/speed-accuracy.md
@@ -1119,6 +1135,8 @@ def coupon_test(
         completed=path.completed,
         message=path.message,
         path=path,
+        stroke_all_mm=strokes_all,
+        surface_strain_all=surf_all,
     )
 
 
