@@ -99,7 +99,7 @@ def test_strand_strain_above_break_is_reported() -> None:
     out = json.loads(run("coupon", "--d", "1.11", "--layers", "4", "--elements-per-segment",
                          "2", "--stroke-mm", "40", "--step-mm", "10", "--json").stdout)
     assert out["max_strand_strain"]["exceeds_break"]
-    first = [r["stroke_mm"] for r in out["curve"] if r["max_strand_strain"] > 0.6][0]
+    first = next(r["stroke_mm"] for r in out["curve"] if r["max_strand_strain"] > 0.6)
     assert first - 10 < out["max_strand_strain"]["break_stroke_mm"] <= first
     assert out["straight_strand_stroke_mm"] < 40
 
