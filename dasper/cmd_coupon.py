@@ -199,7 +199,19 @@ def result_lines(res: dict[str, Any]) -> list[str]:
 AT_STROKE_FIDELITIES = ("closed-form", "corrected", "frame")
 
 
+def check_at_stroke(stroke_mm: float, stiffness: float | None, fidelity: str) -> None:
+    """Refuse `solve --at-stroke-mm` input before any solve starts."""
+    if stiffness is None:
+        raise InputError("--at-stroke-mm goes with --stiffness (a symmetric coupon)")
+    if fidelity not in AT_STROKE_FIDELITIES:
+        raise InputError(f"--at-stroke-mm works with --fidelity {', '.join(AT_STROKE_FIDELITIES)}"
+                         f" (got {fidelity!r})")
+    if not (math.isfinite(stroke_mm) and stroke_mm > 0):
+        raise InputError(f"--at-stroke-mm must be a finite number > 0 mm (got {stroke_mm:g})")
+
+
 def diameter_at_stroke(geo, mat, fidelity: str, target_N_per_m: float, stroke_mm: float,
+                       quiet: bool = True,
                        elements_per_segment: int = DEFAULT_COUPON_ELEMENTS) -> dict[str, Any]:
     """The symmetric lattice whose stiffness at `stroke_mm` of the coupon pull is the target.
 
@@ -208,17 +220,13 @@ def diameter_at_stroke(geo, mat, fidelity: str, target_N_per_m: float, stroke_mm
     factor: K_S(d) = K_fidelity(d) * (F(S) / S) / K_0,frame(d), so the small-strain design basis
     (closed form, corrected, frame) keeps its meaning and only the large-stretch factor is the
     frame's. Solved for d by fixed-point steps d <- d (target / K_S(d))^(1/4) (K ~ d^4 at small
-    strain), from `geo`'s diameter, to 1e-4 relative.
+    strain), from `geo`'s diameter, to 1e-4 relative. Progress on stderr unless `quiet`.
     """
     import dataclasses
 
     from model.fidelity import estimate_stiffness
 
-    if fidelity not in AT_STROKE_FIDELITIES:
-        raise InputError(f"--at-stroke-mm works with --fidelity {', '.join(AT_STROKE_FIDELITIES)}"
-                         f" (got {fidelity!r})")
-    if not (math.isfinite(stroke_mm) and stroke_mm > 0):
-        raise InputError(f"--at-stroke-mm must be a finite number > 0 mm (got {stroke_mm:g})")
+    check_at_stroke(stroke_mm, target_N_per_m, fidelity)
     d = geo.d1_mm
     history = []
     for _ in range(12):
@@ -229,6 +237,9 @@ def diameter_at_stroke(geo, mat, fidelity: str, target_N_per_m: float, stroke_mm
         factor = curve.force_N[-1] / (stroke_mm * 1e-3) / curve.small_strain_stiffness_N_per_m
         k_at = k_small * factor
         history.append((d, k_at))
+        if not quiet:
+            click.echo(f"at-stroke design ({fidelity}): d {d:.5g} mm gives {k_at:.5g} N/m at "
+                       f"{stroke_mm:g} mm", err=True)
         if abs(k_at / target_N_per_m - 1.0) < 1e-4:
             return {"geometry": g, "stroke_mm": stroke_mm, "stiffness_at_stroke_N_per_m": k_at,
                     "small_strain_stiffness_N_per_m": k_small, "stiffening_factor": factor,
@@ -241,6 +252,17 @@ def diameter_at_stroke(geo, mat, fidelity: str, target_N_per_m: float, stroke_mm
         d *= (target_N_per_m / k_at) ** 0.25
     raise ArithmeticError(f"--at-stroke-mm: no diameter found in {len(history)} steps "
                           f"(last d {history[-1][0]:.4g} mm, K {history[-1][1]:.4g} N/m)")
+
+
+def at_stroke_lines(at: dict[str, Any]) -> list[str]:
+    """The report lines of `solve --at-stroke-mm`: both stiffnesses, labelled."""
+    lines = [f"stiffness at {at['stroke_mm']:g} mm of coupon pull: "
+             f"{at['stiffness_at_stroke_N_per_m']:.5g} N/m (secant, nonlinear frame x "
+             f"{at['stiffening_factor']:.4g} on the small-strain stiffness above); the "
+             f"small-strain target alone asks for d {at['small_strain_design_d_mm']:.4g} mm"]
+    if at["contact_stroke_mm"] is not None:
+        lines.append(f"warning: strands touch at {at['contact_stroke_mm']:.2f} mm of pull")
+    return lines
 
 
 def write_plot(res: dict[str, Any], plot_path: str) -> None:

@@ -281,6 +281,9 @@ def state_lines(states) -> list[str]:
               "diameters are then found.")
 @click.option("--tip-mm", default=None, metavar="LATERAL,AXIAL",
               help="Bending target at --pressure-kpa: tip position (both diameters found).")
+@click.option("--at-stroke-mm", type=float, default=None,
+              help="With --stiffness: the target is the coupon's secant stiffness at this "
+              "pull (nonlinear frame, dasper coupon), not the small-strain stiffness.")
 @click.option("--d1", "d1_mm", type=float, default=None,
               help="Keep d1 fixed (mm); with a bend angle or radius target d2 is found.")
 @click.option("--d2", "d2_mm", type=float, default=None,
@@ -289,11 +292,14 @@ def state_lines(states) -> list[str]:
 @geometry_options
 @reports_bad_input(OPTION_OF)
 def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm,
-          d1_mm, d2_mm, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg,
-          layers, length_mm, material, E_mpa, poisson, fidelity, as_json) -> None:
+          at_stroke_mm, d1_mm, d2_mm, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm,
+          angle_deg, layers, length_mm, material, E_mpa, poisson, fidelity, as_json) -> None:
     """Inverse design: the strand diameter(s) that give a target stiffness or bending."""
     bending = [v is not None for v in (bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm)]
     stiff = [v is not None for v in (stiffness, half_stiffness)]
+    if at_stroke_mm is not None:
+        from dasper.cmd_coupon import check_at_stroke
+        check_at_stroke(at_stroke_mm, stiffness, fidelity)
     if any(bending):
         if any(stiff):
             raise InputError("give a stiffness target or a bending target, not both")
@@ -337,7 +343,15 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
                               lambda d1, d2: dataclasses.replace(geo, d1_mm=d1, d2_mm=d2),
                               mat, fidelity)
     geo = dataclasses.replace(geo, d1_mm=fixed.d1_mm, d2_mm=fixed.d2_mm)
+    at_stroke = None
+    if at_stroke_mm is not None:  # K is the secant at that stroke (dasper/cmd_coupon.py)
+        from dasper.cmd_coupon import at_stroke_lines, diameter_at_stroke
+        at_stroke = diameter_at_stroke(geo, mat, fidelity, stiffness, at_stroke_mm, as_json)
+        at_stroke["small_strain_design_d_mm"] = geo.d1_mm
+        geo = at_stroke.pop("geometry")
     result = stiffness_result(geo, mat, fidelity)
+    if at_stroke is not None:
+        result["at_stroke"] = at_stroke
     if fidelity != "closed-form":
         result["defect_correction_iterations"] = fixed.iterations
     # the band: what the other closed form would ask for (docs/speed-accuracy.md, defaults)
@@ -350,7 +364,12 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
                                       other: [alt.d1_mm, alt.d2_mm]}
     except (ValueError, ArithmeticError) as exc:
         result["diameter_band_mm"] = {fidelity: [geo.d1_mm, geo.d2_mm], other: str(exc)}
-    lines = stiffness_lines(result)
+    if at_stroke is not None and isinstance(result["diameter_band_mm"][other], list):
+        d = result["diameter_band_mm"][other][0]  # the band at the same stroke
+        result["diameter_band_mm"][other] = [diameter_at_stroke(dataclasses.replace(
+            geo, d1_mm=d, d2_mm=d), mat, other, stiffness, at_stroke_mm, as_json)[
+            "geometry"].d1_mm] * 2
+    lines = stiffness_lines(result) + ([] if at_stroke is None else at_stroke_lines(at_stroke))
     alt = result["diameter_band_mm"][other]
     if isinstance(alt, list):
         name = {"corrected": "joint-core corrected form", "closed-form": "plain closed form"}

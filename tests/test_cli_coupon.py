@@ -197,3 +197,33 @@ def test_diameter_at_stroke_meets_the_target_and_is_thinner() -> None:
     again = cr.coupon_test(d, d, 5.0, 15.0, 4, 5.0, 5.0, mat, 4)
     factor = again.force_N[-1] / 5e-3 / again.small_strain_stiffness_N_per_m
     assert factor == pytest.approx(out["stiffening_factor"], rel=1e-9)
+
+
+def test_solve_at_stroke_keeps_both_stiffnesses_labelled() -> None:
+    """solve --stiffness K alone is small-strain; with --at-stroke-mm K is the coupon's secant
+    at that stroke, the design is thinner, and the JSON carries both."""
+    base = ["solve", "--stiffness", "7", "--radius-mm", "5", "--layers", "4", "--json"]
+    small = json.loads(run(*base).stdout)
+    res = run(*base, "--at-stroke-mm", "5")
+    assert res.exit_code == 0, res.output
+    assert res.stderr == ""  # --json: silent
+    out = json.loads(res.stdout)
+    at = out["at_stroke"]
+    assert at["stiffness_at_stroke_N_per_m"] == pytest.approx(7.0, rel=2e-4)
+    assert at["small_strain_design_d_mm"] == pytest.approx(small["d1_mm"])
+    assert out["d1_mm"] < small["d1_mm"]
+    assert out["stiffness_N_per_m"] == pytest.approx(at["small_strain_stiffness_N_per_m"])
+    assert out["stiffness_N_per_m"] < 7.0
+    assert "at_stroke" not in small
+
+
+@pytest.mark.parametrize(("args", "needle"), [
+    (["--half-stiffness", "2,6", "--at-stroke-mm", "5"], "--at-stroke-mm goes with --stiffness"),
+    (["--stiffness", "7", "--at-stroke-mm", "0"], "--at-stroke-mm must be a finite number > 0"),
+    (["--stiffness", "7", "--at-stroke-mm", "5", "--fidelity", "solid"],
+     "--at-stroke-mm works with --fidelity"),
+])
+def test_solve_at_stroke_refuses_bad_input(args: list[str], needle: str) -> None:
+    res = run("solve", *args)
+    assert res.exit_code == 2, res.output
+    assert res.stderr.startswith("error:") and needle in res.stderr
