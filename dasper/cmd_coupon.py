@@ -96,7 +96,8 @@ def coupon_result(curve, geo, mat, plate: str, rule: str, tol: float,
             else float(curve.tangent_N_per_m[i]),
             "max_strand_strain": float(curve.max_surface_strain[i]),
             "converged": bool(curve.converged[i]),
-            "residual": float(curve.residual[i]),
+            # a failed increment may end before any residual (a singular first tangent)
+            "residual": float(curve.residual[i]) if math.isfinite(curve.residual[i]) else None,
             "beyond_contact": bool(not math.isnan(contact) and stroke[i] > contact),
         })
     result: dict[str, Any] = {
@@ -149,6 +150,17 @@ def coupon_result(curve, geo, mat, plate: str, rule: str, tol: float,
     return result
 
 
+def _json_safe(value: Any) -> Any:
+    """Non-finite numbers (a diverged, flagged state) become null: JSON has no NaN."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    return value
+
+
 def result_lines(res: dict[str, Any]) -> list[str]:
     lat = res["lattice"]
     lines = [
@@ -165,8 +177,9 @@ def result_lines(res: dict[str, Any]) -> list[str]:
         tang = "" if r["tangent_N_per_m"] is None else f"{r['tangent_N_per_m']:.4g}"
         flag = "" if r["converged"] else "  NOT CONVERGED"
         flag += "  (beyond contact)" if r["beyond_contact"] else ""
+        res_txt = "" if r["residual"] is None else f"{r['residual']:.1e}"
         lines.append(f"{r['stroke_mm']:9.3g} {r['force_N']:10.4g} {slope:>10} {tang:>11} "
-                     f"{100 * r['max_strand_strain']:8.2f} {r['residual']:9.1e}{flag}")
+                     f"{100 * r['max_strand_strain']:8.2f} {res_txt:>9}{flag}")
     lines.append(f"strands straight at a stroke of {res['straight_strand_stroke_mm']:.1f} mm "
                  "(strand length minus lattice length)")
     lines.append(f"small-strain stiffness: {res['small_strain_stiffness_N_per_m']:.4g} N/m "
@@ -404,7 +417,7 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
     if plot_path:
         write_plot(res, plot_path)
     if as_json:
-        click.echo(json.dumps(res, indent=2))
+        click.echo(json.dumps(_json_safe(res), indent=2, allow_nan=False))
     else:
         for line in result_lines(res):
             click.echo(line)
