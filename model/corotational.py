@@ -1042,6 +1042,12 @@ class CouponCurve:
         return float(s[i - 1] + (s[i] - s[i - 1]) * (strain - e[i - 1]) / (e[i] - e[i - 1]))
 
 
+#: largest increment of a coupon pull, as a fraction of the lattice length. The elastic path
+#: does not depend on it; its cost does: on the Table II coupons 0.1 took 19 increments and 67
+#: Newton iterations to 30 mm, 0.3 takes 10 and 37, with no cut-back on the Table II, DAS-PER A
+#: or a 5-layer coupon (stretch 3.9); the cut-back catches a lattice that needs smaller ones.
+COUPON_MAX_INCREMENT = 0.3
+
 #: elements per quarter-turn segment for the nonlinear coupon; docs/speed-accuracy.md
 #: (benchmarks/bench_corotational.py) measures the force at 30 mm against finer meshes.
 DEFAULT_COUPON_ELEMENTS = 8
@@ -1095,9 +1101,9 @@ def coupon_test(
         targets_mm.append(stroke_mm)
     h_mm = 0.5 * math.pi * radius_mm * math.tan(math.radians(alpha_deg))
     length_mm = layers * h_mm
-    # increments of at most a tenth of the lattice length (or of the step) keep the
-    # predictor near the path; the first is small, the stiff start is the most linear part
-    dmax_mm = max_increment_mm or min(step_mm, 0.1 * length_mm)
+    # increments of at most COUPON_MAX_INCREMENT of the lattice length (or the step); the
+    # first is 2 % of it and grows by doubling while Newton finds it easy
+    dmax_mm = max_increment_mm or min(step_mm, COUPON_MAX_INCREMENT * length_mm)
     path = solve_path(
         model, bc, [t * MM for t in targets_mm], first_increment=min(dmax_mm, 0.02 * length_mm)
         * MM, max_increment=dmax_mm * MM, raise_on_failure=raise_on_failure,
