@@ -10,10 +10,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
 import platform
-import shutil
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -247,7 +244,7 @@ def stage_lattice(design: Design, out: Path) -> None:
     if "lattice" not in design.parts:
         return
     from cad.checks import slit_check
-    from cad.export import export_lattice
+    from cad.exchange import export_lattice
     from cad.lattice import build_lattice, check_fits_actuator, check_printable
 
     end_rings = design.spec.get("lattice", "end_rings")
@@ -260,7 +257,7 @@ def stage_lattice(design: Design, out: Path) -> None:
     mesh = build_lattice(design.lattice, design.tolerance_mm, end_rings)
     design.lattice_mesh = mesh
     path = out / "internal_structure.stl"
-    export_lattice(path, mesh)
+    export_lattice(path, mesh, resin=design.resin.name)
     design.checks.append({"part": "internal_structure", **_check_dict(slit_check(design.lattice))})
     design.lattice_file = path
 
@@ -271,7 +268,7 @@ def stage_checks(design: Design) -> None:
     if design.lattice_file is None:
         return
     from cad.checks import check_mesh
-    from cad.export import load_mesh
+    from cad.exchange import load_mesh
 
     material = design.spec.get("materials", "resin")
     for c in check_mesh(load_mesh(design.lattice_file), material=material):
@@ -291,9 +288,7 @@ def stage_mold(design: Design, out: Path) -> None:
         raise DesignError(f"mold: {exc}") from None
     design.mold = parts
     checks = check_mold(parts)
-    written = write_mold(parts, out, checks)
-    if not written["plate_fits"]:
-        design.notes.append(f"mold: {written['plate_message']}")
+    write_mold(parts, out, checks, plate=False)  # the report lays one plate per resin
     design.mold_summary = summary(parts, checks)
     for c in checks:
         design.checks.append({"part": "mold", "name": c.name,
@@ -340,25 +335,17 @@ def _finite_json(value: Any) -> Any:
 def run_design(spec: Spec, out_dir: Path, force: bool = False,
                progress: Callable[[str], None] | None = None) -> Design:
     """Run every stage and move the finished folder to `out_dir`; return the design."""
+    from cad.exchange import OutputExistsError, staged_folder
+
     say = progress or (lambda _msg: None)
-    out_dir = Path(out_dir)
-    if out_dir.exists() and not force:
-        raise DesignError(f"output folder {out_dir} exists; use --force to replace it")
-    if out_dir.exists() and not out_dir.is_dir():
-        raise DesignError(f"output path {out_dir} exists and is not a folder")
-    parent = out_dir.parent
     try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise DesignError(f"cannot create the output folder's parent {parent}: {exc}") from None
-    work = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".partial", dir=parent))
-    work.chmod(0o755)  # mkdtemp makes it private; the result is an ordinary folder
-    try:
-        design = _run_stages(spec, work, say)
-        _move_into_place(work, out_dir)
-    except BaseException:
-        shutil.rmtree(work, ignore_errors=True)
-        raise
+        # written in a temporary folder beside out_dir, renamed into place only when every
+        # stage has succeeded; the rename is exclusive: without --force nothing is replaced,
+        # also not a folder another run finished meanwhile
+        with staged_folder(Path(out_dir), force=force) as work:
+            design = _run_stages(spec, work, say)
+    except OutputExistsError as exc:
+        raise DesignError(str(exc)) from None
     return design
 
 
@@ -376,37 +363,20 @@ def _timed(design: Design | None, name: str, say: Callable[[str], None], fn: Cal
 
 
 def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
-    from dasper.report import write_report
+    from dasper.report import write_report, write_report_files
 
     design = _timed(None, "solve", say, resolve, spec)
     _timed(design, "simulate", say, stage_simulate, design)
     _timed(design, "lattice", say, stage_lattice, design, work)
     _timed(design, "mold", say, stage_mold, design, work)
     _timed(design, "checks", say, stage_checks, design)
-    _timed(design, "report", say, write_report, design, work)
-    # the report stage cannot time itself: add its own time to report.json afterwards
-    report = json.loads((work / "report.json").read_text())
-    report["timings_s"] = design.timings_s
-    write_json(work / "report.json", report)
+    data = _timed(design, "report", say, write_report, design, work)
+    # the report stage cannot time itself: write its files again with its own time
+    data["timings_s"] = dict(design.timings_s)
+    write_report_files(design, work, data)
     for p in sorted(work.iterdir()):
         design.files[p.name] = p.stat().st_size
     return design
-
-
-def _move_into_place(work: Path, out_dir: Path) -> None:
-    """Swap the finished folder in; an old folder (with --force) goes only after that."""
-    old = None
-    if out_dir.exists():
-        old = out_dir.with_name(f".{out_dir.name}.{os.getpid()}.old")
-        os.replace(out_dir, old)
-    try:
-        os.replace(work, out_dir)
-    except OSError:
-        if old is not None:
-            os.replace(old, out_dir)
-        raise
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
 
 
 def exit_code(design: Design) -> int:

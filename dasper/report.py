@@ -1,5 +1,5 @@
 """The design's report: report.json (for programs), report.md (for people), the plots, the
-rendered parts and one 3MF with every printed part."""
+rendered parts and one 3MF build plate per resin."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from cad.exchange import PrintPart, pack_plate, plate_file_name, threemf_bytes, write_file_atomic
 from model.geometry import printable_diameter_range_mm
 from model.stiffness import lattice_stiffness_N_per_m
 
@@ -59,88 +60,72 @@ def plot_stiffness(design: Any, path: Path) -> None:
     fig.savefig(path, dpi=130)
 
 
+#: the lattice's print orientation: the one cad.checks evaluates (z up as built)
+LATTICE_ORIENTATION = ("upright as modelled: axis vertical, proximal collar (the z = 0 end) "
+                       "down, raised on supports")
+
+
+def printed_parts(design: Any) -> list[PrintPart]:
+    """Every printed part of the design with its resin and print orientation."""
+    parts = []
+    if design.lattice_mesh is not None:
+        m = design.lattice_mesh
+        parts.append(PrintPart("internal_structure", m.vertices, m.faces, design.resin.name,
+                               orientation=LATTICE_ORIENTATION))
+    if design.mold is not None:
+        from molds.mold import print_parts
+
+        parts += print_parts(design.mold)
+    return parts
+
+
 def _meshes_for_picture(design: Any) -> list[tuple[np.ndarray, np.ndarray, str, str]]:
-    """The printed parts, coarsely tessellated: a picture needs no 25 um facets."""
+    """The printed parts in their print orientation; the lattice coarsely tessellated: a
+    picture needs no 25 um facets."""
     from cad.lattice import build_lattice
 
+    colours = {"mold_half_1": "tab:blue", "mold_half_2": "tab:green", "center_pin": "tab:red"}
     meshes = []
     if design.lattice_mesh is not None:
         coarse = build_lattice(design.lattice, 0.15, design.lattice_mesh.end_rings)
         meshes.append((coarse.vertices, coarse.faces, "tab:orange", "internal structure"))
-    if design.mold is not None:
-        from molds.mold import PRINTED, print_pose, to_trimesh
-
-        colours = {"mold_half_1": "tab:blue", "mold_half_2": "tab:green",
-                   "center_pin": "tab:red"}
-        for name in PRINTED:
-            m = to_trimesh(print_pose(name, design.mold.parts[name]))
-            meshes.append((m.vertices, m.faces, colours.get(name, "0.6"),
-                           name.replace("_", " ")))
+    for part in printed_parts(design):
+        if part.name != "internal_structure":
+            meshes.append((part.posed(), part.faces, colours.get(part.name, "0.6"),
+                           part.name.replace("_", " ")))
     return meshes
 
 
-def printed_parts(design: Any) -> list[tuple[str, Any]]:
-    """(name, trimesh in print pose, resting on z = 0) for every printed part."""
-    parts = []
-    if design.lattice_mesh is not None:
-        m = design.lattice_mesh.to_trimesh()
-        m.apply_translation(-m.bounds[0])
-        parts.append(("internal_structure", m))
-    if design.mold is not None:
-        from molds.mold import PRINTED, print_pose, to_trimesh
-
-        for name in PRINTED:
-            parts.append((name, to_trimesh(print_pose(name, design.mold.parts[name]))))
-    return parts
-
-
-def place_on_plate(parts: list[tuple[str, Any]], gap_mm: float = 5.0
-                   ) -> tuple[list[tuple[str, Any]], bool]:
-    """Shelf-pack the parts' footprints on the Form 3 plate; whether all fit the build volume."""
-    from model.constants import FORM3
-
-    px, py, pz = (FORM3.build_x_mm.value, FORM3.build_y_mm.value, FORM3.build_z_mm.value)
-    order = sorted(parts, key=lambda p: -(p[1].bounds[1][1] - p[1].bounds[0][1]))
-    x = y = gap_mm
-    row = 0.0
-    fits = True
-    placed = []
-    for name, mesh in order:
-        w, d, h = mesh.bounds[1] - mesh.bounds[0]
-        if x + w > px - gap_mm and x > gap_mm:
-            x, y, row = gap_mm, y + row + gap_mm, 0.0
-        m = mesh.copy()
-        m.apply_translation([x - m.bounds[0][0], y - m.bounds[0][1], -m.bounds[0][2]])
-        fits &= bool(x + w <= px and y + d <= py and h <= pz)
-        placed.append((name, m))
-        x += w + gap_mm
-        row = max(row, d)
-    return placed, fits
+def write_plates(design: Any, work: Path) -> list[dict[str, Any]]:
+    """One 3MF build plate per resin (a Form 3 prints one resin per job), each named for its
+    resin; a plate whose parts do not fit is not written (a note says so)."""
+    by_resin: dict[str, list[PrintPart]] = {}
+    for part in printed_parts(design):
+        by_resin.setdefault(part.resin, []).append(part)
+    meta = {"dasper:design": design.spec.name, "dasper:d1_mm": f"{design.lattice.d1_mm:.6g}",
+            "dasper:d2_mm": f"{design.lattice.d2_mm:.6g}"}
+    plates = []
+    for resin, parts in by_resin.items():
+        plate = pack_plate(parts)
+        name = plate_file_name(resin)
+        record = {"file": name if plate.fits else None, "resin": resin,
+                  "parts": [p.name for p in parts], "fits": plate.fits,
+                  "message": plate.message,
+                  "orientation": {p.name: p.orientation for p in parts}}
+        if plate.fits:
+            write_file_atomic(work / name, threemf_bytes(
+                plate, f"{design.spec.name}: {', '.join(record['parts'])} in {resin}",
+                {"Description": "print as placed: " + "; ".join(
+                    f"{p.name}: {p.orientation}" for p in parts), **meta}))
+        else:
+            design.notes.append(f"3MF: {name} not written: {plate.message}")
+        plates.append(record)
+    return plates
 
 
-def write_parts_3mf(design: Any, path: Path) -> bool:
-    """One 3MF with every printed part placed on the build plate; False if none to write."""
-    import trimesh
-
-    parts = printed_parts(design)
-    if not parts:
-        return False
-    placed, fits = place_on_plate(parts)
-    if not fits:
-        design.notes.append("3MF: the parts do not fit on one Form 3 build plate together; "
-                            "all_parts.3mf holds them side by side beyond the plate")
-    scene = trimesh.Scene()
-    for name, mesh in placed:
-        scene.add_geometry(mesh, geom_name=name, node_name=name)
-    scene.metadata.update({"dasper:design": design.spec.name,
-                           "dasper:d1_mm": f"{design.lattice.d1_mm:.6g}",
-                           "dasper:d2_mm": f"{design.lattice.d2_mm:.6g}"})
-    path.write_bytes(trimesh.exchange.threemf.export_3MF(scene))
-    return True
-
-
-def write_report(design: Any, work: Path) -> None:
-    from dasper.pipeline import report_dict, write_json
+def write_report(design: Any, work: Path) -> dict[str, Any]:
+    """Pictures, plates, report.md and report.json into `work`; returns the report's data (the
+    caller writes it again with the report stage's own time, `write_report_files`)."""
     from dasper.render import render_meshes_png
 
     if design.actuation is not None:
@@ -151,15 +136,37 @@ def write_report(design: Any, work: Path) -> None:
     meshes = _meshes_for_picture(design)
     if meshes:
         render_meshes_png(meshes, str(work / "parts.png"),
-                          title=f"{design.spec.name}: printed parts")
-    write_parts_3mf(design, work / "all_parts.3mf")
-    files = {p.name: p.stat().st_size for p in sorted(work.iterdir())}
-    files["report.md"] = 0  # written below
-    files["report.json"] = 0
+                          title=f"{design.spec.name}: printed parts (print orientation)")
+    from dasper.pipeline import report_dict
+
+    plates = write_plates(design, work)
+    files = {p.name for p in work.iterdir()} | {"report.md", "report.json"}
     data = report_dict(design)
     data["files"] = sorted(files)
-    (work / "report.md").write_text(markdown(design, data))
+    data["plates"] = plates
+    data["file_resins"] = _file_resins(design, plates)
+    write_report_files(design, work, data)
+    return data
+
+
+def write_report_files(design: Any, work: Path, data: dict[str, Any]) -> None:
+    from dasper.pipeline import write_json
+
+    write_file_atomic(work / "report.md", markdown(design, data).encode())
     write_json(work / "report.json", data)
+
+
+def _file_resins(design: Any, plates: list[dict[str, Any]]) -> dict[str, str]:
+    """The resin each print file is printed in."""
+    out = {}
+    if design.lattice_file is not None:
+        out[Path(design.lattice_file).name] = design.resin.name
+    if design.mold is not None:
+        from molds.mold import PRINTED
+
+        out.update({f"{n}.stl": design.mold.rules.resin for n in PRINTED})
+    out.update({p["file"]: p["resin"] for p in plates if p["file"]})
+    return out
 
 
 def _fmt(v: Any, digits: int = 4) -> str:
@@ -168,6 +175,108 @@ def _fmt(v: Any, digits: int = 4) -> str:
     if isinstance(v, float):
         return f"{v:.{digits}g}"
     return str(v)
+
+
+#: what a measured value is rounded to in the checks table, by unit: below it a value shows as
+#: 0 (an overlap of -1e-16 mm^3 is float rounding of a boolean, not a volume)
+ROUNDING = {"mm^3": 1e-3, "mm3": 1e-3, "mm^2": 1e-3, "mm2": 1e-3, "mm": 1e-4}
+
+
+def _fmt_measured(v: Any, unit: str) -> str:
+    """4 significant digits; a magnitude below the unit's ROUNDING shows as 0."""
+    if isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) < ROUNDING.get(unit, 0):
+        return "0"
+    return _fmt(v)
+
+
+def _mold_table(m: dict[str, Any]) -> list[str]:
+    """The mold summary (molds.mold.summary) as a table of what a user reads before casting."""
+    c, cov, e = m["clearances_mm"], m["cover_mm"], m["concentricity_mm"]
+    rows = [
+        ("mold resin (halves and pin)", m["mold_resin"]),
+        ("silicone", m["silicone"]),
+        ("silicone to pour, sprues included", f"{m['silicone_volume_mm3'] / 1000:.2f} cm3"),
+        ("of it: robot body / sprues (cut off)",
+         f"{m['body_volume_mm3'] / 1000:.2f} / {m['sprue_volume_mm3'] / 1000:.2f} cm3"),
+        ("lattice inside the mold", f"{m['lattice_volume_mm3'] / 1000:.2f} cm3"),
+        ("mix (pour margin included)",
+         f"{m['mix_mass_g']:.1f} g = {m['part_a_g']:.1f} g part A + {m['part_b_g']:.1f} g "
+         f"part B at {m['density_g_per_cm3']:g} g/cm3, {m['pour_margin']:.0%} margin"),
+        ("clearance: pin in socket / key in socket",
+         f"{c['pin_in_socket']:.3g} / {c['key_in_socket']:.3g} mm"),
+        ("clearance: collar in seat, radial / axial (roof)",
+         f"{c['collar_in_seat_radial']:.3g} / {c['collar_in_roof_seat_axial']:.3g} mm"),
+        ("nominal silicone cover over the lattice, inside / outside",
+         f"{cov['inner']:.3g} / {cov['outer']:.3g} mm"),
+        ("worst-case offset: pin at floor / at tip", f"{e['pin_at_floor']:.3g} / "
+         f"{e['pin_at_tip']:.3g} mm"),
+        ("worst-case offset: lattice seat / parting step",
+         f"{e['lattice']:.3g} / {e['parting_step']:.3g} mm"),
+        ("metal rod to use instead of the printed pin", f"{m['metal_rod_mm']:.3g} mm diameter"),
+        ("mesh tolerance", f"{m['tolerance_mm']:g} mm"),
+    ]
+    return (["| quantity | value |", "|---|---|"] + [f"| {k} | {v} |" for k, v in rows]
+            + ["", "Section of the assembled mold: `mold_section.png`; every number: "
+               "`mold.json` and report.json `mold`; the casting steps: docs/molds.md.", ""])
+
+
+def _check_value(data: dict[str, Any], name: str) -> Any:
+    return next((c.get("value") for c in data["checks"]
+                 if c.get("part") == "internal_structure" and c.get("name") == name), None)
+
+
+def _printing(design: Any, data: dict[str, Any]) -> list[str]:
+    """What the user does in the slicer (PreForm), plate by plate."""
+    lines = ["## Printing", "",
+             "A Form 3 prints one resin per job: one plate file per resin. Open each in "
+             "PreForm, keep the orientation it is placed in, and print it in its resin.", "",
+             "| plate file | resin | parts | orientation on the plate |", "|---|---|---|---|"]
+    for p in data["plates"]:
+        shown = f"`{p['file']}`" if p["file"] else "not written (does not fit)"
+        lines.append(f"| {shown} | "
+                     f"{p['resin']} | {', '.join(p['parts'])} | "
+                     f"{'; '.join(f'{k}: {v}' for k, v in p['orientation'].items())} |")
+    lines.append("")
+    if design.lattice_mesh is not None:
+        over = _check_value(data, "overhangs")
+        cups = _check_value(data, "cups")
+        plat = _check_value(data, "cups on the platform")
+        g = design.lattice
+        lines += [
+            "The lattice, as the printability checks evaluated it:",
+            "",
+            "- **Orientation**: upright, axis vertical, the proximal collar (z = 0 end) "
+            "down. Do not let PreForm re-orient it: the overhang, cup and standing checks "
+            "hold for this orientation only.",
+            f"- **Supports**: generate them (PreForm auto-generate, raft on). The strands run "
+            f"at {g.alpha_deg:.3g} deg from level, flatter than the "
+            f"{design_overhang_limit_deg():g} deg a resin print holds unsupported, so their "
+            f"undersides ({_fmt_measured(over, 'mm2')} mm2, check 'overhangs') need support "
+            "touch points; the lower collar's end face rests on supports, not on the platform.",
+            f"- **Why the 'cups on the platform' warning**: standing flat on the platform, "
+            f"the lower collar's bore is closed by the platform and holds "
+            f"{_fmt_measured(plat, 'mm3')} mm3 of resin inside the ring: a suction cup "
+            "that pulls on every peel and traps uncured resin. Raised on supports the bore "
+            f"is open below and drains ({_fmt_measured(cups, 'mm3')} mm3 held, check 'cups'). "
+            "So: print on supports. If it must sit on the platform, cut drain holes through "
+            "the lower collar (dasper does not add them) or tilt it in PreForm "
+            "(the checks then no longer describe the print); a collar of separate lugs "
+            "instead of a closed ring would remove the cup but is not what the mold seats.",
+            "",
+        ]
+    if design.mold is not None:
+        lines += ["The mold parts lie flat on the platform without supports: the halves on "
+                  "their outer face with the split face up (the sealing face and the cavity "
+                  "print without support marks), the pin standing on its foot (round in the "
+                  "XY plane, where the Form 3 is most accurate). Wash and post-cure them "
+                  "fully before casting (below).", ""]
+    return lines
+
+
+def design_overhang_limit_deg() -> float:
+    from model.constants import FORM3
+
+    return FORM3.overhang_min_angle_deg.value
 
 
 def markdown(design: Any, data: dict[str, Any]) -> str:
@@ -218,26 +327,34 @@ def markdown(design: Any, data: dict[str, Any]) -> str:
     if "parts.png" in data["files"]:
         lines += ["## Printed parts", "", "![parts](parts.png)", ""]
     if data.get("mold"):
-        lines += ["## Mold and casting", ""]
-        for k, v in data["mold"].items():
-            lines.append(f"- {k}: {_fmt(v) if not isinstance(v, (dict, list)) else v}")
-        lines.append("")
+        lines += ["## Mold and casting", "", *_mold_table(data["mold"])]
     if data["checks"]:
         lines += ["## Printability checks", "",
+                  "Values to 4 significant digits; volumes below 0.001 mm3, areas below "
+                  "0.001 mm2 and lengths below 0.0001 mm show as 0.", "",
                   "| part | check | status | value | limit | source |", "|---|---|---|---|---|---|"]
         for c in data["checks"]:
             unit = c.get("unit") or ""
             lines.append(f"| {c.get('part')} | {c.get('name')} | {c.get('status')} | "
-                         f"{_fmt(c.get('value'))} {unit} | {_fmt(c.get('limit'))} {unit} | "
+                         f"{_fmt_measured(c.get('value'), unit)} {unit} | "
+                         f"{_fmt_measured(c.get('limit'), unit)} {unit} | "
                          f"{c.get('source', '')} |")
         lines.append("")
+    if data.get("plates"):
+        lines += _printing(design, data)
     if data["notes"]:
         lines += ["## Notes", ""] + [f"- {n}" for n in data["notes"]] + [""]
-    lines += ["## Before you print", "",
-              "- SLA prints can inhibit the cure of platinum silicones such as Ecoflex: fully "
-              "post-cure the prints and test a coupon first (fabrication.md, [guide]).", "",
-              "## Files", ""] + [f"- `{f}`" for f in data["files"]] + [""]
+    if design.mold is not None:
+        lines += ["## Before you cast", "",
+                  "- SLA prints can inhibit the cure of platinum silicones such as Ecoflex: "
+                  "fully post-cure the prints and cast a test coupon first (docs/molds.md, "
+                  "Casting steps; [guide]).", ""]
+    resins = data.get("file_resins", {})
+    lines += ["## Files", "", "| file | resin it prints in |", "|---|---|"]
+    lines += [f"| `{f}` | {resins.get(f, '-')} |" for f in data["files"]] + [""]
     lines += ["## Timings", "", "| stage | seconds |", "|---|---|"]
     lines += [f"| {k} | {v:.3f} |" for k, v in data["timings_s"].items()]
+    if "report" not in data["timings_s"]:
+        lines.append("| report | (this report is being written) |")
     lines += ["", "Versions: " + ", ".join(f"{k} {v}" for k, v in data["versions"].items()), ""]
     return "\n".join(lines)

@@ -14,6 +14,16 @@ import manifold3d
 import numpy as np
 import trimesh
 
+from cad.exchange import (
+    Plate,
+    PrintPart,
+    pack_plate,
+    plate_file_name,
+    staged_folder,
+    stl_bytes,
+    threemf_bytes,
+    write_file_atomic,
+)
 from cad.tessellation import circle_sides, straddle_scale
 from model.constants import (
     DEFAULT_SILICONE,
@@ -683,68 +693,41 @@ def check_mold(parts: MoldParts) -> list[CheckResult]:
 # The build plate
 
 
-def print_pose(name: str, part: M) -> M:
-    """Turn a part into its print orientation, resting on z = 0.
+#: print orientation of each printed part, as a rotation of its assembly coordinates: the
+#: halves lie on their outer face with the split face up (the sealing face and the cavity print
+#: without support marks); the pin stands on its base (round in the XY plane, where the Form 3
+#: is most accurate)
+PRINT_ROTATION = {
+    "mold_half_1": np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]),  # -x -> +z
+    "mold_half_2": np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]),  # +x -> +z
+    "center_pin": np.eye(3),
+}
+PRINT_ORIENTATION = {
+    "mold_half_1": "on its outer face, split face up; flat on the platform, no supports",
+    "mold_half_2": "on its outer face, split face up; flat on the platform, no supports",
+    "center_pin": "standing on its base (foot down); flat on the platform, no supports",
+}
 
-    The halves lie on their outer face with the split face up: the sealing face and the
-    cavity print without support marks. The pin stands on its base (round in the XY plane,
-    where the Form 3 is most accurate).
-    """
-    if name == "mold_half_1":
-        part = part.rotate((0.0, 90.0, 0.0))  # split face (normal -x) -> +z
-    elif name == "mold_half_2":
-        part = part.rotate((0.0, -90.0, 0.0))  # split face (normal +x) -> +z
-    b = part.bounding_box()
-    return part.translate((-b[0], -b[1], -b[2]))
+
+def print_part(name: str, part: M, resin: str = MOLD.resin) -> PrintPart:
+    """A printed part of the mold with its print orientation, for the plate and the picture."""
+    mesh = part.to_mesh64()
+    return PrintPart(name, np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3],
+                     np.asarray(mesh.tri_verts, dtype=np.int64), resin,
+                     PRINT_ROTATION[name], PRINT_ORIENTATION[name])
 
 
-def plate_layout(parts: MoldParts, gap_mm: float = 5.0,
-                 printer=FORM3) -> tuple[dict[str, M], bool, str]:
-    """Place the printed parts side by side on the build plate (shelf packing along y).
+def print_parts(parts: MoldParts) -> list[PrintPart]:
+    return [print_part(n, parts.parts[n], parts.rules.resin) for n in PRINTED]
 
-    Returns the placed parts, whether all fit the plate and the build height, and a message.
-    """
-    px, py, pz = (printer.build_x_mm.value, printer.build_y_mm.value,
-                  printer.build_z_mm.value)
-    posed = {n: print_pose(n, parts.parts[n]) for n in PRINTED}
-    placed: dict[str, M] = {}
-    x, y, row_h = gap_mm, gap_mm, 0.0
-    for name in PRINTED:
-        b = posed[name].bounding_box()
-        dx, dy = b[3] - b[0], b[4] - b[1]
-        if dx > dy:  # long side along y, rows along x
-            posed[name] = posed[name].rotate((0.0, 0.0, 90.0))
-            b = posed[name].bounding_box()
-            posed[name] = posed[name].translate((-b[0], -b[1], -b[2]))
-            dx, dy = dy, dx
-        if x + dx > px - gap_mm:
-            x, y, row_h = gap_mm, y + row_h + gap_mm, 0.0
-        placed[name] = posed[name].translate((x, y, 0.0))
-        x += dx + gap_mm
-        row_h = max(row_h, dy)
-    bb = np.array([placed[n].bounding_box() for n in PRINTED])
-    hi = bb[:, 3:].max(axis=0)
-    fits = hi[0] <= px and hi[1] <= py and hi[2] <= pz
-    msg = (f"{len(placed)} parts on the {px:g} x {py:g} mm plate, "
-           f"{hi[0]:.0f} x {hi[1]:.0f} x {hi[2]:.0f} mm used")
-    if not fits:
-        msg = (f"the printed parts do not fit one {printer.name} plate ({px:g} x {py:g} x "
-               f"{pz:g} mm): they need {hi[0]:.0f} x {hi[1]:.0f} x {hi[2]:.0f} mm; print them "
-               f"one at a time from the STL files")
-    return placed, bool(fits), msg
+
+def plate_layout(parts: MoldParts, gap_mm: float = 5.0, printer=FORM3) -> Plate:
+    """The printed parts side by side on one build plate (cad.exchange.pack_plate)."""
+    return pack_plate(print_parts(parts), gap_mm, printer)
 
 
 # ---------------------------------------------------------------------------------------------
 # Files
-
-
-def threemf_plate_bytes(placed: dict[str, M], metadata: dict[str, str]) -> bytes:
-    """One 3MF (unit millimetre) holding every placed part as its own object."""
-    scene = trimesh.Scene()
-    for name, m in placed.items():
-        scene.add_geometry(to_trimesh(m), node_name=name, geom_name=name)
-    scene.metadata.update(metadata)
-    return trimesh.exchange.threemf.export_3MF(scene)
 
 
 def summary(parts: MoldParts, checks: list[CheckResult] | None = None) -> dict:
@@ -775,55 +758,60 @@ def summary(parts: MoldParts, checks: list[CheckResult] | None = None) -> dict:
     return out
 
 
-def write_mold(parts: MoldParts, out_dir, checks: list[CheckResult] | None = None) -> dict:
-    """Write each printed part as STL, one 3MF of the build plate (if the parts fit), the
-    section PNG and mold.json, into a temporary folder moved into `out_dir` at the end.
+def write_mold(parts: MoldParts, out_dir, checks: list[CheckResult] | None = None,
+               plate: bool = True) -> dict:
+    """Write each printed part as STL, the build plate of the mold resin as 3MF (if `plate`
+    and the parts fit), the section PNG and mold.json into `out_dir`.
 
+    A new `out_dir` appears whole (written in a temporary folder, then renamed); in an existing
+    one each file is replaced atomically and other files are left alone.
     Returns a dict: paths by name, `plate_fits` and `plate_message`.
+
+    Raises
+    ------
+    ValueError
+        `out_dir` exists and is not a folder.
+    OSError
+        The folder cannot be written; the message names the path.
     """
     import json
-    import os
-    import shutil
-    import tempfile
     from pathlib import Path
 
-    from cad.export import stl_bytes
     from molds.render import section_png
 
     out = Path(out_dir)
-    out.parent.mkdir(parents=True, exist_ok=True)
     if out.exists() and not out.is_dir():
         raise ValueError(f"output must be a directory (got {str(out)!r})")
-    placed, fits, message = plate_layout(parts)
+    laid = plate_layout(parts)
     meta = parts.metadata()
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    tmp.chmod(0o755)  # mkdtemp makes it private; the result is an ordinary folder
+    data: dict[str, bytes] = {}
     files: dict[str, str] = {}
-    try:
-        for name in PRINTED:
-            mesh = to_trimesh(parts.parts[name])
-            desc = f"{name} mm " + " ".join(f"{k.split(':')[-1]}={v}" for k, v in meta.items())
-            (tmp / f"{name}.stl").write_bytes(stl_bytes(mesh.vertices, mesh.faces, desc))
-            files[name] = f"{name}.stl"
-        if fits:
-            (tmp / "mold_plate.3mf").write_bytes(threemf_plate_bytes(placed, meta))
-            files["plate"] = "mold_plate.3mf"
-        (tmp / "mold_section.png").write_bytes(section_png(parts))
-        files["section"] = "mold_section.png"
-        info = summary(parts, checks)
-        info["plate_fits"] = fits
-        info["plate_message"] = message
-        info["files"] = files
-        (tmp / "mold.json").write_text(json.dumps(info, indent=2, default=float) + "\n")
-        files["summary"] = "mold.json"
-        if not out.exists():
-            os.replace(tmp, out)
-        else:
-            for f in files.values():
-                os.replace(tmp / f, out / f)
-            shutil.rmtree(tmp)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return {"paths": {k: str(out / v) for k, v in files.items()}, "plate_fits": fits,
-            "plate_message": message}
+    for name in PRINTED:
+        mesh = parts.parts[name].to_mesh64()
+        desc = f"{name} mm " + " ".join(f"{k.split(':')[-1]}={v}" for k, v in meta.items())
+        files[name] = f"{name}.stl"
+        data[files[name]] = stl_bytes(np.asarray(mesh.vert_properties)[:, :3],
+                                      np.asarray(mesh.tri_verts), desc)
+    if plate and laid.fits:
+        files["plate"] = plate_file_name(parts.rules.resin)
+        data[files["plate"]] = threemf_bytes(
+            laid, f"DAS-PER casting mold ({parts.rules.resin})",
+            {"Description": "print as placed: " + "; ".join(
+                f"{n}: {PRINT_ORIENTATION[n]}" for n in PRINTED), **meta})
+    files["section"] = "mold_section.png"
+    data[files["section"]] = section_png(parts)
+    info = summary(parts, checks)
+    info["plate_fits"] = laid.fits
+    info["plate_message"] = laid.message
+    info["files"] = files
+    files["summary"] = "mold.json"
+    data["mold.json"] = (json.dumps(info, indent=2, default=float) + "\n").encode()
+    if out.exists():
+        for fname, blob in data.items():
+            write_file_atomic(out / fname, blob)
+    else:
+        with staged_folder(out) as work:
+            for fname, blob in data.items():
+                (work / fname).write_bytes(blob)
+    return {"paths": {k: str(out / v) for k, v in files.items()}, "plate_fits": laid.fits,
+            "plate_message": laid.message}

@@ -7,11 +7,9 @@ from __future__ import annotations
 import io
 
 import manifold3d
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 from matplotlib.patches import Patch, PathPatch
 from matplotlib.path import Path
 
@@ -59,7 +57,10 @@ def section_png(parts, title: str | None = None) -> bytes:
         "lattice": parts.lattice,
     }
     lay = parts.layout
-    fig, ax = plt.subplots(figsize=(6.0, 8.0), dpi=150)
+    # a Figure on its own Agg canvas: no pyplot, no global backend switched on import
+    fig = Figure(figsize=(6.0, 8.0), dpi=150)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
     for name, m in layers.items():
         p = _patch(section_xz(m), facecolor=COLOURS[name], edgecolor="k", linewidth=0.3)
         if p is not None:
@@ -82,5 +83,4 @@ def section_png(parts, title: str | None = None) -> bytes:
             transform=ax.transAxes, ha="center", va="bottom", fontsize=7)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", bbox_inches="tight")
-    plt.close(fig)
     return buf.getvalue()

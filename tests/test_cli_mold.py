@@ -17,7 +17,7 @@ def test_mold_writes_the_paper_designs(tmp_path, d1, d2):
     out = tmp_path / "m"
     res = run("--d1", d1, "--d2", d2, "--tolerance-mm", "0.1", "-o", str(out))
     assert res.exit_code == 0, res.output
-    for f in ("mold_half_1.stl", "mold_half_2.stl", "center_pin.stl", "mold_plate.3mf",
+    for f in ("mold_half_1.stl", "mold_half_2.stl", "center_pin.stl", "plate_grey-resin.3mf",
               "mold_section.png", "mold.json"):
         assert (out / f).is_file(), f
     info = json.loads((out / "mold.json").read_text())

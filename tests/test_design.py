@@ -12,11 +12,12 @@ from hypothesis import strategies as st
 from dasper.cli import main
 
 EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.toml"))
+# one 3MF plate per resin: the lattice's (named by its resin key) and the mold's
 ACTUATOR_FILES = {"internal_structure.stl", "mold_half_1.stl", "mold_half_2.stl",
-                  "center_pin.stl", "all_parts.3mf", "report.json", "report.md",
+                  "center_pin.stl", "plate_grey-resin.3mf", "report.json", "report.md",
                   "actuation.png", "stiffness.png", "parts.png", "mold_section.png"}
-LATTICE_FILES = {"internal_structure.stl", "all_parts.3mf", "report.json", "report.md",
-                 "stiffness.png", "parts.png"}
+LATTICE_FILES = {"internal_structure.stl", "report.json", "report.md", "stiffness.png",
+                 "parts.png"}
 
 
 def run(*args):
@@ -35,6 +36,7 @@ def test_every_example_designs(example, tmp_path):
     report = json.loads((out / "report.json").read_text())
     names = set(report["files"])
     expected = LATTICE_FILES if report["actuator"] is None else ACTUATOR_FILES
+    expected = expected | {f"plate_{report['inputs']['materials']['resin']}.3mf"}
     assert expected <= names <= {p.name for p in out.iterdir()}
     assert all((out / n).stat().st_size > 0 for n in names)
     failed = [c for c in report["checks"] if c["status"] == "fail"]

@@ -190,13 +190,13 @@ def test_write_mold_writes_parts_plate_and_picture(mold_a, tmp_path):
     assert info["plate_fits"]
     names = sorted(p.name for p in out.iterdir())
     assert names == sorted(["center_pin.stl", "mold_half_1.stl", "mold_half_2.stl",
-                            "mold_plate.3mf", "mold_section.png", "mold.json"])
+                            "plate_grey-resin.3mf", "mold_section.png", "mold.json"])
     assert [p.name for p in tmp_path.iterdir()] == ["mold"]  # no temporary folder left
     for name in PRINTED:
         mesh = trimesh.load(out / f"{name}.stl", process=False)
         mesh.merge_vertices()
         assert mesh.is_watertight and mesh.body_count == 1
-    scene = trimesh.load(out / "mold_plate.3mf")
+    scene = trimesh.load(out / "plate_grey-resin.3mf")
     assert sorted(scene.geometry) == sorted(PRINTED)
     lo, hi = scene.bounds
     assert lo[2] >= -1e-9 and hi[0] <= FORM3.build_x_mm.value and hi[1] <= FORM3.build_y_mm.value
@@ -210,7 +210,7 @@ def test_write_mold_writes_parts_plate_and_picture(mold_a, tmp_path):
 
 def test_a_mold_too_long_for_the_plate_says_so(tmp_path):
     p = build_mold(Actuator(L_mm=130.0), 0.2)
-    _, fits, msg = plate_layout(p)
-    assert not fits and "do not fit" in msg
+    plate = plate_layout(p)
+    assert not plate.fits and "do not fit" in plate.message
     info = write_mold(p, tmp_path / "long")
-    assert not info["plate_fits"] and not (tmp_path / "long" / "mold_plate.3mf").exists()
+    assert not info["plate_fits"] and not list((tmp_path / "long").glob("*.3mf"))
