@@ -484,8 +484,8 @@ def move_folder_into_place(work: Path, out_dir: Path, force: bool = False) -> No
         if os.path.lexists(out_dir):
             if not force:
                 raise OutputExistsError(
-                    f"output folder {out_dir} exists (written by another run while this one "
-                    "ran?); nothing was replaced; use --force to replace it")
+                    f"output folder {out_dir} was created while this run worked (by another "
+                    "run?); nothing was replaced; use --force to replace it")
             if not out_dir.is_dir():
                 raise OutputExistsError(f"output path {out_dir} exists and is not a folder")
             old = work.with_name(work.name + ".old")

@@ -64,12 +64,12 @@ def lattice(d1: float, d2: float, radius_mm: float, angle_deg: float, layers: in
             output: Path) -> int:
     """Build the printable quad-helix lattice, write it and print the printability checks."""
     from cad.checks import check_mesh, format_results, slit_check, worst_status
-    from cad.export import export_lattice, load_mesh
+    from cad.exchange import export_lattice, load_mesh
     from cad.lattice import build_lattice
 
     geom = resolve_geometry(d1, d2, radius_mm, angle_deg, layers, length_mm)
     built = build_lattice(geom, tolerance_mm=tolerance_mm, end_rings=not no_end_rings)
-    path = export_lattice(output, built)
+    path = export_lattice(output, built, resin=RESINS[material].name)
     click.echo(
         f"lattice: R {geom.radius_mm:g} mm, alpha {geom.alpha_deg:.4g} deg, n {geom.layers}, "
         f"L {geom.length_mm:.4g} mm, d1 {geom.d1_mm:g} mm, d2 {geom.d2_mm:g} mm, "
@@ -91,7 +91,7 @@ def lattice(d1: float, d2: float, radius_mm: float, angle_deg: float, layers: in
 def check(file: Path, material: str, as_json: bool) -> int:
     """Printability checks on FILE (STL, 3MF, OBJ, PLY in mm); exit 1 if any check fails."""
     from cad.checks import check_mesh, format_results, worst_status
-    from cad.export import load_mesh
+    from cad.exchange import load_mesh
 
     results = check_mesh(load_mesh(file), material=material)
     overall = worst_status(results)
