@@ -434,7 +434,11 @@ def export_lattice(path: str | os.PathLike, lattice, resin: str | None = None) -
     from model.constants import DEFAULT_RESIN, RESINS
 
     g = lattice.geometry
-    return export_mesh(path, lattice.vertices, lattice.faces, lattice.metadata(),
+    meta = lattice.metadata()
+    if Path(path).suffix.lower() == ".3mf":
+        meta = {"Description": "print as placed: upright, proximal collar down, on supports "
+                "(the orientation the printability checks evaluate)", **meta}
+    return export_mesh(path, lattice.vertices, lattice.faces, meta,
                        name="internal_structure", resin=resin or RESINS[DEFAULT_RESIN].name,
                        title=f"DAS-PER lattice d1 {g.d1_mm:g} mm, d2 {g.d2_mm:g} mm")
 
