@@ -100,6 +100,8 @@ def _stl_triangles(path: Path, data: bytes) -> np.ndarray:
     if data.lstrip()[:5].lower() == b"solid" and b"facet" in data[:4096]:
         found = _ASCII_VERTEX.findall(data)
         facets = data.count(b"endfacet")
+        if not found and not facets:
+            raise MeshFileError(f"{path}: the ASCII STL holds no triangles")
         if not found or len(found) != 3 * facets:
             raise MeshFileError(f"{path}: not a valid ASCII STL ({len(found)} vertices for "
                                 f"{facets} facets; each facet needs 3)")

@@ -12,10 +12,14 @@ import threading
 from pathlib import Path
 
 import lib3mf
+import manifold3d
 import numpy as np
 import pytest
 import trimesh
 from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
 
 from cad.exchange import (
     MeshFileError,
@@ -183,6 +187,51 @@ def test_threemf_plate_round_trips_mesh_and_escapes_names(tmp_path):
         assert np.allclose(item["plate"], placed.plate_vertices(), atol=1e-5)
     with pytest.raises(ValueError, match="metadata key"):
         threemf_bytes(plate, "t", {"other:k": "v"})
+
+
+QUARTER_TURNS = [np.eye(3), np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]),
+                 np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]),
+                 np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])]
+
+
+@given(boxes=st.lists(st.tuples(st.floats(0.5, 40.0), st.floats(0.5, 40.0),
+                                st.floats(0.5, 60.0), st.floats(-100.0, 100.0),
+                                st.integers(0, 3), st.sampled_from(["r1", "r2"])),
+                      min_size=1, max_size=5))
+@settings(max_examples=25, deadline=None)
+def test_any_plate_the_writer_packs_loads_strict_and_sits_on_the_plate(boxes, tmp_path_factory):
+    parts = []
+    for i, (w, d, h, z0, turn, resin) in enumerate(boxes):
+        m = manifold3d.Manifold.cube((w, d, h)).translate((z0, -z0, z0)).to_mesh64()
+        parts.append(PrintPart(f"box{i}", np.asarray(m.vert_properties)[:, :3],
+                               np.asarray(m.tri_verts), resin, QUARTER_TURNS[turn]))
+    plate = pack_plate(parts)
+    path = tmp_path_factory.mktemp("plate") / "p.3mf"
+    path.write_bytes(threemf_bytes(plate, "boxes"))
+    doc = read_3mf_strict(path)
+    assert [i["name"] for i in doc["items"]] == [p.name for p in parts]
+    assert [i["resin"] for i in doc["items"]] == [p.resin for p in parts]
+    lo = np.min([i["plate"].min(axis=0) for i in doc["items"]], axis=0)
+    assert lo[2] == pytest.approx(0.0, abs=1e-6)
+    for item, placed in zip(doc["items"], plate.items, strict=True):
+        assert np.allclose(item["plate"], placed.plate_vertices(), atol=1e-5)
+        assert item["plate"][:, 2].min() == pytest.approx(0.0, abs=1e-6)  # each on the plate
+    if plate.fits:
+        assert_on_the_plate(doc)
+
+
+@given(tri=hnp.arrays(np.float32, hnp.array_shapes(min_dims=3, max_dims=3, min_side=3,
+                                                   max_side=3).map(lambda s: (s[0] * 4, 3, 3)),
+                      elements=st.floats(-1e3, 1e3, width=32)))
+@settings(max_examples=25, deadline=None)
+def test_stl_reader_returns_the_written_triangles(tri, tmp_path_factory):
+    v = tri.reshape(-1, 3)
+    f = np.arange(len(v)).reshape(-1, 3)
+    path = tmp_path_factory.mktemp("stl") / "t.stl"
+    path.write_bytes(stl_bytes(v, f))
+    rv, rf = read_mesh(path)
+    assert np.array_equal(rv[rf], tri.astype(np.float64) + 0.0)
+    assert len(rv) == len(np.unique(v + np.float32(0.0), axis=0))  # exact duplicates merged
 
 
 def test_parts_too_large_for_the_plate_are_reported():
