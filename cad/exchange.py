@@ -322,6 +322,11 @@ def _num(values: np.ndarray) -> list[str]:
     return [f"{v:.9g}" for v in values]
 
 
+#: metadata names the 3MF core specification defines without a namespace
+_WELL_KNOWN = ("Title", "Designer", "Description", "Copyright", "LicenseTerms", "Rating",
+               "CreationDate", "ModificationDate", "Application")
+
+
 def threemf_bytes(plate: Plate, title: str, metadata: Mapping[str, str] | None = None) -> bytes:
     """A 3MF core package of the plate: unit millimeter, `title`, one named object per part
     with its resin as base material, one build item per part with its plate transform.
@@ -331,8 +336,9 @@ def threemf_bytes(plate: Plate, title: str, metadata: Mapping[str, str] | None =
     resins = list(plate.resins)
     meta = {"Title": title, "Application": "dasper", **(metadata or {})}
     for key in meta:
-        if ":" in key and not key.startswith("dasper:"):
-            raise ValueError(f"3MF metadata key {key!r}: only dasper:<name> or a 3MF name")
+        if not (key in _WELL_KNOWN or (key.startswith("dasper:") and len(key) > 7)):
+            raise ValueError(f"3MF metadata key {key!r}: only dasper:<name> or one of "
+                             f"{', '.join(_WELL_KNOWN)} (the 3MF core names)")
     out = [
         '<?xml version="1.0" encoding="UTF-8"?>\n'
         f'<model unit="millimeter" xml:lang="en-US" xmlns="{CORE_NAMESPACE}" '

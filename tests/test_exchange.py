@@ -185,8 +185,9 @@ def test_threemf_plate_round_trips_mesh_and_escapes_names(tmp_path):
     # the writer's own placement equals what lib3mf computes from the file
     for item, placed in zip(doc["items"], plate.items, strict=True):
         assert np.allclose(item["plate"], placed.plate_vertices(), atol=1e-5)
-    with pytest.raises(ValueError, match="metadata key"):
-        threemf_bytes(plate, "t", {"other:k": "v"})
+    for bad in ("other:k", "Colour"):
+        with pytest.raises(ValueError, match="metadata key"):
+            threemf_bytes(plate, "t", {bad: "v"})
 
 
 QUARTER_TURNS = [np.eye(3), np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]),
