@@ -310,7 +310,7 @@ def centred_on_plate(part: PrintPart, printer: PrinterLimits = FORM3) -> Plate:
     msg = (f"{part.name} ({part.resin}) in the middle of the plate, {ext[0]:.0f} x {ext[1]:.0f}"
            f" x {ext[2]:.0f} mm")
     return Plate((PlateItem(part, np.asarray(part.rotation, float), shift),),
-                 tuple(float(e) for e in ext), fits, msg)
+                 (float(ext[0]), float(ext[1]), float(ext[2])), fits, msg)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -108,13 +108,14 @@ def write_plates(design: Any, work: Path) -> list[dict[str, Any]]:
     for resin, parts in by_resin.items():
         plate = pack_plate(parts)
         name = plate_file_name(resin)
-        record = {"file": name if plate.fits else None, "resin": resin,
-                  "parts": [p.name for p in parts], "fits": plate.fits,
+        names = [p.name for p in parts]
+        record: dict[str, Any] = {"file": name if plate.fits else None, "resin": resin,
+                  "parts": names, "fits": plate.fits,
                   "message": plate.message,
                   "orientation": {p.name: p.orientation for p in parts}}
         if plate.fits:
             write_file_atomic(work / name, threemf_bytes(
-                plate, f"{design.spec.name}: {', '.join(record['parts'])} in {resin}",
+                plate, f"{design.spec.name}: {', '.join(names)} in {resin}",
                 {"Description": "print as placed: " + "; ".join(
                     f"{p.name}: {p.orientation}" for p in parts), **meta}))
         else:

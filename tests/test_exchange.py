@@ -64,7 +64,7 @@ def read_3mf_strict(path: Path) -> dict:
         mesh = model.GetMeshObjectByID(res.GetResourceID())
         v = np.array([list(p.Coordinates) for p in mesh.GetVertices()])
         t = item.GetObjectTransform()
-        # 3MF transforms act on row vectors: p' = [x y z 1] M (core spec, 3.3)
+        # 3MF transforms act on row vectors: p' = [x y z 1] M (3MF core specification)
         m = np.array([[t.Fields[i][j] for j in range(3)] for i in range(4)])
         on_plate = np.hstack([v, np.ones((len(v), 1))]) @ m
         group_id, prop_id, has = mesh.GetObjectLevelProperty()
