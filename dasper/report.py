@@ -91,7 +91,9 @@ def _meshes_for_picture(design: Any) -> list[tuple[np.ndarray, np.ndarray, str, 
         meshes.append((coarse.vertices, coarse.faces, "tab:orange", "internal structure"))
     for part in printed_parts(design):
         if part.name != "internal_structure":
-            meshes.append((part.posed(), part.faces, colours.get(part.name, "0.6"),
+            v = part.posed()
+            v[:, 2] -= v[:, 2].min()  # on the plate, as printed
+            meshes.append((v, part.faces, colours.get(part.name, "0.6"),
                            part.name.replace("_", " ")))
     return meshes
 
