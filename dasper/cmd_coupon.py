@@ -395,6 +395,10 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
         raise InputError(f"--stroke-mm must be at most 5 x the lattice length "
                          f"{geo.layers * h:.3g} mm (got {stroke_mm:g})")
 
+    if plot_path:  # before the solve: a typo in the path must not cost the run
+        folder = os.path.dirname(os.path.abspath(plot_path))
+        if not os.path.isdir(folder):
+            raise InputError(f"--plot: the folder {folder} does not exist")
     show = not (as_json or quiet)
     t0 = time.perf_counter()
     last = [t0]

@@ -176,7 +176,8 @@ def test_plot_into_a_missing_folder_is_refused(tmp_path) -> None:
     res = run("coupon", "--d", "1.11", "--layers", "2", *FAST, "--stroke-mm", "2", "--step-mm",
               "1", "--plot", str(tmp_path / "nope" / "c.png"))
     assert res.exit_code == 2
-    assert res.stderr.startswith("error:") and len(res.stderr.strip().splitlines()) == 1
+    assert res.stderr.startswith("error: --plot: the folder")
+    assert len(res.stderr.strip().splitlines()) == 1
 
 
 def test_diameter_at_stroke_meets_the_target_and_is_thinner() -> None:
