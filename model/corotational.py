@@ -27,15 +27,14 @@ coupon_boundary(mesh, plate="clamped") -> Boundary; coupon_test(...) -> CouponCu
     in x, y), plate rotation held, every other node free (the radius may shrink).
 element_forces(model, positions_m, rotations) -> (ne, 12) global element end forces.
 
-Formulation (docs/model.md, "Nonlinear frame"): the consistent corotational element of
-Crisfield (1990) in the form of Battini and Pacoste (2002): a corotated frame follows the
-chord and the mean of the nodal triads; the local deformations (elongation, the two nodal
-rotation vectors relative to that frame) drive the linear Timoshenko element of
-model/frame.py, whose 12x12 stiffness is reused here. Nodal rotations are stored as
-rotation matrices and updated by spins (exponential map); the internal force is analytic;
-the tangent is the central-difference derivative of the analytic internal force (done for
-all elements at once), so Newton converges quadratically to round-off without a hand-derived
-geometric stiffness.
+Formulation (docs/model.md sec. 5): the consistent corotational element of Crisfield (1990)
+in the form of Battini and Pacoste (2002): a corotated frame follows the chord and the mean
+of the nodal triads; the local deformations (elongation, the two nodal rotation vectors
+relative to that frame) drive the linear Timoshenko element of model/frame.py, whose 12x12
+stiffness is reused here. Nodal rotations are stored as rotation matrices and updated by
+spins (exponential map). Internal force and consistent tangent are analytic and vectorized
+over the elements; the tangent is checked against central differences of the internal force
+(`_element_tangent_fd`, tests/test_corotational.py), so Newton converges quadratically.
 """
 
 from __future__ import annotations
@@ -55,9 +54,8 @@ from model.frame import LatticeMesh, element_stiffness_global, lattice_mesh
 from model.stiffness import MM, resolve_material
 
 #: Equilibrium is accepted when the scaled free-DOF residual, relative to the scaled internal
-#: forces at the supports plus FORCE_FLOOR, is below this. The finite-difference tangent is
-#: good to ~1e-9 relative, so Newton reaches 1e-10 in two or three iterations after its
-#: quadratic phase.
+#: forces at the supports plus the floor below, is below this: well under any physical effect,
+#: and reached by the quadratic Newton phase (the coupons' states end at 1e-12..1e-11).
 RESIDUAL_TOL = 1.0e-8
 
 #: Round-off leaves ~1e-13 N of residual in a lattice at rest (lengths and rotation logs near
@@ -77,7 +75,8 @@ MAX_CUTBACKS = 10
 #: relative to its chord means the mesh is too coarse for the deformation.
 MAX_LOCAL_ROTATION = 2.0
 
-#: Relative central-difference step of the tangent (translations: times the element length).
+#: Relative central-difference step of the check tangent (translations: times the element
+#: length).
 _FD_STEP = 1.0e-6
 
 #: local DOF order of model.frame.element_stiffness_global's 12x12 matrix that the natural
