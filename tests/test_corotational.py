@@ -203,6 +203,28 @@ def test_cantilever_in_displacement_control_gives_the_elastica_load() -> None:
     assert st.reaction / L / (EI / L**2) == pytest.approx(5.0, rel=1e-2)
 
 
+def test_45_degree_bend_out_of_plane_load() -> None:
+    """The 3D benchmark of Bathe and Bolourchi (1979): a 45 deg circular bend (radius 100) in
+    a plane, clamped at one end, a dead load of 600 normal to its plane at the other; bending
+    and torsion couple. E 1e7, G = E / 2 (nu 0), I = 1/12, J = 1/6, 8 elements. Simo and
+    Vu-Quoc (1986) report the tip at (47.23, 15.79, 53.37); Bathe and Bolourchi (47.2, 15.9,
+    53.4). The circular section with I = 1/12 has A = 1.03 instead of 1 (axial strain is
+    negligible here)."""
+    n = 8
+    phi = np.linspace(0.0, math.pi / 4, n + 1)
+    nodes = np.column_stack([100 * np.sin(phi), 100 * (1 - np.cos(phi)), 0 * phi])
+    el = np.column_stack([np.arange(n), np.arange(1, n + 1)])
+    d = (64 / (12 * math.pi)) ** 0.25  # I = pi d^4 / 64 = 1/12, J = 2 I = 1/6
+    model = cr.FrameModel(nodes, el, np.full(n, d), 1e7, 0.0, shear_flexible=False)
+    load = np.zeros(model.n_dofs)
+    load[6 * n + 2] = 1.0
+    bc = cr.Boundary(fixed=np.arange(6), prescribed=[], prescribed_per_unit=[],
+                     load_per_unit=load)
+    st = cr.solve_path(model, bc, [600.0], max_increment=50.0).states[-1]
+    assert st.converged
+    assert st.positions_m[n] == pytest.approx([47.23, 15.79, 53.37], rel=1e-2)
+
+
 # --------------------------------------------------------------------------------------------
 # boundary conditions as data
 
