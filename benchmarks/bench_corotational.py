@@ -4,6 +4,8 @@ convergence at working stretch (docs/speed-accuracy.md, "Nonlinear frame").
     python -m benchmarks.bench_corotational --cost         # coupon solves, Table II + DAS-PER A
     python -m benchmarks.bench_corotational --convergence  # force vs elements per segment
     python -m benchmarks.bench_corotational --scaling      # cost vs element count (layers)
+    python -m benchmarks.bench_corotational --sweep        # random printable designs, pulled
+                                                           # to stretch 2 (at most 30 mm)
     python -m benchmarks.bench_corotational --convergence --plot docs
                       # also the charts docs/speed_accuracy_nonlinear.png, docs/coupon_curves.png
 
@@ -16,6 +18,8 @@ from __future__ import annotations
 import argparse
 import math
 import time
+
+import numpy as np
 
 from benchmarks.timing import best_time
 from model import corotational as cr
@@ -142,6 +146,39 @@ def plot_curves(out_dir: str) -> None:
     plt.close(fig)
 
 
+def sweep(count: int = 24, seed: int = 11) -> None:
+    """Where the path-following fails: random printable lattices (R 3..10 mm, alpha 10..45 deg,
+    n 4..15, d1 and d2 anywhere in the printable range) pulled to twice their length or 30 mm,
+    in six steps, default mesh. Prints each design and the count of failures, cut-backs,
+    contacts and strains past the resin's elongation at break."""
+    from model.constants import RESINS
+    from model.geometry import printable_diameter_range_mm
+
+    rng = np.random.default_rng(seed)
+    limit = RESINS["flexible-resin"].elongation_at_break
+    fails = cutbacks = contacts = broken = 0
+    for _ in range(count):
+        R, a, n = rng.uniform(3, 10), rng.uniform(10, 45), int(rng.integers(4, 16))
+        lo, hi = printable_diameter_range_mm(R, a)
+        d1, d2 = rng.uniform(lo, hi), rng.uniform(lo, hi)
+        L = n * 0.5 * math.pi * R * math.tan(math.radians(a))
+        stroke = min(30.0, L)
+        t0 = time.process_time()
+        c = cr.coupon_test(d1, d2, R, a, n, stroke_mm=stroke, step_mm=stroke / 6,
+                           raise_on_failure=False)
+        fails += not c.completed
+        cutbacks += c.path.cutbacks > 0
+        contacts += not math.isnan(c.contact_stroke_mm)
+        broken += bool(c.max_surface_strain[-1] > limit)
+        print(f"R {R:.2f} alpha {a:.1f} n {n} d {d1:.2f}/{d2:.2f} L {L:.1f} stroke {stroke:.1f}: "
+              f"completed {c.completed}, {c.path.increments} increments, {c.path.cutbacks} "
+              f"cut-backs, {time.process_time() - t0:.1f} s CPU, F {c.force_N[-1]:.3g} N, "
+              f"strain {c.max_surface_strain[-1]:.3f}, contact {c.contact_stroke_mm:.3g} mm "
+              f"{c.message}", flush=True)
+    print(f"{count} designs: {fails} failed, {cutbacks} needed a cut-back, {contacts} reached "
+          f"contact, {broken} passed the elongation at break ({100 * limit:.0f} %)")
+
+
 def scaling(layers_list: list[int]) -> None:
     """Cost of a 30 mm pull (d 1.11, R 5, alpha 15) against the element count."""
     print("| layers | elements | DOFs | s (CPU s) | s per increment | Newton iterations |")
@@ -159,11 +196,12 @@ def main() -> None:
     ap.add_argument("--cost", action="store_true")
     ap.add_argument("--convergence", action="store_true")
     ap.add_argument("--scaling", action="store_true")
+    ap.add_argument("--sweep", action="store_true")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--plot", metavar="DIR", default=None,
                     help="with --convergence: write the charts into DIR")
     a = ap.parse_args()
-    if not (a.cost or a.convergence or a.scaling):
+    if not (a.cost or a.convergence or a.scaling or a.sweep):
         a.cost = True
     if a.cost:
         cost(a.repeat)
@@ -174,6 +212,8 @@ def main() -> None:
             plot_curves(a.plot)
     if a.scaling:
         scaling([5, 10, 20, 40])
+    if a.sweep:
+        sweep()
 
 
 if __name__ == "__main__":
