@@ -86,7 +86,8 @@ def ours(mesh, material, strokes_mm: list[float]) -> np.ndarray:
                           shear_flexible=False)
     path = cr.solve_path(model, cr.coupon_boundary(mesh), [s * MM for s in strokes_mm],
                          first_increment=0.2 * MM, max_increment=min(strokes_mm[0], 2.0) * MM)
-    assert all(s.converged for s in path.states)
+    if not all(s.converged for s in path.states):
+        raise RuntimeError(f"our solve did not converge: {path.message}")
     return np.array([s.reaction for s in path.states[1:]])
 
 
