@@ -1,0 +1,55 @@
+"""Cost of the printability and mold checks on DAS-PER A at the default tolerance (issue 12).
+
+    python -m benchmarks.bench_checks            # best of 5, each check separately
+    python -m benchmarks.bench_checks --repeat 3
+
+Prints the least wall time of `--repeat` runs of: check_mesh on the lattice read back from its
+STL, each mesh check alone (by name in cad.checks.MESH_CHECKS, when that registry exists),
+and check_mold on the built mold; then each check's value, so a change in speed can be seen
+not to change a result.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+from benchmarks.timing import best_time
+from cad.export import export_lattice, load_mesh
+from cad.lattice import build_lattice
+from model.constants import DEFAULT_TOLERANCE_MM
+from model.geometry import Actuator
+from molds.mold import build_mold, check_mold
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args()
+    from cad import checks
+
+    act = Actuator()
+    lat = build_lattice(act.lattice, DEFAULT_TOLERANCE_MM, actuator=act)
+    with tempfile.TemporaryDirectory() as tmp:
+        mesh = load_mesh(export_lattice(Path(tmp) / "a.stl", lat))
+    t_mesh, res = best_time(lambda: checks.check_mesh(mesh), args.repeat)
+    print(f"DAS-PER A lattice, {len(mesh.faces)} triangles, tolerance {DEFAULT_TOLERANCE_MM} mm, "
+          f"best of {args.repeat}")
+    print(f"check_mesh {t_mesh:.3f} s")
+    registry = getattr(checks, "MESH_CHECKS", None)
+    if registry:
+        for name in registry:
+            t, _ = best_time(lambda n=name: checks.check_mesh(mesh, only=(n,)), args.repeat)
+            print(f"  {name:<24s} {t:.3f} s")
+    parts = build_mold(act, DEFAULT_TOLERANCE_MM, lattice=lat)
+    t_mold, mres = best_time(lambda: check_mold(parts), args.repeat)
+    print(f"check_mold {t_mold:.3f} s")
+    for r in [*res, *mres]:
+        print(f"  {r.name:<58s} {r.status if hasattr(r, 'status') else r.passed!s:<5} "
+              f"{r.value!r}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
