@@ -1,19 +1,30 @@
-"""Printability checks on any triangle mesh (ours or a user's STL): topology, build volume,
-wall thickness, overhangs and standing, cups, resin volume; each with its limit and source.
+"""Printability checks on any triangle mesh (ours or a user's STL): topology, self-intersection,
+build volume, wall thickness, overhangs and standing, cups, resin volume; each with its limit
+and source. One result type (`CheckResult`) serves these and the mold's checks (molds/mold.py).
+
+Adding a check: write a function of a `MeshContext` returning one `CheckResult` (or a list),
+decorate it with `@mesh_check("its name")`; `check_mesh` runs every registered check in
+registration order, and the report, the CLI table and report.json pick it up from there.
 
 Methods (docs/geometry.md states their measured errors):
 - wall thickness: a ray from each sampled surface point along the inward normal to the first
-  exit (trimesh's `thickness(method='ray')` definition, cast here with a k-d tree of triangle
-  centroids and a vectorized Moller-Trumbore test, ~100x faster than trimesh without embree);
+  exit (trimesh's `thickness(method='ray')` definition, cast here with a uniform grid of
+  triangles and a vectorized Moller-Trumbore test, ~100x faster than trimesh without embree);
 - cups: the part is voxelized by winding number along z columns; a 3D "priority flood" then
   finds the outside cells from which liquid cannot drain without rising (bottom-up union-find
-  over the per-layer connected components). Cups smaller than the voxel pitch are not seen.
+  over the per-layer connected components). Cups smaller than the voxel pitch are not seen;
+- self-intersection: triangle pairs that share no vertex and whose boxes meet in a uniform
+  grid are tested exactly (edge against triangle); each crossing pair is given the depth one
+  triangle reaches behind the other's plane.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from enum import StrEnum
+from functools import cached_property
 
 import numpy as np
 import trimesh
@@ -25,27 +36,59 @@ from scipy.spatial import ConvexHull, QhullError
 from model.constants import DEFAULT_RESIN, FORM3, PRINT_CHECKS, RESINS, STRANDS, PrinterLimits
 from model.geometry import LatticeGeometry
 
-PASS, WARN, FAIL = "pass", "warn", "fail"
+
+class Status(StrEnum):
+    """Outcome of a check. A str, so `status == "fail"` and JSON keep working as before."""
+
+    PASS = "pass"
+    WARN = "warn"  # prints, but needs the user's attention (supports, orientation, a risk)
+    FAIL = "fail"  # would not print or cast as designed
+
+
+
+PASS, WARN, FAIL = Status.PASS, Status.WARN, Status.FAIL
+_ORDER = {PASS: 0, WARN: 1, FAIL: 2}
 
 
 @dataclass(frozen=True)
 class CheckResult:
-    """One check: its status, the measured value, the limit it was held to and its source."""
+    """One check: its status, the measured value, the limit it was held to and its source.
+
+    `axis` names what the value is measured along when that is not obvious ("x", "y", "z",
+    "radial", ...); `detail` says what was measured and why it passed or not. `to_dict` gives
+    the report.json row: the keys name, status, value, limit, unit, source (stable) plus detail
+    and axis.
+    """
 
     name: str
-    status: str  # "pass" | "warn" | "fail"
+    status: Status
     value: float | None
     limit: float | None
     unit: str
     source: str
     detail: str = ""
+    axis: str = ""
 
     def __post_init__(self) -> None:
-        if self.status not in (PASS, WARN, FAIL):
-            raise ValueError(f"status must be pass, warn or fail (got {self.status!r})")
+        try:
+            object.__setattr__(self, "status", Status(self.status))
+        except ValueError:
+            raise ValueError(
+                f"status must be pass, warn or fail (got {self.status!r})") from None
+
+    @property
+    def passed(self) -> bool:
+        """Not a failure (a warning passes: the part prints, with care)."""
+        return self.status is not FAIL
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        return {"name": self.name, "status": self.status.value, "value": self.value,
+                "limit": self.limit, "unit": self.unit, "source": self.source,
+                "detail": self.detail, "axis": self.axis}
+
+
+def worst_status(results: Iterable[CheckResult]) -> Status:
+    return max((r.status for r in results), key=_ORDER.__getitem__, default=PASS)
 
 
 def slit_check(geometry: LatticeGeometry) -> CheckResult:
@@ -62,13 +105,43 @@ def slit_check(geometry: LatticeGeometry) -> CheckResult:
         limit=limit, unit="mm",
         source=f"model.constants.STRANDS.min_slit_mm {STRANDS.min_slit_mm.source}",
         detail=f"h {geometry.layer_spacing_mm:.3g} mm less the strand height "
-        f"d / cos(alpha) {height:.3g} mm",
+        f"d / cos(alpha) {height:.3g} mm", axis="z",
     )
 
 
-def worst_status(results: list[CheckResult]) -> str:
-    order = {PASS: 0, WARN: 1, FAIL: 2}
-    return max((r.status for r in results), key=order.__getitem__, default=PASS)
+AXES = ("x", "y", "z")
+
+
+def build_volume_check(name: str, extents_mm, printer: PrinterLimits = FORM3) -> CheckResult:
+    """Whether a part of these extents (x, y, z as it stands) fits the build volume.
+
+    The row names the binding axis: as it stands, the axis whose extent is nearest (or most
+    over) its limit; when it fits only turned (longest extent on the tallest axis) a warning
+    saying so; when no axis-aligned turn fits, the axis that cannot take its extent even sorted
+    longest-to-tallest: a failure.
+    """
+    ext = np.asarray(extents_mm, dtype=float)
+    box = np.array([printer.build_x_mm.value, printer.build_y_mm.value,
+                    printer.build_z_mm.value])
+    src = (f"model.constants.FORM3.build_x/y/z_mm {box[0]:g} x {box[1]:g} x {box[2]:g} mm "
+           f"{printer.build_z_mm.source}")
+    dims = f"extents {ext[0]:.2f} x {ext[1]:.2f} x {ext[2]:.2f} mm (x, y, z)"
+    k = int(np.argmax(ext / box))
+    if np.all(ext <= box):
+        return CheckResult(name, PASS, float(ext[k]), float(box[k]), "mm", src,
+                           f"{dims}; nearest its limit on {AXES[k]}", AXES[k])
+    e_sorted, b_order = np.sort(ext), np.argsort(box)
+    if np.all(e_sorted <= box[b_order]):
+        turned = ", ".join(f"{e:.1f} mm on {AXES[b]}" for e, b in zip(
+            e_sorted, b_order, strict=True))
+        return CheckResult(name, WARN, float(ext[k]), float(box[k]), "mm", src,
+                           f"{dims}: over the {AXES[k]} limit as it stands; fits turned "
+                           f"({turned})", AXES[k])
+    j = int(np.argmax(e_sorted / box[b_order]))
+    return CheckResult(name, FAIL, float(e_sorted[j]), float(box[b_order[j]]), "mm", src,
+                       f"{dims}: no axis-aligned orientation fits; even turned, "
+                       f"{e_sorted[j]:.1f} mm exceeds the {AXES[b_order[j]]} limit",
+                       AXES[b_order[j]])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -96,7 +169,10 @@ def first_hits(triangles: np.ndarray, origins: np.ndarray, directions: np.ndarra
     if tri.shape[0] == 0 or o.shape[0] == 0:
         return best
     edge = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2)
-    h = float(cell_mm or max(np.median(edge) * 2.0, 1e-6))
+    # cells one median edge wide: fewer triangles per tested cell than two edges wide (the
+    # default before), not yet so many cells per ray step that the lookups dominate (measured:
+    # benchmarks/bench_checks.py, identical hits)
+    h = float(cell_mm or max(np.median(edge), 1e-6))
     lo_c = np.floor(tri.min(axis=1) / h).astype(np.int64)
     hi_c = np.floor(tri.max(axis=1) / h).astype(np.int64)
     span = hi_c - lo_c + 1
@@ -110,8 +186,13 @@ def first_hits(triangles: np.ndarray, origins: np.ndarray, directions: np.ndarra
     keys, tid = keys[order], tid[order]
     ukeys, start = np.unique(keys, return_index=True)
     stop = np.append(start[1:], keys.size)
-    e1 = tri[:, 1] - tri[:, 0]
-    e2 = tri[:, 2] - tri[:, 0]
+    # one contiguous array per coordinate ("columns"): the gathers and the hand-written cross
+    # and dot products below avoid np.cross / einsum on (m, 3) gathers, the loop's main cost
+    ax, ay, az = (np.ascontiguousarray(tri[:, 0, k]) for k in range(3))
+    e1x, e1y, e1z = (np.ascontiguousarray(tri[:, 1, k] - tri[:, 0, k]) for k in range(3))
+    e2x, e2y, e2z = (np.ascontiguousarray(tri[:, 2, k] - tri[:, 0, k]) for k in range(3))
+    ox, oy, oz = (np.ascontiguousarray(o[:, k]) for k in range(3))
+    dx, dy, dz = (np.ascontiguousarray(d[:, k]) for k in range(3))
     corners = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
 
     lo = 0.0
@@ -123,28 +204,26 @@ def first_hits(triangles: np.ndarray, origins: np.ndarray, directions: np.ndarra
         pa = o[todo] + d[todo] * lo
         pb = o[todo] + d[todo] * hi
         base = np.floor(np.minimum(pa, pb) / h).astype(np.int64)
-        cells = _cell_keys(base[:, None, :] + corners[None, :, :])  # (m, 8)
-        pos = np.searchsorted(ukeys, cells)
-        pos = np.clip(pos, 0, ukeys.size - 1)
-        found = ukeys[pos] == cells
-        n_in = np.where(found, stop[pos] - start[pos], 0)
+        cells = _cell_keys(base[:, None, :] + corners[None, :, :]).reshape(-1)  # (m * 8,)
+        pos = np.clip(np.searchsorted(ukeys, cells), 0, ukeys.size - 1)
+        n_in = np.where(ukeys[pos] == cells, stop[pos] - start[pos], 0)
         total = int(n_in.sum())
         if total:
-            ray = np.repeat(np.repeat(todo, 8), n_in.reshape(-1))
-            first = np.repeat(start[pos].reshape(-1), n_in.reshape(-1))
-            offs = np.arange(total) - np.repeat(np.cumsum(n_in.reshape(-1)) - n_in.reshape(-1),
-                                                n_in.reshape(-1))
-            fid = tid[first + offs]
-            dd, oo = d[ray], o[ray]
-            p = np.cross(dd, e2[fid])
-            det = np.einsum("ij,ij->i", e1[fid], p)
+            ray = np.repeat(np.repeat(todo, 8), n_in)
+            offs = np.arange(total) - np.repeat(np.cumsum(n_in) - n_in, n_in)
+            fid = tid[np.repeat(start[pos], n_in) + offs]
+            rdx, rdy, rdz = dx[ray], dy[ray], dz[ray]
+            fx, fy, fz = e2x[fid], e2y[fid], e2z[fid]
+            gx, gy, gz = e1x[fid], e1y[fid], e1z[fid]
+            px, py, pz = rdy * fz - rdz * fy, rdz * fx - rdx * fz, rdx * fy - rdy * fx
+            det = gx * px + gy * py + gz * pz
             ok = np.abs(det) > 1e-14
             inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-            s = oo - tri[fid, 0]
-            u = np.einsum("ij,ij->i", s, p) * inv
-            q = np.cross(s, e1[fid])
-            v = np.einsum("ij,ij->i", dd, q) * inv
-            t = np.einsum("ij,ij->i", e2[fid], q) * inv
+            sx_, sy_, sz_ = ox[ray] - ax[fid], oy[ray] - ay[fid], oz[ray] - az[fid]
+            u = (sx_ * px + sy_ * py + sz_ * pz) * inv
+            qx, qy, qz = sy_ * gz - sz_ * gy, sz_ * gx - sx_ * gz, sx_ * gy - sy_ * gx
+            v = (rdx * qx + rdy * qy + rdz * qz) * inv
+            t = (fx * qx + fy * qy + fz * qz) * inv
             hit = ok & (u >= -1e-12) & (v >= -1e-12) & (u + v <= 1 + 1e-12) & (t > 1e-5) \
                 & (t <= hi)
             if np.any(hit):
@@ -333,7 +412,328 @@ def _unsupported_minima(mesh: trimesh.Trimesh, z_base: float, tol: float) -> int
     return int(minima.sum())
 
 
+def _box_pairs(lo: np.ndarray, hi: np.ndarray, cell_mm: float,
+               faces: np.ndarray) -> np.ndarray:
+    """Index pairs (i < j) of triangles whose boxes overlap and that share no vertex, found
+    among those that share a cell of a uniform grid (each pair once)."""
+    lo_c = np.floor(lo / cell_mm).astype(np.int64)
+    hi_c = np.floor(hi / cell_mm).astype(np.int64)
+    span = hi_c - lo_c + 1
+    cnt = span.prod(axis=1)
+    tid = np.repeat(np.arange(lo.shape[0]), cnt)
+    local = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    sx, sy = span[tid, 0], span[tid, 1]
+    keys = _cell_keys(lo_c[tid] + np.column_stack((local % sx, (local // sx) % sy,
+                                                   local // (sx * sy))))
+    order = np.argsort(keys, kind="stable")
+    keys, tid = keys[order], tid[order]
+    _, start, size = np.unique(keys, return_index=True, return_counts=True)
+    # all pairs within each cell: member a with each later member b of the same cell
+    member = np.arange(keys.size) - np.repeat(start, size)  # position inside its cell
+    later = np.repeat(size, size) - member - 1
+    a = np.repeat(np.arange(keys.size), later)
+    b = a + 1 + (np.arange(later.sum()) - np.repeat(np.cumsum(later) - later, later))
+    i, j = tid[a], tid[b]
+    # most candidates are neighbours around a shared vertex or boxes that only share a cell:
+    # drop them before the (sorting) de-duplication
+    fi, fj = faces[i], faces[j]
+    keep = ~(fi[:, :, None] == fj[:, None, :]).any(axis=(1, 2))
+    keep &= np.all(lo[i] <= hi[j], axis=1) & np.all(lo[j] <= hi[i], axis=1)
+    i, j = i[keep], j[keep]
+    pair = np.unique(np.minimum(i, j) * lo.shape[0] + np.maximum(i, j))
+    return np.column_stack((pair // lo.shape[0], pair % lo.shape[0]))
+
+
+def _edges_cross(tri_a: np.ndarray, tri_b: np.ndarray) -> np.ndarray:
+    """Whether an edge of each triangle in `tri_a` crosses the matching triangle of `tri_b`
+    (strictly: both ends off its plane on opposite sides, the crossing point inside)."""
+    n = np.cross(tri_b[:, 1] - tri_b[:, 0], tri_b[:, 2] - tri_b[:, 0])
+    s = np.einsum("ijk,ik->ij", tri_a - tri_b[:, None, 0], n)  # (m, 3) signed, x |n|
+    hit = np.zeros(len(tri_a), bool)
+    for e0, e1 in ((0, 1), (1, 2), (2, 0)):
+        s0, s1 = s[:, e0], s[:, e1]
+        cross = s0 * s1 < 0
+        t = np.where(cross, s0 / np.where(cross, s0 - s1, 1.0), 0.0)
+        x = tri_a[:, e0] + t[:, None] * (tri_a[:, e1] - tri_a[:, e0])
+        # inside: x on the inner side of all three edges of b (same sense as n)
+        inside = cross.copy()
+        for k in range(3):
+            p, q = tri_b[:, k], tri_b[:, (k + 1) % 3]
+            inside &= np.einsum("ij,ij->i", np.cross(q - p, x - p), n) >= 0
+        hit |= inside
+    return hit
+
+
+def self_intersections(mesh: trimesh.Trimesh) -> tuple[int, float]:
+    """(faces that cross another face, deepest crossing in mm).
+
+    Candidate pairs share a cell of a grid as fine as the typical triangle and no vertex (faces
+    around a shared vertex meet by construction); their boxes must overlap; then two triangles
+    cross when an edge of one passes through the other. The depth of a crossing pair is how far
+    the shallower of the two reaches behind the other's plane: the size of the overlap a
+    slicer sees (float32 rounding at a fused joint gives ~1e-6 mm).
+    """
+    tri = np.asarray(mesh.triangles, dtype=float)
+    faces = np.asarray(mesh.faces)
+    if len(tri) < 2:
+        return 0, 0.0
+    lo, hi = tri.min(axis=1), tri.max(axis=1)
+    # cells as large as the typical triangle's box: fewer cells per triangle than smaller
+    # ones, fewer pairs per cell than larger ones (measured fastest on the lattice)
+    cell = max(float(np.median(np.max(hi - lo, axis=1))), 1e-6)
+    pairs = _box_pairs(lo, hi, cell, faces)
+    i, j = pairs[:, 0], pairs[:, 1]
+    if i.size == 0:
+        return 0, 0.0
+    a, b = tri[i], tri[j]
+    crossing = _edges_cross(a, b) | _edges_cross(b, a)
+    i, j = i[crossing], j[crossing]
+    if i.size == 0:
+        return 0, 0.0
+    nrm = mesh.face_normals
+    # depth of a behind b's plane (b's outward normal), and of b behind a's
+    da = -np.einsum("ijk,ik->ij", tri[i] - tri[j][:, None, 0], nrm[j]).min(axis=1)
+    db = -np.einsum("ijk,ik->ij", tri[j] - tri[i][:, None, 0], nrm[i]).min(axis=1)
+    depth = np.minimum(np.maximum(da, 0.0), np.maximum(db, 0.0))
+    depth = np.maximum(depth, 0.0)
+    return int(np.unique(np.concatenate((i, j))).size), float(depth.max())
+
+
 # ---------------------------------------------------------------------------------------------
+# The registry: each check a small named function of the mesh's context
+
+
+class MeshContext:
+    """A mesh with its check settings, and the quantities several checks share (each computed
+    once, on first use)."""
+
+    def __init__(self, mesh: trimesh.Trimesh, material: str, printer: PrinterLimits,
+                 samples: int, seed: int, voxel_pitch_mm: float | None) -> None:
+        self.mesh, self.material, self.printer = mesh, material, printer
+        self.samples, self.seed, self.voxel_pitch_mm = samples, seed, voxel_pitch_mm
+
+    @cached_property
+    def triangles(self) -> np.ndarray:
+        return self.mesh.triangles
+
+    @cached_property
+    def areas(self) -> np.ndarray:
+        t = self.triangles
+        return 0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
+
+    @cached_property
+    def edge_stats(self) -> tuple[int, int]:
+        return _edge_stats(self.mesh)
+
+    @property
+    def closed(self) -> bool:
+        return self.edge_stats[0] == 0
+
+    @cached_property
+    def shell_volumes(self) -> np.ndarray:
+        labels, n = _components(self.mesh)
+        return _signed_volumes(self.mesh, labels, n)
+
+    @cached_property
+    def extents(self) -> np.ndarray:
+        return np.asarray(self.mesh.extents, dtype=float)
+
+    @cached_property
+    def volume_eps(self) -> float:
+        # a shell smaller than 1e-9 of the bounding cube is round-off, not a body
+        return 1e-9 * max(float(np.max(self.extents)), 1e-9) ** 3
+
+    @property
+    def volume(self) -> float:
+        return float(self.shell_volumes.sum())
+
+    @cached_property
+    def base(self) -> tuple[float, np.ndarray]:
+        """(lowest z, faces that form the flat base the part stands on)."""
+        z = self.mesh.vertices[:, 2]
+        zb = float(z.min())
+        fz = z[self.mesh.faces]
+        flat = (self.mesh.face_normals[:, 2] < -0.999) & np.all(
+            fz <= zb + PRINT_CHECKS.base_tolerance_mm.value, axis=1)
+        return zb, flat
+
+
+MeshCheck = Callable[[MeshContext], "CheckResult | list[CheckResult]"]
+#: every mesh check, by name, in the order check_mesh runs them and the report lists them
+MESH_CHECKS: dict[str, MeshCheck] = {}
+
+
+def mesh_check(name: str) -> Callable[[MeshCheck], MeshCheck]:
+    """Register a check under `name` (the name of the row it returns first)."""
+    def register(fn: MeshCheck) -> MeshCheck:
+        if name in MESH_CHECKS:
+            raise ValueError(f"a mesh check named {name!r} is already registered")
+        MESH_CHECKS[name] = fn
+        return fn
+    return register
+
+
+CM = "model.constants"
+
+
+@mesh_check("watertight")
+def watertight(c: MeshContext) -> CheckResult:
+    bad = c.edge_stats[0]
+    return CheckResult(
+        "watertight", PASS if bad == 0 else FAIL, bad, 0, "edges",
+        "[guide] a printable solid is closed: every edge shared by exactly two faces",
+        "edges with other than two faces (holes, non-manifold)")
+
+
+@mesh_check("consistent winding")
+def consistent_winding(c: MeshContext) -> CheckResult:
+    same_dir = c.edge_stats[1]
+    return CheckResult(
+        "consistent winding", PASS if same_dir == 0 else FAIL, same_dir, 0, "edges",
+        "[guide] faces of a solid are all wound outward",
+        "edges traversed twice in the same direction (flipped faces)")
+
+
+@mesh_check("one body")
+def one_body(c: MeshContext) -> CheckResult:
+    vols = c.shell_volumes
+    bodies = int(np.sum(vols > c.volume_eps))
+    voids = int(np.sum(vols < -c.volume_eps))
+    return CheckResult(
+        "one body", PASS if bodies == 1 else FAIL, bodies, 1, "bodies",
+        "[choice] the lattice is one printed part; separate shells print as loose pieces",
+        f"{len(vols)} shells, {voids} with inward orientation (cavities or flipped shells)")
+
+
+@mesh_check("positive volume")
+def positive_volume(c: MeshContext) -> CheckResult:
+    ok = c.closed and c.volume > c.volume_eps
+    return CheckResult(
+        "positive volume", PASS if ok else FAIL, c.volume, 0.0, "mm3",
+        "[guide] a closed outward-wound surface encloses positive volume",
+        "" if c.closed else "not closed: the enclosed volume is undefined")
+
+
+@mesh_check("degenerate faces")
+def degenerate_faces(c: MeshContext) -> CheckResult:
+    lim = PRINT_CHECKS.degenerate_area_mm2
+    n = int(np.sum(c.areas < lim.value))
+    return CheckResult(
+        "degenerate faces", PASS if n == 0 else WARN, n, 0, "faces",
+        f"{CM}.PRINT_CHECKS.degenerate_area_mm2 {lim.source}",
+        f"faces with area below {lim.value:g} mm2")
+
+
+@mesh_check("self-intersection")
+def self_intersection(c: MeshContext) -> CheckResult:
+    res = c.printer.xy_resolution_mm
+    n, depth = self_intersections(c.mesh)
+    return CheckResult(
+        "self-intersection", PASS if depth <= res.value else FAIL, depth, res.value, "mm",
+        f"{CM}.FORM3.xy_resolution_mm {res.source}: a crossing shallower than the printer "
+        "resolves cannot change the print (float32 rounding at fused joints: ~1e-6 mm); a "
+        "deeper one is an overlap of surfaces the slicer must guess at",
+        f"{n} faces cross another; value: the deepest crossing")
+
+
+@mesh_check("build volume")
+def build_volume(c: MeshContext) -> CheckResult:
+    return build_volume_check("build volume", c.extents, c.printer)
+
+
+@mesh_check("wall thickness")
+def wall_thickness(c: MeshContext) -> CheckResult:
+    """Inward rays from area-weighted surface samples to the first exit."""
+    rng = np.random.default_rng(c.seed)
+    tri, areas, fn = c.triangles, c.areas, c.mesh.face_normals
+    prob = np.where(areas >= PRINT_CHECKS.degenerate_area_mm2.value, areas, 0.0)
+    pick = rng.choice(len(areas), size=c.samples, p=prob / prob.sum())
+    w = rng.dirichlet((1.0, 1.0, 1.0), c.samples)
+    pts = np.einsum("ij,ijk->ik", w, tri[pick])
+    cap = PRINT_CHECKS.thickness_ray_cap_mm.value
+    th = first_hits(tri, pts, -fn[pick], cap)
+    hits = th[np.isfinite(th)]
+    tmin = float(hits.min()) if hits.size else cap
+    fail_lim = c.printer.supported_wall_mm
+    warn_val = max(c.printer.unsupported_wall_mm.value, STRANDS.min_diameter_mm.value)
+    status = FAIL if tmin < fail_lim.value else (WARN if tmin < warn_val else PASS)
+    q01 = np.quantile(hits, 0.01) if hits.size else cap
+    return CheckResult(
+        "wall thickness", status, tmin, fail_lim.value, "mm",
+        f"{CM}.FORM3.supported_wall_mm {fail_lim.source}; warn below {warn_val:g} mm "
+        f"(FORM3.unsupported_wall_mm, STRANDS.min_diameter_mm)",
+        f"min over {c.samples} inward rays (1 % quantile {q01:.3f} mm; "
+        f"{int(np.sum(~np.isfinite(th)))} rays still inside after {cap:g} mm: thicker)",
+        "inward normal")
+
+
+@mesh_check("stands upright")
+def stands_upright(c: MeshContext) -> CheckResult:
+    """The centre of mass over the convex hull of the flat base, in the orientation given."""
+    mesh = c.mesh
+    zb, base_face = c.base
+    btol = PRINT_CHECKS.base_tolerance_mm.value
+    base_pts = mesh.vertices[np.unique(mesh.faces[base_face])][:, :2] if base_face.any() \
+        else mesh.vertices[mesh.vertices[:, 2] <= zb + btol][:, :2]
+    com = mesh.center_mass if c.closed and c.volume > c.volume_eps else mesh.centroid
+    margin, foot = -np.inf, 0.0
+    try:
+        hull = ConvexHull(base_pts)
+        # signed distance of the centre of mass inside the footprint (hull facets a.x + b <= 0)
+        margin = float(-np.max(hull.equations[:, :2] @ com[:2] + hull.equations[:, 2]))
+        foot = float(hull.volume)
+    except (QhullError, ValueError):
+        pass
+    return CheckResult(
+        "stands upright", PASS if margin > 0 else WARN, margin if np.isfinite(margin) else None,
+        0.0, "mm", "[paper] the structure must stand on its own for single-step molding",
+        f"centre of mass {'inside' if margin > 0 else 'outside'} the base footprint "
+        f"({foot:.3g} mm2 at z = {zb:.3g} mm); value: distance inside its edge", "xy")
+
+
+@mesh_check("overhangs")
+def overhangs(c: MeshContext) -> CheckResult:
+    ang = c.printer.overhang_min_angle_deg
+    zb, base_face = c.base
+    over = (c.mesh.face_normals[:, 2] < -math.cos(math.radians(ang.value))) & ~base_face
+    area = float(c.areas[over].sum())
+    minima = _unsupported_minima(c.mesh, zb, PRINT_CHECKS.base_tolerance_mm.value)
+    return CheckResult(
+        "overhangs", PASS if area == 0 and minima == 0 else WARN, area, 0.0, "mm2",
+        f"{CM}.FORM3.overhang_min_angle_deg {ang.source}",
+        f"down-facing area flatter than {ang.value:g} deg from level; {minima} unsupported "
+        f"minima (islands that start in mid-air): print on supports", "z (print direction)")
+
+
+@mesh_check("cups")
+def cups(c: MeshContext) -> list[CheckResult]:
+    lim = PRINT_CHECKS.max_cup_volume_mm3
+    src = f"{CM}.PRINT_CHECKS.max_cup_volume_mm3 {lim.source}"
+    if not c.closed:
+        return [CheckResult("cups", FAIL, None, lim.value, "mm3", src,
+                            "not evaluated: the mesh is not closed", "z (print direction)")]
+    pitch = c.voxel_pitch_mm or max(0.2, float(c.extents.max()) / 200.0)
+    own, plat = _cups(c.mesh, pitch)
+    return [
+        CheckResult("cups", FAIL if own > lim.value else PASS, own, lim.value, "mm3", src,
+                    f"pockets and closed cavities that hold liquid (voxels of {pitch:.3g} mm)",
+                    "z (print direction)"),
+        CheckResult("cups on the platform", WARN if plat > lim.value else PASS, plat,
+                    lim.value, "mm3", src,
+                    "liquid held when the base is sealed by the build platform or a mold seat: "
+                    "print on supports, or it seals and suctions", "z (print direction)"),
+    ]
+
+
+@mesh_check("resin volume")
+def resin_volume(c: MeshContext) -> CheckResult:
+    resin = RESINS[c.material]
+    ml = c.volume / 1000.0
+    return CheckResult(
+        "resin volume", PASS if c.volume > 0 else FAIL, ml, None, "mL",
+        f"{CM}.RESINS[{c.material!r}] density {resin.density_source}",
+        f"{resin.name}: {ml * resin.density_kg_per_m3 / 1000.0:.3g} g "
+        f"at {resin.density_kg_per_m3:g} kg/m3")
 
 
 def check_mesh(
@@ -343,8 +743,10 @@ def check_mesh(
     samples: int = 4000,
     seed: int = 0,
     voxel_pitch_mm: float | None = None,
+    only: Iterable[str] | None = None,
 ) -> list[CheckResult]:
-    """Run every printability check on a mesh in mm (z up, as it stands or is printed).
+    """Run every registered printability check (MESH_CHECKS) on a mesh in mm (z up, as it
+    stands or is printed).
 
     Parameters
     ----------
@@ -358,6 +760,8 @@ def check_mesh(
         Surface points for the wall-thickness rays.
     voxel_pitch_mm : float, mm, optional
         Cup-detection voxel size; default the larger of 0.2 mm and 1/200 of the largest extent.
+    only : names of MESH_CHECKS, optional
+        Run just these (default: all).
 
     Returns
     -------
@@ -365,153 +769,29 @@ def check_mesh(
     """
     if material not in RESINS:
         raise ValueError(f"material must be one of {', '.join(RESINS)} (got {material!r})")
-    resin = RESINS[material]
     if len(mesh.faces) == 0:
         raise ValueError("mesh must have triangles (got none)")
+    names = list(MESH_CHECKS) if only is None else list(only)
+    unknown = [n for n in names if n not in MESH_CHECKS]
+    if unknown:
+        raise ValueError(f"unknown check {unknown[0]!r}: one of {', '.join(MESH_CHECKS)}")
+    ctx = MeshContext(mesh, material, printer, samples, seed, voxel_pitch_mm)
     out: list[CheckResult] = []
-    cm = "model.constants"
-
-    bad_edges, same_dir = _edge_stats(mesh)
-    out.append(CheckResult(
-        "watertight", PASS if bad_edges == 0 else FAIL, bad_edges, 0, "edges",
-        "[guide] a printable solid is closed: every edge shared by exactly two faces",
-        "edges with other than two faces (holes, non-manifold)"))
-    out.append(CheckResult(
-        "consistent winding", PASS if same_dir == 0 else FAIL, same_dir, 0, "edges",
-        "[guide] faces of a solid are all wound outward",
-        "edges traversed twice in the same direction (flipped faces)"))
-
-    labels, ncomp = _components(mesh)
-    vols = _signed_volumes(mesh, labels, ncomp)
-    scale = max(float(np.max(mesh.extents)), 1e-9)
-    eps = 1e-9 * scale**3
-    bodies = int(np.sum(vols > eps))
-    voids = int(np.sum(vols < -eps))
-    out.append(CheckResult(
-        "one body", PASS if bodies == 1 else FAIL, bodies, 1, "bodies",
-        "[choice] the lattice is one printed part; separate shells print as loose pieces",
-        f"{ncomp} shells, {voids} with inward orientation (cavities or flipped shells)"))
-
-    volume = float(vols.sum())
-    closed = bad_edges == 0
-    out.append(CheckResult(
-        "positive volume", PASS if (closed and volume > eps) else FAIL, volume, 0.0, "mm3",
-        "[guide] a closed outward-wound surface encloses positive volume",
-        "" if closed else "not closed: the enclosed volume is undefined"))
-
-    tri = mesh.triangles
-    areas = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
-    deg_lim = PRINT_CHECKS.degenerate_area_mm2
-    ndeg = int(np.sum(areas < deg_lim.value))
-    out.append(CheckResult(
-        "degenerate faces", PASS if ndeg == 0 else WARN, ndeg, 0, "faces",
-        f"{cm}.PRINT_CHECKS.degenerate_area_mm2 {deg_lim.source}",
-        f"faces with area below {deg_lim.value:g} mm2"))
-
-    ext = np.asarray(mesh.extents, dtype=float)
-    box = np.array([printer.build_x_mm.value, printer.build_y_mm.value,
-                    printer.build_z_mm.value])
-    as_is = bool(np.all(ext <= box))
-    rotated = bool(np.all(np.sort(ext) <= np.sort(box)))
-    status = PASS if as_is else (WARN if rotated else FAIL)
-    out.append(CheckResult(
-        "build volume", status, float(ext.max()), float(box.max()), "mm",
-        f"{cm}.FORM3.build_*_mm {printer.build_z_mm.source}",
-        f"extents {ext[0]:.2f} x {ext[1]:.2f} x {ext[2]:.2f} mm in {box[0]:g} x {box[1]:g} x "
-        f"{box[2]:g} mm" + ("" if as_is else " (fits only rotated)" if rotated else "")))
-
-    # wall thickness: inward rays from area-weighted surface samples
-    rng = np.random.default_rng(seed)
-    fn = mesh.face_normals
-    good = areas >= deg_lim.value
-    prob = np.where(good, areas, 0.0)
-    pick = rng.choice(len(areas), size=samples, p=prob / prob.sum())
-    w = rng.dirichlet((1.0, 1.0, 1.0), samples)
-    pts = np.einsum("ij,ijk->ik", w, tri[pick])
-    cap = PRINT_CHECKS.thickness_ray_cap_mm.value
-    th = first_hits(tri, pts, -fn[pick], cap)
-    hits = th[np.isfinite(th)]
-    tmin = float(hits.min()) if hits.size else cap
-    fail_lim = printer.supported_wall_mm
-    warn_val = max(printer.unsupported_wall_mm.value, STRANDS.min_diameter_mm.value)
-    status = FAIL if tmin < fail_lim.value else (WARN if tmin < warn_val else PASS)
-    out.append(CheckResult(
-        "wall thickness", status, tmin, fail_lim.value, "mm",
-        f"{cm}.FORM3.supported_wall_mm {fail_lim.source}; warn below {warn_val:g} mm "
-        f"(FORM3.unsupported_wall_mm, STRANDS.min_diameter_mm)",
-        f"min over {samples} inward rays (1 % quantile "
-        f"{np.quantile(hits, 0.01) if hits.size else cap:.3f} mm; "
-        f"{int(np.sum(~np.isfinite(th)))} rays still inside after {cap:g} mm: thicker)"))
-
-    # standing and overhangs, in the orientation given (z up)
-    z = mesh.vertices[:, 2]
-    zb = float(z.min())
-    btol = PRINT_CHECKS.base_tolerance_mm.value
-    fz = z[mesh.faces]
-    base_face = (fn[:, 2] < -0.999) & np.all(fz <= zb + btol, axis=1)
-    base_pts = mesh.vertices[np.unique(mesh.faces[base_face])][:, :2] if base_face.any() \
-        else mesh.vertices[z <= zb + btol][:, :2]
-    com = mesh.center_mass if closed and volume > eps else mesh.centroid
-    margin = -np.inf
-    try:
-        hull = ConvexHull(base_pts)
-        # signed distance of the centre of mass inside the footprint (hull facets a.x + b <= 0)
-        margin = float(-np.max(hull.equations[:, :2] @ com[:2] + hull.equations[:, 2]))
-        foot = float(hull.volume)
-    except (QhullError, ValueError):
-        foot = 0.0
-    out.append(CheckResult(
-        "stands upright", PASS if margin > 0 else WARN, margin if np.isfinite(margin) else None,
-        0.0, "mm", "[paper] the structure must stand on its own for single-step molding",
-        f"centre of mass {'inside' if margin > 0 else 'outside'} the base footprint "
-        f"({foot:.3g} mm2 at z = {zb:.3g} mm); value: distance inside its edge"))
-
-    ang = printer.overhang_min_angle_deg
-    over = (fn[:, 2] < -math.cos(math.radians(ang.value))) & ~base_face
-    over_area = float(areas[over].sum())
-    minima = _unsupported_minima(mesh, zb, btol)
-    out.append(CheckResult(
-        "overhangs", PASS if over_area == 0 and minima == 0 else WARN, over_area, 0.0, "mm2",
-        f"{cm}.FORM3.overhang_min_angle_deg {ang.source}",
-        f"down-facing area flatter than {ang.value:g} deg from level; {minima} unsupported "
-        f"minima (islands that start in mid-air): print on supports"))
-
-    # cups and trapped volumes
-    cup_lim = PRINT_CHECKS.max_cup_volume_mm3
-    if closed:
-        pitch = voxel_pitch_mm or max(0.2, float(ext.max()) / 200.0)
-        own, plat = _cups(mesh, pitch)
-        out.append(CheckResult(
-            "cups", FAIL if own > cup_lim.value else PASS, own, cup_lim.value, "mm3",
-            f"{cm}.PRINT_CHECKS.max_cup_volume_mm3 {cup_lim.source}",
-            f"pockets and closed cavities that hold liquid (voxels of {pitch:.3g} mm)"))
-        out.append(CheckResult(
-            "cups on the platform", WARN if plat > cup_lim.value else PASS, plat,
-            cup_lim.value, "mm3", f"{cm}.PRINT_CHECKS.max_cup_volume_mm3 {cup_lim.source}",
-            "liquid held when the base is sealed by the build platform or a mold seat: "
-            "print on supports, or it seals and suctions"))
-    else:
-        out.append(CheckResult("cups", FAIL, None, cup_lim.value, "mm3",
-                               f"{cm}.PRINT_CHECKS.max_cup_volume_mm3 {cup_lim.source}",
-                               "not evaluated: the mesh is not closed"))
-
-    ml = volume / 1000.0
-    out.append(CheckResult(
-        "resin volume", PASS if volume > 0 else FAIL, ml, None, "mL",
-        f"{cm}.RESINS[{material!r}] density {resin.density_source}",
-        f"{resin.name}: {ml * resin.density_kg_per_m3 / 1000.0:.3g} g "
-        f"at {resin.density_kg_per_m3:g} kg/m3"))
+    for name in names:
+        got = MESH_CHECKS[name](ctx)
+        out.extend(got if isinstance(got, list) else [got])
     return out
 
 
 def format_results(results: list[CheckResult]) -> str:
     """A fixed-width table of the checks for the terminal."""
-    lines = [f"{'check':<22} {'status':<6} {'value':>12} {'limit':>10} unit"]
+    lines = [f"{'check':<22} {'status':<6} {'value':>12} {'limit':>10} {'unit':<6} axis"]
     for r in results:
         val = "-" if r.value is None else f"{r.value:.4g}"
         lim = "-" if r.limit is None else f"{r.limit:.4g}"
-        lines.append(f"{r.name:<22} {r.status:<6} {val:>12} {lim:>10} {r.unit}")
+        lines.append(f"{r.name:<22} {r.status.value:<6} {val:>12} {lim:>10} {r.unit:<6} "
+                     f"{r.axis}".rstrip())
         if r.detail:
             lines.append(f"{'':<22} {r.detail}")
-    lines.append(f"overall: {worst_status(results)}")
+    lines.append(f"overall: {worst_status(results).value}")
     return "\n".join(lines)

@@ -296,17 +296,13 @@ def stage_mold(design: Design, out: Path) -> None:
         design.notes.append(f"mold: {written['plate_message']}")
     design.mold_summary = summary(parts, checks)
     for c in checks:
-        design.checks.append({"part": "mold", "name": c.name,
-                              "status": "pass" if c.passed else "fail", "value": c.value,
-                              "limit": c.limit, "unit": c.unit, "source": c.detail})
+        design.checks.append({"part": "mold", **_check_dict(c)})
 
 
 def _check_dict(c: Any) -> dict[str, Any]:
-    if isinstance(c, dict):
-        return dict(c)
-    if dataclasses.is_dataclass(c):
-        return dataclasses.asdict(c)
-    return {"name": str(c)}
+    """A report.json check row: part, name, status ("pass" | "warn" | "fail"), value, limit,
+    unit, source, detail, axis (cad.checks.CheckResult.to_dict; the first seven keys stable)."""
+    return c.to_dict()
 
 
 # ---------------------------------------------------------------------------------------------

@@ -8,12 +8,15 @@ proximal end. Design decisions and the casting steps: docs/molds.md.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import manifold3d
 import numpy as np
 import trimesh
 
+from cad.checks import FAIL, PASS, CheckResult, Status, build_volume_check
 from cad.tessellation import circle_sides, straddle_scale
 from model.constants import (
     DEFAULT_SILICONE,
@@ -583,100 +586,236 @@ def seat_gaps_mm(parts: MoldParts) -> dict[str, float]:
     return out
 
 
-@dataclass(frozen=True)
-class CheckResult:
-    """One check on the built mold: passed, the measured value, its limit and what it means."""
+def pin_socket_gap_mm(parts: MoldParts) -> float:
+    """Radial gap of the center pin in its socket (mm), by manifold min_gap.
 
-    name: str
-    passed: bool
-    value: float
-    limit: float
-    unit: str
-    detail: str
+    The pin stands on the socket floor (an intended contact), so the gap is measured on a slab
+    through the middle of the socket depth, against the halves.
+    """
+    lay = parts.layout
+    w = lay.half_width
+    slab = box(-w, w, -w, w, -0.75 * lay.socket_depth, -0.25 * lay.socket_depth)
+    halves = parts.parts["mold_half_1"] + parts.parts["mold_half_2"]
+    search = 2.0 * MOLD.pin_clearance_mm.value + 4.0 * parts.tolerance_mm
+    return (parts.parts["center_pin"] ^ slab).min_gap(halves ^ slab, search)
 
 
 def fits_build_volume(extent_mm, printer=FORM3) -> bool:
     """Whether a box of these extents fits the build volume in some axis-aligned orientation."""
-    lim = sorted((printer.build_x_mm.value, printer.build_y_mm.value, printer.build_z_mm.value))
-    return all(e <= v for e, v in zip(sorted(extent_mm), lim, strict=True))
+    return build_volume_check("", extent_mm, printer).status is not FAIL
+
+
+def key_gaps(parts: MoldParts) -> M:
+    """The sockets of the registration keys in half 2 (keys with their clearance)."""
+    return M.batch_boolean(_key(parts.layout, MOLD.key_clearance_mm.value, parts.tolerance_mm),
+                           manifold3d.OpType.Add)
+
+
+class MoldContext:
+    """A built mold and what several checks share (the assembled void, the wall, sections)."""
+
+    def __init__(self, parts: MoldParts) -> None:
+        self.parts = parts
+        self.lay = parts.layout
+        self.tol = parts.tolerance_mm
+        self.cover_min = MIN_SILICONE_COVER_MM.value
+
+    def gap_search_mm(self, nominal_mm: float) -> float:
+        """How far a min_gap search must reach to find a gap of nominal size: twice it, plus
+        the straddled facets of both surfaces (2 x tolerance each). A search of 10 mm found
+        the same gaps at ~5x the cost (issue 12); a gap beyond the bound reads as the bound."""
+        return 2.0 * nominal_mm + 4.0 * self.tol
+
+    @cached_property
+    def void(self) -> M:
+        return assembled_void(self.parts)
+
+    @cached_property
+    def halves(self) -> M:
+        return self.parts.parts["mold_half_1"] + self.parts.parts["mold_half_2"]
+
+
+MoldCheck = Callable[[MoldContext], list[CheckResult]]
+#: every mold check in the order check_mold runs them; add one with @mold_check
+MOLD_CHECKS: dict[str, MoldCheck] = {}
+
+
+def mold_check(fn: MoldCheck) -> MoldCheck:
+    MOLD_CHECKS[fn.__name__] = fn
+    return fn
+
+
+def _ok(passed: bool) -> Status:
+    return PASS if passed else FAIL
+
+
+@mold_check
+def printed_parts(c: MoldContext) -> list[CheckResult]:
+    """Each printed part: watertight and one body as its STL reads back, within the printer."""
+    out = []
+    for name, part in c.parts.parts.items():
+        mesh = stl_round_trip(part)
+        ok = bool(mesh.is_watertight and mesh.is_volume)
+        out.append(CheckResult(
+            f"{name}: watertight volume after STL round trip", _ok(ok), float(ok), 1.0, "-",
+            "[guide] a printable solid is closed and outward-wound (fabrication.md: check the "
+            "file, not the in-memory manifold)",
+            "trimesh is_watertight and is_volume on the re-read STL (1 = yes)"))
+        out.append(CheckResult(
+            f"{name}: one body", _ok(mesh.body_count == 1), mesh.body_count, 1, "bodies",
+            "[choice] each printed part is one piece",
+            "connected components of the re-read STL"))
+        ext = np.ptp(np.asarray(part.bounding_box()).reshape(2, 3), axis=0)
+        out.append(build_volume_check(f"{name}: fits the {FORM3.name} build volume", ext))
+    return out
+
+
+@mold_check
+def no_overlaps(c: MoldContext) -> list[CheckResult]:
+    named = [*c.parts.parts.items(), ("lattice", c.parts.lattice)]
+    # the parts meet in contacts (split plane, collar on its seat floor): their intersection is
+    # zero up to float64 boolean round-off, ~1e-16 relative; 1e-6 of the lattice's volume
+    # is far above that and far below any real interference (a 0.01 mm skin over 1 mm2)
+    eps = 1e-6 * c.parts.lattice_volume_mm3
+    out = []
+    for i, (na, a) in enumerate(named):
+        for nb, b in named[i + 1:]:
+            v = max((a ^ b).volume(), 0.0)  # round-off can make an empty one -1e-16
+            out.append(CheckResult(
+                f"{na} and {nb} do not overlap", _ok(v <= eps), v, eps, "mm3",
+                "[choice] assembled parts touch but never interpenetrate",
+                "intersection volume of the assembled parts; limit: 1e-6 x lattice volume "
+                "(boolean round-off is ~1e-16 relative)"))
+    return out
+
+
+@mold_check
+def cavity_dimensions(c: MoldContext) -> list[CheckResult]:
+    cav = measure_cavity(c.parts, c.void)
+    out = []
+    for key, spec, axis in (("ro_mm", c.lay.ro, "radial"), ("ri_mm", c.lay.ri, "radial"),
+                            ("L_mm", c.lay.L, "z"), ("cap_mm", c.lay.cap, "z")):
+        err = abs(cav[key] - spec)
+        out.append(CheckResult(
+            f"cavity {key} measured on sections", _ok(err <= c.tol), cav[key], spec, "mm",
+            "[choice] the cast body has the actuator's dimensions within the chordal tolerance",
+            f"spec {spec:g} mm, |error| {err:.4f} <= tolerance {c.tol:g} mm", axis))
+    return out
+
+
+@mold_check
+def silicone_cover(c: MoldContext) -> list[CheckResult]:
+    p, lay = c.parts, c.lay
+    w = lay.half_width
+    wall = c.halves ^ box(-w, w, -w, w, 0.0, lay.L)
+    s_in, s_out = c.gap_search_mm(p.cover_mm["inner"]), c.gap_search_mm(p.cover_mm["outer"])
+    g_in = p.lattice.min_gap(p.pin_envelope, s_in)
+    g_out = p.lattice.min_gap(wall, s_out)
+    src = f"model.constants.MIN_SILICONE_COVER_MM {MIN_SILICONE_COVER_MM.source}"
+    bound = "searched to 2 x nominal + 4 x tolerance"
+    return [
+        CheckResult("silicone cover lattice to air cavity", _ok(g_in >= c.cover_min), g_in,
+                    c.cover_min, "mm", src, f"min gap lattice to center pin; nominal "
+                    f"{p.cover_mm['inner']:.3g} mm ({bound}, {s_in:.3g} mm)", "radial, inward"),
+        CheckResult("silicone cover lattice to outer surface", _ok(g_out >= c.cover_min),
+                    g_out, c.cover_min, "mm", src, f"min gap lattice to cavity wall; nominal "
+                    f"{p.cover_mm['outer']:.3g} mm ({bound}, {s_out:.3g} mm)",
+                    "radial, outward"),
+    ]
+
+
+@mold_check
+def fits(c: MoldContext) -> list[CheckResult]:
+    """The collar in its seats and the pin in its socket, each against its stated clearance."""
+    p, tol = c.parts, c.tol
+    out = []
+    c_seat = p.clearances_mm["collar_in_seat_radial"]
+    for key, gap in seat_gaps_mm(p).items():
+        out.append(CheckResult(
+            f"collar seat gap {key}", _ok(abs(gap - c_seat) <= 2 * tol + 1e-9), gap, c_seat,
+            "mm", f"model.constants.MOLD.seat_clearance_mm {MOLD.seat_clearance_mm.source}",
+            f"stated clearance {c_seat:g} mm within 2 x tolerance {2 * tol:g} mm (both "
+            "surfaces straddled)", "radial"))
+    c_pin = p.clearances_mm["pin_in_socket"]
+    gap = pin_socket_gap_mm(p)
+    out.append(CheckResult(
+        "pin to socket gap", _ok(abs(gap - c_pin) <= 2 * tol + 1e-9), gap, c_pin, "mm",
+        f"model.constants.MOLD.pin_clearance_mm {MOLD.pin_clearance_mm.source}",
+        f"stated clearance {c_pin:g} mm within 2 x tolerance {2 * tol:g} mm (pin and socket "
+        "polygons straddled)", "radial"))
+    return out
+
+
+@mold_check
+def silicone_volume(c: MoldContext) -> list[CheckResult]:
+    p = c.parts
+    v_geo = c.void.volume() - p.lattice_volume_mm3
+    v_ana = analytic_casting_volume_mm3(p)
+    bound = p.casting.surface_area() * c.tol
+    # The key sockets are sealed by the halves' contact on the split plane, a zero-thickness
+    # interface that a boolean may read as open: at some designs (d 0.8-1.4 mm) the assembled
+    # void then holds a key's 2 mm3 clearance gap (issue 11). Take the sockets out of it;
+    # the next check holds them away from the casting, so a socket that breaks into the
+    # cavity still fails.
+    sealed = c.void - key_gaps(p)
+    v_sealed = sealed.volume() - p.lattice_volume_mm3
+    # both sides come from booleans on the same polygons: they agree to float64 round-off
+    # (measured 0 to 2e-16 relative over DAS-PER A, B and d 0.8-1.4 mm); 1e-9 leaves room
+    rel = 1e-9
+    diff = abs(p.silicone_volume_mm3 - v_sealed)
+    return [
+        CheckResult(
+            "silicone volume: assembly vs closed form", _ok(abs(v_geo - v_ana) <= bound),
+            v_geo, v_ana, "mm3", "[choice] booleans checked against the layout's closed forms",
+            f"|difference| {abs(v_geo - v_ana):.1f} <= surface area x tolerance {bound:.1f} "
+            "mm3 (every surface within the tolerance of the exact one)"),
+        CheckResult(
+            "silicone volume: casting vs assembly", _ok(diff <= rel * v_sealed),
+            p.silicone_volume_mm3, v_sealed, "mm3",
+            "[choice] the casting the masses come from equals the closed mold's cavity less "
+            "the lattice", f"|difference| {diff:.3g} mm3 <= 1e-9 relative (boolean round-off;"
+            " key sockets, sealed by the split-plane contact, excluded)"),
+    ]
+
+
+@mold_check
+def key_sockets_sealed(c: MoldContext) -> list[CheckResult]:
+    wall = FORM3.supported_wall_mm
+    gap = c.parts.casting.min_gap(key_gaps(c.parts), c.gap_search_mm(wall.value))
+    return [CheckResult(
+        "key sockets sealed from the cavity", _ok(gap >= wall.value), gap, wall.value, "mm",
+        f"model.constants.FORM3.supported_wall_mm {wall.source}",
+        "min gap from the silicone to a key socket: the wall between them must print")]
+
+
+@mold_check
+def worst_case_cover(c: MoldContext) -> list[CheckResult]:
+    p, cmin = c.parts, c.cover_min
+    e = p.concentricity_mm
+    worst_in = p.cover_mm["inner"] - e["pin_at_tip"] - e["lattice"]
+    worst_out = p.cover_mm["outer"] - e["lattice"] - e["parting_step"]
+    src = f"model.constants.MIN_SILICONE_COVER_MM {MIN_SILICONE_COVER_MM.source}"
+    return [
+        CheckResult("worst-case cover inside (pin tilt + lattice seat)", _ok(worst_in >= cmin),
+                    worst_in, cmin, "mm", src,
+                    "nominal cover less the worst-case offsets of pin and lattice",
+                    "radial, inward"),
+        CheckResult("worst-case cover outside (lattice seat + parting step)",
+                    _ok(worst_out >= cmin), worst_out, cmin, "mm", src,
+                    "nominal cover less the lattice offset and half shift", "radial, outward"),
+    ]
 
 
 def check_mold(parts: MoldParts) -> list[CheckResult]:
-    """Every check of docs/molds.md on the built geometry.
+    """Every check of docs/molds.md on the built geometry (MOLD_CHECKS, in order).
 
     Watertight single bodies (after an STL round trip) within the Form 3 volume; no two parts
     of the assembly overlapping; the cavity's radii and lengths measured on sections; the
-    lattice's cover and seat gaps; the silicone volume against its closed form; and the
-    worst-case eccentricities against the silicone cover.
+    lattice's cover, the seat and pin gaps; the silicone volume against its closed form; and
+    the worst-case eccentricities against the silicone cover.
     """
-    lay = parts.layout
-    tol = parts.tolerance_mm
-    cover_min = MIN_SILICONE_COVER_MM.value
-    res: list[CheckResult] = []
-
-    def add(name, passed, value, limit, unit, detail):
-        res.append(CheckResult(name, bool(passed), float(value), float(limit), unit, detail))
-
-    for name, part in parts.parts.items():
-        mesh = stl_round_trip(part)
-        ok = mesh.is_watertight and mesh.is_volume
-        add(f"{name}: watertight volume after STL round trip", ok, float(ok), 1.0, "-",
-            "trimesh is_watertight and is_volume on the re-read STL")
-        add(f"{name}: one body", mesh.body_count == 1, mesh.body_count, 1, "bodies",
-            "connected components of the re-read STL")
-        ext = np.ptp(np.asarray(part.bounding_box()).reshape(2, 3), axis=0)
-        add(f"{name}: fits the {FORM3.name} build volume", fits_build_volume(ext),
-            float(max(ext)), FORM3.build_z_mm.value, "mm",
-            f"extents {ext[0]:.1f} x {ext[1]:.1f} x {ext[2]:.1f} mm")
-
-    named = [*parts.parts.items(), ("lattice", parts.lattice)]
-    eps = 1e-6 * parts.lattice_volume_mm3
-    for i, (na, a) in enumerate(named):
-        for nb, b in named[i + 1:]:
-            v = (a ^ b).volume()
-            add(f"{na} and {nb} do not overlap", v <= eps, v, eps, "mm^3",
-                "intersection volume of the assembled parts")
-
-    void = assembled_void(parts)
-    cav = measure_cavity(parts, void)
-    for key, spec in (("ro_mm", lay.ro), ("ri_mm", lay.ri), ("L_mm", lay.L),
-                      ("cap_mm", lay.cap)):
-        err = abs(cav[key] - spec)
-        add(f"cavity {key} measured on sections", err <= tol, cav[key], spec, "mm",
-            f"spec {spec:g} mm, |error| {err:.4f} <= tolerance {tol:g} mm")
-
-    g_in = parts.lattice.min_gap(parts.pin_envelope, 10.0)
-    w = lay.half_width
-    halves = parts.parts["mold_half_1"] + parts.parts["mold_half_2"]
-    wall = halves ^ box(-w, w, -w, w, 0.0, lay.L)
-    g_out = parts.lattice.min_gap(wall, 10.0)
-    add("silicone cover lattice to air cavity", g_in >= cover_min, g_in, cover_min, "mm",
-        f"min gap lattice to center pin; nominal {parts.cover_mm['inner']:.3g} mm")
-    add("silicone cover lattice to outer surface", g_out >= cover_min, g_out, cover_min, "mm",
-        f"min gap lattice to cavity wall; nominal {parts.cover_mm['outer']:.3g} mm")
-    c_seat = parts.clearances_mm["collar_in_seat_radial"]
-    for key, gap in seat_gaps_mm(parts).items():
-        add(f"collar seat gap {key}", abs(gap - c_seat) <= 2 * tol + 1e-9, gap, c_seat, "mm",
-            f"stated clearance {c_seat:g} mm within 2 x tolerance (both surfaces straddled)")
-
-    v_geo = void.volume() - parts.lattice_volume_mm3
-    v_ana = analytic_casting_volume_mm3(parts)
-    bound = parts.casting.surface_area() * tol
-    add("silicone volume: assembly vs closed form", abs(v_geo - v_ana) <= bound, v_geo, v_ana,
-        "mm^3", f"|difference| {abs(v_geo - v_ana):.1f} <= surface area x tolerance "
-        f"{bound:.1f} mm^3")
-    add("silicone volume: casting vs assembly", abs(parts.silicone_volume_mm3 - v_geo)
-        <= 1e-6 * v_geo, parts.silicone_volume_mm3, v_geo, "mm^3",
-        "the casting the masses come from equals the closed mold's cavity less the lattice")
-
-    e = parts.concentricity_mm
-    worst_in = parts.cover_mm["inner"] - e["pin_at_tip"] - e["lattice"]
-    worst_out = parts.cover_mm["outer"] - e["lattice"] - e["parting_step"]
-    add("worst-case cover inside (pin tilt + lattice seat)", worst_in >= cover_min, worst_in,
-        cover_min, "mm", "nominal cover less the worst-case offsets of pin and lattice")
-    add("worst-case cover outside (lattice seat + parting step)", worst_out >= cover_min,
-        worst_out, cover_min, "mm", "nominal cover less the lattice offset and half shift")
-    return res
+    ctx = MoldContext(parts)
+    return [r for check in MOLD_CHECKS.values() for r in check(ctx)]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -771,7 +910,7 @@ def summary(parts: MoldParts, checks: list[CheckResult] | None = None) -> dict:
         "metal_rod_mm": 2.0 * parts.actuator.ri_mm,
     }
     if checks is not None:
-        out["checks"] = [c.__dict__ for c in checks]
+        out["checks"] = [c.to_dict() for c in checks]
     return out
 
 
