@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from cad.checks import check_mesh, first_hits, worst_status
+from cad.checks import MESH_CHECKS, check_mesh, first_hits, worst_status
 from cad.export import export_lattice, export_mesh, load_mesh
 from cad.lattice import build_lattice
 from cad.tessellation import circle_sides, straddle_scale
@@ -185,3 +185,179 @@ def test_slit_check_warns_on_dense_lattices_and_refusal_only_when_strands_merge(
     assert slit_check(LatticeGeometry(5.0, 15.0, 10, 1.11, 1.11)).status == "pass"
     with pytest.raises(ValueError, match=r"d1_mm 2 leaves a slit .* or the strands merge"):
         check_printable(LatticeGeometry(5.0, 15.0, 10, 2.0, 2.0))
+
+
+# --- every registered check has a mesh that must trip it and one that must not
+
+
+def _inside_out() -> trimesh.Trimesh:
+    b = _box()
+    return trimesh.Trimesh(b.vertices, b.faces[:, ::-1], process=False)
+
+
+def _sliver() -> trimesh.Trimesh:
+    """The box with one face split at a point 1e-12 mm off its edge: still closed, but one of
+    the three new triangles has an area ~1e-11 mm2, below the degenerate limit."""
+    b = _box()
+    v, f = b.vertices.copy(), b.faces.copy()
+    a, bb, c = f[0]
+    p = 0.5 * (v[a] + v[bb])
+    inward = (v[c] - p) / np.linalg.norm(v[c] - p)
+    v = np.vstack((v, p + 1e-12 * inward))
+    k = len(v) - 1
+    f = np.vstack(([[a, bb, k], [bb, c, k], [c, a, k]], f[1:]))
+    return trimesh.Trimesh(v, f, process=False)
+
+
+def _overlapping_boxes(depth_mm: float) -> trimesh.Trimesh:
+    """Two boxes in one file, the second reaching `depth_mm` into the first through x = 10."""
+    a = _box()
+    b = _box(at=(10.0 - depth_mm, 2.0, 2.0), size=(10.0, 6.0, 6.0))
+    return trimesh.util.concatenate([a, b])
+
+
+def _shelf() -> trimesh.Trimesh:
+    """A post with a flat shelf at mid-height: 16 mm2 of level, down-facing surface."""
+    post = manifold3d.Manifold.cube((4, 4, 10))
+    shelf = manifold3d.Manifold.cube((4, 4, 1)).translate((4, 0, 5))
+    return _from_manifold(post + shelf)
+
+
+def _too_long() -> trimesh.Trimesh:
+    return _box(size=(FORM3.build_x_mm.value + 11.0, 5.0, 5.0))  # 156 mm along x
+
+
+def _cup() -> trimesh.Trimesh:
+    return _from_manifold(manifold3d.Manifold.cube((10, 10, 10)) - manifold3d.Manifold.cube(
+        (6.0, 6.0, 8.0)).translate((2, 2, 4)))
+
+
+def _bell() -> trimesh.Trimesh:
+    return _from_manifold(manifold3d.Manifold.cube((10, 10, 10)) - manifold3d.Manifold.cube(
+        (6.0, 6.0, 6.0)).translate((2, 2, -1)))
+
+
+def _t_post() -> trimesh.Trimesh:
+    return _from_manifold(manifold3d.Manifold.cube((2, 2, 10))
+                          + manifold3d.Manifold.cube((20, 2, 2)).translate((0, 0, 10)))
+
+
+def _holed() -> trimesh.Trimesh:
+    b = _box()
+    return trimesh.Trimesh(b.vertices, b.faces[1:], process=False)
+
+
+def _flipped_two() -> trimesh.Trimesh:
+    b = _box()
+    f = b.faces.copy()
+    f[:2] = f[:2, ::-1]
+    return trimesh.Trimesh(b.vertices, f, process=False)
+
+
+# check name -> (mesh that must trip it, the status it must get), in the registry's names
+TRIPS = {
+    "watertight": (_holed, "fail"),
+    "consistent winding": (_flipped_two, "fail"),
+    "one body": (lambda: trimesh.util.concatenate([_box(), _box(at=(20.0, 0.0, 0.0))]), "fail"),
+    "positive volume": (_inside_out, "fail"),
+    "degenerate faces": (_sliver, "warn"),
+    "self-intersection": (lambda: _overlapping_boxes(3.0), "fail"),
+    "build volume": (_too_long, "warn"),
+    "wall thickness": (lambda: _box(size=(10.0, 10.0, 0.2)), "fail"),
+    "stands upright": (_t_post, "warn"),
+    "overhangs": (_shelf, "warn"),
+    "cups": (_cup, "fail"),
+    "resin volume": (_inside_out, "fail"),
+}
+# rows a check returns besides its own name, with their tripping mesh
+EXTRA_ROWS = {"cups on the platform": (_bell, "warn")}
+
+
+def test_every_registered_check_has_a_tripping_mesh():
+    assert set(TRIPS) == set(MESH_CHECKS)
+
+
+@pytest.mark.parametrize("name", sorted({*TRIPS, *EXTRA_ROWS}))
+def test_each_check_trips_on_its_bad_mesh_and_not_on_a_good_one(name):
+    make, status = {**TRIPS, **EXTRA_ROWS}[name]
+    only = (name,) if name in MESH_CHECKS else ("cups",)
+    bad = _by_name(check_mesh(make(), only=only, voxel_pitch_mm=0.25))[name]
+    assert bad.status == status, bad
+    good = _by_name(check_mesh(_box(), only=only, voxel_pitch_mm=0.25))[name]
+    assert good.status == "pass", good
+
+
+def test_degenerate_face_count_and_overhang_area_are_measured():
+    r = _by_name(check_mesh(_sliver(), only=("degenerate faces", "watertight")))
+    assert r["watertight"].status == "pass"  # the sliver keeps the box closed
+    assert r["degenerate faces"].value == 1
+    r = _by_name(check_mesh(_shelf(), only=("overhangs",)))
+    assert r["overhangs"].value == pytest.approx(16.0)  # the shelf's underside, 4 x 4 mm
+    r = _by_name(check_mesh(_box(size=(10.0, 10.0, 0.5)), only=("wall thickness",)))
+    assert r["wall thickness"].status == "warn"  # printable when supported, not unsupported
+
+
+def test_self_intersection_depth_is_measured_against_the_printer_resolution():
+    deep = _by_name(check_mesh(_overlapping_boxes(3.0), only=("self-intersection",)))
+    row = deep["self-intersection"]
+    assert row.status == "fail" and row.limit == FORM3.xy_resolution_mm.value
+    # each crossing pair's depth is how far the shallower triangle reaches behind the other;
+    # the boxes overlap by 3 mm, so no pair reaches deeper
+    assert FORM3.xy_resolution_mm.value < row.value <= 3.0 + 1e-9
+    # a float32-sized crossing (1e-6 mm) is below what the printer resolves: passes, counted
+    shallow = _by_name(check_mesh(_overlapping_boxes(1e-6), only=("self-intersection",)))
+    assert shallow["self-intersection"].status == "pass"
+    assert 0 < shallow["self-intersection"].value <= 1e-5
+    assert not shallow["self-intersection"].detail.startswith("0 faces")
+    # boxes that only touch (shared plane, no crossing) do not intersect
+    touching = _by_name(check_mesh(_overlapping_boxes(0.0), only=("self-intersection",)))
+    assert touching["self-intersection"].value == 0.0
+
+
+def test_self_intersections_on_the_lattice_are_float32_rounding():
+    from cad.checks import self_intersections
+
+    lm = build_lattice(SMALL, tolerance_mm=0.05)
+    _n, depth = self_intersections(lm.to_trimesh())
+    assert depth < 1e-4 * FORM3.xy_resolution_mm.value
+
+
+def test_build_volume_row_names_the_binding_axis():
+    r = _by_name(check_mesh(_too_long(), only=("build volume",)))["build volume"]
+    assert r.status == "warn" and r.axis == "x"
+    assert r.value == pytest.approx(FORM3.build_x_mm.value + 11.0)
+    assert r.limit == FORM3.build_x_mm.value
+    assert "fits turned" in r.detail
+    r = _by_name(check_mesh(_box(size=(100.0, 100.0, 200.0)), only=("build volume",)))[
+        "build volume"]
+    assert r.status == "fail" and r.axis == "z"  # no turn puts 200 mm under 185
+    assert (r.value, r.limit) == (pytest.approx(200.0), FORM3.build_z_mm.value)
+    r = _by_name(check_mesh(_box(size=(10.0, 20.0, 100.0)), only=("build volume",)))[
+        "build volume"]
+    assert r.status == "pass" and r.axis == "z" and r.limit == FORM3.build_z_mm.value
+
+
+def test_every_row_states_value_limit_unit_and_source():
+    from cad.checks import CheckResult, Status
+
+    for r in check_mesh(_box()):
+        assert isinstance(r, CheckResult) and isinstance(r.status, Status)
+        assert r.unit and r.source
+        d = r.to_dict()
+        # report.json keys: the first six are stable since issue 4, detail and axis added
+        assert list(d)[:6] == ["name", "status", "value", "limit", "unit", "source"]
+        assert d["status"] in ("pass", "warn", "fail") and type(d["status"]) is str
+    with pytest.raises(ValueError, match="status must be pass, warn or fail"):
+        CheckResult("x", "ok", 1.0, 1.0, "mm", "s")
+
+
+def test_first_hits_cell_size_does_not_change_the_hits():
+    rng = np.random.default_rng(5)
+    lm = build_lattice(SMALL, tolerance_mm=0.05)
+    mesh = lm.to_trimesh()
+    pick = rng.choice(len(mesh.faces), 500)
+    pts = mesh.triangles[pick].mean(axis=1)
+    d = -mesh.face_normals[pick]
+    ref = first_hits(mesh.triangles, pts, d, 6.0, cell_mm=2.0)
+    for cell in (None, 0.1, 0.5):
+        assert np.array_equal(first_hits(mesh.triangles, pts, d, 6.0, cell_mm=cell), ref)
