@@ -724,25 +724,37 @@ def silicone_cover(c: MoldContext) -> list[CheckResult]:
     ]
 
 
+def _fit_bound_mm(clearance_mm: float, tol: float, radius_mm: float) -> float:
+    """How far a measured fit gap may sit from its stated clearance: the two walls are
+    polygons of the same sides and phase, straddling radii r and r + c (cad.tessellation), so
+    the narrowest gap is k c cos(pi / n), off c by c (1 - cos) / (1 + cos) = c delta / r <=
+    c tol / r (delta: the polygons' chordal deviation), plus boolean round-off. Tighter than
+    the 2 x tolerance used before, which at a coarse tolerance exceeded the clearance itself
+    and let a pin with no clearance pass."""
+    return clearance_mm * tol / radius_mm + 1e-6
+
+
 @mold_check
 def fits(c: MoldContext) -> list[CheckResult]:
     """The collar in its seats and the pin in its socket, each against its stated clearance."""
-    p, tol = c.parts, c.tol
+    p, tol, lay = c.parts, c.tol, c.lay
     out = []
     c_seat = p.clearances_mm["collar_in_seat_radial"]
+    b_seat = _fit_bound_mm(c_seat, tol, lay.seat_in)
     for key, gap in seat_gaps_mm(p).items():
         out.append(CheckResult(
-            f"collar seat gap {key}", _ok(abs(gap - c_seat) <= 2 * tol + 1e-9), gap, c_seat,
+            f"collar seat gap {key}", _ok(abs(gap - c_seat) <= b_seat), gap, c_seat,
             "mm", f"model.constants.MOLD.seat_clearance_mm {MOLD.seat_clearance_mm.source}",
-            f"stated clearance {c_seat:g} mm within 2 x tolerance {2 * tol:g} mm (both "
-            "surfaces straddled)", "radial"))
+            f"stated clearance {c_seat:g} mm within {b_seat:.2g} mm (c x tolerance / r: "
+            "collar and seat polygons share sides and phase)", "radial"))
     c_pin = p.clearances_mm["pin_in_socket"]
+    b_pin = _fit_bound_mm(c_pin, tol, lay.ri)
     gap = pin_socket_gap_mm(p)
     out.append(CheckResult(
-        "pin to socket gap", _ok(abs(gap - c_pin) <= 2 * tol + 1e-9), gap, c_pin, "mm",
+        "pin to socket gap", _ok(abs(gap - c_pin) <= b_pin), gap, c_pin, "mm",
         f"model.constants.MOLD.pin_clearance_mm {MOLD.pin_clearance_mm.source}",
-        f"stated clearance {c_pin:g} mm within 2 x tolerance {2 * tol:g} mm (pin and socket "
-        "polygons straddled)", "radial"))
+        f"stated clearance {c_pin:g} mm within {b_pin:.2g} mm (c x tolerance / r: pin and "
+        "socket polygons share sides and phase)", "radial"))
     return out
 
 

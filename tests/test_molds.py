@@ -11,9 +11,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cad.lattice import build_lattice
-from model.constants import FORM3, MIN_SILICONE_COVER_MM, MOLD, SILICONES
+from model.constants import DEFAULT_TOLERANCE_MM, FORM3, MIN_SILICONE_COVER_MM, MOLD, SILICONES
 from model.geometry import Actuator
 from molds.mold import (
+    MOLD_CHECKS,
     PRINTED,
     analytic_casting_volume_mm3,
     build_mold,
@@ -21,6 +22,7 @@ from molds.mold import (
     cylinder,
     measure_cavity,
     mold_layout,
+    pin_socket_gap_mm,
     plate_layout,
     seat_gaps_mm,
     stl_round_trip,
@@ -95,8 +97,10 @@ def test_lattice_has_cover_on_both_sides_and_sits_in_its_seats(mold):
     wall = (mold.parts["mold_half_1"] + mold.parts["mold_half_2"]) ^ manifold3d.Manifold.cube(
         (2 * w, 2 * w, lay.L)).translate((-w, -w, 0.0))
     assert mold.lattice.min_gap(wall, 5.0) >= cover
+    c = MOLD.seat_clearance_mm.value
     for key, gap in seat_gaps_mm(mold).items():
-        assert gap == pytest.approx(MOLD.seat_clearance_mm.value, abs=2 * TOL), key
+        # same-sided polygons: off the clearance by at most c x tolerance / r (mold._fit_bound_mm)
+        assert gap == pytest.approx(c, abs=c * TOL / lay.seat_in + 1e-6), key
     # the collars rest on the floor of their seat and clear the roof seat by the clearance
     zmin, zmax = mold.lattice.bounding_box()[2], mold.lattice.bounding_box()[5]
     assert zmin == pytest.approx(-lay.floor_seat_depth, abs=1e-9)
@@ -182,6 +186,119 @@ def test_mold_checks_hold_over_the_design_space(ri, ro, cap):
     p = build_mold(Actuator(ri_mm=ri, ro_mm=ro, cap_mm=cap), 0.2)
     failed = [c.name for c in check_mold(p) if not c.passed]
     assert not failed
+
+
+WORST_CASE = ("worst-case cover inside (pin tilt + lattice seat)",
+              "worst-case cover outside (lattice seat + parting step)")
+
+
+@settings(max_examples=4, deadline=None)
+@given(d1=st.floats(0.6, 2.0), d2=st.floats(0.6, 2.0), R=st.floats(6.5, 8.5),
+       alpha=st.floats(12.0, 30.0), L=st.floats(30.0, 80.0))
+def test_no_check_fails_on_an_accepted_design(d1, d2, R, alpha, L):
+    """Issue 11: a design the lattice and the mold accept fails no check, except the
+    worst-case cover, which fails exactly when its stack-up (recomputed here from the layout)
+    leaves less than the minimum cover. The wider sweep: benchmarks/sweep_checks.py."""
+    from cad.checks import check_mesh
+
+    try:
+        act = Actuator(d1_mm=d1, d2_mm=d2, Ris_mm=R, alpha_deg=alpha, L_mm=L)
+        lat = build_lattice(act.lattice, 0.1, actuator=act)
+        p = build_mold(act, 0.1, lattice=lat)
+    except ValueError:
+        return  # refused, naming its parameter: not a design to check
+    failed = {c.name for c in [*check_mesh(lat.to_trimesh()), *check_mold(p)] if not c.passed}
+    lay, e = p.layout, p.concentricity_mm
+    worst = {WORST_CASE[0]: lay.ring_in - lay.ri - e["pin_at_tip"] - e["lattice"],
+             WORST_CASE[1]: lay.ro - lay.ring_out - e["lattice"] - e["parting_step"]}
+    expected = {n for n, v in worst.items() if v < MIN_SILICONE_COVER_MM.value}
+    assert failed == expected
+
+
+@pytest.mark.parametrize("d", [0.8, 1.0])
+def test_symmetric_thin_designs_pass_at_the_default_tolerance(d):
+    # issue 11: at d 0.8-1.4 mm the assembled void took in a key's sealed 2 mm3 clearance gap
+    # and "casting vs assembly" failed (2 mm3 in 12 456 against 1e-6 relative)
+    p = build_mold(Actuator(d1_mm=d, d2_mm=d), DEFAULT_TOLERANCE_MM)
+    rows = {c.name: c for c in check_mold(p)}
+    vol = rows["silicone volume: casting vs assembly"]
+    assert vol.passed and abs(vol.value - vol.limit) <= 1e-9 * vol.limit
+    assert all(c.passed for c in rows.values()), [c for c in rows.values() if not c.passed]
+
+
+def test_every_mold_row_has_value_limit_unit_and_source(mold_a):
+    from cad.checks import CheckResult
+
+    rows = check_mold(mold_a)
+    assert len(MOLD_CHECKS) >= 8
+    for r in rows:
+        assert isinstance(r, CheckResult) and r.unit and r.source and r.limit is not None
+    fits = [r for r in rows if "build volume" in r.name]
+    assert len(fits) == len(PRINTED) and all(r.axis in ("x", "y", "z") for r in fits)
+
+
+def test_bounded_gap_searches_find_the_same_gaps(mold_a):
+    rows = {c.name: c for c in check_mold(mold_a)}
+    w = mold_a.layout.half_width
+    wall = (mold_a.parts["mold_half_1"] + mold_a.parts["mold_half_2"]) ^ manifold3d.Manifold.cube(
+        (2 * w, 2 * w, mold_a.layout.L)).translate((-w, -w, 0.0))
+    assert rows["silicone cover lattice to air cavity"].value == mold_a.lattice.min_gap(
+        mold_a.pin_envelope, 10.0)
+    assert rows["silicone cover lattice to outer surface"].value == mold_a.lattice.min_gap(
+        wall, 10.0)
+
+
+def _failed(parts) -> set[str]:
+    return {c.name for c in check_mold(parts) if not c.passed}
+
+
+def test_pin_socket_gap_is_its_stated_clearance_and_a_tight_pin_fails(mold_a):
+    lay = mold_a.layout
+    c = MOLD.pin_clearance_mm.value
+    assert pin_socket_gap_mm(mold_a) == pytest.approx(c, abs=c * TOL / lay.ri + 1e-6)
+    n = 4 * math.ceil(64 / 4)
+    tight = cylinder(lay.socket_r - 0.01, -lay.socket_depth, lay.pin_top, n)
+    bad = dataclasses.replace(mold_a, parts={**mold_a.parts, "center_pin": tight})
+    assert "pin to socket gap" in _failed(bad)
+
+
+def test_cover_checks_trip_on_a_pin_envelope_that_reaches_the_lattice(mold_a):
+    lay = mold_a.layout
+    fat = cylinder(lay.ring_in - 0.3, -lay.socket_depth, lay.pin_top, 64)
+    assert "silicone cover lattice to air cavity" in _failed(
+        dataclasses.replace(mold_a, pin_envelope=fat))
+
+
+def test_volume_and_seat_checks_trip_on_a_wrong_casting_or_clearance(mold_a):
+    more = dataclasses.replace(mold_a, silicone_volume_mm3=mold_a.silicone_volume_mm3 + 1.0)
+    assert "silicone volume: casting vs assembly" in _failed(more)
+    stated = dataclasses.replace(mold_a, clearances_mm={
+        **mold_a.clearances_mm, "collar_in_seat_radial": MOLD.seat_clearance_mm.value + 0.3})
+    assert {f"collar seat gap {k}" for k in ("floor_inner", "roof_outer")} <= _failed(stated)
+
+
+def test_cavity_check_trips_on_a_layout_that_differs_from_the_mold(mold_a):
+    # the layout says the body is 0.5 mm longer than the mold the parts form
+    wrong = dataclasses.replace(mold_a, layout=dataclasses.replace(
+        mold_a.layout, L=mold_a.layout.L + 0.5))
+    assert "cavity L_mm measured on sections" in _failed(wrong)
+
+
+def test_key_socket_breaking_into_the_cavity_fails(mold_a):
+    lay = mold_a.layout
+    # a channel of silicone from the body out to the middle key socket on +y
+    leak = manifold3d.Manifold.cube((0.5, lay.key_y - lay.ro + 1.0, 1.0)).translate(
+        (-0.6, lay.ro - 0.5, lay.key_z[1] - 0.5))
+    bad = dataclasses.replace(mold_a, casting=mold_a.casting + leak)
+    assert "key sockets sealed from the cavity" in _failed(bad)
+
+
+def test_a_part_too_large_for_the_printer_fails_naming_its_axis(mold_a):
+    big = manifold3d.Manifold.cube((150.0, 150.0, 190.0))
+    rows = {c.name: c for c in check_mold(dataclasses.replace(
+        mold_a, parts={**mold_a.parts, "center_pin": big}))}
+    r = rows["center_pin: fits the Formlabs Form 3 build volume"]
+    assert r.status == "fail" and r.axis in ("x", "y", "z") and r.value > r.limit
 
 
 def test_write_mold_writes_parts_plate_and_picture(mold_a, tmp_path):
