@@ -202,13 +202,22 @@ def test_lattice_that_hits_the_tube_or_breaks_out_is_refused():
 
 
 def test_tessellation_counts_are_minimal():
+    from cad.tessellation import CIRCUMFERENTIAL_SHARE, ring_step_deviation_mm
+
     r, tol = 1.0, 0.0125
     n = circle_sides(r, tol)
     assert polygon_deviation_mm(r, n) <= tol < polygon_deviation_mm(r, n - 1)
     tt = tube_tessellation(7.5, 15.0, 1.0, 0.025)
     assert tt.predicted_deviation_mm <= 0.025
-    coarser = tube_tessellation(7.5, 15.0, 1.0, 0.025)
-    assert coarser.dphi == tt.dphi
+    # minimal: one side fewer breaks the circumferential share, a 5 % longer ring step the rest
+    tc = CIRCUMFERENTIAL_SHARE * 0.025
+    assert polygon_deviation_mm(1.0, tt.sides) <= tc < polygon_deviation_mm(1.0, tt.sides - 1)
+    rest = 0.025 - polygon_deviation_mm(1.0, tt.sides)
+    assert ring_step_deviation_mm(7.5, 15.0, 1.0, 1.05 * tt.dphi, 0.0) > rest
+    # a coarser tolerance gets fewer sides and longer steps
+    coarser = tube_tessellation(7.5, 15.0, 1.0, 0.1)
+    assert coarser.sides < tt.sides and coarser.dphi > tt.dphi
+    assert tt.predicted_deviation_mm < coarser.predicted_deviation_mm <= 0.1
     with pytest.raises(ValueError, match="tolerance_mm"):
         tube_tessellation(7.5, 15.0, 1.0, -1.0)
 

@@ -27,28 +27,83 @@ def leftovers(folder: Path) -> list[str]:
     return [p.name for p in folder.iterdir()] if folder.exists() else []
 
 
+def _spec_target(example: Path) -> dict:
+    import tomllib
+
+    return tomllib.loads(example.read_text()).get("target", {})
+
+
 @pytest.mark.parametrize("example", EXAMPLES, ids=lambda p: p.stem)
 def test_every_example_designs(example, tmp_path):
     out = tmp_path / "out"
     res = run("design", example, "-o", out, "--quiet")
-    assert res.exit_code in (0, 1), res.output
+    # every example is a design that is fine: no check may fail on it (issue 11)
+    assert res.exit_code == 0, res.output
     report = json.loads((out / "report.json").read_text())
     names = set(report["files"])
     expected = LATTICE_FILES if report["actuator"] is None else ACTUATOR_FILES
     assert expected <= names <= {p.name for p in out.iterdir()}
     assert all((out / n).stat().st_size > 0 for n in names)
-    failed = [c for c in report["checks"] if c["status"] == "fail"]
-    assert res.exit_code == (1 if failed else 0)
+    assert not [c for c in report["checks"] if c["status"] == "fail"]
     assert set(report["timings_s"]) == {"solve", "simulate", "lattice", "mold", "checks",
                                            "report"}
     solved = report["solved"]
     assert solved["stiffness_N_per_m"] == pytest.approx(sum(solved["half_stiffness_N_per_m"]))
+    # the design is what the example asks for
+    target = _spec_target(example)
+    if "d1_mm" in target:
+        assert (solved["d1_mm"], solved["d2_mm"]) == (target["d1_mm"], target["d2_mm"])
+        assert (report["lattice"]["d1_mm"], report["lattice"]["d2_mm"]) == (
+            target["d1_mm"], target["d2_mm"])
+    if "stiffness_N_per_m" in target:
+        assert solved["d1_mm"] == solved["d2_mm"]
+        assert solved["stiffness_N_per_m"] == pytest.approx(target["stiffness_N_per_m"],
+                                                            rel=1e-6)
+    if "bend_angle_deg" in target:
+        at = [s for s in report["states"] if s["pressure_kPa"] == target["pressure_kPa"]]
+        assert at and at[0]["bend_angle_deg"] == pytest.approx(target["bend_angle_deg"],
+                                                               rel=1e-6)
+        fixed = "d1_mm" if target.get("fixed_side", 2) == 1 else "d2_mm"
+        assert solved[fixed] == target.get("fixed_d_mm", 2.0)
+    for key in ("radius_mm", "alpha_deg", "layers"):
+        if key in (lat := _spec_section(example, "lattice")):
+            got = solved["alpha_requested_deg" if key == "alpha_deg" else key]
+            assert got == lat[key], key
     if report["actuator"] is not None:
         assert [s["pressure_kPa"] for s in report["states"]] == report["inputs"]["simulation"][
             "pressures_kPa"]
         assert all(s["converged"] for s in report["states"])
     # nothing but the finished folder is left beside it
     assert leftovers(tmp_path) == ["out"]
+
+
+def _spec_section(example: Path, section: str) -> dict:
+    import tomllib
+
+    return tomllib.loads(example.read_text()).get(section, {})
+
+
+@pytest.mark.parametrize("fixed_side", [None, 1])
+def test_bend_target_holds_the_fixed_side_default_side_2(fixed_side, tmp_path):
+    """[target].fixed_side defaults to 2: side 2 keeps fixed_d_mm (default 2.0 mm) and side 1
+    is solved, softer, so the robot bends toward side 2 (x < 0)."""
+    spec = tmp_path / "bend.toml"
+    extra = "" if fixed_side is None else f"fixed_side = {fixed_side}\n"
+    spec.write_text("[target]\npressure_kPa = 80.0\nbend_angle_deg = 10.0\n" + extra
+                    + '[output]\nparts = ["lattice"]\n')
+    res = run("design", spec, "-o", tmp_path / "out", "--quiet", "--tolerance-mm", "0.1")
+    assert res.exit_code == 0, res.output
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    d1, d2 = report["solved"]["d1_mm"], report["solved"]["d2_mm"]
+    last = report["states"][-1]
+    assert last["pressure_kPa"] == 80.0
+    assert last["bend_angle_deg"] == pytest.approx(10.0, rel=1e-6)
+    if fixed_side is None:
+        assert d2 == 2.0 and d1 < d2
+        assert last["tip_x_mm"] < 0  # toward the stiffer side 2
+    else:
+        assert d1 == 2.0 and d2 < d1
+        assert last["tip_x_mm"] > 0
 
 
 def test_default_design_is_das_per_a_and_refuses_overwrite(tmp_path):

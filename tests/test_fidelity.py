@@ -59,7 +59,7 @@ def test_defect_correction_hits_the_target_with_the_fine_method(fidelity):
                            fidelity=fidelity).stiffness_N_per_m
     assert k == pytest.approx(target, rel=1e-3)
     assert 1 <= fixed.iterations <= 12
-    assert g.d1_mm  # the geometry itself is untouched
+    assert (g.d1_mm, g.d2_mm) == (1.0, 1.0)  # the geometry itself is untouched
 
 
 def test_cli_fidelity_and_band():

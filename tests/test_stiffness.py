@@ -35,6 +35,18 @@ def test_closed_form_equals_quadrature(d, R, alpha, nu):
         assert float(closed) == pytest.approx(numeric, rel=1e-12)
 
 
+def test_cowper_shear_coefficient_of_a_circle():
+    # Cowper (1966), solid circle: kappa = 6 (1 + nu) / (7 + 6 nu), written out here rather
+    # than imported, since the quadrature that checks the closed form imports it
+    from model.stiffness import shear_coefficient
+
+    assert float(shear_coefficient(0.3)) == pytest.approx(0.886, abs=5e-4)
+    for nu in (0.0, 0.3, 0.45, 0.5):
+        assert float(shear_coefficient(nu)) == pytest.approx(6 * (1 + nu) / (7 + 6 * nu),
+                                                             rel=1e-15)
+    assert float(shear_coefficient(0.0)) == pytest.approx(6 / 7)
+
+
 def test_boundary_condition_ordering():
     # more constraint, less compliance: clamped < guided < pinned-guided
     c = {bc: segment_compliance_quadrature_m_per_N(1.11, 5, 15, RESIN.E_Pa, RESIN.poisson, bc)
