@@ -920,6 +920,9 @@ def summary(parts: MoldParts, checks: list[CheckResult] | None = None) -> dict:
         "cover_mm": parts.cover_mm,
         "concentricity_mm": parts.concentricity_mm,
         "metal_rod_mm": 2.0 * parts.actuator.ri_mm,
+        # chosen design (docs/molds.md): the collars' outer halves, seated in the mold, stand
+        # proud of the cast body's end faces by this much
+        "collar_proud_of_end_faces_mm": 0.5 * parts.layout.ring_h,
     }
     if checks is not None:
         out["checks"] = [c.to_dict() for c in checks]

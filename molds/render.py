@@ -64,6 +64,14 @@ def section_png(parts, title: str | None = None) -> bytes:
         p = _patch(section_xz(m), facecolor=COLOURS[name], edgecolor="k", linewidth=0.3)
         if p is not None:
             ax.add_patch(p)
+    # the chosen design (docs/molds.md, "Lattice seats"): the collars stand proud of the cast
+    # body's end faces by half their height; say so where the picture shows it
+    proud = 0.5 * lay.ring_h
+    for z_face, dz in ((0.0, -4.0), (lay.L, 4.0)):
+        ax.annotate(f"collar {proud:.2g} mm\nproud of end face", xy=(lay.ring_out, z_face),
+                    xytext=(lay.ring_out + 0.8, z_face + dz), fontsize=5, va="center",
+                    bbox={"boxstyle": "square,pad=0.2", "fc": "white", "lw": 0},
+                    arrowprops={"arrowstyle": "-", "linewidth": 0.5})
     w = lay.half_width
     ax.set_xlim(-w - 2, w + 2)
     ax.set_ylim(lay.z_bottom - 2, lay.z_top + 2)
