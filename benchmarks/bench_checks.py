@@ -37,6 +37,17 @@ def main() -> int:
     print(f"DAS-PER A lattice, {len(mesh.faces)} triangles, tolerance {DEFAULT_TOLERANCE_MM} mm, "
           f"best of {args.repeat}")
     print(f"check_mesh {t_mesh:.3f} s")
+    # the wall-thickness rays alone, as check_mesh casts them (same samples on both trees)
+    import numpy as np
+
+    rng = np.random.default_rng(0)
+    areas = mesh.area_faces
+    pick = rng.choice(len(areas), size=4000, p=areas / areas.sum())
+    pts = np.einsum("ij,ijk->ik", rng.dirichlet((1.0, 1.0, 1.0), 4000), mesh.triangles[pick])
+    t_ray, hits = best_time(lambda: checks.first_hits(mesh.triangles, pts,
+                                                      -mesh.face_normals[pick], 6.0),
+                            args.repeat)
+    print(f"first_hits (4000 wall-thickness rays) {t_ray:.3f} s, min {np.min(hits):.6f} mm")
     registry = getattr(checks, "MESH_CHECKS", None)
     if registry:
         for name in registry:
