@@ -56,8 +56,8 @@ class CheckResult:
 
     `axis` names what the value is measured along when that is not obvious ("x", "y", "z",
     "radial", ...); `detail` says what was measured and why it passed or not. `to_dict` gives
-    the report.json row: the keys name, status, value, limit, unit, source (stable) plus detail
-    and axis.
+    the report.json row: the keys name, status, value, limit, unit, source (stable) plus detail,
+    axis and passed (the key mold.json rows had before issue 12).
     """
 
     name: str
@@ -84,7 +84,7 @@ class CheckResult:
     def to_dict(self) -> dict:
         return {"name": self.name, "status": self.status.value, "value": self.value,
                 "limit": self.limit, "unit": self.unit, "source": self.source,
-                "detail": self.detail, "axis": self.axis}
+                "detail": self.detail, "axis": self.axis, "passed": self.passed}
 
 
 def worst_status(results: Iterable[CheckResult]) -> Status:
