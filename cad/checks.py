@@ -434,11 +434,14 @@ def _box_pairs(lo: np.ndarray, hi: np.ndarray, cell_mm: float,
     a = np.repeat(np.arange(keys.size), later)
     b = a + 1 + (np.arange(later.sum()) - np.repeat(np.cumsum(later) - later, later))
     i, j = tid[a], tid[b]
-    # most candidates are neighbours around a shared vertex or boxes that only share a cell:
-    # drop them before the (sorting) de-duplication
+    # most candidates are boxes that only share a cell or neighbours around a shared vertex:
+    # drop them, one axis (a 1-D gather) at a time, before the (sorting) de-duplication
+    for k in range(3):
+        lo_k, hi_k = np.ascontiguousarray(lo[:, k]), np.ascontiguousarray(hi[:, k])
+        keep = (lo_k[i] <= hi_k[j]) & (lo_k[j] <= hi_k[i])
+        i, j = i[keep], j[keep]
     fi, fj = faces[i], faces[j]
     keep = ~(fi[:, :, None] == fj[:, None, :]).any(axis=(1, 2))
-    keep &= np.all(lo[i] <= hi[j], axis=1) & np.all(lo[j] <= hi[i], axis=1)
     i, j = i[keep], j[keep]
     pair = np.unique(np.minimum(i, j) * lo.shape[0] + np.maximum(i, j))
     return np.column_stack((pair // lo.shape[0], pair % lo.shape[0]))
