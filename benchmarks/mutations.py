@@ -123,6 +123,17 @@ MUTATIONS = [
              'out.append(build_volume_check(f"{name}: fits the {FORM3.name} build volume", ext))',
              'out.append(build_volume_check(f"{name}: fits the {FORM3.name} build volume", '
              "0 * ext))", MOLD_T),
+    Mutation("self-intersection limit ten times the printer resolution", "cad/checks.py",
+             '"self-intersection", PASS if depth <= res.value else FAIL,',
+             '"self-intersection", PASS if depth <= 10 * res.value else FAIL,', CHECKS_T),
+    Mutation("casting vs assembly held to 1e-6 relative (the false-failing tolerance)",
+             "molds/mold.py", "    rel = 1e-9\n", "    rel = 1e-6\n", MOLD_T),
+    Mutation("fit gaps held to 2 x tolerance (the loose bound before)", "molds/mold.py",
+             "    return clearance_mm * tol / radius_mm + 1e-6\n",
+             "    return 2.0 * tol\n", MOLD_T),
+    Mutation("wall thickness warns only where it fails", "cad/checks.py",
+             "    warn_val = max(c.printer.unsupported_wall_mm.value, STRANDS.min_diameter_mm.value)"
+             "\n", "    warn_val = fail_lim.value\n", CHECKS_T),
     Mutation("design exits 0 although a check failed", "dasper/pipeline.py",
              'c.get("status") == "fail" for c in design.checks',
              'c.get("status") == "FAIL" for c in design.checks', DESIGN_T),

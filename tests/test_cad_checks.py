@@ -304,6 +304,10 @@ def test_self_intersection_depth_is_measured_against_the_printer_resolution():
     # each crossing pair's depth is how far the shallower triangle reaches behind the other;
     # the boxes overlap by 3 mm, so no pair reaches deeper
     assert FORM3.xy_resolution_mm.value < row.value <= 3.0 + 1e-9
+    # 0.05 mm, twice the resolution: fails (the limit is the resolution, not a multiple)
+    mid = _by_name(check_mesh(_overlapping_boxes(0.05), only=("self-intersection",)))
+    assert mid["self-intersection"].status == "fail"
+    assert mid["self-intersection"].value == pytest.approx(0.05, rel=1e-6)
     # a float32-sized crossing (1e-6 mm) is below what the printer resolves: passes, counted
     shallow = _by_name(check_mesh(_overlapping_boxes(1e-6), only=("self-intersection",)))
     assert shallow["self-intersection"].status == "pass"

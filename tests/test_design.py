@@ -185,3 +185,19 @@ def test_fuzz_cli_never_tracebacks_nor_leaves_partial_folders(pairs, garbage, tm
         assert len(res.stderr.strip().splitlines()) == 1
     else:
         assert names == ["out"]
+
+
+def test_a_failing_check_exits_1_and_still_writes_the_design(tmp_path):
+    # ro 9.5 mm: the nominal cover outside the collar (0.6 mm) is accepted, but the worst-case
+    # stack (seat gap, print accuracy, parting step) leaves less than 0.5 mm: a real failure
+    out = tmp_path / "thin"
+    res = run("design", "-o", out, "--quiet", "--tolerance-mm", "0.1",
+              "--set", "actuator.ro_mm=9.5")
+    assert res.exit_code == 1, res.output
+    report = json.loads((out / "report.json").read_text())
+    failed = [c for c in report["checks"] if c["status"] == "fail"]
+    assert [c["name"] for c in failed] == [
+        "worst-case cover outside (lattice seat + parting step)"]
+    row = failed[0]
+    assert row["part"] == "mold" and row["value"] < row["limit"] == 0.5
+    assert {"name", "status", "value", "limit", "unit", "source", "detail", "axis"} <= set(row)

@@ -270,7 +270,8 @@ def test_cover_checks_trip_on_a_pin_envelope_that_reaches_the_lattice(mold_a):
 
 
 def test_volume_and_seat_checks_trip_on_a_wrong_casting_or_clearance(mold_a):
-    more = dataclasses.replace(mold_a, silicone_volume_mm3=mold_a.silicone_volume_mm3 + 1.0)
+    # 1e-3 mm3 in 11 138: 1e-7 relative, far above the boolean round-off (~1e-16)
+    more = dataclasses.replace(mold_a, silicone_volume_mm3=mold_a.silicone_volume_mm3 + 1e-3)
     assert "silicone volume: casting vs assembly" in _failed(more)
     stated = dataclasses.replace(mold_a, clearances_mm={
         **mold_a.clearances_mm, "collar_in_seat_radial": MOLD.seat_clearance_mm.value + 0.3})
