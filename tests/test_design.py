@@ -195,9 +195,10 @@ def test_a_failing_check_exits_1_and_still_writes_the_design(tmp_path):
               "--set", "actuator.ro_mm=9.5")
     assert res.exit_code == 1, res.output
     report = json.loads((out / "report.json").read_text())
-    failed = [c for c in report["checks"] if c["status"] == "fail"]
-    assert [c["name"] for c in failed] == [
-        "worst-case cover outside (lattice seat + parting step)"]
-    row = failed[0]
+    failed = {c["name"]: c for c in report["checks"] if c["status"] == "fail"}
+    # (at this coarse tolerance the faceted strands also come within 0.5 mm of the wall)
+    assert set(failed) <= {"worst-case cover outside (lattice seat + parting step)",
+                           "silicone cover lattice to outer surface"}
+    row = failed["worst-case cover outside (lattice seat + parting step)"]
     assert row["part"] == "mold" and row["value"] < row["limit"] == 0.5
     assert {"name", "status", "value", "limit", "unit", "source", "detail", "axis"} <= set(row)
