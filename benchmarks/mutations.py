@@ -132,8 +132,8 @@ MUTATIONS = [
              "    return clearance_mm * tol / radius_mm + 1e-6\n",
              "    return 2.0 * tol\n", MOLD_T),
     Mutation("wall thickness warns only where it fails", "cad/checks.py",
-             "    warn_val = max(c.printer.unsupported_wall_mm.value, STRANDS.min_diameter_mm.value)"
-             "\n", "    warn_val = fail_lim.value\n", CHECKS_T),
+             "    warn_val = max(c.printer.unsupported_wall_mm.value, "
+             "STRANDS.min_diameter_mm.value)\n", "    warn_val = fail_lim.value\n", CHECKS_T),
     Mutation("design exits 0 although a check failed", "dasper/pipeline.py",
              'c.get("status") == "fail" for c in design.checks',
              'c.get("status") == "FAIL" for c in design.checks', DESIGN_T),
