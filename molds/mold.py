@@ -761,7 +761,6 @@ def fits(c: MoldContext) -> list[CheckResult]:
 @mold_check
 def silicone_volume(c: MoldContext) -> list[CheckResult]:
     p = c.parts
-    v_geo = c.void.volume() - p.lattice_volume_mm3
     v_ana = analytic_casting_volume_mm3(p)
     bound = p.casting.surface_area() * c.tol
     # The key sockets are sealed by the halves' contact on the split plane, a zero-thickness
@@ -771,6 +770,7 @@ def silicone_volume(c: MoldContext) -> list[CheckResult]:
     # cavity still fails.
     sealed = c.void - key_gaps(p)
     v_sealed = sealed.volume() - p.lattice_volume_mm3
+    v_geo = v_sealed
     # both sides come from booleans on the same polygons: they agree to float64 round-off
     # (measured 0 to 2e-16 relative over DAS-PER A, B and d 0.8-1.4 mm); 1e-9 leaves room
     rel = 1e-9
