@@ -666,8 +666,8 @@ def printed_parts(c: MoldContext) -> list[CheckResult]:
         ok = bool(mesh.is_watertight and mesh.is_volume)
         out.append(CheckResult(
             f"{name}: watertight volume after STL round trip", _ok(ok), float(ok), 1.0, "-",
-            "[guide] a printable solid is closed and outward-wound (fabrication.md: check the "
-            "file, not the in-memory manifold)",
+            "[guide] a printable solid is closed and outward-wound (checked on the file, "
+            "as a printer reads it, not on the in-memory manifold)",
             "trimesh is_watertight and is_volume on the re-read STL (1 = yes)"))
         out.append(CheckResult(
             f"{name}: one body", _ok(mesh.body_count == 1), mesh.body_count, 1, "bodies",
@@ -690,7 +690,7 @@ def no_overlaps(c: MoldContext) -> list[CheckResult]:
         for nb, b in named[i + 1:]:
             v = max((a ^ b).volume(), 0.0)  # round-off can make an empty one -1e-16
             out.append(CheckResult(
-                f"{na} and {nb} do not overlap", _ok(v <= eps), v, eps, "mm3",
+                f"{na} and {nb} do not overlap", _ok(v <= eps), v, eps, "mm^3",
                 "[choice] assembled parts touch but never interpenetrate",
                 "intersection volume of the assembled parts; limit: 1e-6 x lattice volume "
                 "(boolean round-off is ~1e-16 relative)"))
@@ -786,12 +786,12 @@ def silicone_volume(c: MoldContext) -> list[CheckResult]:
     return [
         CheckResult(
             "silicone volume: assembly vs closed form", _ok(abs(v_geo - v_ana) <= bound),
-            v_geo, v_ana, "mm3", "[choice] booleans checked against the layout's closed forms",
+            v_geo, v_ana, "mm^3", "[choice] booleans checked against the layout's closed forms",
             f"|difference| {abs(v_geo - v_ana):.1f} <= surface area x tolerance {bound:.1f} "
             "mm3 (every surface within the tolerance of the exact one)"),
         CheckResult(
             "silicone volume: casting vs assembly", _ok(diff <= rel * v_sealed),
-            p.silicone_volume_mm3, v_sealed, "mm3",
+            p.silicone_volume_mm3, v_sealed, "mm^3",
             "[choice] the casting the masses come from equals the closed mold's cavity less "
             "the lattice", f"|difference| {diff:.3g} mm3 <= 1e-9 relative (boolean round-off;"
             " key sockets, sealed by the split-plane contact, excluded)"),
