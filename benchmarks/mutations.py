@@ -3,6 +3,7 @@ them (issue 11: "tests that fail when the product is wrong"). Run by hand, not i
 
     python -m benchmarks.mutations              # every mutation (~10-20 min on 2 cores)
     python -m benchmarks.mutations -k cups -v   # those whose name contains "cups", verbose
+    python -m benchmarks.mutations --check      # only: does every snippet still apply?
 
 Each mutation replaces one exact snippet (which must occur once) in a fresh copy of the
 tracked tree (git ls-files) in a temporary folder, runs its test files there with
@@ -177,8 +178,16 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("-k", default="", help="only mutations whose name contains this")
     ap.add_argument("-v", "--verbose", action="store_true")
+    ap.add_argument("--check", action="store_true",
+                    help="only say which mutations no longer apply (no tests run)")
     args = ap.parse_args()
     chosen = [m for m in MUTATIONS if args.k in m.name]
+    if args.check:
+        stale = [m for m in chosen if (ROOT / m.path).read_text().count(m.old) != 1]
+        for m in stale:
+            print(f"stale: {m.name} ({m.path})")
+        print(f"{len(chosen) - len(stale)}/{len(chosen)} mutations apply")
+        return 1 if stale else 0
     outcome: dict[str, int] = {"killed": 0, "survived": 0, "stale": 0}
     t0 = time.perf_counter()
     for i, m in enumerate(chosen, 1):
