@@ -8,68 +8,52 @@ from pathlib import Path
 
 import click
 
-from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input
-from model.constants import DEFAULT_RESIN, DEFAULT_TOLERANCE_MM, PAPER, RESINS
-from model.geometry import LatticeGeometry, lattice_for_length
-
-_OPTION_OF = {
-    "d1_mm": "--d1",
-    "d2_mm": "--d2",
-    "radius_mm": "--radius-mm",
-    "Ris_mm": "--radius-mm",
-    "alpha_deg": "--angle-deg",
-    "layers": "--layers",
-    "L_mm": "--length-mm",
-    "tolerance_mm": "--tolerance-mm",
-    "output": "-o",
-}
-
-
-def resolve_geometry(d1: float, d2: float, radius_mm: float, angle_deg: float,
-                     layers: int | None, length_mm: float | None) -> LatticeGeometry:
-    """The lattice the options describe: with --layers, n and alpha as given; otherwise the
-    whole layers nearest the length, alpha adjusted to span it (model.geometry)."""
-    if layers is not None and length_mm is not None:
-        raise InputError("give --layers or --length-mm, not both")
-    if layers is not None:
-        return LatticeGeometry(radius_mm=radius_mm, alpha_deg=angle_deg, layers=layers,
-                               d1_mm=d1, d2_mm=d2)
-    return lattice_for_length(radius_mm, angle_deg,
-                              PAPER.L_mm if length_mm is None else length_mm, d1, d2)
+from dasper.errors import (
+    EXIT_CHECK_FAILED,
+    InputError,
+    reports_bad_input,
+    user_parameters,
+    writing,
+)
+from dasper.options import (
+    OPTION_OF,
+    diameter_options,
+    lattice_geometry,
+    lattice_options,
+    output_option,
+    tolerance_option,
+)
+from model.constants import DEFAULT_RESIN, RESINS
 
 
 @click.command("lattice")
-@click.option("--d1", "d1", type=float, default=PAPER.d1_mm, show_default=True,
-              help="Strand diameter on side 1 (x > 0), mm.")
-@click.option("--d2", "d2", type=float, default=PAPER.d2_mm, show_default=True,
-              help="Strand diameter on side 2 (x < 0), mm.")
-@click.option("--radius-mm", type=float, default=PAPER.Ris_mm, show_default=True,
-              help="Lattice radius R (= Ris), mm.")
-@click.option("--angle-deg", type=float, default=PAPER.alpha_deg, show_default=True,
-              help="Strand angle to the horizontal, deg (adjusted to fit --length-mm).")
-@click.option("--layers", type=int, default=None,
-              help="Number of layer gaps n (uses --angle-deg as given).")
-@click.option("--length-mm", type=float, default=None,
-              help=f"Lattice length between end joints, mm [default: {PAPER.L_mm:g}].")
-@click.option("--tolerance-mm", type=float, default=DEFAULT_TOLERANCE_MM, show_default=True,
-              help="Chordal tolerance of the mesh, mm (default: Form 3 XY resolution).")
+@diameter_options()
+@lattice_options()
+@tolerance_option(help="Chordal tolerance of the mesh, mm (default: Form 3 XY resolution).")
 @click.option("--no-end-rings", is_flag=True, help="Leave out the end collars.")
 @click.option("--material", type=click.Choice(sorted(RESINS)), default=DEFAULT_RESIN,
               show_default=True, help="Resin for the checks.")
-@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), required=True,
-              help="Output file: .stl (binary, mm) or .3mf (millimetre, with metadata).")
-@reports_bad_input(_OPTION_OF)
-def lattice(d1: float, d2: float, radius_mm: float, angle_deg: float, layers: int | None,
-            length_mm: float | None, tolerance_mm: float, no_end_rings: bool, material: str,
-            output: Path) -> int:
+@output_option(folder=False, help="Output file: .stl (binary, mm) or .3mf (millimetre, with "
+               "metadata).")
+@reports_bad_input(OPTION_OF)
+def lattice(d1_mm: float, d2_mm: float, radius_mm: float, angle_deg: float,
+            layers: int | None, length_mm: float | None, tolerance_mm: float,
+            no_end_rings: bool, material: str, output: Path) -> int:
     """Build the printable quad-helix lattice, write it and print the printability checks."""
     from cad.checks import check_mesh, format_results, slit_check, worst_status
     from cad.export import export_lattice, load_mesh
-    from cad.lattice import build_lattice
+    from cad.lattice import build_lattice, check_printable
 
-    geom = resolve_geometry(d1, d2, radius_mm, angle_deg, layers, length_mm)
-    built = build_lattice(geom, tolerance_mm=tolerance_mm, end_rings=not no_end_rings)
-    path = export_lattice(output, built)
+    if output.suffix.lower() not in (".stl", ".3mf"):
+        raise InputError(f"-o/--output must end in .stl or .3mf (got {output.name!r})")
+    geom = lattice_geometry(radius_mm, angle_deg, layers, length_mm, d1_mm, d2_mm)
+    with_rings = not no_end_rings
+    # before the build, so a lattice that cannot print is named by the option that made it
+    with user_parameters({**OPTION_OF, "layers": "--layers" if layers else "--length-mm"}):
+        check_printable(geom, with_rings)
+    built = build_lattice(geom, tolerance_mm=tolerance_mm, end_rings=with_rings)
+    with writing(output):
+        path = export_lattice(output, built)
     click.echo(
         f"lattice: R {geom.radius_mm:g} mm, alpha {geom.alpha_deg:.4g} deg, n {geom.layers}, "
         f"L {geom.length_mm:.4g} mm, d1 {geom.d1_mm:g} mm, d2 {geom.d2_mm:g} mm, "
@@ -77,7 +61,9 @@ def lattice(d1: float, d2: float, radius_mm: float, angle_deg: float, layers: in
         f"{built.tolerance_mm:g} mm -> {path}"
     )
     # the checks read the written file back, as the printer software will
-    results = [slit_check(geom), *check_mesh(load_mesh(path), material=material)]
+    with writing(path):
+        mesh = load_mesh(path)
+    results = [slit_check(geom), *check_mesh(mesh, material=material)]
     click.echo(format_results(results))
     return EXIT_CHECK_FAILED if worst_status(results) == "fail" else 0
 
@@ -93,7 +79,17 @@ def check(file: Path, material: str, as_json: bool) -> int:
     from cad.checks import check_mesh, format_results, worst_status
     from cad.export import load_mesh
 
-    results = check_mesh(load_mesh(file), material=material)
+    if not file.exists():
+        raise InputError(f"FILE {file} does not exist")
+    if file.is_dir():
+        raise InputError(f"FILE {file} is a folder, not a mesh file")
+    try:
+        mesh = load_mesh(file)
+    except ValueError as exc:  # load_mesh's own "not a mesh" errors
+        raise InputError(str(exc)) from None
+    except OSError as exc:
+        raise InputError(f"FILE {file} cannot be read: {exc.strerror or exc}") from None
+    results = check_mesh(mesh, material=material)
     overall = worst_status(results)
     if as_json:
         click.echo(json.dumps({"file": str(file), "overall": overall,

@@ -6,54 +6,48 @@ from pathlib import Path
 
 import click
 
-from dasper.errors import EXIT_CHECK_FAILED, EXIT_OK, InputError, one_line
-from dasper.pipeline import DesignError, exit_code, run_design
-from dasper.spec import SpecError, parse, parse_assignment, read, with_overrides
-from model.fidelity import FIDELITIES
+from dasper.errors import EXIT_CHECK_FAILED, EXIT_OK, install_interrupt_handler, writing
+from dasper.options import diameter_options, fidelity_option, output_option, tolerance_option
+from dasper.pipeline import exit_code, run_design
+from dasper.spec import parse, parse_assignment, read, with_overrides
 
 
 @click.command()
 @click.argument("spec_file", required=False, metavar="[SPEC.toml]")
-@click.option("-o", "--output", "out", default=None,
-              help="Output folder. Default: outputs/<name>/.")
+@output_option(folder=True, required=False, help="Output folder. Default: outputs/<name>/.")
 @click.option("--force", is_flag=True, help="Replace an existing output folder.")
 @click.option("--quiet", is_flag=True, help="No progress lines; only the summary.")
-@click.option("--d1", "d1_mm", type=float, default=None, help="Override [target].d1_mm.")
-@click.option("--d2", "d2_mm", type=float, default=None, help="Override [target].d2_mm.")
-@click.option("--tolerance-mm", type=float, default=None,
-              help="Override [printer].tolerance_mm.")
-@click.option("--fidelity", type=click.Choice(FIDELITIES), default=None,
-              help="Override [simulation].fidelity.")
+@diameter_options(None, None, d1_help="Override [target].d1_mm (side 1, x > 0), mm.",
+                  d2_help="Override [target].d2_mm (side 2, x < 0), mm.")
+@tolerance_option(None, help="Override [printer].tolerance_mm.")
+@fidelity_option(None, help="Override [simulation].fidelity.")
 @click.option("--name", default=None, help="Override the design name.")
 @click.option("--set", "assignments", multiple=True, metavar="SECTION.KEY=VALUE",
               help="Override any spec key (repeatable), e.g. --set actuator.L_mm=60.")
-def design(spec_file, out, force, quiet, d1_mm, d2_mm, tolerance_mm, fidelity, name,
+def design(spec_file, output, force, quiet, d1_mm, d2_mm, tolerance_mm, fidelity, name,
            assignments) -> int:
     """Run solve -> lattice -> mold -> checks -> report and write outputs/<name>/.
 
+    Overrides (--d1, --d2, --tolerance-mm, --fidelity, --name, --set) are merged into the spec
+    key by key and validated once (docs/spec.md "Overrides").
+
     Exit codes: 0 done; 1 done but a printability check failed (the report says which);
-    2 bad input or an unreachable target (nothing is written); 70 a bug in dasper, reported in
-    one line (DASPER_DEBUG=1 shows the traceback; nothing is written).
+    2 bad input or an unreachable target; 3 a numerical method failed; 74 the output could not
+    be written (the line names the path); 130 interrupted; 70 a bug in dasper (DASPER_DEBUG=1
+    shows the traceback). On any code but 0 and 1 nothing is written.
     """
-    try:
-        spec = read(spec_file) if spec_file else parse({}, source="built-in default (DAS-PER A)")
-        overrides = dict(parse_assignment(a) for a in assignments)
-        for key, value in (("target.d1_mm", d1_mm), ("target.d2_mm", d2_mm),
-                           ("printer.tolerance_mm", tolerance_mm),
-                           ("simulation.fidelity", fidelity), ("name", name)):
-            if value is not None:
-                overrides[key] = value
-        if d2_mm is not None and d1_mm is None and not spec.is_given("target", "d1_mm"):
-            overrides["target.d1_mm"] = spec.get("target", "d1_mm") or 1.5
-        if d1_mm is not None and d2_mm is None and spec.is_given("target", "d2_mm"):
-            overrides["target.d2_mm"] = spec.get("target", "d2_mm")
-        if overrides:
-            spec = with_overrides(spec, overrides)
-        out_dir = Path(out) if out else Path("outputs") / spec.name
-        say = (lambda _m: None) if quiet else (lambda m: click.echo(m, err=True))
+    install_interrupt_handler()
+    spec = read(spec_file) if spec_file else parse({}, source="built-in default (DAS-PER A)")
+    overrides = [parse_assignment(text) for text in assignments]
+    overrides += [(key, value) for key, value in (
+        ("target.d1_mm", d1_mm), ("target.d2_mm", d2_mm), ("printer.tolerance_mm", tolerance_mm),
+        ("simulation.fidelity", fidelity), ("name", name)) if value is not None]
+    if overrides:
+        spec = with_overrides(spec, overrides)
+    out_dir = Path(output) if output else Path("outputs") / spec.name
+    say = (lambda _m: None) if quiet else (lambda m: click.echo(m, err=True))
+    with writing(out_dir):
         result = run_design(spec, out_dir, force=force, progress=say)
-    except (SpecError, DesignError) as exc:
-        raise InputError(one_line(str(exc))) from None
     failed = [c for c in result.checks if c.get("status") == "fail"]
     warned = [c for c in result.checks if c.get("status") == "warn"]
     s = result.solved

@@ -9,19 +9,37 @@ from typing import Any
 
 import click
 
-from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input
-from model.constants import DEFAULT_SILICONE, PAPER, RESINS, SILICONES
+from dasper.errors import (
+    EXIT_CHECK_FAILED,
+    InputError,
+    numerical,
+    reports_bad_input,
+    user_parameters,
+    writing,
+)
+from dasper.options import OPTION_OF as SHARED_OPTION_OF
+from dasper.options import (
+    Quantity,
+    body_options,
+    check_range,
+    diameter_options,
+    fidelity_option,
+    lattice_geometry,
+    lattice_options,
+    resin_options,
+)
+from model.constants import DEFAULT_SILICONE, PAPER, SILICONES, Material
 from model.fidelity import (
     DEFAULT_FIDELITY,
-    FIDELITIES,
     closed_form_warnings,
     defect_correction,
     estimate_stiffness,
     stiffness_band,
     stiffness_scale,
 )
-from model.geometry import Actuator, LatticeGeometry, lattice_for_length
+from model.geometry import Actuator, LatticeGeometry
 from model.stiffness import (
+    UnreachableTarget,
     diameter_for_stiffness_mm,
     lattice_stiffness,
     resolve_material,
@@ -29,80 +47,47 @@ from model.stiffness import (
 
 #: library parameter names -> the CLI option that sets them, for one-line error messages
 OPTION_OF = {
-    "radius_mm": "--radius-mm",
-    "alpha_deg": "--angle-deg",
+    **SHARED_OPTION_OF,
     "layers": "--layers",
-    "d1_mm": "--d1",
-    "d2_mm": "--d2",
     "stiffness": "--stiffness",
     "half stiffness": "--half-stiffness",
-    "material": "--material",
     "pressure_kPa": "--pressure-kpa",
     "bend_angle_deg": "--bend-angle-deg",
     "bend_radius_mm": "--bend-radius-mm",
     "elongation_mm": "--elongation-mm",
     "tip_mm": "--tip-mm",
-    "Ris_mm +- tis_mm/2": "--radius-mm/--tis-mm/--ri-mm/--ro-mm",
-    "Ris_mm": "--radius-mm",
-    "tis_mm": "--tis-mm",
-    "ri_mm": "--ri-mm",
-    "ro_mm": "--ro-mm",
-    "L_mm": "--length-mm",
     "cap_mm": "--length-mm",
 }
 
 
-def geometry_options(fn: Any) -> Any:
-    """Lattice geometry options of solve and simulate (defaults: the paper's actuator)."""
-    options = [
-        click.option("--radius-mm", type=float, default=PAPER.Ris_mm, show_default=True,
-                     help="Lattice radius R (= Ris)."),
-        click.option("--angle-deg", type=float, default=PAPER.alpha_deg, show_default=True,
-                     help="Strand angle alpha to the horizontal."),
-        click.option("--layers", type=int, default=None,
-                     help="n, segments in series along the axis. Default: from --length-mm, "
-                     "with alpha adjusted so n * h equals the length."),
-        click.option("--length-mm", type=float, default=PAPER.L_mm, show_default=True,
-                     help="Lattice length, used when --layers is not given."),
-        click.option("--material", default="flexible-resin", show_default=True,
-                     type=click.Choice(sorted(RESINS)), help="Resin of the lattice."),
-        click.option("--E-mpa", "E_mpa", type=float, default=None,
-                     help="Override the resin's Young's modulus (MPa)."),
-        click.option("--poisson", type=float, default=None,
-                     help="Override the resin's Poisson ratio."),
-        click.option("--fidelity", type=click.Choice(FIDELITIES), default=DEFAULT_FIDELITY,
-                     show_default=True, help="Stiffness method: the closed form, the frame FE "
-                     "of the whole lattice, or the solid FE of the printed part (fem extra)."),
-        click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout."),
-    ]
-    for option in reversed(options):
-        fn = option(fn)
-    return fn
+def model_options(fn: Any) -> Any:
+    """Lattice geometry, resin and method options of solve and simulate (defaults: the
+    paper's actuator)."""
+    fn = click.option("--json", "as_json", is_flag=True,
+                      help="Print one JSON object on stdout.")(fn)
+    fn = fidelity_option()(fn)
+    fn = resin_options(fn)
+    return lattice_options()(fn)
 
 
-def resolve_geometry(radius_mm: float, angle_deg: float, layers: int | None, length_mm: float,
-                     d1_mm: float, d2_mm: float) -> LatticeGeometry:
-    """Layers given: use alpha as given. Otherwise round L / h and adjust alpha to span L."""
-    if layers is None:
-        return lattice_for_length(radius_mm, angle_deg, length_mm, d1_mm, d2_mm)
-    return LatticeGeometry(radius_mm=radius_mm, alpha_deg=angle_deg, layers=layers,
-                           d1_mm=d1_mm, d2_mm=d2_mm)
-
-
-def resolve_resin(material: str, E_mpa: float | None, poisson: float | None):
+def resolve_resin(material: str, E_mpa: float | None, poisson: float | None) -> Material:
+    """The resin with the user's overrides (their ranges are checked by the options)."""
     mat = resolve_material(material)
     changes: dict[str, Any] = {}
     if E_mpa is not None:
-        if not (math.isfinite(E_mpa) and E_mpa > 0):
-            raise InputError(f"--E-mpa must be a finite number > 0 (got {E_mpa:g})")
         changes["E_Pa"] = E_mpa * 1e6
         changes["E_source"] = "user override"
     if poisson is not None:
-        if not (math.isfinite(poisson) and 0 <= poisson < 0.5):
-            raise InputError(f"--poisson must be in [0, 0.5) (got {poisson:g})")
         changes["poisson"] = poisson
         changes["poisson_source"] = "user override"
-    return dataclasses.replace(mat, **changes) if changes else mat
+    with user_parameters({"material E_Pa": "--E-mpa", "material poisson": "--poisson"}):
+        return dataclasses.replace(mat, **changes) if changes else mat
+
+
+def resolve_geometry(radius_mm: float, angle_deg: float, layers: int | None,
+                     length_mm: float | None, d1_mm: float, d2_mm: float) -> LatticeGeometry:
+    """Layers given: use alpha as given. Otherwise round L / h and adjust alpha to span L."""
+    return lattice_geometry(radius_mm, angle_deg, layers, length_mm, d1_mm, d2_mm)
 
 
 def geometry_dict(geo: LatticeGeometry) -> dict[str, Any]:
@@ -147,7 +132,8 @@ def stiffness_lines(res: dict[str, Any]) -> list[str]:
 
 def stiffness_result(geo: LatticeGeometry, mat,
                      fidelity: str = DEFAULT_FIDELITY) -> dict[str, Any]:
-    ks = estimate_stiffness(geo, mat, fidelity)
+    with numerical(f"stiffness by {fidelity}", ArithmeticError):
+        ks = estimate_stiffness(geo, mat, fidelity)
     closed = lattice_stiffness(geo.d1_mm, geo.d2_mm, geo.radius_mm, geo.alpha_deg, geo.layers,
                                mat)
     return {
@@ -168,7 +154,8 @@ def stiffness_result(geo: LatticeGeometry, mat,
     }
 
 
-def parse_pair(text: str, option: str) -> list[float]:
+def parse_pair(text: str, option: str, range_name: str) -> list[float]:
+    """'K1' or 'K1,K2', each inside RANGES[range_name]."""
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError:
@@ -176,31 +163,23 @@ def parse_pair(text: str, option: str) -> list[float]:
                          f"(got {text!r})") from None
     if not 1 <= len(values) <= 2:
         raise InputError(f"{option} must be one or two numbers (got {text!r})")
-    return values
+    return [check_range(range_name, v, option) for v in values]
 
 
 def actuator_options(fn: Any) -> Any:
     """The body options used when a pressure is asked for (defaults: the paper's actuator)."""
-    options = [
-        click.option("--pressure-kpa", "pressure_kpa", default=None, metavar="P|A:B:STEP|P1,P2",
-                     help="Gauge pressure(s), kPa: one value, a list, or start:stop:step "
-                     "(inclusive). Turns on the actuation model."),
-        click.option("--tis-mm", type=float, default=PAPER.tis_mm, show_default=True,
-                     help="Thickness of the lattice tube the silicone loses (assumption 5)."),
-        click.option("--ri-mm", type=float, default=PAPER.ri_mm, show_default=True,
-                     help="Air cavity radius."),
-        click.option("--ro-mm", type=float, default=PAPER.ro_mm, show_default=True,
-                     help="Outer radius of the body."),
-        click.option("--silicone", default=DEFAULT_SILICONE, show_default=True,
-                     type=click.Choice(sorted(SILICONES)), help="Silicone of the body."),
-    ]
-    for option in reversed(options):
-        fn = option(fn)
-    return fn
+    fn = click.option("--silicone", default=DEFAULT_SILICONE, show_default=True,
+                      type=click.Choice(sorted(SILICONES)), help="Silicone of the body.")(fn)
+    fn = body_options(fn)
+    return click.option(
+        "--pressure-kpa", "pressure_kpa", default=None, metavar="P|A:B:STEP|P1,P2",
+        help="Gauge pressure(s), kPa: one value, a list, or start:stop:step (inclusive), each "
+        "in 0..120. Turns on the actuation model.")(fn)
 
 
 def parse_pressures(text: str) -> list[float]:
-    """'80', '0,20,40' or '0:80:10' (start:stop:step, stop included) -> a list of kPa."""
+    """'80', '0,20,40' or '0:80:10' (start:stop:step, stop included) -> a list of kPa, each
+    inside RANGES["pressure_kPa"]."""
     opt = "--pressure-kpa"
     try:
         if ":" in text:
@@ -208,27 +187,36 @@ def parse_pressures(text: str) -> list[float]:
             if len(parts) != 3:
                 raise ValueError
             a, b, step = parts
-            if not (all(math.isfinite(v) for v in parts) and step > 0 and b >= a):
+            for v in (a, b):
+                check_range("pressure_kPa", v, opt)
+            if not (math.isfinite(step) and step > 0 and b >= a):
                 raise InputError(f"{opt} start:stop:step needs stop >= start and step > 0 "
                                  f"(got {text!r})")
             n = math.floor((b - a) / step + 1e-9) + 1
-            if n > 10000:
-                raise InputError(f"{opt} asks for {n} pressures; at most 10000 (got {text!r})")
+            if n > 1000:
+                raise InputError(f"{opt} asks for {n} pressures; at most 1000 (got {text!r})")
             return [a + i * step for i in range(n)]
-        return [float(v) for v in text.split(",")]
+        values = [float(v) for v in text.split(",")]
     except ValueError:
         raise InputError(f"{opt} must be a number, a comma list or start:stop:step "
                          f"(got {text!r})") from None
+    if len(values) > 1000:
+        raise InputError(f"{opt} asks for {len(values)} pressures; at most 1000")
+    return [check_range("pressure_kPa", v, opt) for v in values]
 
 
-def resolve_actuator(radius_mm: float, angle_deg: float, layers: int | None, length_mm: float,
-                     tis_mm: float, ri_mm: float, ro_mm: float, d1_mm: float,
-                     d2_mm: float) -> Actuator:
+def resolve_actuator(radius_mm: float, angle_deg: float, layers: int | None,
+                     length_mm: float | None, tis_mm: float, ri_mm: float, ro_mm: float,
+                     d1_mm: float, d2_mm: float) -> Actuator:
     if layers is not None:
         raise InputError("--layers cannot be combined with --pressure-kpa: the actuator's "
                          "layer count follows from --length-mm (alpha adjusted so n h = L)")
-    return Actuator(Ris_mm=radius_mm, tis_mm=tis_mm, alpha_deg=angle_deg, L_mm=length_mm,
-                    ri_mm=ri_mm, ro_mm=ro_mm, d1_mm=d1_mm, d2_mm=d2_mm)
+    with user_parameters({**OPTION_OF, "layers": "--length-mm/--angle-deg"}):
+        act = Actuator(Ris_mm=radius_mm, tis_mm=tis_mm, alpha_deg=angle_deg,
+                       L_mm=PAPER.L_mm if length_mm is None else length_mm, ri_mm=ri_mm,
+                       ro_mm=ro_mm, d1_mm=d1_mm, d2_mm=d2_mm)
+        act.lattice  # noqa: B018 - the layer count from the length is validated here
+    return act
 
 
 def state_dict(state) -> dict[str, Any]:
@@ -268,25 +256,24 @@ def state_lines(states) -> list[str]:
 
 
 @click.command()
-@click.option("--stiffness", type=float, default=None,
+@click.option("--stiffness", type=Quantity("stiffness_N_per_m"), default=None,
               help="Target axial stiffness of the whole symmetric lattice (N/m).")
 @click.option("--half-stiffness", default=None, metavar="K1[,K2]",
               help="Target stiffness of side 1 (and side 2) of an asymmetric lattice (N/m).")
-@click.option("--bend-angle-deg", type=float, default=None,
+@click.option("--bend-angle-deg", type=Quantity("bend_angle_deg"), default=None,
               help="Bending target at --pressure-kpa: bend angle toward the stiffer side.")
-@click.option("--bend-radius-mm", type=float, default=None,
+@click.option("--bend-radius-mm", type=Quantity("bend_radius_mm"), default=None,
               help="Bending target at --pressure-kpa: bend radius of the centreline.")
-@click.option("--elongation-mm", type=float, default=None,
+@click.option("--elongation-mm", type=Quantity("elongation_mm"), default=None,
               help="With --bend-angle-deg/--bend-radius-mm: centreline elongation; both "
               "diameters are then found.")
 @click.option("--tip-mm", default=None, metavar="LATERAL,AXIAL",
               help="Bending target at --pressure-kpa: tip position (both diameters found).")
-@click.option("--d1", "d1_mm", type=float, default=None,
-              help="Keep d1 fixed (mm); with a bend angle or radius target d2 is found.")
-@click.option("--d2", "d2_mm", type=float, default=None,
-              help="Keep d2 fixed (mm; default the paper's 2.0 for one bending target).")
+@diameter_options(None, None,
+                  d1_help="Keep d1 fixed (mm); with a bend angle or radius target d2 is found.",
+                  d2_help="Keep d2 fixed (mm; default the paper's 2.0 for one bending target).")
 @actuator_options
-@geometry_options
+@model_options
 @reports_bad_input(OPTION_OF)
 def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm,
           d1_mm, d2_mm, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg,
@@ -314,18 +301,13 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
     geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm, 1e-3, 1e-3)
     args = (geo.radius_mm, geo.alpha_deg, geo.layers, mat)
     if stiffness is not None:
-        if not (math.isfinite(stiffness) and stiffness > 0):
-            raise InputError(f"--stiffness must be a finite number > 0 N/m (got {stiffness:g})")
 
         def closed_inverse(scale: tuple[float, float]) -> tuple[float, float]:
             # a symmetric lattice: both halves scale alike
             d = float(diameter_for_stiffness_mm(stiffness / (0.5 * sum(scale)), *args, q=4))
             return d, d
     else:
-        targets = parse_pair(half_stiffness, "--half-stiffness")
-        for k in targets:
-            if not (math.isfinite(k) and k > 0):
-                raise InputError(f"--half-stiffness must be finite numbers > 0 N/m (got {k:g})")
+        targets = parse_pair(half_stiffness, "--half-stiffness", "stiffness_N_per_m")
         targets = [targets[0], targets[-1]]
 
         def closed_inverse(scale: tuple[float, float]) -> tuple[float, float]:
@@ -333,9 +315,10 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
                       for k, s in zip(targets, scale, strict=True))
             return d1, d2
 
-    fixed = defect_correction(closed_inverse,
-                              lambda d1, d2: dataclasses.replace(geo, d1_mm=d1, d2_mm=d2),
-                              mat, fidelity)
+    with numerical(f"{fidelity} defect correction", ArithmeticError):
+        fixed = defect_correction(closed_inverse,
+                                  lambda d1, d2: dataclasses.replace(geo, d1_mm=d1, d2_mm=d2),
+                                  mat, fidelity)
     geo = dataclasses.replace(geo, d1_mm=fixed.d1_mm, d2_mm=fixed.d2_mm)
     result = stiffness_result(geo, mat, fidelity)
     if fidelity != "closed-form":
@@ -348,7 +331,7 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
                                 mat, other)
         result["diameter_band_mm"] = {fidelity: [geo.d1_mm, geo.d2_mm],
                                       other: [alt.d1_mm, alt.d2_mm]}
-    except (ValueError, ArithmeticError) as exc:
+    except (UnreachableTarget, ArithmeticError) as exc:  # the other form's answer, or why not
         result["diameter_band_mm"] = {fidelity: [geo.d1_mm, geo.d2_mm], other: str(exc)}
     lines = stiffness_lines(result)
     alt = result["diameter_band_mm"][other]
@@ -370,7 +353,7 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
     mat = resolve_resin(material, E_mpa, poisson)
     tip = None
     if tip_mm is not None:
-        tip = parse_pair(tip_mm, "--tip-mm")
+        tip = parse_pair(tip_mm, "--tip-mm", "tip_mm")
         if len(tip) != 2:
             raise InputError(f"--tip-mm must be two numbers LATERAL,AXIAL (got {tip_mm!r})")
     # the actuator is validated with the paper's diameters; the solved ones replace them
@@ -379,15 +362,18 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
     solved = {}
 
     def closed_inverse(scale: tuple[float, float]) -> tuple[float, float]:
-        solved["inv"] = inverse_design(
-            pressures[0], bend_angle_deg=bend_angle_deg, bend_radius_mm=bend_radius_mm,
-            elongation_mm=elongation_mm, tip_mm=tip, d1_mm=d1_mm, d2_mm=d2_mm, actuator=act,
-            silicone=silicone, resin=mat, stiffness_scale=scale)
+        # inverse_design checks its targets and fixed diameters first (ValueError naming them)
+        with user_parameters(OPTION_OF):
+            solved["inv"] = inverse_design(
+                pressures[0], bend_angle_deg=bend_angle_deg, bend_radius_mm=bend_radius_mm,
+                elongation_mm=elongation_mm, tip_mm=tip, d1_mm=d1_mm, d2_mm=d2_mm,
+                actuator=act, silicone=silicone, resin=mat, stiffness_scale=scale)
         return solved["inv"].d1_mm, solved["inv"].d2_mm
 
-    defect_correction(closed_inverse,
-                      lambda d1, d2: dataclasses.replace(act, d1_mm=d1, d2_mm=d2).lattice,
-                      mat, fidelity)
+    with numerical(f"{fidelity} defect correction", ArithmeticError):
+        defect_correction(closed_inverse,
+                          lambda d1, d2: dataclasses.replace(act, d1_mm=d1, d2_mm=d2).lattice,
+                          mat, fidelity)
     inv = solved["inv"]
     act = dataclasses.replace(act, d1_mm=inv.d1_mm, d2_mm=inv.d2_mm)
     result = {**stiffness_result(act.lattice, mat, fidelity), **inv.to_dict(),
@@ -403,14 +389,14 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
 
 
 @click.command()
-@click.option("--d1", "d1_mm", type=float, required=True, help="Strand diameter of side 1 (mm).")
-@click.option("--d2", "d2_mm", type=float, default=None,
-              help="Strand diameter of side 2 (mm). Default: d1 (symmetric).")
+@diameter_options(None, None, d1_help="Strand diameter of side 1 (x > 0), mm.",
+                  d2_help="Strand diameter of side 2 (x < 0), mm. Default: d1 (symmetric).",
+                  d1_required=True)
 @click.option("--plot", "plot_path", default=None, metavar="FILE.png",
               help="Draw the shapes at the chosen pressures, to scale, with the undeformed "
               "robot (default pressures 20,40,60,70,80 kPa if --pressure-kpa is not given).")
 @actuator_options
-@geometry_options
+@model_options
 @reports_bad_input(OPTION_OF)
 def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm,
              angle_deg, layers, length_mm, material, E_mpa, poisson, fidelity,
@@ -432,13 +418,15 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
     pressures = parse_pressures(pressure_kpa or "20,40,60,70,80")
     act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
                            d1_mm, d2_mm)
-    scale = stiffness_scale(act.lattice, mat, fidelity)
+    with numerical(f"stiffness by {fidelity}", ArithmeticError):
+        scale = stiffness_scale(act.lattice, mat, fidelity)
     res = run_model(act, pressures, silicone=silicone, resin=mat, stiffness_scale=scale)
     result = {**stiffness_result(act.lattice, mat, fidelity), "actuator": actuator_dict(act),
               "silicone": SILICONES[silicone].name,
               "states": [state_dict(s) for s in res.states], "warnings": list(res.warnings)}
     if plot_path is not None:
-        plot_shapes(res.states, act, plot_path)
+        with writing(plot_path):
+            plot_shapes(res.states, act, plot_path)
         result["plot"] = plot_path
     lines = [*stiffness_lines(result), *state_lines(res.states)]
     if plot_path is not None:

@@ -2,64 +2,58 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import click
 
-from dasper.errors import EXIT_CHECK_FAILED, reports_bad_input
-from model.constants import DEFAULT_TOLERANCE_MM, PAPER
+from dasper.errors import EXIT_CHECK_FAILED, reports_bad_input, user_parameters, writing
+from dasper.options import (
+    OPTION_OF,
+    Quantity,
+    body_options,
+    diameter_options,
+    lattice_options,
+    output_option,
+    renamed,
+    tolerance_option,
+)
+from model.constants import PAPER
 from model.geometry import Actuator
 
-#: library parameter names -> the CLI option that sets them, for one-line error messages
-OPTION_OF = {
-    "Ris_mm": "--ris-mm",
-    "tis_mm": "--tis-mm",
-    "alpha_deg": "--angle-deg",
-    "L_mm": "--length-mm",
-    "ri_mm": "--ri-mm",
-    "ro_mm": "--ro-mm",
-    "cap_mm": "--cap-mm",
-    "d1_mm": "--d1",
-    "d2_mm": "--d2",
-    "tolerance_mm": "--tolerance-mm",
-    "layers": "--length-mm",
-}
+#: in mold the layer count follows from the length
+_OPTION_OF = {**OPTION_OF, "layers": "--length-mm"}
 
 
 @click.command("mold")
-@click.option("--d1", "d1_mm", type=float, default=PAPER.d1_mm, show_default=True,
-              help="Strand diameter of side 1 (x > 0), mm.")
-@click.option("--d2", "d2_mm", type=float, default=PAPER.d2_mm, show_default=True,
-              help="Strand diameter of side 2 (x < 0), mm.")
-@click.option("--ris-mm", type=float, default=PAPER.Ris_mm, show_default=True,
-              help="Lattice radius Ris.")
-@click.option("--tis-mm", type=float, default=PAPER.tis_mm, show_default=True,
-              help="Lattice thickness tis.")
-@click.option("--angle-deg", type=float, default=PAPER.alpha_deg, show_default=True,
-              help="Strand angle (adjusted so whole layers span the length).")
-@click.option("--length-mm", type=float, default=PAPER.L_mm, show_default=True,
-              help="Body length L.")
-@click.option("--ri-mm", type=float, default=PAPER.ri_mm, show_default=True,
-              help="Air cavity radius ri (the center pin).")
-@click.option("--ro-mm", type=float, default=PAPER.ro_mm, show_default=True,
-              help="Outer radius ro.")
-@click.option("--cap-mm", type=float, default=PAPER.cap_mm, show_default=True,
-              help="Distal cap thickness.")
-@click.option("--tolerance-mm", type=float, default=DEFAULT_TOLERANCE_MM, show_default=True,
-              help="Chordal tolerance of the meshes.")
-@click.option("-o", "--out", "out_dir", required=True, type=click.Path(file_okay=False),
-              help="Output folder (created; files replaced).")
-@reports_bad_input(OPTION_OF)
-def mold(d1_mm: float, d2_mm: float, ris_mm: float, tis_mm: float, angle_deg: float,
-         length_mm: float, ri_mm: float, ro_mm: float, cap_mm: float, tolerance_mm: float,
-         out_dir: str) -> int:
+@diameter_options()
+@lattice_options(layers=False)
+@body_options
+@click.option("--cap-mm", "cap_mm", type=Quantity("length_mm"), default=PAPER.cap_mm,
+              show_default=True, help="Distal cap thickness, mm.")
+@tolerance_option()
+@output_option(folder=True, required=False,
+               help="Output folder (created; files replaced).  [required]")
+@renamed("--ris-mm", "--radius-mm", "radius_mm")
+@renamed("--out", "-o/--output", "output")
+@reports_bad_input(_OPTION_OF)
+def mold(d1_mm: float, d2_mm: float, radius_mm: float, angle_deg: float,
+         length_mm: float | None, tis_mm: float, ri_mm: float, ro_mm: float, cap_mm: float,
+         tolerance_mm: float, output: Path | None) -> int:
     """Write the two mold halves and the center pin (STL), the build plate (3MF), a section
     picture (PNG) and mold.json with the silicone to mix. Exit 1 if a check fails."""
     from molds.mold import build_mold, check_mold, write_mold
 
-    act = Actuator(Ris_mm=ris_mm, tis_mm=tis_mm, alpha_deg=angle_deg, L_mm=length_mm,
-                   ri_mm=ri_mm, ro_mm=ro_mm, d1_mm=d1_mm, d2_mm=d2_mm, cap_mm=cap_mm)
-    parts = build_mold(act, tolerance_mm)
+    if output is None:
+        raise click.UsageError("Missing option '-o' / '--output'.")
+    with user_parameters(_OPTION_OF):
+        act = Actuator(Ris_mm=radius_mm, tis_mm=tis_mm, alpha_deg=angle_deg,
+                       L_mm=PAPER.L_mm if length_mm is None else length_mm, ri_mm=ri_mm,
+                       ro_mm=ro_mm, d1_mm=d1_mm, d2_mm=d2_mm, cap_mm=cap_mm)
+        act.lattice  # noqa: B018 - the layer count from the length is validated here
+        parts = build_mold(act, tolerance_mm)
     checks = check_mold(parts)
-    info = write_mold(parts, out_dir, checks)
+    with writing(output):
+        info = write_mold(parts, str(output), checks)
     for name, path in info["paths"].items():
         click.echo(f"{name:12s} {path}")
     click.echo(info["plate_message"] if info["plate_fits"]

@@ -1,11 +1,30 @@
-"""How the CLI reports bad input: one line on stderr, exit code 2, never a traceback."""
+"""dasper's errors and how the CLI reports them: one line on stderr, an exit code per kind.
+
+Exit codes (README "Exit codes", docs/spec.md):
+
+====  =============================================================================
+0     done
+1     done, but a printability check failed or a model state is invalid (printed)
+2     bad input: a value outside its range, a broken rule, an unreachable target
+3     numerical failure: a method did not converge on input inside the ranges
+70    a bug in dasper (EX_SOFTWARE); DASPER_DEBUG=1 shows the traceback
+74    the environment: a file or folder could not be read or written (EX_IOERR)
+130   interrupted (Ctrl-C); nothing is left behind
+====  =============================================================================
+
+Only dasper's own error kinds map to 2, 3 and 74. Library errors are classified where they are
+raised from what the user typed (`user_parameters`), where a file is written (`writing`), or
+where a numerical method runs (`numerical`); anything else is a bug.
+"""
 
 from __future__ import annotations
 
-import functools
+import contextlib
+import errno
 import os
+import signal
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import click
@@ -13,76 +32,190 @@ import click
 EXIT_OK = 0
 EXIT_CHECK_FAILED = 1
 EXIT_BAD_INPUT = 2
-EXIT_INTERNAL = 70  # EX_SOFTWARE: a bug in dasper, reported in one line
+EXIT_NUMERICAL = 3
+EXIT_INTERNAL = 70  # EX_SOFTWARE
+EXIT_IOERR = 74  # EX_IOERR
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports it
 
 
-class InputError(click.ClickException):
-    """Bad input or an unreachable target: reported as one line, exit code 2."""
+class DasperError(Exception):
+    """Base of the errors dasper reports as themselves; `exit_code` says which kind."""
+
+    exit_code = EXIT_INTERNAL
+    label = "error"
+
+    def __init__(self, message: str) -> None:
+        super().__init__(one_line(message))
+
+    @property
+    def message(self) -> str:
+        return str(self)
+
+
+class InputError(DasperError, ValueError):
+    """Bad input or an unreachable target: exit 2. A ValueError too, so library callers that
+    catch ValueError from parameter validation keep working."""
 
     exit_code = EXIT_BAD_INPUT
 
-    def show(self, file: Any = None) -> None:
-        click.echo(f"error: {self.format_message()}", err=True)
+
+class EnvError(DasperError):
+    """The environment refused: a file or folder could not be read or written (exit 74)."""
+
+    exit_code = EXIT_IOERR
+
+    @classmethod
+    def of(cls, exc: OSError, path: Any = None) -> EnvError:
+        """From an OSError: names the path and what the system said."""
+        where = exc.filename if exc.filename is not None else path
+        reason = exc.strerror or (errno.errorcode.get(exc.errno or 0)) or str(exc)
+        return cls(f"cannot write or read {where}: {reason}")
 
 
-def one_line(message: str) -> str:
+class NumericalError(DasperError, ArithmeticError):
+    """A numerical method failed on input inside the documented ranges (exit 3): a limit of the
+    model, not of the input. The message says which method and why."""
+
+    exit_code = EXIT_NUMERICAL
+
+
+def one_line(message: Any) -> str:
     return " ".join(str(message).split())
 
 
-def reports_bad_input(option_of: dict[str, str] | None = None) -> Callable:
-    """Decorate a click command so a ValueError from the library becomes an InputError.
+def _prefixed(text: str, option_of: dict[str, str]) -> str:
+    for param, option in option_of.items():
+        if text.startswith(param):
+            return f"{option}: {text}"
+    return text
 
-    `option_of` maps a library parameter name (as the ValueError text starts) to the CLI option
-    that sets it, so the message names what the user typed: "--d1: d1_mm must be > 0 (got -1)".
+
+@contextlib.contextmanager
+def user_parameters(option_of: dict[str, str] | None = None, prefix: str = "") -> Iterator[None]:
+    """Around the construction of model parameters from what the user typed: their
+    ValueError (the dataclasses' self-validation) is bad input, named by the CLI option.
+
+    `option_of` maps a library parameter name (as the message starts) to the option that sets
+    it, so the message names what the user typed: "--d1: d1_mm must be > 0 (got -1)".
     """
+    try:
+        yield
+    except DasperError:
+        raise
+    except ValueError as exc:
+        raise InputError(prefix + _prefixed(one_line(exc), option_of or {})) from None
+
+
+@contextlib.contextmanager
+def writing(path: Any) -> Iterator[None]:
+    """Around writing the outputs at `path`: an OSError is the environment's (exit 74)."""
+    try:
+        yield
+    except OSError as exc:
+        raise EnvError.of(exc, path) from None
+
+
+@contextlib.contextmanager
+def numerical(method: str, *kinds: type[BaseException]) -> Iterator[None]:
+    """Around a numerical method whose own failure types are `kinds`: they become a
+    NumericalError naming the method."""
+    try:
+        yield
+    except DasperError:
+        raise
+    except kinds as exc:
+        raise NumericalError(f"{method}: {one_line(exc)}") from None
+
+
+#: the model's and cad's own error types, by module, and the kind each is: an UnreachableTarget
+#: is a target no printable design meets (bad input); the rest are numerical failures
+_FOREIGN_KINDS = {
+    ("model.stiffness", "UnreachableTarget"): InputError,
+    ("model.frame", "FrameSolveError"): NumericalError,
+    ("model.solid", "SolidSolveError"): NumericalError,
+    ("model.solid", "SolidMeshError"): NumericalError,
+    ("cad.lattice", "LatticeBuildError"): NumericalError,
+}
+
+
+def classify(exc: BaseException) -> DasperError | None:
+    """dasper's kind of `exc`, when it is dasper's or one of the project's own error types."""
+    if isinstance(exc, DasperError):
+        return exc
+    for (module, name), kind in _FOREIGN_KINDS.items():
+        mod = sys.modules.get(module)  # not imported: exc cannot be of its types
+        cls = getattr(mod, name, None) if mod is not None else None
+        if cls is not None and isinstance(exc, cls):
+            return kind(one_line(exc))
+    return None
+
+
+def reports_bad_input(option_of: dict[str, str] | None = None) -> Callable:
+    """Decorate a click command so the project's own error types (`classify`) are reported by
+    kind, the message naming the CLI option: "--stiffness: out of reach ..."."""
     names = option_of or {}
 
     def wrap(fn: Callable) -> Callable:
+        import functools
+
         @functools.wraps(fn)
         def run(*args: Any, **kwargs: Any) -> Any:
             try:
                 return fn(*args, **kwargs)
-            except InputError:
+            except DasperError:
                 raise
-            except (ValueError, OSError) as exc:
-                text = one_line(str(exc))
-                for param, option in names.items():
-                    if text.startswith(param):
-                        text = f"{option}: {text}"
-                        break
-                raise InputError(text) from None
+            except Exception as exc:
+                kind = classify(exc)
+                if kind is None:
+                    raise
+                raise type(kind)(_prefixed(kind.message, names)) from None
 
         return run
 
     return wrap
 
 
-class OneLineGroup(click.Group):
-    """A click group whose errors print one line (click prints usage + hint + error).
+def _interrupted(signum: int, frame: Any) -> None:
+    # a second Ctrl-C while cleaning up must not leave a half-removed folder: ignore it
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    raise KeyboardInterrupt
 
-    Usage errors and InputError exit 2; a bug exits 70 with one line, or re-raises with its
-    traceback when DASPER_DEBUG is set.
-    """
+
+class OneLineGroup(click.Group):
+    """A click group whose errors print one line (click prints usage + hint + error) and exit
+    with the code of their kind (module docstring)."""
 
     def main(self, *args: Any, **kwargs: Any) -> Any:
         kwargs["standalone_mode"] = False
+        code = self._run(args, kwargs)
+        sys.exit(code)
+
+    def _run(self, args: Any, kwargs: Any) -> int:
         try:
             rv = super().main(*args, **kwargs)
         except click.exceptions.Exit as exc:
-            sys.exit(exc.exit_code)
-        except click.exceptions.Abort:
-            click.echo("error: aborted", err=True)
-            sys.exit(EXIT_BAD_INPUT)
-        except InputError as exc:
-            exc.show()
-            sys.exit(EXIT_BAD_INPUT)
+            return exc.exit_code
+        except (click.exceptions.Abort, KeyboardInterrupt):
+            click.echo("error: interrupted", err=True)
+            return EXIT_INTERRUPTED
         except click.ClickException as exc:
             click.echo(f"error: {one_line(exc.format_message())}", err=True)
-            sys.exit(EXIT_BAD_INPUT)
+            return EXIT_BAD_INPUT
         except Exception as exc:
+            kind = classify(exc)
+            if kind is not None:
+                click.echo(f"error: {kind.message}", err=True)
+                return kind.exit_code
             if os.environ.get("DASPER_DEBUG"):
                 raise
-            click.echo(f"internal error: {type(exc).__name__}: {one_line(str(exc))} "
+            click.echo(f"internal error: {type(exc).__name__}: {one_line(exc)} "
                        "(set DASPER_DEBUG=1 for the traceback)", err=True)
-            sys.exit(EXIT_INTERNAL)
-        sys.exit(rv if isinstance(rv, int) else EXIT_OK)
+            return EXIT_INTERNAL
+        return rv if isinstance(rv, int) else EXIT_OK
+
+
+def install_interrupt_handler() -> None:
+    """Ctrl-C raises KeyboardInterrupt at once in the main thread (and a second one is
+    ignored while the first cleans up)."""
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _interrupted)

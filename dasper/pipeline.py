@@ -21,8 +21,9 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from dasper.spec import Spec, SpecError, target_kind
-from model.constants import FORM3, RESINS, SILICONES, Material, Silicone
+from dasper.errors import InputError, numerical
+from dasper.spec import Spec, target_kind
+from model.constants import FORM3, PAPER, RESINS, SILICONES, Material, Silicone
 from model.fidelity import (
     closed_form_warnings,
     defect_correction,
@@ -33,7 +34,7 @@ from model.geometry import Actuator, LatticeGeometry
 from model.stiffness import UnreachableTarget, diameter_for_stiffness_mm, lattice_stiffness
 
 
-class DesignError(ValueError):
+class DesignError(InputError):
     """Bad input or an unreachable target found while running a design (exit code 2)."""
 
 
@@ -137,9 +138,9 @@ def resolve(spec: Spec) -> Design:
 
     try:
         if kind == "diameters":
-            d1 = t["d1_mm"] if t["d1_mm"] is not None else 1.5
-            d2 = t["d2_mm"] if t["d2_mm"] is not None else (
-                d1 if spec.is_given("target", "d1_mm") else 2.0)
+            # a diameter not given keeps DAS-PER A's (docs/spec.md "Target")
+            d1 = t["d1_mm"] if t["d1_mm"] is not None else PAPER.d1_mm
+            d2 = t["d2_mm"] if t["d2_mm"] is not None else PAPER.d2_mm
         elif kind in ("stiffness", "half-stiffness"):
             geo = lattice_of(placeholder, placeholder)
             args = (geo.radius_mm, geo.alpha_deg, geo.layers, resin)
@@ -153,7 +154,9 @@ def resolve(spec: Spec) -> Design:
                 return (float(diameter_for_stiffness_mm(k1 / scale[0], *args, q=2)),
                         float(diameter_for_stiffness_mm(k2 / scale[1], *args, q=2)))
 
-            fixed = defect_correction(closed_inverse, lattice_of, resin, fidelity)
+            with numerical(f"[simulation].fidelity {fidelity} defect correction",
+                           ArithmeticError):
+                fixed = defect_correction(closed_inverse, lattice_of, resin, fidelity)
             d1, d2 = fixed.d1_mm, fixed.d2_mm
         else:
             from model.actuation import inverse_design
@@ -167,28 +170,31 @@ def resolve(spec: Spec) -> Design:
             found: dict[str, Any] = {}
 
             def closed_inverse(scale: tuple[float, float]) -> tuple[float, float]:
-                found["inv"] = inverse_design(
-                    t["pressure_kPa"], bend_angle_deg=t["bend_angle_deg"],
-                    bend_radius_mm=t["bend_radius_mm"], elongation_mm=t["elongation_mm"],
-                    tip_mm=t["tip_mm"], actuator=act0, silicone=silicone, resin=resin,
-                    stiffer_side=fixed_side, stiffness_scale=scale, **fixed_d_arg)
+                try:
+                    found["inv"] = inverse_design(
+                        t["pressure_kPa"], bend_angle_deg=t["bend_angle_deg"],
+                        bend_radius_mm=t["bend_radius_mm"], elongation_mm=t["elongation_mm"],
+                        tip_mm=t["tip_mm"], actuator=act0, silicone=silicone, resin=resin,
+                        stiffer_side=fixed_side, stiffness_scale=scale, **fixed_d_arg)
+                except UnreachableTarget:
+                    raise
+                except ValueError as exc:  # its checks of the targets and fixed diameter
+                    raise DesignError(f"[target]: {exc}") from None
                 return found["inv"].d1_mm, found["inv"].d2_mm
 
-            defect_correction(closed_inverse, lattice_of, resin, fidelity)
+            with numerical(f"[simulation].fidelity {fidelity} defect correction",
+                           ArithmeticError):
+                defect_correction(closed_inverse, lattice_of, resin, fidelity)
             d1, d2 = found["inv"].d1_mm, found["inv"].d2_mm
             solved["inverse"] = found["inv"].to_dict()
     except UnreachableTarget as exc:
         raise DesignError(f"[target]: {exc}") from None
-    except (SpecError, DesignError):
-        raise
-    except (ValueError, ArithmeticError) as exc:
-        raise DesignError(f"[target]: {exc}") from None
     actuator = None if lattice_only else _actuator(spec, d1, d2)
     lattice = _lattice_geometry(spec, actuator, d1, d2)
-    try:
+    # the frame and solid methods' failures are numerical (their own types, and the solid's
+    # ArithmeticError when no interior is usable); the model's limits, not the input's
+    with numerical(f"[simulation].fidelity {fidelity}", ArithmeticError):
         stiff = estimate_stiffness(lattice, resin, fidelity)
-    except (ArithmeticError, RuntimeError, ValueError) as exc:
-        raise DesignError(f"[simulation].fidelity {fidelity}: {exc}") from None
     closed = lattice_stiffness(d1, d2, lattice.radius_mm, lattice.alpha_deg, lattice.layers,
                                resin)
     solved.update({

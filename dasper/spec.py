@@ -9,14 +9,18 @@ from __future__ import annotations
 import math
 import re
 import tomllib
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from dasper.errors import InputError
 from model.constants import (
     DEFAULT_RESIN,
     DEFAULT_SILICONE,
     DEFAULT_TOLERANCE_MM,
+    FORM3,
+    MAX_LAYERS,
     MAX_PRESSURE_KPA,
     PAPER,
     RESINS,
@@ -25,8 +29,82 @@ from model.constants import (
 from model.fidelity import DEFAULT_FIDELITY, FIDELITIES
 
 
-class SpecError(ValueError):
-    """A spec value that breaks a rule; the message starts with the key's path."""
+class SpecError(InputError):
+    """A spec value that breaks a rule; the message starts with the key's path (exit 2)."""
+
+
+@dataclass(frozen=True)
+class Range:
+    """The physical range of one quantity, the same for the spec key and the CLI option, with
+    why it ends there. Inside it every command answers in a few seconds."""
+
+    low: float | None
+    high: float | None
+    unit: str
+    why: str
+    low_open: bool = False
+    high_open: bool = False
+
+    def violation(self, value: float) -> str | None:
+        """The broken rule as "must be > 0 (got -1)", or None when `value` is inside."""
+        if not math.isfinite(value):
+            return f"must be finite (got {value!r})"
+        if self.low is not None:
+            if self.low_open and not value > self.low:
+                return f"must be > {self.low:g} (got {value:g})"
+            if not self.low_open and not value >= self.low:
+                return f"must be >= {self.low:g} (got {value:g})"
+        if self.high is not None:
+            if self.high_open and not value < self.high:
+                return f"must be < {self.high:g} (got {value:g})"
+            if not self.high_open and not value <= self.high:
+                return f"must be <= {self.high:g} (got {value:g})"
+        return None
+
+    def text(self) -> str:
+        """The rule as docs show it: "> 0; <= 10"."""
+        rule = []
+        if self.low is not None:
+            rule.append(f"{'>' if self.low_open else '>='} {self.low:g}")
+        if self.high is not None:
+            rule.append(f"{'<' if self.high_open else '<='} {self.high:g}")
+        return "; ".join(rule)
+
+
+_PLATE_MM = FORM3.build_x_mm.value / 2  # a radius beyond half the plate cannot be printed
+_HEIGHT_MM = FORM3.build_z_mm.value
+
+#: One table of ranges for every numeric input: spec keys and CLI options both check against
+#: it (docs/spec.md "Ranges"). Cross-key rules (ro > ri, R > d/2, printable diameters) follow.
+RANGES: dict[str, Range] = {
+    "d_mm": Range(0, 10.0, "mm", "strand diameter; printable 0.6..2.4 mm is checked with the "
+                  "geometry", low_open=True),
+    "radius_mm": Range(0, _PLATE_MM, "mm", "a radius within half the Form 3's 145 mm plate",
+                       low_open=True),
+    "alpha_deg": Range(0, 90, "deg", "strand angle to the horizontal", low_open=True,
+                       high_open=True),
+    "length_mm": Range(0, _HEIGHT_MM, "mm", "within the Form 3's 185 mm build height",
+                       low_open=True),
+    "layers": Range(1, MAX_LAYERS, "-", "layer gaps in series (model.constants.MAX_LAYERS)"),
+    "tolerance_mm": Range(0.005, 0.5, "mm", "chordal tolerance: 5 um (finer than the laser "
+                          "spot; meshes grow as 1/tolerance) to 0.5 mm (a quarter of a strand)"),
+    "pressure_kPa": Range(0, MAX_PRESSURE_KPA.value, "kPa", "gauge pressure, up to the model's "
+                          "stated limit (model.constants.MAX_PRESSURE_KPA)"),
+    "E_MPa": Range(0.1, 5000.0, "MPa", "resin modulus: soft elastomers (0.1 MPa) to rigid "
+                   "photopolymers (a few GPa)"),
+    "poisson": Range(0, 0.5, "-", "isotropic, compressible", high_open=True),
+    "C1_kPa": Range(0.1, 1000.0, "kPa", "neo-Hookean C1 of a castable silicone (Ecoflex "
+                    "00-35: 10.6 kPa)"),
+    "stiffness_N_per_m": Range(0, 1e6, "N/m", "axial stiffness target; what printable "
+                               "diameters reach is checked with the geometry", low_open=True),
+    "bend_angle_deg": Range(0, 360, "deg", "bend of the tip; 0 is straight, which a d1 = d2 "
+                            "design gives without solving", low_open=True),
+    "bend_radius_mm": Range(0, 1e5, "mm", "centreline bend radius; beyond 100 m the robot is "
+                            "straight to print precision", low_open=True),
+    "elongation_mm": Range(0, _HEIGHT_MM, "mm", "centreline elongation", low_open=True),
+    "tip_mm": Range(0, 1000.0, "mm", "tip position entries (lateral >= 0, axial > 0)"),
+    "fixed_side": Range(1, 2, "-", "side 1 (x > 0) or side 2 (x < 0)"),
+}
 
 
 @dataclass(frozen=True)
@@ -37,15 +115,14 @@ class Key:
     default: Any
     unit: str
     doc: str
-    low: float | None = None  # inclusive unless low_open
-    high: float | None = None
-    low_open: bool = False
-    high_open: bool = False
+    range: str | None = None  # the quantity's entry in RANGES (numbers, lists of numbers)
     choices: tuple[str, ...] | None = None
     length: int | None = None  # for lists of fixed length
 
 
-DEFAULT_PRESSURES_KPA = [0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0]
+#: The pressures of the actuation table and plot: the paper's 0..80 kPa test range in 10 kPa
+#: steps. The one default list (spec, design, report).
+DEFAULT_PRESSURES_KPA = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0)
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "": {
@@ -53,78 +130,75 @@ SCHEMA: dict[str, dict[str, Key]] = {
                     "Design name: the output folder outputs/<name>/. Letters, digits, . _ -"),
     },
     "target": {
-        "d1_mm": Key("float", None, "mm", "Explicit strand diameter of side 1 (x > 0).",
-                     low=0, low_open=True),
-        "d2_mm": Key("float", None, "mm", "Explicit strand diameter of side 2 (x < 0); default "
-                     "d1_mm when d1_mm is given.", low=0, low_open=True),
+        "d1_mm": Key("float", None, "mm", "Strand diameter of side 1 (x > 0); when not given "
+                     f"(and no other target is), DAS-PER A's {PAPER.d1_mm:g}.", range="d_mm"),
+        "d2_mm": Key("float", None, "mm", "Strand diameter of side 2 (x < 0); when not given "
+                     f"(and no other target is), DAS-PER A's {PAPER.d2_mm:g}.", range="d_mm"),
         "stiffness_N_per_m": Key("float", None, "N/m", "Target axial stiffness of the whole "
-                                 "symmetric lattice: solves d1 = d2.", low=0, low_open=True),
+                                 "symmetric lattice: solves d1 = d2.", range="stiffness_N_per_m"),
         "half_stiffness_N_per_m": Key("floats", None, "N/m", "Target stiffness of side 1 and "
-                                      "side 2: solves d1 and d2.", low=0, low_open=True,
+                                      "side 2: solves d1 and d2.", range="stiffness_N_per_m",
                                       length=2),
         "pressure_kPa": Key("float", None, "kPa", "Pressure (gauge) at which a bending target "
-                            "holds.", low=0, low_open=True, high=MAX_PRESSURE_KPA.value),
+                            "holds; > 0.", range="pressure_kPa"),
         "bend_angle_deg": Key("float", None, "deg", "Bending target: bend angle toward the "
-                              "stiffer side.", low=0),
+                              "stiffer side.", range="bend_angle_deg"),
         "bend_radius_mm": Key("float", None, "mm", "Bending target: centreline bend radius.",
-                              low=0, low_open=True),
+                              range="bend_radius_mm"),
         "elongation_mm": Key("float", None, "mm", "With bend_angle_deg: centreline elongation "
-                             "too (solves both diameters)."),
+                             "too (solves both diameters).", range="elongation_mm"),
         "tip_mm": Key("floats", None, "mm", "Bending target: tip position [lateral, axial] "
-                      "(solves both diameters).", length=2),
+                      "(solves both diameters).", range="tip_mm", length=2),
         "fixed_side": Key("int", 2, "-", "For a single bend target: the side whose diameter "
-                          "stays fixed (1 or 2).", low=1, high=2),
+                          "stays fixed (1 or 2).", range="fixed_side"),
         "fixed_d_mm": Key("float", PAPER.d2_mm, "mm", "For a single bend target: the fixed "
-                          "side's diameter.", low=0, low_open=True),
+                          "side's diameter.", range="d_mm"),
     },
     "actuator": {
         "Ris_mm": Key("float", PAPER.Ris_mm, "mm", "Radius of the internal structure (lattice).",
-                      low=0, low_open=True),
+                      range="radius_mm"),
         "tis_mm": Key("float", PAPER.tis_mm, "mm", "Thickness of the silicone tube the lattice "
-                      "displaces (paper assumption 5).", low=0, low_open=True),
+                      "displaces (paper assumption 5).", range="radius_mm"),
         "alpha_deg": Key("float", PAPER.alpha_deg, "deg", "Requested strand angle; the lattice "
                          "uses the nearest angle that spans L_mm with whole layers.",
-                         low=0, high=90, low_open=True, high_open=True),
-        "L_mm": Key("float", PAPER.L_mm, "mm", "Body (and lattice) length.", low=0,
-                    low_open=True),
-        "ri_mm": Key("float", PAPER.ri_mm, "mm", "Air cavity radius.", low=0, low_open=True),
-        "ro_mm": Key("float", PAPER.ro_mm, "mm", "Outer radius of the body.", low=0,
-                     low_open=True),
+                         range="alpha_deg"),
+        "L_mm": Key("float", PAPER.L_mm, "mm", "Body (and lattice) length.", range="length_mm"),
+        "ri_mm": Key("float", PAPER.ri_mm, "mm", "Air cavity radius.", range="radius_mm"),
+        "ro_mm": Key("float", PAPER.ro_mm, "mm", "Outer radius of the body.", range="radius_mm"),
         "cap_mm": Key("float", PAPER.cap_mm, "mm", "Distal cap thickness (silicone beyond the "
-                      "cavity).", low=0, low_open=True),
+                      "cavity).", range="length_mm"),
     },
     "lattice": {
         "radius_mm": Key("float", None, "mm", "Lattice-only designs: lattice radius (default "
-                         "[actuator].Ris_mm).", low=0, low_open=True),
+                         "[actuator].Ris_mm).", range="radius_mm"),
         "alpha_deg": Key("float", None, "deg", "Lattice-only designs: strand angle, used as "
-                         "given when layers is given.", low=0, high=90, low_open=True,
-                         high_open=True),
+                         "given when layers is given.", range="alpha_deg"),
         "layers": Key("int", None, "-", "Lattice-only designs: n, segments in series; when "
-                      "given the lattice is not fitted to [actuator].L_mm.", low=1, high=1000),
+                      "given the lattice is not fitted to [actuator].L_mm.", range="layers"),
         "end_rings": Key("bool", True, "-", "End rings that seat the lattice and let it stand."),
     },
     "materials": {
         "resin": Key("str", DEFAULT_RESIN, "-", "Lattice resin.", choices=tuple(sorted(RESINS))),
         "resin_E_MPa": Key("float", None, "MPa", "Override the resin's Young's modulus.",
-                           low=0, low_open=True),
-        "resin_poisson": Key("float", None, "-", "Override the resin's Poisson ratio.", low=0,
-                             high=0.4999),
+                           range="E_MPa"),
+        "resin_poisson": Key("float", None, "-", "Override the resin's Poisson ratio.",
+                             range="poisson"),
         "silicone": Key("str", DEFAULT_SILICONE, "-", "Body silicone.",
                         choices=tuple(sorted(SILICONES))),
-        "silicone_C1_kPa": Key("float", None, "kPa", "Override the neo-Hookean C1.", low=0,
-                               low_open=True),
+        "silicone_C1_kPa": Key("float", None, "kPa", "Override the neo-Hookean C1.",
+                               range="C1_kPa"),
     },
     "printer": {
         "name": Key("str", "form3", "-", "Printer whose limits the checks use.",
                     choices=("form3",)),
         "tolerance_mm": Key("float", DEFAULT_TOLERANCE_MM, "mm", "Chordal tessellation "
                             "tolerance (default: the Form 3's 25 um XY resolution).",
-                            low=0.005, high=0.5),
+                            range="tolerance_mm"),
     },
     "simulation": {
-        "pressures_kPa": Key("floats", DEFAULT_PRESSURES_KPA, "kPa", "Pressures of the "
+        "pressures_kPa": Key("floats", list(DEFAULT_PRESSURES_KPA), "kPa", "Pressures of the "
                              "actuation table and plot (at most the model's stated limit).",
-                             low=0, high=MAX_PRESSURE_KPA.value),
+                             range="pressure_kPa"),
         "fidelity": Key("str", DEFAULT_FIDELITY, "-", "Stiffness method: the closed form, the "
                         "closed form with rigid joint cores, the frame model, or the solid FE "
                         "(needs the fem extra; minutes).",
@@ -135,6 +209,15 @@ SCHEMA: dict[str, dict[str, Key]] = {
                      choices=("lattice", "mold")),
     },
 }
+
+#: the target keys of each target kind; fixed_side and fixed_d_mm qualify a bending target
+TARGET_KINDS: dict[str, tuple[str, ...]] = {
+    "diameters": ("d1_mm", "d2_mm"),
+    "stiffness": ("stiffness_N_per_m",),
+    "half-stiffness": ("half_stiffness_N_per_m",),
+    "bending": ("pressure_kPa", "bend_angle_deg", "bend_radius_mm", "elongation_mm", "tip_mm"),
+}
+BENDING_OPTIONS = ("fixed_side", "fixed_d_mm")
 
 NAME_RULE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
 
@@ -154,18 +237,13 @@ def _number(value: Any, path: str, key: Key, integer: bool) -> float | int:
         raise SpecError(f"{path} must be {kind} (got {value!r})")
     if integer and not isinstance(value, int):
         raise SpecError(f"{path} must be an integer (got {value!r})")
-    if not math.isfinite(value):
-        raise SpecError(f"{path} must be finite (got {value!r})")
-    if key.low is not None:
-        if key.low_open and not value > key.low:
-            raise SpecError(f"{path} must be > {key.low:g} (got {value:g})")
-        if not key.low_open and not value >= key.low:
-            raise SpecError(f"{path} must be >= {key.low:g} (got {value:g})")
-    if key.high is not None:
-        if key.high_open and not value < key.high:
-            raise SpecError(f"{path} must be < {key.high:g} (got {value:g})")
-        if not key.high_open and not value <= key.high:
-            raise SpecError(f"{path} must be <= {key.high:g} (got {value:g})")
+    if key.range is not None:
+        try:
+            broken = RANGES[key.range].violation(value)
+        except OverflowError:  # an integer too large for a float
+            broken = f"must be finite (got {value!r})"
+        if broken:
+            raise SpecError(f"{path} {broken}")
     return int(value) if integer else float(value)
 
 
@@ -194,7 +272,7 @@ def _check_value(value: Any, path: str, key: Key) -> Any:
         if len(value) > 1000:
             raise SpecError(f"{path} must have at most 1000 entries (got {len(value)})")
         if key.kind == "floats":
-            item = Key("float", None, key.unit, key.doc, key.low, key.high, key.low_open)
+            item = Key("float", None, key.unit, key.doc, key.range)
         else:
             item = Key("str", None, key.unit, key.doc, choices=key.choices)
         out = [_check_value(v, f"{path}[{i}]", item) for i, v in enumerate(value)]
@@ -257,30 +335,24 @@ def parse(data: Any, source: str = "<spec>") -> Spec:
     return spec
 
 
+def _kind_of(key: str) -> str | None:
+    return next((kind for kind, keys in TARGET_KINDS.items() if key in keys), None)
+
+
 def target_kind(spec: Spec) -> str:
     """Which target the spec gives: 'diameters', 'stiffness', 'half-stiffness' or 'bending'."""
-    t = spec.values["target"]
-    given = {k for k in t if spec.is_given("target", k)}
-    kinds = []
-    if {"d1_mm", "d2_mm"} & given:
-        kinds.append("diameters")
-    if "stiffness_N_per_m" in given:
-        kinds.append("stiffness")
-    if "half_stiffness_N_per_m" in given:
-        kinds.append("half-stiffness")
-    bending = {"bend_angle_deg", "bend_radius_mm", "tip_mm", "elongation_mm"} & given
-    if bending or "pressure_kPa" in given:
-        kinds.append("bending")
+    given = {k for k in spec.values["target"] if spec.is_given("target", k)}
+    kinds = [kind for kind, keys in TARGET_KINDS.items() if set(keys) & given]
     if len(kinds) > 1:
         raise SpecError(f"[target] must give one target, not {' and '.join(kinds)}")
     if not kinds:
         return "diameters"  # the built-in DAS-PER A
     kind = kinds[0]
-    if kind == "diameters" and "d1_mm" not in given:
-        raise SpecError("[target].d2_mm needs [target].d1_mm")
     if kind == "bending":
         if "pressure_kPa" not in given:
             raise SpecError("[target] bending targets need [target].pressure_kPa")
+        if not spec.values["target"]["pressure_kPa"] > 0:
+            raise SpecError("[target].pressure_kPa must be > 0 for a bending target (got 0)")
         shapes = {"bend_angle_deg", "bend_radius_mm", "tip_mm"} & given
         if len(shapes) != 1:
             raise SpecError("[target] needs exactly one of bend_angle_deg, bend_radius_mm, "
@@ -308,28 +380,53 @@ def read(path: str | Path) -> Spec:
     return parse(data, source=str(p))
 
 
-def with_overrides(spec: Spec, overrides: dict[str, Any]) -> Spec:
-    """Apply CLI overrides given as {"[section].key" or "section.key": value}; re-validate."""
+def _split_key(dotted: str) -> tuple[str, str]:
+    """'target.d1_mm', '[target].d1_mm' or 'name' -> (section, key), both known to SCHEMA."""
+    section, _, key = dotted.strip().strip("[").replace("].", ".").rpartition(".")
+    if section not in SCHEMA or (section == "" and dotted.strip() != key):
+        raise SpecError(f"unknown key {dotted!r}; known sections: "
+                        f"{', '.join(s for s in SCHEMA if s)}")
+    if key not in SCHEMA[section]:
+        where = f"[{section}]" if section else "the top level"
+        raise SpecError(f"unknown key {_path(section, key)}; known in {where}: "
+                        f"{', '.join(SCHEMA[section])}")
+    return section, key
+
+
+def with_overrides(spec: Spec,
+                   overrides: dict[str, Any] | Iterable[tuple[str, Any]]) -> Spec:
+    """The spec with command-line overrides merged key by key, all at once, validated once.
+
+    `overrides` maps "section.key" (or "[section].key", or "name") to a value, as a dict or
+    as pairs (a key given twice with different values is refused). A target key of
+    another kind than the spec's target replaces the spec's target (its keys go, with the
+    bending options when the new kind is not bending); a key of the same kind replaces only
+    itself, so `--d2 1.5` on a d1 = 1.0 spec builds 1.0 / 1.5.
+    """
     data: dict[str, Any] = {}
     for section, keys in spec.values.items():
         for key, value in keys.items():
             if spec.is_given(section, key):
-                if section:
-                    data.setdefault(section, {})[key] = value
-                else:
-                    data[key] = value
-    for dotted, value in overrides.items():
-        section, _, key = dotted.strip("[").replace("].", ".").rpartition(".")
-        if section:
-            if section not in SCHEMA:
-                raise SpecError(f"unknown key [{section}].{key}")
-            if section == "target" and key in ("d1_mm", "d2_mm", "stiffness_N_per_m",
-                                                "half_stiffness_N_per_m", "pressure_kPa"):
-                # a new target replaces the spec's target
-                data.pop("target", None)
-            data.setdefault(section, {})[key] = value
-        else:
-            data[key] = value
+                table = data.setdefault(section, {}) if section else data
+                table[key] = value
+    merged: dict[tuple[str, str], Any] = {}
+    pairs = overrides.items() if isinstance(overrides, dict) else overrides
+    for dotted, value in pairs:
+        where = _split_key(dotted)
+        if where in merged and merged[where] != value:
+            raise SpecError(f"{_path(*where)} is set twice on the command line "
+                            f"({merged[where]!r} and {value!r}); give it once")
+        merged[where] = value
+    new_kinds = {_kind_of(key) for section, key in merged if section == "target"} - {None}
+    old_kinds = {_kind_of(key) for key in data.get("target", {})} - {None}
+    if len(new_kinds) == 1 and old_kinds and old_kinds != new_kinds:
+        (new_kind,) = new_kinds
+        data["target"] = {k: v for k, v in data["target"].items()
+                          if _kind_of(k) == new_kind
+                          or (k in BENDING_OPTIONS and new_kind == "bending")}
+    for (section, key), value in merged.items():
+        table = data.setdefault(section, {}) if section else data
+        table[key] = value
     return parse(data, source=spec.source + " + command-line overrides")
 
 
@@ -346,7 +443,7 @@ def parse_assignment(text: str) -> tuple[str, Any]:
 
 
 def markdown() -> str:
-    """docs/spec.md, generated from SCHEMA so the reference cannot drift from the reader."""
+    """docs/spec.md, generated from SCHEMA and RANGES so the reference cannot drift."""
     lines = [
         "# The design spec (TOML)",
         "",
@@ -355,15 +452,27 @@ def markdown() -> str:
         "types and",
         "out-of-range values are refused with the key's path and exit code 2, e.g.",
         "`[actuator].ro_mm must exceed ri_mm (got 4 <= 4.5)`.",
+        "",
+        "## Overrides",
+        "",
         "Flags override the spec: `--d1`, `--d2`, `--tolerance-mm`, `--fidelity`, `--name`, and",
         "`--set section.key=VALUE` for any key (VALUE in TOML syntax, e.g. "
         "`--set actuator.L_mm=60`).",
+        "All overrides are merged key by key and the result is validated once. A target key of",
+        "the spec's own target kind replaces only that key (`examples/das-per-b.toml --d2 1.5`",
+        "builds d1 1.0 / d2 1.5); a target key of another kind replaces the spec's whole "
+        "target",
+        "(`--d1 1.2` on a stiffness spec builds d1 1.2 and DAS-PER A's d2 2.0). A key set twice",
+        "with different values is refused.",
+        "",
+        "## Target",
         "",
         "The target is one of: explicit diameters (`d1_mm`, `d2_mm`); a symmetric stiffness",
         "(`stiffness_N_per_m`); two half stiffnesses (`half_stiffness_N_per_m`); or a bending",
         "target at `pressure_kPa` (exactly one of `bend_angle_deg`, `bend_radius_mm`, `tip_mm`;",
         "`elongation_mm` may join `bend_angle_deg`). With no target the design is DAS-PER A",
-        "(d1 1.5 mm, d2 2.0 mm).",
+        f"(d1 {PAPER.d1_mm:g} mm, d2 {PAPER.d2_mm:g} mm); a diameter not given keeps DAS-PER A's "
+        f"value (`d1_mm = 1.0` alone builds 1.0 / {PAPER.d2_mm:g}).",
         "",
         "Generated by `python -m dasper.spec` from the schema in `dasper/spec.py`.",
         "",
@@ -375,10 +484,8 @@ def markdown() -> str:
         lines.append("|---|---|---|---|---|---|")
         for name, key in keys.items():
             rule = []
-            if key.low is not None:
-                rule.append(f"{'>' if key.low_open else '>='} {key.low:g}")
-            if key.high is not None:
-                rule.append(f"{'<' if key.high_open else '<='} {key.high:g}")
+            if key.range is not None:
+                rule.append(RANGES[key.range].text())
             if key.choices:
                 rule.append("one of " + ", ".join(f"`{c}`" for c in key.choices))
             if key.length:
@@ -396,6 +503,40 @@ def markdown() -> str:
         "cap_mm < L_mm; L_mm holds at least one layer; the lattice fits the actuator and the "
         "printer (cad/ and molds/ checks);",
         "a target must be reachable with printable diameters (0.6..2.4 mm).",
+        "",
+        "## Ranges",
+        "",
+        "Every number has one physical range, checked where it enters: the same for the spec "
+        "key and",
+        "the command-line option that sets it (`dasper.spec.RANGES`). Inside the ranges every "
+        "command",
+        "answers in seconds; outside, it exits 2 naming the key or option, the rule and the "
+        "value.",
+        "",
+        "| quantity | unit | rule | why |",
+        "|---|---|---|---|",
+    ]
+    for name, rng in RANGES.items():
+        lines.append(f"| `{name}` | {rng.unit} | {rng.text()} | {rng.why} |")
+    lines += [
+        "",
+        "## Exit codes",
+        "",
+        "The same in every command (`dasper/errors.py`):",
+        "",
+        "| code | meaning |",
+        "|---|---|",
+        "| 0 | done |",
+        "| 1 | done, but a printability check failed or a model state is invalid (the output "
+        "says which) |",
+        "| 2 | bad input: a value out of range, a broken rule, an unreachable target; nothing "
+        "is written |",
+        "| 3 | numerical failure: a method did not converge on input inside the ranges (a limit "
+        "of the model) |",
+        "| 70 | a bug in dasper, reported in one line (`DASPER_DEBUG=1` shows the traceback) |",
+        "| 74 | environment: a file or folder could not be written or read (read-only, disk "
+        "full, name too long); the line names the path |",
+        "| 130 | interrupted (Ctrl-C); nothing is left behind |",
         "",
     ]
     return "\n".join(lines)

@@ -196,6 +196,11 @@ MIN_SIDE_STRETCH = Limit(0.9, "-", "[choice] 10 % axial compression: wrinkling/b
 # Cover of silicone the mold must leave on each side of the lattice.
 MIN_SILICONE_COVER_MM = Limit(0.5, "mm", "[choice] Ecoflex tears below ~0.5 mm films")
 
+# Most layer gaps a lattice may have: the Form 3's 185 mm build height holds 88 gaps of the
+# paper's h = 2.10 mm (R 5 mm, alpha 15 deg); 1000 leaves room for finer lattices and keeps the
+# frame model's matrix small.
+MAX_LAYERS = 1000
+
 # Geometry tolerance for tessellation: default chordal tolerance tied to the printer.
 DEFAULT_TOLERANCE_MM = FORM3.xy_resolution_mm.value
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from model.constants import PAPER, STRANDS
+from model.constants import MAX_LAYERS, PAPER, STRANDS
 
 
 def _finite(name: str, value: float) -> float:
@@ -89,8 +89,8 @@ class LatticeGeometry:
             raise ValueError(f"radius_mm must exceed d/2 = {dmax / 2:g} (got {r:g})")
         if isinstance(self.layers, bool) or int(self.layers) != self.layers:
             raise ValueError(f"layers must be a whole number (got {self.layers!r})")
-        if not 1 <= int(self.layers) <= 10000:
-            raise ValueError(f"layers must be in 1..10000 (got {self.layers})")
+        if not 1 <= int(self.layers) <= MAX_LAYERS:
+            raise ValueError(f"layers must be in 1..{MAX_LAYERS} (got {self.layers})")
         object.__setattr__(self, "layers", int(self.layers))
         for name, v in (("radius_mm", r), ("alpha_deg", a), ("d1_mm", d1), ("d2_mm", d2)):
             object.__setattr__(self, name, v)

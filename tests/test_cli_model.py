@@ -41,20 +41,22 @@ def test_simulate_default_geometry_is_the_papers_actuator():
 
 
 @pytest.mark.parametrize("args,needle", [
-    (["simulate", "--d1", "0"], "--d1: d1_mm must be > 0 (got 0)"),
-    (["simulate", "--d1", "-1.5"], "--d1: d1_mm must be > 0"),
-    (["simulate", "--d1", "1", "--angle-deg", "90"], "--angle-deg: alpha_deg must be in (0, 90)"),
-    (["simulate", "--d1", "1", "--angle-deg", "0"], "--angle-deg"),
+    (["simulate", "--d1", "0"], "--d1 must be > 0 (got 0)"),
+    (["simulate", "--d1", "-1.5"], "--d1 must be > 0"),
+    (["simulate", "--d1", "nan"], "--d1 must be finite"),
+    (["simulate", "--d1", "1", "--angle-deg", "90"], "--angle-deg must be < 90 (got 90)"),
+    (["simulate", "--d1", "1", "--angle-deg", "0"], "--angle-deg must be > 0"),
     (["simulate", "--d1", "3", "--radius-mm", "1"], "--radius-mm: radius_mm must exceed d/2"),
-    (["solve", "--stiffness", "0"], "--stiffness must be a finite number > 0"),
-    (["solve", "--stiffness", "-5"], "--stiffness must be a finite number > 0"),
-    (["solve", "--stiffness", "inf"], "--stiffness must be a finite number > 0"),
+    (["solve", "--stiffness", "0"], "--stiffness must be > 0 (got 0)"),
+    (["solve", "--stiffness", "-5"], "--stiffness must be > 0"),
+    (["solve", "--stiffness", "inf"], "--stiffness must be finite"),
     (["solve", "--stiffness", "1e6"], "out of reach: printable diameters"),
     (["solve", "--stiffness", "25", "--material", "steel"], "--material"),
-    (["simulate", "--d1", "x"], "--d1"),
+    (["simulate", "--d1", "x"], "--d1 must be a number (got 'x')"),
     (["solve"], "give exactly one target"),
-    (["simulate", "--d1", "1", "--poisson", "0.7"], "--poisson must be in [0, 0.5)"),
-    (["simulate", "--d1", "1", "--layers", "0"], "--layers: layers must be in 1..10000"),
+    (["simulate", "--d1", "1", "--poisson", "0.7"], "--poisson must be < 0.5 (got 0.7)"),
+    (["simulate", "--d1", "1", "--layers", "0"], "--layers must be >= 1 (got 0)"),
+    (["simulate", "--d1", "1", "--layers", "1001"], "--layers must be <= 1000 (got 1001)"),
 ])
 def test_bad_input_is_one_line_exit_2(args, needle):
     res = run(*args)

@@ -32,7 +32,7 @@ def test_mold_writes_the_paper_designs(tmp_path, d1, d2):
     [
         (["--ri-mm", "10.5"], "--ro-mm"),
         (["--cap-mm", "0.5"], "--cap-mm"),
-        (["--ri-mm", "6"], "--ris-mm"),
+        (["--ri-mm", "6"], "--radius-mm"),
         (["--tolerance-mm", "-1"], "--tolerance-mm"),
     ],
 )
