@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import importlib
+import sys
 
-import click
+try:  # Ctrl-C while starting: nothing done yet, no traceback (exit 130, dasper/errors.py)
+    import click
 
-from dasper.errors import OneLineGroup
+    from dasper.errors import EXIT_INTERRUPTED, OneLineGroup
+except KeyboardInterrupt:
+    sys.stderr.write("error: interrupted\n")
+    sys.exit(130)
 
 
 @click.group(cls=OneLineGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -23,5 +28,8 @@ for _module in ("dasper.cmd_model", "dasper.cmd_cad", "dasper.cmd_mold", "dasper
         if _exc.name != _module:
             raise
         continue
+    except KeyboardInterrupt:  # Ctrl-C while starting: nothing done yet
+        sys.stderr.write("error: interrupted\n")
+        sys.exit(EXIT_INTERRUPTED)
     for _cmd in _mod.COMMANDS:
         main.add_command(_cmd)

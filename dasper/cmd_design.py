@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from dasper.errors import EXIT_CHECK_FAILED, EXIT_OK, install_interrupt_handler, writing
+from dasper.errors import EXIT_CHECK_FAILED, EXIT_OK, writing
 from dasper.options import diameter_options, fidelity_option, output_option, tolerance_option
 from dasper.pipeline import exit_code, run_design
 from dasper.spec import parse, parse_assignment, read, with_overrides
@@ -36,7 +36,6 @@ def design(spec_file, output, force, quiet, d1_mm, d2_mm, tolerance_mm, fidelity
     be written (the line names the path); 130 interrupted; 70 a bug in dasper (DASPER_DEBUG=1
     shows the traceback). On any code but 0 and 1 nothing is written.
     """
-    install_interrupt_handler()
     spec = read(spec_file) if spec_file else parse({}, source="built-in default (DAS-PER A)")
     overrides = [parse_assignment(text) for text in assignments]
     overrides += [(key, value) for key, value in (

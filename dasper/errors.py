@@ -19,11 +19,14 @@ where a numerical method runs (`numerical`); anything else is a bug.
 
 from __future__ import annotations
 
+import _thread
 import contextlib
 import errno
 import os
 import signal
 import sys
+import threading
+import time
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -175,10 +178,63 @@ def reports_bad_input(option_of: dict[str, str] | None = None) -> Callable:
     return wrap
 
 
-def _interrupted(signum: int, frame: Any) -> None:
-    # a second Ctrl-C while cleaning up must not leave a half-removed folder: ignore it
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    raise KeyboardInterrupt
+class _Interrupt:
+    """Ctrl-C's state. Some libraries swallow a KeyboardInterrupt (trimesh wraps any
+    BaseException of its optional imports), so inside a stage (`interruptible`) the interrupt
+    is raised again every REPEAT_S until it gets out, and once more at the stage's end."""
+
+    REPEAT_S = 0.25
+    requested = False
+    armed = 0  # depth of `interruptible` blocks running
+    repeater: threading.Thread | None = None
+
+
+def _repeat_interrupt() -> None:
+    while True:
+        time.sleep(_Interrupt.REPEAT_S)
+        if _Interrupt.armed:
+            _thread.interrupt_main()  # runs _on_sigint in the main thread
+
+
+def _on_sigint(signum: int, frame: Any) -> None:
+    first = not _Interrupt.requested
+    _Interrupt.requested = True
+    if _Interrupt.armed:
+        if _Interrupt.repeater is None:
+            _Interrupt.repeater = threading.Thread(target=_repeat_interrupt, daemon=True)
+            _Interrupt.repeater.start()
+        raise KeyboardInterrupt
+    if first:
+        raise KeyboardInterrupt
+    # a repeat outside a stage: the first interrupt is being cleaned up after; let it finish
+
+
+@contextlib.contextmanager
+def interruptible() -> Iterator[None]:
+    """A block that Ctrl-C stops within REPEAT_S even if a library swallows the interrupt.
+    Keep clean-up code (removing partial output) outside it."""
+    _Interrupt.armed += 1
+    try:
+        yield
+        if _Interrupt.requested:  # swallowed inside and never raised again: honour it now
+            raise KeyboardInterrupt
+    finally:
+        _Interrupt.armed -= 1
+
+
+@contextlib.contextmanager
+def interrupt_handler() -> Iterator[None]:
+    """Ctrl-C handled by `_on_sigint` while a command runs (main thread only); the previous
+    handler is restored after."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, _on_sigint)
+    _Interrupt.requested = False
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 class OneLineGroup(click.Group):
@@ -192,7 +248,10 @@ class OneLineGroup(click.Group):
 
     def _run(self, args: Any, kwargs: Any) -> int:
         try:
-            rv = super().main(*args, **kwargs)
+            with interrupt_handler():
+                rv = super().main(*args, **kwargs)
+                if _Interrupt.requested:  # swallowed by a library and never raised again
+                    raise KeyboardInterrupt
         except click.exceptions.Exit as exc:
             return exc.exit_code
         except (click.exceptions.Abort, KeyboardInterrupt):
@@ -212,10 +271,3 @@ class OneLineGroup(click.Group):
                        "(set DASPER_DEBUG=1 for the traceback)", err=True)
             return EXIT_INTERNAL
         return rv if isinstance(rv, int) else EXIT_OK
-
-
-def install_interrupt_handler() -> None:
-    """Ctrl-C raises KeyboardInterrupt at once in the main thread (and a second one is
-    ignored while the first cleans up)."""
-    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-        signal.signal(signal.SIGINT, _interrupted)

@@ -21,7 +21,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from dasper.errors import InputError, numerical
+from dasper.errors import InputError, interruptible, numerical
 from dasper.spec import Spec, target_kind
 from model.constants import FORM3, PAPER, RESINS, SILICONES, Material, Silicone
 from model.fidelity import (
@@ -373,7 +373,8 @@ def _timed(design: Design | None, name: str, say: Callable[[str], None], fn: Cal
     index = STAGES.index(name) + 1
     say(f"[{index}/{len(STAGES)}] {name} ...")
     t0 = time.perf_counter()
-    value = fn(*args)
+    with interruptible():  # Ctrl-C stops a stage within a second (dasper/errors.py)
+        value = fn(*args)
     dt = time.perf_counter() - t0
     target = design if design is not None else value
     target.timings_s[name] = dt
