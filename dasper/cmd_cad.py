@@ -46,6 +46,8 @@ def lattice(d1_mm: float, d2_mm: float, radius_mm: float, angle_deg: float,
 
     if output.suffix.lower() not in (".stl", ".3mf"):
         raise InputError(f"-o/--output must end in .stl or .3mf (got {output.name!r})")
+    if not output.parent.is_dir():
+        raise InputError(f"-o/--output: folder {output.parent} does not exist")
     geom = lattice_geometry(radius_mm, angle_deg, layers, length_mm, d1_mm, d2_mm)
     with_rings = not no_end_rings
     # before the build, so a lattice that cannot print is named by the option that made it

@@ -197,7 +197,9 @@ def parse_pressures(text: str) -> list[float]:
                 raise InputError(f"{opt} asks for {n} pressures; at most 1000 (got {text!r})")
             return [a + i * step for i in range(n)]
         values = [float(v) for v in text.split(",")]
-    except ValueError:
+    except InputError:
+        raise
+    except ValueError:  # float() of what is not a number
         raise InputError(f"{opt} must be a number, a comma list or start:stop:step "
                          f"(got {text!r})") from None
     if len(values) > 1000:
