@@ -352,6 +352,7 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
     if len(pressures) != 1:
         raise InputError(f"--pressure-kpa must be one pressure for a bending target "
                          f"(got {pressure_kpa!r})")
+    check_range("target_pressure_kPa", pressures[0], "--pressure-kpa (a bending target's)")
     mat = resolve_resin(material, E_mpa, poisson)
     tip = None
     if tip_mm is not None:

@@ -77,14 +77,14 @@ _HEIGHT_MM = FORM3.build_z_mm.value
 #: One table of ranges for every numeric input: spec keys and CLI options both check against
 #: it (docs/spec.md "Ranges"). Cross-key rules (ro > ri, R > d/2, printable diameters) follow.
 RANGES: dict[str, Range] = {
-    "d_mm": Range(0, 10.0, "mm", "strand diameter; printable 0.6..2.4 mm is checked with the "
-                  "geometry", low_open=True),
-    "radius_mm": Range(0, _PLATE_MM, "mm", "a radius within half the Form 3's 145 mm plate",
-                       low_open=True),
-    "alpha_deg": Range(0, 90, "deg", "strand angle to the horizontal", low_open=True,
-                       high_open=True),
-    "length_mm": Range(0, _HEIGHT_MM, "mm", "within the Form 3's 185 mm build height",
-                       low_open=True),
+    "d_mm": Range(0.01, 10.0, "mm", "strand diameter, from a tenth of the laser spot; "
+                  "printable 0.6..2.4 mm is checked with the geometry"),
+    "radius_mm": Range(0.1, _PLATE_MM, "mm", "a radius or wall from 0.1 mm to half the "
+                       "Form 3's 145 mm plate"),
+    "alpha_deg": Range(1, 89, "deg", "strand angle to the horizontal; flatter strands fuse "
+                       "into rings, steeper ones leave no joint in a printable length"),
+    "length_mm": Range(0.1, _HEIGHT_MM, "mm", "from 0.1 mm to the Form 3's 185 mm build "
+                       "height"),
     "layers": Range(1, MAX_LAYERS, "-", "layer gaps in series (model.constants.MAX_LAYERS)"),
     "tolerance_mm": Range(0.005, 0.5, "mm", "chordal tolerance: 5 um (finer than the laser "
                           "spot; meshes grow as 1/tolerance) to 0.5 mm (a quarter of a strand)"),
@@ -95,14 +95,17 @@ RANGES: dict[str, Range] = {
     "poisson": Range(0, 0.5, "-", "isotropic, compressible", high_open=True),
     "C1_kPa": Range(0.1, 1000.0, "kPa", "neo-Hookean C1 of a castable silicone (Ecoflex "
                     "00-35: 10.6 kPa)"),
-    "stiffness_N_per_m": Range(0, 1e6, "N/m", "axial stiffness target; what printable "
-                               "diameters reach is checked with the geometry", low_open=True),
-    "bend_angle_deg": Range(0, 360, "deg", "bend of the tip; 0 is straight, which a d1 = d2 "
-                            "design gives without solving", low_open=True),
-    "bend_radius_mm": Range(0, 1e5, "mm", "centreline bend radius; beyond 100 m the robot is "
-                            "straight to print precision", low_open=True),
-    "elongation_mm": Range(0, _HEIGHT_MM, "mm", "centreline elongation", low_open=True),
+    "stiffness_N_per_m": Range(1e-6, 1e6, "N/m", "axial stiffness target; what printable "
+                               "diameters reach is checked with the geometry"),
+    "bend_angle_deg": Range(0.01, 360, "deg", "bend of the tip; straight (0) is a d1 = d2 "
+                            "design, given without solving"),
+    "bend_radius_mm": Range(0.1, 1e5, "mm", "centreline bend radius; beyond 100 m the robot "
+                            "is straight to print precision"),
+    "elongation_mm": Range(0.001, _HEIGHT_MM, "mm", "centreline elongation"),
     "tip_mm": Range(0, 1000.0, "mm", "tip position entries (lateral >= 0, axial > 0)"),
+    "target_pressure_kPa": Range(0.1, MAX_PRESSURE_KPA.value, "kPa", "pressure of a bending "
+                                 "target: from 0.1 kPa, where DAS-PER B bends 0.005 deg (`dasper "
+                                 "simulate --d1 1.0 --d2 2.0 --pressure-kpa 0.1`)"),
     "fixed_side": Range(1, 2, "-", "side 1 (x > 0) or side 2 (x < 0)"),
 }
 
@@ -140,7 +143,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                       "side 2: solves d1 and d2.", range="stiffness_N_per_m",
                                       length=2),
         "pressure_kPa": Key("float", None, "kPa", "Pressure (gauge) at which a bending target "
-                            "holds; > 0.", range="pressure_kPa"),
+                            "holds.", range="target_pressure_kPa"),
         "bend_angle_deg": Key("float", None, "deg", "Bending target: bend angle toward the "
                               "stiffer side.", range="bend_angle_deg"),
         "bend_radius_mm": Key("float", None, "mm", "Bending target: centreline bend radius.",
@@ -351,8 +354,6 @@ def target_kind(spec: Spec) -> str:
     if kind == "bending":
         if "pressure_kPa" not in given:
             raise SpecError("[target] bending targets need [target].pressure_kPa")
-        if not spec.values["target"]["pressure_kPa"] > 0:
-            raise SpecError("[target].pressure_kPa must be > 0 for a bending target (got 0)")
         shapes = {"bend_angle_deg", "bend_radius_mm", "tip_mm"} & given
         if len(shapes) != 1:
             raise SpecError("[target] needs exactly one of bend_angle_deg, bend_radius_mm, "

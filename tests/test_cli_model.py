@@ -41,14 +41,14 @@ def test_simulate_default_geometry_is_the_papers_actuator():
 
 
 @pytest.mark.parametrize("args,needle", [
-    (["simulate", "--d1", "0"], "--d1 must be > 0 (got 0)"),
-    (["simulate", "--d1", "-1.5"], "--d1 must be > 0"),
+    (["simulate", "--d1", "0"], "--d1 must be >= 0.01 (got 0)"),
+    (["simulate", "--d1", "-1.5"], "--d1 must be >= 0.01"),
     (["simulate", "--d1", "nan"], "--d1 must be finite"),
-    (["simulate", "--d1", "1", "--angle-deg", "90"], "--angle-deg must be < 90 (got 90)"),
-    (["simulate", "--d1", "1", "--angle-deg", "0"], "--angle-deg must be > 0"),
+    (["simulate", "--d1", "1", "--angle-deg", "90"], "--angle-deg must be <= 89 (got 90)"),
+    (["simulate", "--d1", "1", "--angle-deg", "0"], "--angle-deg must be >= 1"),
     (["simulate", "--d1", "3", "--radius-mm", "1"], "--radius-mm: radius_mm must exceed d/2"),
-    (["solve", "--stiffness", "0"], "--stiffness must be > 0 (got 0)"),
-    (["solve", "--stiffness", "-5"], "--stiffness must be > 0"),
+    (["solve", "--stiffness", "0"], "--stiffness must be >= 1e-06 (got 0)"),
+    (["solve", "--stiffness", "-5"], "--stiffness must be >= 1e-06"),
     (["solve", "--stiffness", "inf"], "--stiffness must be finite"),
     (["solve", "--stiffness", "1e6"], "out of reach: printable diameters"),
     (["solve", "--stiffness", "25", "--material", "steel"], "--material"),

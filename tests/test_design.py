@@ -74,8 +74,8 @@ def test_default_design_is_das_per_a_and_refuses_overwrite(tmp_path):
 @pytest.mark.parametrize("args,needle", [
     (["--set", "actuator.ro_mm=4.0"], "[actuator].ro_mm must exceed ri_mm"),
     (["--set", "actuator.zz=1"], "unknown key [actuator].zz"),
-    (["--d1", "-1"], "--d1 must be > 0 (got -1)"),
-    (["--set", "target.d1_mm=-1"], "[target].d1_mm must be > 0 (got -1)"),
+    (["--d1", "-1"], "--d1 must be >= 0.01 (got -1)"),
+    (["--set", "target.d1_mm=-1"], "[target].d1_mm must be >= 0.01 (got -1)"),
     (["--d1", "0.3"], "d1_mm must be >= 0.6"),
     (["--tolerance-mm", "0"], "--tolerance-mm must be >= 0.005"),
     (["--set", "printer.tolerance_mm=0"], "[printer].tolerance_mm must be >= 0.005"),

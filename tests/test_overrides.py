@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import trimesh
 from click.testing import CliRunner
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from dasper.cli import main
@@ -220,3 +220,60 @@ def test_every_override_combination_builds_what_was_asked(base, d1_flag, d2_flag
         assert (d1, d2) == pytest.approx(want)
     assert m1 == pytest.approx(d1, abs=STRAND_TOL_MM)
     assert m2 == pytest.approx(d2, abs=STRAND_TOL_MM)
+
+
+# --- fuzz: random spec files, --d1/--d2/--set overrides and bad values through `design`
+
+SPEC_TEXTS = {
+    "lattice-only": 'name = "fz"\n[lattice]\nlayers = 3\n[output]\nparts = ["lattice"]\n',
+    "table2": (EXAMPLES / "table2-1.11mm.toml").read_text(),
+    "stiffness": (EXAMPLES / "stiffness-target.toml").read_text(),
+    "broken": '[target]\nd1_mm = "thick"\n',
+    "not toml": "[lattice\nlayers = ",
+}
+good_d = st.sampled_from(["0.8", "1.0", "1.2"])
+bad_d = st.sampled_from(["-1", "0", "nan", "inf", "-inf", "1e308", "0.3", "x", "", "1e-320"])
+good_sets = st.sampled_from([
+    "target.d1_mm=0.9", "target.d2_mm=1.1", "target.stiffness_N_per_m=20", "lattice.layers=2",
+    "printer.tolerance_mm=0.2", "lattice.radius_mm=6", "lattice.end_rings=false"])
+bad_sets = st.sampled_from([
+    "target.d1_mm=nan", "target.d2_mm=-2", "target.stiffness_N_per_m=1e9", "lattice.layers=0",
+    "lattice.layers=1e400", "printer.tolerance_mm=1e308", "target.bend_angle_deg=15",
+    "target.zz=1", "nope=1", "lattice.radius_mm=1e308", 'output.parts=["lattice", "mold"]'])
+# good values more often than bad ones, so designs get built, not only refused
+diameter_flag = st.one_of(st.none(), good_d, good_d, bad_d)
+set_pairs = st.one_of(good_sets, good_sets, bad_sets)
+
+
+@given(spec=st.sampled_from(["lattice-only", "lattice-only", "table2", "stiffness", "broken",
+                             "not toml"]),
+       d1=diameter_flag, d2=diameter_flag, sets=st.lists(set_pairs, max_size=2, unique=True))
+@settings(max_examples=20, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_fuzz_design_exit_codes_and_what_is_built(spec, d1, d2, sets, tmp_path_factory):
+    root = tmp_path_factory.mktemp("fuzz")
+    spec_file = root / "spec.toml"
+    spec_file.write_text(SPEC_TEXTS[spec])
+    args = ["design", spec_file, "-o", root / "out", "--quiet", "--tolerance-mm", "0.1"]
+    args += ["--d1", d1] if d1 is not None else []
+    args += ["--d2", d2] if d2 is not None else []
+    for pair in sets:
+        args += ["--set", pair]
+    res = run(*args)
+    event(f"exit {res.exit_code}")  # --hypothesis-show-statistics: how often each code came
+    assert res.exit_code in (0, 1, 2, 74, 130), (args, res.output)
+    assert "internal error" not in res.output and "Traceback" not in res.output, args
+    written = sorted(p.name for p in root.iterdir() if p.name != "spec.toml")
+    if res.exit_code == 2:
+        assert written == [], (args, written)
+        assert len(res.stderr.strip().splitlines()) == 1, res.stderr
+        return
+    if res.exit_code not in (0, 1):
+        return
+    assert written == ["out"]
+    solved = json.loads((root / "out" / "report.json").read_text())["solved"]
+    asked = dict(p.split("=", 1) for p in sets)
+    for flag, key in ((d1, "d1_mm"), (d2, "d2_mm")):
+        want = flag if flag is not None else asked.get(f"target.{key}")
+        if want is not None:
+            assert solved[key] == float(want), (args, solved[key])

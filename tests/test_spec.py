@@ -28,8 +28,8 @@ def test_examples_parse(path):
 
 @pytest.mark.parametrize("data,message", [
     ({"actuator": {"ro_mm": "x"}}, "[actuator].ro_mm must be a number (got 'x')"),
-    ({"actuator": {"ro_mm": -1.0}}, "[actuator].ro_mm must be > 0 (got -1)"),
-    ({"actuator": {"alpha_deg": 90}}, "[actuator].alpha_deg must be < 90 (got 90)"),
+    ({"actuator": {"ro_mm": -1.0}}, "[actuator].ro_mm must be >= 0.1 (got -1)"),
+    ({"actuator": {"alpha_deg": 90}}, "[actuator].alpha_deg must be <= 89 (got 90)"),
     ({"actuator": {"zz": 1}}, "unknown key [actuator].zz"),
     ({"zz": 1}, "unknown key 'zz'"),
     ({"actuator": 3}, "[actuator] must be a table"),
@@ -49,9 +49,9 @@ def test_examples_parse(path):
     ({"target": {"pressure_kPa": 30.0, "tip_mm": [1.0, 50.0], "elongation_mm": 2.0}},
      "elongation_mm goes with"),
     ({"target": {"pressure_kPa": 0.0, "bend_angle_deg": 10.0}},
-     "[target].pressure_kPa must be > 0 for a bending target"),
+     "[target].pressure_kPa must be >= 0.1 (got 0)"),
     ({"target": {"bend_angle_deg": 0.0, "pressure_kPa": 80.0}},
-     "[target].bend_angle_deg must be > 0 (got 0)"),
+     "[target].bend_angle_deg must be >= 0.01 (got 0)"),
     ({"lattice": {"layers": 1001}}, "[lattice].layers must be <= 1000 (got 1001)"),
     ({"printer": {"tolerance_mm": 1e308}}, "[printer].tolerance_mm must be <= 0.5"),
     ({"lattice": {"layers": 10**400}}, "[lattice].layers must be finite"),
@@ -85,7 +85,7 @@ def test_overrides_replace_values_and_targets():
     assert target_kind(over) == "diameters"
     assert over.get("target", "d1_mm") == 1.2
     assert over.get("lattice", "layers") == 10
-    with pytest.raises(SpecError, match=r"\[actuator\].L_mm must be > 0"):
+    with pytest.raises(SpecError, match=r"\[actuator\].L_mm must be >= 0.1"):
         with_overrides(spec, {"actuator.L_mm": -3.0})
 
 
