@@ -10,6 +10,7 @@ import click
 
 from dasper.errors import (
     EXIT_CHECK_FAILED,
+    EnvError,
     InputError,
     reports_bad_input,
     user_parameters,
@@ -90,7 +91,7 @@ def check(file: Path, material: str, as_json: bool) -> int:
     except ValueError as exc:  # load_mesh's own "not a mesh" errors
         raise InputError(str(exc)) from None
     except OSError as exc:
-        raise InputError(f"FILE {file} cannot be read: {exc.strerror or exc}") from None
+        raise EnvError.of(exc, file) from None
     results = check_mesh(mesh, material=material)
     overall = worst_status(results)
     if as_json:

@@ -28,6 +28,7 @@ from dasper.options import (
     lattice_options,
     resin_options,
 )
+from dasper.spec import DEFAULT_PRESSURES_KPA
 from model.constants import DEFAULT_SILICONE, PAPER, SILICONES, Material
 from model.fidelity import (
     DEFAULT_FIDELITY,
@@ -397,7 +398,8 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
                   d1_required=True)
 @click.option("--plot", "plot_path", default=None, metavar="FILE.png",
               help="Draw the shapes at the chosen pressures, to scale, with the undeformed "
-              "robot (default pressures 20,40,60,70,80 kPa if --pressure-kpa is not given).")
+              "robot (default: the spec's [simulation].pressures_kPa, 0..80 kPa in 10 kPa "
+              "steps, if --pressure-kpa is not given).")
 @actuator_options
 @model_options
 @reports_bad_input(OPTION_OF)
@@ -418,7 +420,8 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
     from model.actuation import plot_shapes
     from model.actuation import simulate as run_model
 
-    pressures = parse_pressures(pressure_kpa or "20,40,60,70,80")
+    pressures = (parse_pressures(pressure_kpa) if pressure_kpa is not None
+                 else list(DEFAULT_PRESSURES_KPA))
     act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
                            d1_mm, d2_mm)
     with numerical(f"stiffness by {fidelity}", ArithmeticError):

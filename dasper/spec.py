@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from dasper.errors import InputError
+from dasper.errors import EnvError, InputError
 from model.constants import (
     DEFAULT_RESIN,
     DEFAULT_SILICONE,
@@ -372,8 +372,10 @@ def read(path: str | Path) -> Spec:
         raise SpecError(f"spec file not found: {p}") from None
     except IsADirectoryError:
         raise SpecError(f"spec file is a directory: {p}") from None
-    except (OSError, UnicodeDecodeError) as exc:
+    except UnicodeDecodeError as exc:
         raise SpecError(f"spec file {p} is unreadable: {' '.join(str(exc).split())}") from None
+    except OSError as exc:  # permissions, I/O: the environment's, not the spec's
+        raise EnvError.of(exc, p) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -5,7 +5,9 @@ boundary against one table of ranges shared by the spec and the CLI."""
 from __future__ import annotations
 
 import errno
+import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -292,3 +294,30 @@ def test_renamed_options_still_work_and_warn(tmp_path):
     assert (tmp_path / "m" / "mold.json").is_file()
     res = run("mold", "--ris-mm", 6.0, "--tolerance-mm", 0.2, "-o", tmp_path / "n")
     assert res.exit_code == 2 and "--radius-mm" in res.stderr  # the alias sets the same value
+
+
+def test_examples_quote_what_the_model_predicts():
+    # the comments of the paper designs' examples say what `dasper simulate` gives at 80 kPa
+    for name, d1 in (("das-per-a", 1.5), ("das-per-b", 1.0)):
+        text = (EXAMPLES / f"{name}.toml").read_text()
+        quoted = re.search(r"([\d.]+) deg and ([\d.]+) mm elongation at 80 kPa", text)
+        assert quoted, name
+        assert f"--d1 {d1} --d2 2.0 --pressure-kpa 80" in text
+        res = run("simulate", "--d1", d1, "--d2", 2.0, "--pressure-kpa", 80, "--json")
+        state = json.loads(res.stdout)["states"][0]
+        assert (f"{state['bend_angle_deg']:.1f}", f"{state['elongation_mm']:.1f}") == (
+            quoted[1], quoted[2]), name
+        assert "model predicts" in text or "so does our" in text  # model and paper both said
+
+
+def test_unreadable_spec_is_the_environments(tmp_path, monkeypatch):
+    spec = tmp_path / "s.toml"
+    spec.write_text('name = "x"\n')
+
+    def denied(self):
+        raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(self))
+
+    monkeypatch.setattr(Path, "read_bytes", denied)
+    res = run("design", spec, "-o", tmp_path / "o")
+    assert res.exit_code == 74
+    assert str(spec) in one_line_error(res)
