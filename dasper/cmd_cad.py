@@ -10,7 +10,6 @@ import click
 
 from dasper.errors import (
     EXIT_CHECK_FAILED,
-    EnvError,
     InputError,
     reports_bad_input,
     user_parameters,
@@ -42,7 +41,7 @@ def lattice(d1_mm: float, d2_mm: float, radius_mm: float, angle_deg: float,
             no_end_rings: bool, material: str, output: Path) -> int:
     """Build the printable quad-helix lattice, write it and print the printability checks."""
     from cad.checks import check_mesh, format_results, slit_check, worst_status
-    from cad.export import export_lattice, load_mesh
+    from cad.exchange import export_lattice, load_mesh
     from cad.lattice import build_lattice, check_printable
 
     if output.suffix.lower() not in (".stl", ".3mf"):
@@ -56,7 +55,7 @@ def lattice(d1_mm: float, d2_mm: float, radius_mm: float, angle_deg: float,
         check_printable(geom, with_rings)
     built = build_lattice(geom, tolerance_mm=tolerance_mm, end_rings=with_rings)
     with writing(output):
-        path = export_lattice(output, built)
+        path = export_lattice(output, built, resin=RESINS[material].name)
     click.echo(
         f"lattice: R {geom.radius_mm:g} mm, alpha {geom.alpha_deg:.4g} deg, n {geom.layers}, "
         f"L {geom.length_mm:.4g} mm, d1 {geom.d1_mm:g} mm, d2 {geom.d2_mm:g} mm, "
@@ -80,18 +79,10 @@ def lattice(d1_mm: float, d2_mm: float, radius_mm: float, angle_deg: float,
 def check(file: Path, material: str, as_json: bool) -> int:
     """Printability checks on FILE (STL, 3MF, OBJ, PLY in mm); exit 1 if any check fails."""
     from cad.checks import check_mesh, format_results, worst_status
-    from cad.export import load_mesh
+    from cad.exchange import load_mesh
 
-    if not file.exists():
-        raise InputError(f"FILE {file} does not exist")
-    if file.is_dir():
-        raise InputError(f"FILE {file} is a folder, not a mesh file")
-    try:
+    with writing(file):  # MeshFileError (bad file, exit 2) passes; OSError is 74
         mesh = load_mesh(file)
-    except ValueError as exc:  # load_mesh's own "not a mesh" errors
-        raise InputError(str(exc)) from None
-    except OSError as exc:
-        raise EnvError.of(exc, file) from None
     results = check_mesh(mesh, material=material)
     overall = worst_status(results)
     if as_json:

@@ -70,9 +70,12 @@ class EnvError(DasperError):
     @classmethod
     def of(cls, exc: OSError, path: Any = None) -> EnvError:
         """From an OSError: names the path and what the system said."""
-        where = exc.filename if exc.filename is not None else path
-        reason = exc.strerror or (errno.errorcode.get(exc.errno or 0)) or str(exc)
-        return cls(f"cannot write or read {where}: {reason}")
+        reason = exc.strerror or errno.errorcode.get(exc.errno or 0) or str(exc)
+        if exc.filename is not None:
+            return cls(f"cannot write or read {exc.filename}: {reason}")
+        if path is not None and str(path) not in reason:
+            return cls(f"{path}: {reason}")
+        return cls(reason)
 
 
 class NumericalError(DasperError, ArithmeticError):
@@ -138,6 +141,8 @@ _FOREIGN_KINDS = {
     ("model.solid", "SolidSolveError"): NumericalError,
     ("model.solid", "SolidMeshError"): NumericalError,
     ("cad.lattice", "LatticeBuildError"): NumericalError,
+    ("cad.exchange", "MeshFileError"): InputError,
+    ("cad.exchange", "OutputExistsError"): InputError,
 }
 
 

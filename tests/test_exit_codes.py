@@ -94,7 +94,9 @@ def _no_space(*args, **kwargs):
 
 @pytest.mark.parametrize("command", ["design", "lattice", "mold"])
 def test_full_disk_exits_74_naming_the_path(command, tmp_path, monkeypatch):
-    monkeypatch.setattr(os, "replace", _no_space)  # every command moves its files into place
+    # every command moves its files (os.replace) or its folder (os.rename) into place
+    monkeypatch.setattr(os, "replace", _no_space)
+    monkeypatch.setattr(os, "rename", _no_space)
     out = tmp_path / "out"
     args = {"design": [*QUICK_DESIGN, "-o", out],
             "lattice": ["lattice", "--layers", 2, "--tolerance-mm", 0.2, "-o", out / "x.stl"],
