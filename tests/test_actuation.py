@@ -276,7 +276,18 @@ def test_cli_simulate_table_json_and_plot(tmp_path):
     assert plot.read_bytes()[:4] == b"\x89PNG"
 
 
-def test_cli_simulate_invalid_state_warns_and_exits_1():
+def test_cli_simulate_invalid_state_warns_and_exits_1(monkeypatch):
+    # the CLI refuses pressures above the model's limit at the boundary (exit 2) ...
+    res = run("simulate", "--d1", "1.0", "--d2", "2.0", "--pressure-kpa", "130")
+    assert res.exit_code == 2
+    assert "--pressure-kpa must be <= 120 (got 130)" in res.stderr
+    # ... and a state the model does not stand behind still warns and exits 1
+    import dataclasses
+
+    from dasper import spec
+
+    wider = dataclasses.replace(spec.RANGES["pressure_kPa"], high=200.0)
+    monkeypatch.setitem(spec.RANGES, "pressure_kPa", wider)
     res = run("simulate", "--d1", "1.0", "--d2", "2.0", "--pressure-kpa", "130")
     assert res.exit_code == 1
     assert "warning: 130 kPa: pressure 130 kPa is above" in res.stdout
