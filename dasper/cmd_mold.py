@@ -33,8 +33,8 @@ _OPTION_OF = {**OPTION_OF, "layers": "--length-mm"}
 @tolerance_option()
 @output_option(folder=True, required=False,
                help="Output folder (created; files replaced).  [required]")
-@renamed("--ris-mm", "--radius-mm", "radius_mm")
-@renamed("--out", "-o/--output", "output")
+@renamed("--ris-mm", "--radius-mm", "radius_mm", type=Quantity("radius_mm"))
+@renamed("--out", "-o/--output", "output", type=click.Path(file_okay=False, path_type=Path))
 @reports_bad_input(_OPTION_OF)
 def mold(d1_mm: float, d2_mm: float, radius_mm: float, angle_deg: float,
          length_mm: float | None, tis_mm: float, ri_mm: float, ro_mm: float, cap_mm: float,

@@ -69,9 +69,9 @@ def _apply(fn: Callable, options: list[Callable]) -> Callable:
     return fn
 
 
-def renamed(old: str, new: str, dest: str) -> Callable:
-    """A hidden alias `old` of the option `new` (whose parameter is `dest`): it still works,
-    and says on stderr to use `new`."""
+def renamed(old: str, new: str, dest: str, type: Any = None) -> Callable:
+    """A hidden alias `old` of the option `new` (whose parameter is `dest`, of click `type`):
+    it still works, checked as `new` is, and says on stderr to use `new`."""
     alias_dest = f"_alias_{dest}"
 
     def decorate(fn: Callable) -> Callable:
@@ -84,7 +84,7 @@ def renamed(old: str, new: str, dest: str) -> Callable:
                 kwargs[dest] = value
             return fn(*args, **kwargs)
 
-        return click.option(old, alias_dest, hidden=True, default=None,
+        return click.option(old, alias_dest, type=type, hidden=True, default=None,
                             help=f"Old name of {new}.")(run)
 
     return decorate

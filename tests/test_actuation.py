@@ -317,18 +317,18 @@ def test_cli_solve_bending_targets():
      "error: give a stiffness target or a bending target, not both"),
     (["solve", "--tip-mm", "3", "--pressure-kpa", "80"], "error: --tip-mm must be two numbers"),
     (["solve", "--bend-angle-deg", "-3", "--pressure-kpa", "80"],
-     "error: --bend-angle-deg: bend_angle_deg must be a finite number > 0"),
+     "error: --bend-angle-deg must be >= 0.01 (got -3)"),
     (["solve", "--bend-angle-deg", "5", "--pressure-kpa", "10,20"],
      "error: --pressure-kpa must be one pressure"),
     (["simulate", "--d1", "1", "--pressure-kpa", "-5"],
-     "error: --pressure-kpa: pressure_kPa must be finite and >= 0"),
+     "error: --pressure-kpa must be >= 0 (got -5)"),
     (["simulate", "--d1", "1", "--pressure-kpa", "0:80"], "error: --pressure-kpa must be"),
     (["simulate", "--d1", "1", "--pressure-kpa", "80:0:10"], "stop >= start"),
     (["simulate", "--d1", "1", "--pressure-kpa", "10", "--layers", "10"],
      "error: --layers cannot be combined with --pressure-kpa"),
     (["simulate", "--d1", "1", "--pressure-kpa", "10", "--ri-mm", "7"],
      "must lie inside ri_mm..ro_mm"),
-    (["simulate", "--d1", "-1", "--pressure-kpa", "10"], "error: --d1: d1_mm must be"),
+    (["simulate", "--d1", "-1", "--pressure-kpa", "10"], "error: --d1 must be >= 0.01"),
 ])
 def test_cli_bad_input_one_line_exit_2(args, message):
     res = run(*args)

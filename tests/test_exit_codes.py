@@ -296,6 +296,8 @@ def test_renamed_options_still_work_and_warn(tmp_path):
     assert (tmp_path / "m" / "mold.json").is_file()
     res = run("mold", "--ris-mm", 6.0, "--tolerance-mm", 0.2, "-o", tmp_path / "n")
     assert res.exit_code == 2 and "--radius-mm" in res.stderr  # the alias sets the same value
+    res = run("mold", "--ris-mm", "1e308", "-o", tmp_path / "p")
+    assert res.exit_code == 2 and "--ris-mm must be <= 72.5" in res.stderr  # and its range
 
 
 def test_examples_quote_what_the_model_predicts():
