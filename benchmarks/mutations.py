@@ -39,12 +39,28 @@ class Mutation:
 CHECKS_T = ("tests/test_cad_checks.py",)
 MOLD_T = ("tests/test_molds.py",)
 DESIGN_T = ("tests/test_design.py", "tests/test_cli_cad.py")
+OVERRIDE_T = ("tests/test_overrides.py",)
+EXIT_T = ("tests/test_exit_codes.py",)
 
 MUTATIONS = [
     # issue 11's list
     Mutation("d1 and d2 swapped where the pipeline builds the lattice", "dasper/pipeline.py",
              "    lattice = _lattice_geometry(spec, actuator, d1, d2)\n",
-             "    lattice = _lattice_geometry(spec, actuator, d2, d1)\n", DESIGN_T),
+             "    lattice = _lattice_geometry(spec, actuator, d2, d1)\n",
+             (*OVERRIDE_T, *DESIGN_T)),
+    Mutation("a target override drops the spec's whole [target] (issue 11's bug)",
+             "dasper/spec.py",
+             "    for (section, key), value in merged.items():\n",
+             "    if new_kinds:\n        data.pop(\"target\", None)\n"
+             "    for (section, key), value in merged.items():\n", OVERRIDE_T),
+    Mutation("a swallowed Ctrl-C is not raised again inside a stage", "dasper/errors.py",
+             "        if _Interrupt.armed:\n            _thread.interrupt_main()",
+             "        if False:\n            _thread.interrupt_main()", EXIT_T),
+    Mutation("every ValueError is bad input again", "dasper/errors.py",
+             "            except Exception as exc:\n                kind = classify(exc)",
+             "            except ValueError as exc:\n                raise InputError(str(exc))"
+             "\n            except Exception as exc:\n                kind = classify(exc)",
+             EXIT_T),
     Mutation("overhang check always passes", "cad/checks.py",
              '"overhangs", PASS if area == 0 and minima == 0 else WARN,',
              '"overhangs", PASS,', CHECKS_T),
