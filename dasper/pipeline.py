@@ -18,8 +18,9 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from dasper.spec import Spec, SpecError, target_kind
-from model.constants import FORM3, RESINS, SILICONES, Material, Silicone
+from dasper.errors import InputError, interruptible, numerical
+from dasper.spec import Spec, target_kind
+from model.constants import FORM3, PAPER, RESINS, SILICONES, Material, Silicone
 from model.fidelity import (
     closed_form_warnings,
     defect_correction,
@@ -30,7 +31,7 @@ from model.geometry import Actuator, LatticeGeometry
 from model.stiffness import UnreachableTarget, diameter_for_stiffness_mm, lattice_stiffness
 
 
-class DesignError(ValueError):
+class DesignError(InputError):
     """Bad input or an unreachable target found while running a design (exit code 2)."""
 
 
@@ -134,9 +135,9 @@ def resolve(spec: Spec) -> Design:
 
     try:
         if kind == "diameters":
-            d1 = t["d1_mm"] if t["d1_mm"] is not None else 1.5
-            d2 = t["d2_mm"] if t["d2_mm"] is not None else (
-                d1 if spec.is_given("target", "d1_mm") else 2.0)
+            # a diameter not given keeps DAS-PER A's (docs/spec.md "Target")
+            d1 = t["d1_mm"] if t["d1_mm"] is not None else PAPER.d1_mm
+            d2 = t["d2_mm"] if t["d2_mm"] is not None else PAPER.d2_mm
         elif kind in ("stiffness", "half-stiffness"):
             geo = lattice_of(placeholder, placeholder)
             args = (geo.radius_mm, geo.alpha_deg, geo.layers, resin)
@@ -150,7 +151,9 @@ def resolve(spec: Spec) -> Design:
                 return (float(diameter_for_stiffness_mm(k1 / scale[0], *args, q=2)),
                         float(diameter_for_stiffness_mm(k2 / scale[1], *args, q=2)))
 
-            fixed = defect_correction(closed_inverse, lattice_of, resin, fidelity)
+            with numerical(f"[simulation].fidelity {fidelity} defect correction",
+                           ArithmeticError):
+                fixed = defect_correction(closed_inverse, lattice_of, resin, fidelity)
             d1, d2 = fixed.d1_mm, fixed.d2_mm
         else:
             from model.actuation import inverse_design
@@ -164,28 +167,31 @@ def resolve(spec: Spec) -> Design:
             found: dict[str, Any] = {}
 
             def closed_inverse(scale: tuple[float, float]) -> tuple[float, float]:
-                found["inv"] = inverse_design(
-                    t["pressure_kPa"], bend_angle_deg=t["bend_angle_deg"],
-                    bend_radius_mm=t["bend_radius_mm"], elongation_mm=t["elongation_mm"],
-                    tip_mm=t["tip_mm"], actuator=act0, silicone=silicone, resin=resin,
-                    stiffer_side=fixed_side, stiffness_scale=scale, **fixed_d_arg)
+                try:
+                    found["inv"] = inverse_design(
+                        t["pressure_kPa"], bend_angle_deg=t["bend_angle_deg"],
+                        bend_radius_mm=t["bend_radius_mm"], elongation_mm=t["elongation_mm"],
+                        tip_mm=t["tip_mm"], actuator=act0, silicone=silicone, resin=resin,
+                        stiffer_side=fixed_side, stiffness_scale=scale, **fixed_d_arg)
+                except UnreachableTarget:
+                    raise
+                except ValueError as exc:  # its checks of the targets and fixed diameter
+                    raise DesignError(f"[target]: {exc}") from None
                 return found["inv"].d1_mm, found["inv"].d2_mm
 
-            defect_correction(closed_inverse, lattice_of, resin, fidelity)
+            with numerical(f"[simulation].fidelity {fidelity} defect correction",
+                           ArithmeticError):
+                defect_correction(closed_inverse, lattice_of, resin, fidelity)
             d1, d2 = found["inv"].d1_mm, found["inv"].d2_mm
             solved["inverse"] = found["inv"].to_dict()
     except UnreachableTarget as exc:
         raise DesignError(f"[target]: {exc}") from None
-    except (SpecError, DesignError):
-        raise
-    except (ValueError, ArithmeticError) as exc:
-        raise DesignError(f"[target]: {exc}") from None
     actuator = None if lattice_only else _actuator(spec, d1, d2)
     lattice = _lattice_geometry(spec, actuator, d1, d2)
-    try:
+    # the frame and solid methods' failures are numerical (their own types, and the solid's
+    # ArithmeticError when no interior is usable); the model's limits, not the input's
+    with numerical(f"[simulation].fidelity {fidelity}", ArithmeticError):
         stiff = estimate_stiffness(lattice, resin, fidelity)
-    except (ArithmeticError, RuntimeError, ValueError) as exc:
-        raise DesignError(f"[simulation].fidelity {fidelity}: {exc}") from None
     closed = lattice_stiffness(d1, d2, lattice.radius_mm, lattice.alpha_deg, lattice.layers,
                                resin)
     solved.update({
@@ -350,7 +356,8 @@ def _timed(design: Design | None, name: str, say: Callable[[str], None], fn: Cal
     index = STAGES.index(name) + 1
     say(f"[{index}/{len(STAGES)}] {name} ...")
     t0 = time.perf_counter()
-    value = fn(*args)
+    with interruptible():  # Ctrl-C stops a stage within a second (dasper/errors.py)
+        value = fn(*args)
     dt = time.perf_counter() - t0
     target = design if design is not None else value
     target.timings_s[name] = dt
