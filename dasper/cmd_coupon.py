@@ -395,7 +395,7 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
     mat = resolve_resin(material, E_mpa, poisson)
     if layers is None and length_mm is None:
         layers = 10
-    geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm if length_mm else 0.0,
+    geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm,
                            d1_mm, d2_mm)
     h = layer_spacing_mm(geo.radius_mm, geo.alpha_deg)
     if stroke_mm > 5.0 * geo.layers * h:
