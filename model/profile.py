@@ -1,0 +1,718 @@
+"""Bending profiles: strand diameters for a target bend over pressure (one design fitted to
+several points) and for a target shape along the length (zones with their own diameters).
+
+Both use the single-segment actuation model only through `ForwardModel`, which calls the
+public `model.actuation.simulate` (whatever law it uses by default) and reads the public
+fields of its states. docs/model.md sec. "Profiles" states the zone model and its assumptions.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from model import actuation
+from model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, MAX_PRESSURE_KPA, Material, Silicone
+from model.geometry import Actuator, alpha_for_length_deg, printable_diameter_range_mm
+from model.stiffness import UnreachableTarget
+
+#: a profile point or a zone is met when its angle is within this of the target [choice]:
+#: about the repeatability of a bend measured on a photo of the robot
+TOLERANCE_DEG = 1.0
+#: and its elongation / tip coordinate within this [choice], a caliper reading on silicone
+TOLERANCE_MM = 1.0
+#: the least-squares weights: a residual of 1 deg counts as much as one of 1 mm
+WEIGHT_PER_DEG = 1.0
+WEIGHT_PER_MM = 1.0
+#: points on the diameter path (or per axis of the diameter grid) the inverses bracket on
+PATH_POINTS = 41
+GRID_POINTS = 13
+
+
+class ProfileUnreachable(UnreachableTarget):
+    """A profile no printable design meets; `nearest` holds the best design found (or None)."""
+
+    def __init__(self, message: str, nearest: Any = None):
+        super().__init__(message)
+        self.nearest = nearest
+
+
+# ---------------------------------------------------------------------------------------------
+# the forward model behind a small interface
+
+
+@dataclass(frozen=True)
+class ForwardModel:
+    """The single-segment model of one body: states of a design (d1, d2) at pressures.
+
+    Everything here goes through `model.actuation.simulate` (looked up at call time, so a new
+    default law is used without change) and the states' public fields: stretch_centre,
+    theta_per_mm, bend_angle_deg, bend_angle_signed_deg, elongation_mm, tip_mm, tip_x_mm,
+    valid, warnings.
+    """
+
+    actuator: Actuator
+    silicone: Silicone | str = DEFAULT_SILICONE
+    resin: Material | str = DEFAULT_RESIN
+    stiffness_scale: tuple[float, float] = (1.0, 1.0)
+
+    def states(self, d1_mm: float, d2_mm: float, pressures_kPa: Sequence[float],
+               length_mm: float | None = None) -> tuple:
+        """States of the body (or of a piece `length_mm` long of the same lattice)."""
+        act = dataclasses.replace(self.actuator, d1_mm=float(d1_mm), d2_mm=float(d2_mm))
+        if length_mm is not None:
+            act = piece_actuator(act, length_mm)
+        return actuation.simulate(act, list(pressures_kPa), self.silicone, self.resin,
+                                  self.stiffness_scale).states
+
+
+def piece_actuator(actuator: Actuator, length_mm: float) -> Actuator:
+    """The actuator cut to `length_mm` of its lattice: same section, same strand angle.
+
+    The angle is set to the one `actuator.lattice` uses, so a piece of whole layers has the
+    same layer spacing as the body. The cap thickness does not enter the balance; it is only
+    kept below the piece length, which the Actuator requires.
+    """
+    alpha = actuator.lattice.alpha_deg
+    return dataclasses.replace(actuator, L_mm=float(length_mm), alpha_deg=alpha,
+                               cap_mm=min(actuator.cap_mm, 0.5 * float(length_mm)))
+
+
+def _check_pressure(name: str, p: float) -> float:
+    p = float(p)
+    if not (math.isfinite(p) and 0 < p <= MAX_PRESSURE_KPA.value):
+        raise ValueError(f"{name} must be in (0, {MAX_PRESSURE_KPA.value:g}] kPa, the model's "
+                         f"stated range (got {p:g})")
+    return p
+
+
+# ---------------------------------------------------------------------------------------------
+# profile over pressure: one design, several (pressure, bend) points
+
+
+@dataclass(frozen=True)
+class ProfilePoint:
+    """One target point: the bend (deg, toward the stiffer side, >= 0) at a pressure, and
+    optionally the elongation of the centreline or the tip position (lateral, axial), mm."""
+
+    pressure_kPa: float
+    bend_angle_deg: float | None = None
+    elongation_mm: float | None = None
+    tip_mm: tuple[float, float] | None = None
+    weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        _check_pressure("pressure_kPa", self.pressure_kPa)
+        if self.bend_angle_deg is None and self.tip_mm is None:
+            raise ValueError(f"profile point at {self.pressure_kPa:g} kPa needs bend_angle_deg "
+                             "or tip_mm")
+        if self.bend_angle_deg is not None and not (math.isfinite(self.bend_angle_deg)
+                                                    and self.bend_angle_deg >= 0):
+            raise ValueError(f"bend_angle_deg must be >= 0 (toward the stiffer side) "
+                             f"(got {self.bend_angle_deg:g} at {self.pressure_kPa:g} kPa)")
+        if self.elongation_mm is not None and not math.isfinite(self.elongation_mm):
+            raise ValueError(f"elongation_mm must be finite (got {self.elongation_mm!r})")
+        if self.tip_mm is not None:
+            tip = tuple(float(v) for v in self.tip_mm)
+            if len(tip) != 2 or not all(math.isfinite(v) for v in tip) or tip[0] < 0:
+                raise ValueError(f"tip_mm must be (lateral >= 0, axial) mm (got {self.tip_mm!r})")
+            object.__setattr__(self, "tip_mm", tip)
+        if not (math.isfinite(self.weight) and self.weight > 0):
+            raise ValueError(f"weight must be > 0 (got {self.weight:g} at "
+                             f"{self.pressure_kPa:g} kPa)")
+
+    def terms(self) -> list[tuple[str, float, float]]:
+        """(quantity, target, weight per unit) of each residual this point contributes."""
+        out = []
+        if self.bend_angle_deg is not None:
+            out.append(("bend_angle_deg", self.bend_angle_deg, self.weight * WEIGHT_PER_DEG))
+        if self.elongation_mm is not None:
+            out.append(("elongation_mm", self.elongation_mm, self.weight * WEIGHT_PER_MM))
+        if self.tip_mm is not None:
+            out.append(("tip_lateral_mm", self.tip_mm[0], self.weight * WEIGHT_PER_MM))
+            out.append(("tip_axial_mm", self.tip_mm[1], self.weight * WEIGHT_PER_MM))
+        return out
+
+
+def _quantity(state: Any, name: str) -> float:
+    if name == "tip_lateral_mm":
+        return float(state.tip_mm[0])
+    if name == "tip_axial_mm":
+        return float(state.tip_mm[1])
+    return float(getattr(state, name))
+
+
+@dataclass(frozen=True)
+class PointResidual:
+    """Predicted minus target of one quantity at one point, and its bound."""
+
+    pressure_kPa: float
+    quantity: str
+    target: float
+    predicted: float
+    residual: float
+    tolerance: float
+    reachable: tuple[float, float]  # range printable designs reach at this pressure
+
+    @property
+    def met(self) -> bool:
+        return abs(self.residual) <= self.tolerance
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["reachable"] = list(self.reachable)
+        d["met"] = self.met
+        return d
+
+
+@dataclass(frozen=True)
+class PressureProfileFit:
+    """The design that fits a profile over pressure best, and its residual at every point."""
+
+    d1_mm: float
+    d2_mm: float
+    points: tuple[ProfilePoint, ...]
+    states: tuple  # the model's state at each point's pressure
+    residuals: tuple[PointResidual, ...]
+    cost: float  # sum of (weight * residual)^2, the least-squares objective
+
+    @property
+    def met(self) -> bool:
+        return all(r.met for r in self.residuals)
+
+    def curve(self, forward: ForwardModel, pressures_kPa: Sequence[float]) -> tuple:
+        """States of the fitted design at other pressures (the predicted curve)."""
+        return forward.states(self.d1_mm, self.d2_mm, pressures_kPa)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"d1_mm": self.d1_mm, "d2_mm": self.d2_mm, "cost": self.cost, "met": self.met,
+                "weights": {"per_deg": WEIGHT_PER_DEG, "per_mm": WEIGHT_PER_MM},
+                "points": [r.to_dict() for r in self.residuals]}
+
+
+def fit_pressure_profile(
+    points: Sequence[ProfilePoint],
+    forward: ForwardModel,
+    stiffer_side: int = 2,
+    tolerance_deg: float = TOLERANCE_DEG,
+    tolerance_mm: float = TOLERANCE_MM,
+    d_range_mm: tuple[float, float] | None = None,
+) -> PressureProfileFit:
+    """Strand diameters (d1, d2) whose bend over pressure fits the target points best.
+
+    Weighted least squares over the points,
+
+    .. math:: \\min_{d_1, d_2} \\sum_i \\sum_q \\left(w_i w_q (y_{iq}(d_1, d_2) - t_{iq})\\right)^2
+
+    with y the model's bend angle (deg), elongation or tip coordinates (mm) at the point's
+    pressure, w_q = WEIGHT_PER_DEG or WEIGHT_PER_MM and w_i the point's weight. The stiffer
+    side is `stiffer_side` (the bend is toward it). A coarse grid over the printable
+    triangle d_soft <= d_stiff gives the start of a bounded trust-region solve.
+
+    Raises ProfileUnreachable when a residual exceeds its tolerance: the message names the
+    points out of reach, what printable designs reach at each of their pressures, and the
+    nearest reachable curve (the fit, kept in `.nearest`).
+    """
+    from scipy.optimize import least_squares
+
+    pts = tuple(points)
+    if not pts:
+        raise ValueError("profile must have at least one point (got none)")
+    if stiffer_side not in (1, 2):
+        raise ValueError(f"stiffer_side must be 1 or 2 (got {stiffer_side!r})")
+    pressures = sorted({p.pressure_kPa for p in pts})
+    if len(pressures) != len(pts):
+        raise ValueError("profile points must have distinct pressures (got a repeated one)")
+    dmin, dmax = d_range_mm or printable_diameter_range_mm(
+        forward.actuator.lattice.radius_mm, forward.actuator.lattice.alpha_deg)
+    terms = [(p, q, t, w) for p in pts for (q, t, w) in p.terms()]
+    tol = {q: (tolerance_deg if q.endswith("_deg") else tolerance_mm) for _, q, _, _ in terms}
+
+    def pair(soft: float, stiff: float) -> tuple[float, float]:
+        return (stiff, soft) if stiffer_side == 1 else (soft, stiff)
+
+    def predicted(states: Sequence) -> NDArray:
+        by_p = {s.pressure_kPa: s for s in states}
+        return np.array([_quantity(by_p[p.pressure_kPa], q) for p, q, _, _ in terms])
+
+    target = np.array([t for _, _, t, _ in terms])
+    weight = np.array([w for _, _, _, w in terms])
+    g = np.linspace(dmin, dmax, GRID_POINTS)
+    grid, values, valid = [], [], []
+    for i, soft in enumerate(g):
+        for stiff in g[i:]:
+            st = forward.states(*pair(soft, stiff), pressures)
+            grid.append((soft, stiff))
+            values.append(predicted(st))
+            valid.append(all(s.valid for s in st))
+    values_arr, valid_arr = np.array(values), np.array(valid)
+    if not valid_arr.any():
+        raise ProfileUnreachable("no printable design gives a valid state at the profile's "
+                                 f"pressures {', '.join(f'{p:g}' for p in pressures)} kPa")
+    cost0 = np.where(valid_arr, (((values_arr - target) * weight) ** 2).sum(axis=1), np.inf)
+    x0 = np.array(grid[int(np.argmin(cost0))])
+
+    def resid(x: NDArray) -> NDArray:
+        return (predicted(forward.states(*pair(x[0], x[1]), pressures)) - target) * weight
+
+    sol = least_squares(resid, x0, bounds=([dmin, dmin], [dmax, dmax]), x_scale=0.1,
+                        diff_step=1e-6, xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    d1, d2 = pair(float(sol.x[0]), float(sol.x[1]))
+    states = forward.states(d1, d2, pressures)
+    pred = predicted(states)
+    by_p = {s.pressure_kPa: s for s in states}
+    lo = np.where(valid_arr[:, None], values_arr, np.inf).min(axis=0)
+    hi = np.where(valid_arr[:, None], values_arr, -np.inf).max(axis=0)
+    residuals = tuple(
+        PointResidual(p.pressure_kPa, q, t, float(y), float(y - t), tol[q], (float(a), float(b)))
+        for (p, q, t, _), y, a, b in zip(terms, pred, lo, hi, strict=True))
+    fit = PressureProfileFit(d1, d2, pts, tuple(by_p[p.pressure_kPa] for p in pts), residuals,
+                             float(np.sum(((pred - target) * weight) ** 2)))
+    bad_states = [s for s in states if not s.valid]
+    if bad_states:
+        s = bad_states[0]
+        raise ProfileUnreachable(
+            f"the best fit (d1 {d1:.3g} mm, d2 {d2:.3g} mm) is physically invalid at "
+            f"{s.pressure_kPa:g} kPa: {'; '.join(s.warnings)}", fit)
+    if not fit.met:
+        raise ProfileUnreachable(_describe_miss(fit, dmin, dmax), fit)
+    return fit
+
+
+def _unit(q: str) -> str:
+    return "deg" if q.endswith("_deg") else "mm"
+
+
+def _label(q: str) -> str:
+    return q.replace("_deg", "").replace("_mm", "").replace("_", " ")
+
+
+def _describe_miss(fit: PressureProfileFit, dmin: float, dmax: float) -> str:
+    parts = []
+    for r in fit.residuals:
+        if r.met:
+            continue
+        u = _unit(r.quantity)
+        alone = r.reachable[0] - r.tolerance <= r.target <= r.reachable[1] + r.tolerance
+        why = ("reachable alone, not together with the other points" if alone else
+               f"printable designs reach {r.reachable[0]:.3g}..{r.reachable[1]:.3g} {u} there")
+        parts.append(f"{_label(r.quantity)} {r.target:g} {u} at {r.pressure_kPa:g} kPa is out of "
+                     f"reach by {r.residual:+.3g} {u} (tolerance {r.tolerance:g} {u}; {why})")
+    curve = ", ".join(f"{_label(r.quantity)} {r.predicted:.3g} {_unit(r.quantity)} at "
+                      f"{r.pressure_kPa:g} kPa" for r in fit.residuals)
+    return (f"profile {'; '.join(parts)}; the nearest reachable curve (printable d "
+            f"{dmin:g}..{dmax:g} mm) is d1 {fit.d1_mm:.3g} mm, d2 {fit.d2_mm:.3g} mm: {curve}")
+
+
+# ---------------------------------------------------------------------------------------------
+# profile along the length: zones, each a constant-curvature piece of its own diameters
+
+
+@dataclass(frozen=True)
+class Zone:
+    """A target piece of the body, from the base up: its undeformed length and its bend at
+    the working pressure, as an angle (deg) or a centreline curvature (1/mm, of the deformed
+    piece), signed: > 0 bends toward side 1 (x > 0), < 0 toward side 2, 0 straight; and
+    optionally its elongation (mm)."""
+
+    length_mm: float
+    bend_angle_deg: float | None = None
+    curvature_per_mm: float | None = None
+    elongation_mm: float | None = None
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        label = self.name or "zone"
+        if not (math.isfinite(self.length_mm) and self.length_mm > 0):
+            raise ValueError(f"{label}: length_mm must be > 0 (got {self.length_mm:g})")
+        given = [v for v in (self.bend_angle_deg, self.curvature_per_mm) if v is not None]
+        if len(given) != 1:
+            raise ValueError(f"{label}: give exactly one of bend_angle_deg, curvature_per_mm")
+        if not math.isfinite(given[0]):
+            raise ValueError(f"{label}: the bend must be finite (got {given[0]!r})")
+        if self.elongation_mm is not None and not math.isfinite(self.elongation_mm):
+            raise ValueError(f"{label}: elongation_mm must be finite (got {self.elongation_mm!r})")
+
+    @property
+    def signed(self) -> float:
+        """The bend target's value, angle or curvature."""
+        return self.bend_angle_deg if self.bend_angle_deg is not None else self.curvature_per_mm
+
+    def describe(self) -> str:
+        b = (f"bend {self.bend_angle_deg:g} deg" if self.bend_angle_deg is not None else
+             f"curvature {self.curvature_per_mm:g} 1/mm")
+        e = "" if self.elongation_mm is None else f", elongation {self.elongation_mm:g} mm"
+        return f"{b}{e}"
+
+
+@dataclass(frozen=True)
+class ZoneLayout:
+    """Zones in whole layers of one lattice: the layer spacing, the angle that gives it."""
+
+    layers: tuple[int, ...]
+    alpha_used_deg: float
+    layer_spacing_mm: float
+
+    @property
+    def lengths_mm(self) -> tuple[float, ...]:
+        return tuple(n * self.layer_spacing_mm for n in self.layers)
+
+    @property
+    def boundaries_mm(self) -> tuple[float, ...]:
+        """z of each zone's start and of the body's end (len = zones + 1), undeformed."""
+        return tuple(float(v) for v in np.concatenate([[0.0], np.cumsum(self.lengths_mm)]))
+
+
+def zone_layout(lengths_mm: Sequence[float], actuator: Actuator,
+                names: Sequence[str] | None = None) -> ZoneLayout:
+    """Round each zone to whole layers at the requested strand angle, then adjust the angle so
+    the layers span the total length exactly (as `model.geometry.lattice_for_length` does for
+    one zone). Refuses a zone shorter than one layer, naming it and the layer spacing."""
+    names = list(names) if names is not None else [f"zone {i + 1}" for i in range(len(lengths_mm))]
+    h0 = actuator.nominal_spacing_mm
+    layers = []
+    for name, L in zip(names, lengths_mm, strict=True):
+        if not L >= h0 * (1 - 1e-9):
+            raise ValueError(f"{name}: length_mm {L:g} is shorter than one layer: h = {h0:.4g} mm "
+                             f"at Ris_mm {actuator.Ris_mm:g}, alpha_deg {actuator.alpha_deg:g} "
+                             f"(each zone holds whole layers of one lattice)")
+        layers.append(max(1, round(L / h0)))
+    total = float(np.sum(lengths_mm))
+    alpha = alpha_for_length_deg(actuator.Ris_mm, sum(layers), total)
+    return ZoneLayout(tuple(layers), alpha, total / sum(layers))
+
+
+@dataclass(frozen=True)
+class ZoneDesign:
+    """One solved zone: its diameters and the model's state of the piece at the pressure."""
+
+    name: str
+    zone: Zone
+    layers: int
+    length_mm: float  # used (whole layers)
+    d1_mm: float
+    d2_mm: float
+    state: Any
+
+    @property
+    def angle_deg(self) -> float:
+        """Predicted signed bend of the zone, > 0 toward side 1."""
+        return float(self.state.bend_angle_signed_deg)
+
+    @property
+    def curvature_per_mm(self) -> float:
+        return float(self.state.theta_per_mm / self.state.stretch_centre)
+
+    @property
+    def deviation(self) -> float:
+        """Predicted minus target bend, in the target's unit (deg or 1/mm)."""
+        got = self.angle_deg if self.zone.bend_angle_deg is not None else self.curvature_per_mm
+        return got - self.zone.signed
+
+    def to_dict(self) -> dict[str, Any]:
+        s = self.state
+        return {"name": self.name, "layers": self.layers, "length_mm": self.length_mm,
+                "requested_length_mm": self.zone.length_mm, "d1_mm": self.d1_mm,
+                "d2_mm": self.d2_mm, "target": self.zone.describe(),
+                "target_bend_angle_deg": self.zone.bend_angle_deg,
+                "target_curvature_per_mm": self.zone.curvature_per_mm,
+                "target_elongation_mm": self.zone.elongation_mm,
+                "bend_angle_deg": self.angle_deg, "curvature_per_mm": self.curvature_per_mm,
+                "elongation_mm": float(s.elongation_mm), "deviation": self.deviation,
+                "stretch_centre": float(s.stretch_centre), "warnings": list(s.warnings)}
+
+
+def _zone_value(zone: Zone, state: Any) -> float:
+    if zone.bend_angle_deg is not None:
+        return float(state.bend_angle_signed_deg)
+    return float(state.theta_per_mm / state.stretch_centre)
+
+
+def _path_diameters(t: float, side: int, base: float, dmin: float, dmax: float):
+    """A path from (base, base) through bends of growing size toward `side`: for t in [0, 1]
+    the other side thins from base to dmin, for t in [1, 2] this side thickens to dmax."""
+    soft = base - min(t, 1.0) * (base - dmin)
+    stiff = base + max(t - 1.0, 0.0) * (dmax - base)
+    return (stiff, soft) if side == 1 else (soft, stiff)
+
+
+def _solve_zone(zone: Zone, name: str, length: float, forward: ForwardModel, P: float,
+                base: float, dmin: float, dmax: float, tolerance_deg: float,
+                tolerance_mm: float) -> tuple[float, float, Any]:
+    from scipy.optimize import brentq, least_squares
+
+    def state(d1: float, d2: float) -> Any:
+        return forward.states(d1, d2, [P], length)[0]
+
+    target = zone.signed
+    if target == 0:
+        d1 = d2 = base
+    else:
+        side = 1 if target > 0 else 2
+        ts = np.linspace(0.0, 2.0, PATH_POINTS)
+        sts = [state(*_path_diameters(t, side, base, dmin, dmax)) for t in ts]
+        f = np.array([_zone_value(zone, s) - target for s in sts])
+        ok = np.array([s.valid for s in sts])
+        root = None
+        for k in range(len(ts) - 1):
+            if ok[k] and ok[k + 1] and f[k] * f[k + 1] <= 0:
+                root = brentq(lambda t: _zone_value(
+                    zone, state(*_path_diameters(t, side, base, dmin, dmax))) - target,
+                    ts[k], ts[k + 1], xtol=1e-12, rtol=1e-12)
+                break
+        if root is None:
+            vals = [_zone_value(zone, s) for s, v in zip(sts, ok, strict=True) if v]
+            unit = "deg" if zone.bend_angle_deg is not None else "1/mm"
+            what = "bend angle" if zone.bend_angle_deg is not None else "curvature"
+            reach = (f"{what} 0..{max(vals, key=abs):.4g} {unit}" if vals else "no valid state")
+            invalid = [s for s, v in zip(sts, ok, strict=True) if not v]
+            note = f"; beyond it: {invalid[0].warnings[0]}" if invalid else ""
+            raise ProfileUnreachable(
+                f"{name}: {zone.describe()} at {P:g} kPa is out of reach: a piece "
+                f"{length:.4g} mm long with printable d {dmin:g}..{dmax:g} mm (base "
+                f"{base:g} mm) reaches {reach} toward side {side}{note}")
+        d1, d2 = _path_diameters(float(root), side, base, dmin, dmax)
+    if zone.elongation_mm is not None:
+        scale = 1.0 if zone.bend_angle_deg is not None else length  # curvature -> angle-like
+        w_b = WEIGHT_PER_DEG * scale
+
+        def resid(x: NDArray) -> NDArray:
+            s = state(x[0], x[1])
+            return np.array([(_zone_value(zone, s) - target) * w_b,
+                             (float(s.elongation_mm) - zone.elongation_mm) * WEIGHT_PER_MM])
+
+        sol = least_squares(resid, np.array([d1, d2]), bounds=([dmin, dmin], [dmax, dmax]),
+                            x_scale=0.1, diff_step=1e-6, xtol=1e-12, ftol=1e-12, gtol=1e-12)
+        d1, d2 = float(sol.x[0]), float(sol.x[1])
+        s = state(d1, d2)
+        miss_b = abs(_zone_value(zone, s) - target) * scale
+        miss_e = abs(float(s.elongation_mm) - zone.elongation_mm)
+        if miss_b > tolerance_deg or miss_e > tolerance_mm:
+            raise ProfileUnreachable(
+                f"{name}: {zone.describe()} at {P:g} kPa is out of reach within the tolerance "
+                f"({tolerance_deg:g} deg, {tolerance_mm:g} mm): the nearest is "
+                f"{_zone_value(zone, s):.4g} with elongation {float(s.elongation_mm):.4g} mm at "
+                f"d1 {d1:.3g} mm, d2 {d2:.3g} mm (printable {dmin:g}..{dmax:g} mm)")
+    s = state(d1, d2)
+    if not s.valid:
+        raise ProfileUnreachable(f"{name}: {zone.describe()} at {P:g} kPa is reached only by a "
+                                 f"physically invalid state: {'; '.join(s.warnings)}")
+    return float(d1), float(d2), s
+
+
+@dataclass(frozen=True)
+class LengthProfile:
+    """A solved profile along the length: every zone's design, at the working pressure."""
+
+    pressure_kPa: float
+    layout: ZoneLayout
+    zones: tuple[ZoneDesign, ...]
+    forward: ForwardModel
+    target_points_mm: NDArray | None = None  # a target centreline given as points, (m, 2)
+
+    @property
+    def actuator(self) -> Actuator:
+        """The whole body: its angle is the layout's, so its lattice has the zones' layers."""
+        a = self.forward.actuator
+        return dataclasses.replace(a, alpha_deg=self.layout.alpha_used_deg,
+                                   L_mm=float(sum(self.layout.lengths_mm)),
+                                   d1_mm=max(z.d1_mm for z in self.zones),
+                                   d2_mm=max(z.d2_mm for z in self.zones))
+
+    def shape_at(self, pressure_kPa: float) -> ChainedShape:
+        """The predicted centreline at another pressure (same diameters)."""
+        states = [self.forward.states(z.d1_mm, z.d2_mm, [pressure_kPa], z.length_mm)[0]
+                  for z in self.zones]
+        return chain_arcs([s.stretch_centre for s in states], [s.theta_per_mm for s in states],
+                          [z.length_mm for z in self.zones])
+
+    @property
+    def predicted(self) -> ChainedShape:
+        return chain_arcs([z.state.stretch_centre for z in self.zones],
+                          [z.state.theta_per_mm for z in self.zones],
+                          [z.length_mm for z in self.zones])
+
+    @property
+    def target(self) -> NDArray:
+        """Target centreline points (m, 2) in (x, z), mm: the given points, or the zones'
+        arcs with their target bend and the target elongation (the predicted one where the
+        zone has none: the user left the length free)."""
+        if self.target_points_mm is not None:
+            return self.target_points_mm
+        stretch, theta = [], []
+        for z in self.zones:
+            L = z.length_mm
+            a = (1.0 + z.zone.elongation_mm / L if z.zone.elongation_mm is not None
+                 else float(z.state.stretch_centre))
+            if z.zone.bend_angle_deg is not None:
+                b = math.radians(z.zone.bend_angle_deg) / L
+            else:
+                b = z.zone.curvature_per_mm * a
+            stretch.append(a)
+            theta.append(b)
+        return chain_arcs(stretch, theta, [z.length_mm for z in self.zones]).points_mm
+
+    def deviation(self) -> dict[str, float]:
+        """Largest distance of a target point to the predicted centreline, and the tip error."""
+        pred = self.predicted.points_mm
+        tgt = self.target
+        d = _distance_to_polyline(tgt, pred)
+        return {"max_deviation_mm": float(d.max()),
+                "tip_error_mm": float(np.linalg.norm(tgt[-1] - pred[-1]))}
+
+    def to_dict(self) -> dict[str, Any]:
+        dev = self.deviation()
+        tip = self.predicted.points_mm[-1]
+        return {"pressure_kPa": self.pressure_kPa,
+                "alpha_used_deg": self.layout.alpha_used_deg,
+                "layer_spacing_mm": self.layout.layer_spacing_mm,
+                "zones": [z.to_dict() for z in self.zones],
+                "tip_mm": [float(tip[0]), float(tip[1])],
+                "tip_angle_deg": math.degrees(self.predicted.headings_rad[-1]), **dev}
+
+
+@dataclass(frozen=True)
+class ChainedShape:
+    """A planar centreline of constant-curvature arcs, base at the origin pointing along +z."""
+
+    points_mm: NDArray  # (m, 2): (x, z)
+    zone_ends: tuple[int, ...]  # index in points_mm of each zone's end
+    headings_rad: tuple[float, ...]  # tangent angle from +z toward +x at each zone's end
+
+
+def chain_arcs(stretch: Sequence[float], theta_per_mm: Sequence[float],
+               lengths_mm: Sequence[float], samples_per_zone: int = 60) -> ChainedShape:
+    """Chain the arcs: zone k starts where k-1 ends, tangent to it.
+
+    An arc of undeformed length L, stretch lambda and bend theta per mm turns by
+    psi = theta L over the arc length lambda L; from heading phi0 at (x0, z0),
+
+    .. math:: x = x_0 + \\rho (\\cos\\varphi_0 - \\cos\\varphi), \\quad
+              z = z_0 + \\rho (\\sin\\varphi - \\sin\\varphi_0), \\quad \\rho = \\lambda / \\theta
+
+    which for one zone is `model.actuation.centreline_and_sides`'s centreline.
+    """
+    pts = [np.zeros((1, 2))]
+    ends, heads = [], []
+    x0 = z0 = phi0 = 0.0
+    count = 1
+    for a, b, L in zip(stretch, theta_per_mm, lengths_mm, strict=True):
+        s = np.linspace(0.0, 1.0, samples_per_zone + 1)[1:]
+        psi = b * L
+        phi = phi0 + psi * s
+        if abs(psi) < 1e-12:
+            x = x0 + a * L * s * math.sin(phi0)
+            z = z0 + a * L * s * math.cos(phi0)
+        else:
+            rho = a / b
+            x = x0 + rho * (math.cos(phi0) - np.cos(phi))
+            z = z0 + rho * (np.sin(phi) - math.sin(phi0))
+        pts.append(np.column_stack((x, z)))
+        count += len(s)
+        ends.append(count - 1)
+        x0, z0, phi0 = float(x[-1]), float(z[-1]), float(phi[-1])
+        heads.append(phi0)
+    return ChainedShape(np.vstack(pts), tuple(ends), tuple(heads))
+
+
+def _distance_to_polyline(points: NDArray, line: NDArray) -> NDArray:
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    t = np.einsum("mkj,kj->mk", points[:, None, :] - a[None], ab) / np.maximum(
+        np.einsum("kj,kj->k", ab, ab), 1e-300)
+    t = np.clip(t, 0.0, 1.0)
+    foot = a[None] + t[..., None] * ab[None]
+    return np.linalg.norm(points[:, None, :] - foot, axis=-1).min(axis=1)
+
+
+def zones_from_centreline(points_mm: Sequence[Sequence[float]],
+                          lengths_mm: Sequence[float]) -> list[Zone]:
+    """Zones (bend angle and elongation) for a target centreline given as (x, z) points at the
+    working pressure, from the base (0, 0) pointing along +z.
+
+    The polyline is split by arc length in proportion to the zones' undeformed lengths; each
+    piece becomes the arc through its end points tangent to the previous one: with heading
+    phi0 and chord direction gamma it turns by psi = 2 (gamma - phi0), and its arc length is
+    c psi / (2 sin(psi / 2)) for a chord c. A target made of such arcs is recovered exactly.
+    """
+    pts = np.asarray(points_mm, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
+        raise ValueError(f"centreline must be a list of at least two (x, z) points (got shape "
+                         f"{pts.shape})")
+    if not np.all(np.isfinite(pts)):
+        raise ValueError("centreline points must be finite")
+    if np.linalg.norm(pts[0]) > 1e-9:
+        pts = np.vstack([[0.0, 0.0], pts])
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    if np.any(seg <= 0):
+        raise ValueError("centreline points must be distinct, in order from the base")
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    frac = np.cumsum(lengths_mm) / np.sum(lengths_mm)
+    cuts = [pts[0]] + [np.array([np.interp(f * s[-1], s, pts[:, 0]),
+                                 np.interp(f * s[-1], s, pts[:, 1])]) for f in frac]
+    zones, phi0 = [], 0.0
+    for k, L in enumerate(lengths_mm):
+        chord = cuts[k + 1] - cuts[k]
+        c = float(np.linalg.norm(chord))
+        gamma = math.atan2(chord[0], chord[1])
+        psi = 2.0 * (math.atan2(math.sin(gamma - phi0), math.cos(gamma - phi0)))
+        arc = c if abs(psi) < 1e-12 else c * psi / (2.0 * math.sin(0.5 * psi))
+        zones.append(Zone(length_mm=float(L), bend_angle_deg=math.degrees(psi),
+                          elongation_mm=arc - float(L), name=f"zone {k + 1}"))
+        phi0 += psi
+    return zones
+
+
+def design_zones(
+    zones: Sequence[Zone],
+    pressure_kPa: float,
+    forward: ForwardModel,
+    base_diameter_mm: float | None = None,
+    tolerance_deg: float = TOLERANCE_DEG,
+    tolerance_mm: float = TOLERANCE_MM,
+    target_points_mm: Sequence[Sequence[float]] | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> LengthProfile:
+    """Strand diameters of every zone so the body takes the target shape at `pressure_kPa`.
+
+    Each zone is solved on its own with the single-segment balance (docs/model.md,
+    "Profiles"): the pressure force on the cap is the same axial force at every section and no
+    moment is applied, so the zones do not interact. The straight and the stiffer side of a
+    bending zone keep `base_diameter_mm` (default: the actuator's d2); the other side thins,
+    and past the thinnest printable strand the stiffer side thickens. A zone may bend either
+    way (the sign of its target); all bend in the x-z plane, side 1 on +x.
+
+    Raises ProfileUnreachable naming the zone and what it can reach, ValueError for a zone
+    shorter than one layer or a base diameter outside the printable range.
+    """
+    P = _check_pressure("pressure_kPa", pressure_kPa)
+    zones = list(zones)
+    if not zones:
+        raise ValueError("zones must hold at least one zone (got none)")
+    names = [z.name or f"zone {i + 1}" for i, z in enumerate(zones)]
+    layout = zone_layout([z.length_mm for z in zones], forward.actuator, names)
+    dmin, dmax = printable_diameter_range_mm(forward.actuator.Ris_mm, layout.alpha_used_deg)
+    base = float(forward.actuator.d2_mm if base_diameter_mm is None else base_diameter_mm)
+    if not (math.isfinite(base) and dmin <= base <= dmax):
+        raise ValueError(f"base_diameter_mm must be a printable diameter in {dmin:g}..{dmax:.3g} "
+                         f"mm (got {base:g})")
+    body = dataclasses.replace(forward.actuator, alpha_deg=layout.alpha_used_deg,
+                               L_mm=float(sum(layout.lengths_mm)))
+    fwd = dataclasses.replace(forward, actuator=body)
+    out = []
+    for name, zone, n, L in zip(names, zones, layout.layers, layout.lengths_mm, strict=True):
+        if progress:
+            progress(f"{name}: {zone.describe()} over {n} layers ({L:.3g} mm)")
+        d1, d2, s = _solve_zone(zone, name, L, fwd, P, base, dmin, dmax, tolerance_deg,
+                                tolerance_mm)
+        out.append(ZoneDesign(name, zone, n, L, d1, d2, s))
+    pts = None if target_points_mm is None else np.asarray(target_points_mm, dtype=float)
+    if pts is not None and np.linalg.norm(pts[0]) > 1e-9:
+        pts = np.vstack([[0.0, 0.0], pts])
+    return LengthProfile(P, layout, tuple(out), fwd, pts)
