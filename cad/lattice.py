@@ -146,7 +146,10 @@ class Strand:
         return T, U, V
 
 
-def _strands(geometry: LatticeGeometry, end_rings: bool) -> list[Strand]:
+def _strands(geometry: LatticeGeometry, end_rings: bool,
+             layer_diameters_mm: np.ndarray | None = None) -> list[Strand]:
+    """The four strands; `layer_diameters_mm` (n, 2), if given, sets (d1, d2) layer by layer
+    (a graded lattice, cad/graded.py) in place of the geometry's one pair."""
     n = geometry.layers
     r1, r2 = 0.5 * geometry.d1_mm, 0.5 * geometry.d2_mm
     rmax = max(r1, r2)
@@ -164,7 +167,11 @@ def _strands(geometry: LatticeGeometry, end_rings: bool) -> list[Strand]:
     out = []
     for chi, phase in STRANDS_4:
         mids = phase + chi * (np.arange(n) + 0.5) * QUARTER
-        radii = tuple(float(r1 if math.cos(m) > 0 else r2) for m in mids)
+        if layer_diameters_mm is None:
+            radii = tuple(float(r1 if math.cos(m) > 0 else r2) for m in mids)
+        else:
+            radii = tuple(float(0.5 * layer_diameters_mm[i][0 if math.cos(m) > 0 else 1])
+                          for i, m in enumerate(mids))
         strand_base = Strand(chi, phase, geometry, -overrun_u, n * QUARTER + overrun_u, radii,
                              taper_u, 0.0, (1.0,) * (n + 1))
         bulge = LATTICE_SHAPE.joint_bulge.value if chi > 0 else 0.0
@@ -446,6 +453,7 @@ def build_lattice(
     end_rings: bool = True,
     actuator: Actuator | None = None,
     refuse_unprintable: bool = True,
+    layer_diameters_mm: np.ndarray | None = None,
 ) -> LatticeMesh:
     """Build the quad-helix lattice as one watertight manifold3d body.
 
@@ -462,6 +470,9 @@ def build_lattice(
         If given, also refuse a lattice that does not fit in its silicone wall.
     refuse_unprintable : bool
         Apply `check_printable` (default). Off only for scaling studies beyond the printer.
+    layer_diameters_mm : (n, 2) float, mm, optional
+        (d1, d2) of every layer, for a graded lattice (cad/graded.py, which checks it); the
+        geometry's d1, d2 must then be the largest of each side.
 
     Raises
     ------
@@ -478,7 +489,7 @@ def build_lattice(
     if actuator is not None:
         check_fits_actuator(geometry, actuator, end_rings)
 
-    strands = _strands(geometry, end_rings)
+    strands = _strands(geometry, end_rings, layer_diameters_mm)
     parts, tess = [], []
     for k, s in enumerate(strands):
         tt = tube_tessellation(geometry.radius_mm, geometry.alpha_deg, s.max_radius_mm(), t,
