@@ -8,6 +8,7 @@ smoothstep taper the uniform lattice uses where a strand passes from side 1 to s
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,13 +21,14 @@ from cad.lattice import (
     check_fits_actuator,
     check_printable,
 )
-from model.constants import DEFAULT_TOLERANCE_MM, Limit
+from model.constants import DEFAULT_TOLERANCE_MM, FORM3, Limit
 from model.geometry import Actuator, LatticeGeometry
 
-#: steepest wall of a zone transition, |dr/ds| of the taper: a 45 deg shoulder prints without
-#: support (the Formlabs guide allows unsupported overhangs down to 19 deg from level)
-MAX_TRANSITION_SLOPE = Limit(1.0, "-", "[choice] 45 deg shoulder; [guide] overhang >= 19 deg "
-                             "from level")
+#: at a joint the crossing tubes' radii must differ by at least this, or their surfaces are
+#: near tangent (fabrication.md): closer than the printer resolves they print as one, with a
+#: knife-edge crease. The uniform lattice keeps 0.15 r >= 0.045 mm there (the joint bulge).
+JOINT_RADIUS_GAP = Limit(FORM3.xy_resolution_mm.value, "mm",
+                         f"[guide] FORM3.xy_resolution_mm: {FORM3.xy_resolution_mm.source}")
 
 
 @dataclass(frozen=True)
@@ -89,29 +91,48 @@ class GradedLattice:
                 "dasper:zone_d2_mm": " ".join(f"{d:.6g}" for d in self.zone_d2_mm)}
 
 
-def transition_slopes(graded: GradedLattice, end_rings: bool = True) -> list[dict]:
-    """Each zone boundary's steepest taper wall |dr/ds| (smoothstep: 1.5 dr / taper length)
-    and its length along the strand, mm; the taper is centred on the boundary joint."""
+def transitions(graded: GradedLattice, end_rings: bool = True) -> list[dict]:
+    """Each zone boundary: its height, the length of the taper along the strand (mm and in
+    layers), its steepest wall |dr/ds| (smoothstep: 1.5 dr / length), and the smallest
+    difference of the crossing tubes' radii at its joints, mm."""
     strands = _strands(graded.geometry, end_rings, graded.layer_diameters_mm())
+    gaps = {j["layer"]: j["gap_mm"] for j in joint_gaps(graded, strands)}
     out = []
-    ends = np.cumsum(graded.zone_layers)[:-1]
-    for k, j in enumerate(ends):
-        worst, length = 0.0, 0.0
-        for s in strands:
-            dr = abs(s.side_radii[j] - s.side_radii[j - 1])
-            length = 2.0 * s.taper_u * s.speed_mm
-            worst = max(worst, 1.5 * dr / length)
-        out.append({"between": (graded.zone_names[k], graded.zone_names[k + 1]),
-                    "z_mm": float(j * graded.geometry.layer_spacing_mm),
-                    "slope": worst, "length_mm": length,
-                    "layers": 2.0 * strands[0].taper_u / QUARTER})
+    h = graded.geometry.layer_spacing_mm
+    for k, j in enumerate(np.cumsum(graded.zone_layers)[:-1]):
+        length = 2.0 * strands[0].taper_u * strands[0].speed_mm
+        slope = max(1.5 * abs(s.side_radii[j] - s.side_radii[j - 1]) / length for s in strands)
+        out.append({"between": [graded.zone_names[k], graded.zone_names[k + 1]],
+                    "z_mm": float(j * h), "length_mm": length,
+                    "layers": 2.0 * strands[0].taper_u / QUARTER, "slope": slope,
+                    "joint_gap_mm": gaps[int(j)]})
+    return out
+
+
+def joint_gaps(graded: GradedLattice, strands: list | None = None) -> list[dict]:
+    """At every joint (layer plane k, where a right- and a left-handed strand cross), the
+    difference of the two tubes' radii there, mm; the smallest per layer plane."""
+    if strands is None:
+        strands = _strands(graded.geometry, True, graded.layer_diameters_mm())
+    right = [s for s in strands if s.chi > 0]
+    left = [s for s in strands if s.chi < 0]
+    out = []
+    for k in range(graded.geometry.layers + 1):
+        u = np.array([k * QUARTER])
+        gap = np.inf
+        for r in right:
+            for lft in left:
+                d = (r.phase + k * QUARTER) - (lft.phase - k * QUARTER)
+                if abs(math.remainder(d, 2 * math.pi)) < 1e-9:
+                    gap = min(gap, abs(float(r.radius_mm(u)[0] - lft.radius_mm(u)[0])))
+        out.append({"layer": k, "z_mm": k * graded.geometry.layer_spacing_mm, "gap_mm": gap})
     return out
 
 
 def check_graded_printable(graded: GradedLattice, end_rings: bool = True) -> None:
     """Refuse a graded lattice that would not print: every zone's strands as for a uniform
-    lattice (minimum strand, slit between layers, build volume), and every transition no
-    steeper than MAX_TRANSITION_SLOPE and within one layer. Messages name the zone."""
+    lattice (minimum strand, slit between layers, build volume), and at every transition no
+    joint whose crossing tubes are near tangent (JOINT_RADIUS_GAP). Messages name the zone."""
     geo = graded.geometry
     for name, d1, d2 in zip(graded.zone_names, graded.zone_d1_mm, graded.zone_d2_mm,
                             strict=True):
@@ -120,17 +141,15 @@ def check_graded_printable(graded: GradedLattice, end_rings: bool = True) -> Non
                                             layers=geo.layers, d1_mm=d1, d2_mm=d2), end_rings)
         except ValueError as exc:
             raise ValueError(f"{name}: {exc}") from None
-    limit = MAX_TRANSITION_SLOPE.value
-    for t in transition_slopes(graded, end_rings):
+    limit = JOINT_RADIUS_GAP.value
+    for t in transitions(graded, end_rings):
         a, b = t["between"]
-        if t["slope"] > limit:
+        if t["joint_gap_mm"] < limit:
             raise ValueError(
-                f"transition {a} -> {b} at z {t['z_mm']:.4g} mm: the strand tapers with a wall "
-                f"slope {t['slope']:.3g} over {t['length_mm']:.3g} mm, steeper than "
-                f"{limit:g} (MAX_TRANSITION_SLOPE {MAX_TRANSITION_SLOPE.source}): bring the "
-                f"zones' diameters closer")
-        if t["layers"] > 1.0:  # the cap in cad.lattice keeps it under 0.9; be sure
-            raise ValueError(f"transition {a} -> {b} spans {t['layers']:.3g} layers, over one")
+                f"transition {a} -> {b} at z {t['z_mm']:.4g} mm: the strands crossing at its "
+                f"joint differ in radius by {t['joint_gap_mm']:.3g} mm there, under "
+                f"{limit:.3g} mm (JOINT_RADIUS_GAP {JOINT_RADIUS_GAP.source}): their surfaces "
+                f"are near tangent, a knife edge; change one zone's diameter by a little")
 
 
 def build_graded_lattice(

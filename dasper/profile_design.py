@@ -372,7 +372,7 @@ def plot_centreline(length: LengthProfile, path: Path, pressures_kPa: Sequence[f
     Right: the predicted centreline at each of `pressures_kPa`."""
     from matplotlib import colormaps
 
-    fig = _figure((10.0, 5.5))
+    fig = _figure((10.0, 7.5))
     ax, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
     L = sum(z.length_mm for z in length.zones)
     pred = length.predicted
@@ -406,8 +406,8 @@ def plot_centreline(length: LengthProfile, path: Path, pressures_kPa: Sequence[f
         a.set_xlabel("x (mm), side 1 at x > 0")
         a.set_ylabel("z (mm)")
         a.grid(True, lw=0.3)
-        a.legend(fontsize=6, loc="lower right")
-    fig.tight_layout()
+        a.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2)
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.93, bottom=0.3, wspace=0.3)
     fig.savefig(path, dpi=130)
 
 
