@@ -31,8 +31,8 @@ TOLERANCE_MM = 1.0
 WEIGHT_PER_DEG = 1.0
 WEIGHT_PER_MM = 1.0
 #: points on the diameter path (or per axis of the diameter grid) the inverses bracket on
-PATH_POINTS = 41
-GRID_POINTS = 13
+PATH_POINTS = 17
+GRID_POINTS = 9
 
 
 class ProfileUnreachable(UnreachableTarget):
@@ -244,14 +244,11 @@ def fit_pressure_profile(
     target = np.array([t for _, _, t, _ in terms])
     weight = np.array([w for _, _, _, w in terms])
     g = np.linspace(dmin, dmax, GRID_POINTS)
-    grid, values, valid = [], [], []
-    for i, soft in enumerate(g):
-        for stiff in g[i:]:
-            st = forward.states(*pair(soft, stiff), pressures)
-            grid.append((soft, stiff))
-            values.append(predicted(st))
-            valid.append(all(s.valid for s in st))
-    values_arr, valid_arr = np.array(values), np.array(valid)
+    grid = [(soft, stiff) for i, soft in enumerate(g) for stiff in g[i:]]
+    designs = [pair(*x) for x in grid]
+    rows = [forward.states(d1, d2, pressures) for d1, d2 in designs]
+    values_arr = np.array([predicted(st) for st in rows])
+    valid_arr = np.array([all(s.valid for s in st) for st in rows])
     if not valid_arr.any():
         raise ProfileUnreachable("no printable design gives a valid state at the profile's "
                                  f"pressures {', '.join(f'{p:g}' for p in pressures)} kPa")
@@ -444,19 +441,23 @@ def _path_diameters(t: float, side: int, base: float, dmin: float, dmax: float):
 
 def _solve_zone(zone: Zone, name: str, length: float, forward: ForwardModel, P: float,
                 base: float, dmin: float, dmax: float, tolerance_deg: float,
-                tolerance_mm: float) -> tuple[float, float, Any]:
+                tolerance_mm: float, start: tuple[float, float] | None = None,
+                ) -> tuple[float, float, Any]:
     from scipy.optimize import brentq, least_squares
 
     def state(d1: float, d2: float) -> Any:
         return forward.states(d1, d2, [P], length)[0]
 
     target = zone.signed
-    if target == 0:
+    if start is not None and zone.elongation_mm is not None:
+        d1, d2 = start  # a warm start for the least squares below
+    elif target == 0:
         d1 = d2 = base
     else:
         side = 1 if target > 0 else 2
         ts = np.linspace(0.0, 2.0, PATH_POINTS)
-        sts = [state(*_path_diameters(t, side, base, dmin, dmax)) for t in ts]
+        ds = [_path_diameters(t, side, base, dmin, dmax) for t in ts]
+        sts = [state(*d) for d in ds]
         f = np.array([_zone_value(zone, s) - target for s in sts])
         ok = np.array([s.valid for s in sts])
         root = None
@@ -621,6 +622,13 @@ def chain_arcs(stretch: Sequence[float], theta_per_mm: Sequence[float],
     return ChainedShape(np.vstack(pts), tuple(ends), tuple(heads))
 
 
+def _resample(points: NDArray, n: int) -> NDArray:
+    """n + 1 points evenly spaced by arc length along a polyline, ends kept."""
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    t = np.linspace(0.0, s[-1], n + 1)
+    return np.column_stack((np.interp(t, s, points[:, 0]), np.interp(t, s, points[:, 1])))
+
+
 def _distance_to_polyline(points: NDArray, line: NDArray) -> NDArray:
     a, b = line[:-1], line[1:]
     ab = b - a
@@ -632,14 +640,16 @@ def _distance_to_polyline(points: NDArray, line: NDArray) -> NDArray:
 
 
 def zones_from_centreline(points_mm: Sequence[Sequence[float]],
-                          lengths_mm: Sequence[float]) -> list[Zone]:
+                          lengths_mm: Sequence[float],
+                          split_mm: Sequence[float] | None = None) -> list[Zone]:
     """Zones (bend angle and elongation) for a target centreline given as (x, z) points at the
     working pressure, from the base (0, 0) pointing along +z.
 
-    The polyline is split by arc length in proportion to the zones' undeformed lengths; each
-    piece becomes the arc through its end points tangent to the previous one: with heading
-    phi0 and chord direction gamma it turns by psi = 2 (gamma - phi0), and its arc length is
-    c psi / (2 sin(psi / 2)) for a chord c. A target made of such arcs is recovered exactly.
+    The polyline is split by arc length in proportion to `split_mm` (the zones' deformed
+    lengths if known, default their undeformed lengths); each piece becomes the arc through
+    its end points tangent to the previous one: with heading phi0 and chord direction gamma it
+    turns by psi = 2 (gamma - phi0), and its arc length is c psi / (2 sin(psi / 2)) for a chord
+    c. A target made of such arcs, split where its arcs meet, is recovered exactly.
     """
     pts = np.asarray(points_mm, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
@@ -653,7 +663,8 @@ def zones_from_centreline(points_mm: Sequence[Sequence[float]],
     if np.any(seg <= 0):
         raise ValueError("centreline points must be distinct, in order from the base")
     s = np.concatenate([[0.0], np.cumsum(seg)])
-    frac = np.cumsum(lengths_mm) / np.sum(lengths_mm)
+    split = np.asarray(lengths_mm if split_mm is None else split_mm, dtype=float)
+    frac = np.cumsum(split) / np.sum(split)
     cuts = [pts[0]] + [np.array([np.interp(f * s[-1], s, pts[:, 0]),
                                  np.interp(f * s[-1], s, pts[:, 1])]) for f in frac]
     zones, phi0 = [], 0.0
@@ -678,6 +689,7 @@ def design_zones(
     tolerance_mm: float = TOLERANCE_MM,
     target_points_mm: Sequence[Sequence[float]] | None = None,
     progress: Callable[[str], None] | None = None,
+    start: Sequence[tuple[float, float]] | None = None,
 ) -> LengthProfile:
     """Strand diameters of every zone so the body takes the target shape at `pressure_kPa`.
 
@@ -689,7 +701,8 @@ def design_zones(
     way (the sign of its target); all bend in the x-z plane, side 1 on +x.
 
     Raises ProfileUnreachable naming the zone and what it can reach, ValueError for a zone
-    shorter than one layer or a base diameter outside the printable range.
+    shorter than one layer or a base diameter outside the printable range. `start`: (d1, d2)
+    per zone to start the least squares of zones with an elongation from.
     """
     P = _check_pressure("pressure_kPa", pressure_kPa)
     zones = list(zones)
@@ -706,13 +719,100 @@ def design_zones(
                                L_mm=float(sum(layout.lengths_mm)))
     fwd = dataclasses.replace(forward, actuator=body)
     out = []
-    for name, zone, n, L in zip(names, zones, layout.layers, layout.lengths_mm, strict=True):
+    starts = list(start) if start is not None else [None] * len(zones)
+    for name, zone, n, L, x0 in zip(names, zones, layout.layers, layout.lengths_mm, starts,
+                                    strict=True):
         if progress:
             progress(f"{name}: {zone.describe()} over {n} layers ({L:.3g} mm)")
         d1, d2, s = _solve_zone(zone, name, L, fwd, P, base, dmin, dmax, tolerance_deg,
-                                tolerance_mm)
+                                tolerance_mm, x0)
         out.append(ZoneDesign(name, zone, n, L, d1, d2, s))
     pts = None if target_points_mm is None else np.asarray(target_points_mm, dtype=float)
     if pts is not None and np.linalg.norm(pts[0]) > 1e-9:
         pts = np.vstack([[0.0, 0.0], pts])
     return LengthProfile(P, layout, tuple(out), fwd, pts)
+
+
+#: target points per zone the centreline's shape fit measures the distance at
+CENTRELINE_SAMPLES = 12
+#: evaluations of the shape fit (each solves every zone once); it stops there and keeps
+#: its best, which the reported deviation measures
+MAX_SHAPE_EVALUATIONS = 100
+#: the centreline split is re-done from the solved zones' lengths until it moves less than this
+SPLIT_TOL_MM = 1e-6
+MAX_SPLITS = 12
+
+
+def design_centreline(
+    points_mm: Sequence[Sequence[float]],
+    lengths_mm: Sequence[float],
+    pressure_kPa: float,
+    forward: ForwardModel,
+    base_diameter_mm: float | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> LengthProfile:
+    """Zones for a target centreline of (x, z) points, in two steps.
+
+    1. Bends only: split the curve into zones and take each piece's turning as the zone's
+       bend (`zones_from_centreline`), solve the zones (`design_zones`), split again where the
+       solved zones end (their deformed lengths lambda L), until the split moves less than
+       SPLIT_TOL_MM (ArithmeticError if not after MAX_SPLITS passes).
+    2. The shape: from there, bounded least squares over every zone's (d1, d2) on the
+       distance of each target point to the predicted centreline and on the tip's position
+       (mm each, weight WEIGHT_PER_MM): the zones' lengths then follow the target as far as
+       the diameters can move them (the silicone sets most of the elongation).
+    """
+    from scipy.optimize import least_squares
+
+    lay = zone_layout(lengths_mm, forward.actuator)
+    split = None
+    moved = math.inf
+    for it in range(MAX_SPLITS):
+        zones = [Zone(z.length_mm, bend_angle_deg=z.bend_angle_deg, name=z.name)
+                 for z in zones_from_centreline(points_mm, lay.lengths_mm, split)]
+        prof = design_zones(zones, pressure_kPa, forward, base_diameter_mm,
+                            target_points_mm=points_mm, progress=progress)
+        new = np.array([z.state.stretch_centre * z.length_mm for z in prof.zones])
+        if split is not None:
+            moved = float(np.max(np.abs(np.cumsum(new) - np.cumsum(split))))
+        if progress:
+            progress(f"centreline split {it + 1}: zone ends moved {moved:.3g} mm")
+        if moved < SPLIT_TOL_MM:
+            break
+        split = new
+    else:
+        raise ArithmeticError(f"the centreline split did not settle in {MAX_SPLITS} passes "
+                              f"(last move {moved:.3g} mm)")
+    tgt = _resample(prof.target, CENTRELINE_SAMPLES * len(prof.zones))
+    fwd, P = prof.forward, prof.pressure_kPa
+    lengths = [z.length_mm for z in prof.zones]
+    dmin, dmax = printable_diameter_range_mm(fwd.actuator.Ris_mm, lay.alpha_used_deg)
+
+    def states(x: NDArray) -> list:
+        return [fwd.states(x[2 * k], x[2 * k + 1], [P], L)[0] for k, L in enumerate(lengths)]
+
+    def resid(x: NDArray) -> NDArray:
+        st = states(x)
+        pred = chain_arcs([s.stretch_centre for s in st], [s.theta_per_mm for s in st],
+                          lengths).points_mm
+        return WEIGHT_PER_MM * np.concatenate([_distance_to_polyline(tgt, pred),
+                                               pred[-1] - tgt[-1]])
+
+    x0 = np.array([d for z in prof.zones for d in (z.d1_mm, z.d2_mm)])
+    if progress:
+        progress(f"centreline shape: least squares over {x0.size} diameters")
+    sol = least_squares(resid, x0, bounds=(dmin, dmax), x_scale=0.1, diff_step=1e-6,
+                        xtol=1e-5, ftol=1e-6, gtol=1e-8, max_nfev=MAX_SHAPE_EVALUATIONS)
+    if progress:
+        progress(f"centreline shape: {sol.nfev} evaluations, {sol.message}")
+    if not np.sum(sol.fun**2) < np.sum(resid(x0) ** 2):
+        return prof
+    st = states(sol.x)
+    out = []
+    for k, (z, s) in enumerate(zip(prof.zones, st, strict=True)):
+        if not s.valid:
+            raise ProfileUnreachable(f"{z.name}: the centreline's nearest design is physically "
+                                     f"invalid at {P:g} kPa: {'; '.join(s.warnings)}")
+        out.append(dataclasses.replace(z, d1_mm=float(sol.x[2 * k]),
+                                       d2_mm=float(sol.x[2 * k + 1]), state=s))
+    return dataclasses.replace(prof, zones=tuple(out))
