@@ -431,12 +431,14 @@ def _zone_value(zone: Zone, state: Any) -> float:
     return float(state.theta_per_mm / state.stretch_centre)
 
 
-def _path_diameters(t: float, side: int, base: float, dmin: float, dmax: float):
-    """A path from (base, base) through bends of growing size toward `side`: for t in [0, 1]
-    the other side thins from base to dmin, for t in [1, 2] this side thickens to dmax."""
-    soft = base - min(t, 1.0) * (base - dmin)
-    stiff = base + max(t - 1.0, 0.0) * (dmax - base)
-    return (stiff, soft) if side == 1 else (soft, stiff)
+def _path_diameters(t: float, base: float, dmin: float, dmax: float) -> tuple[float, float]:
+    """A path through the printable designs from (base, base) at t = 0: for t in (0, 1] side
+    2 thins from base to dmin, for t in (1, 2] side 1 then thickens to dmax (side 1 the
+    stiffer); t < 0 mirrors it (side 2 the stiffer). The bend grows along it either way."""
+    u = abs(t)
+    soft = base - min(u, 1.0) * (base - dmin)
+    stiff = base + max(u - 1.0, 0.0) * (dmax - base)
+    return (stiff, soft) if t >= 0 else (soft, stiff)
 
 
 def _solve_zone(zone: Zone, name: str, length: float, forward: ForwardModel, P: float,
@@ -448,37 +450,52 @@ def _solve_zone(zone: Zone, name: str, length: float, forward: ForwardModel, P: 
     def state(d1: float, d2: float) -> Any:
         return forward.states(d1, d2, [P], length)[0]
 
+    def value(t: float) -> float:
+        return _zone_value(zone, state(*_path_diameters(t, base, dmin, dmax))) - target
+
     target = zone.signed
     if start is not None and zone.elongation_mm is not None:
         d1, d2 = start  # a warm start for the least squares below
     elif target == 0:
         d1 = d2 = base
     else:
-        side = 1 if target > 0 else 2
-        ts = np.linspace(0.0, 2.0, PATH_POINTS)
-        ds = [_path_diameters(t, side, base, dmin, dmax) for t in ts]
-        sts = [state(*d) for d in ds]
+        # Both halves of the path, since which side must be the stiffer for a bend toward +x
+        # is the model's to say (the linear law: the stiffer side is the inside of the bend).
+        ts = np.linspace(-2.0, 2.0, 2 * PATH_POINTS - 1)
+        sts = [state(*_path_diameters(t, base, dmin, dmax)) for t in ts]
         f = np.array([_zone_value(zone, s) - target for s in sts])
         ok = np.array([s.valid for s in sts])
-        root = None
-        for k in range(len(ts) - 1):
-            if ok[k] and ok[k + 1] and f[k] * f[k + 1] <= 0:
-                root = brentq(lambda t: _zone_value(
-                    zone, state(*_path_diameters(t, side, base, dmin, dmax))) - target,
-                    ts[k], ts[k + 1], xtol=1e-12, rtol=1e-12)
-                break
+        # every crossing of the target, nearest the base design first; the first whose
+        # state is valid is the answer (validity can change between samples, so it is
+        # checked at the root, not at the bracket's ends)
+        ks = sorted(range(len(ts) - 1), key=lambda k: abs(ts[k] + ts[k + 1]))
+        root, invalid_root = None, None
+        for k in ks:
+            if np.isfinite(f[k]) and np.isfinite(f[k + 1]) and f[k] * f[k + 1] <= 0 and (
+                    f[k] != 0 or f[k + 1] != 0):
+                t = brentq(value, ts[k], ts[k + 1], xtol=1e-12, rtol=1e-12)
+                if state(*_path_diameters(t, base, dmin, dmax)).valid:
+                    root = t
+                    break
+                invalid_root = invalid_root if invalid_root is not None else t
+        if root is None and invalid_root is not None:
+            s = state(*_path_diameters(invalid_root, base, dmin, dmax))
+            raise ProfileUnreachable(
+                f"{name}: {zone.describe()} at {P:g} kPa is reached only by a physically "
+                f"invalid state: {'; '.join(s.warnings)}")
         if root is None:
             vals = [_zone_value(zone, s) for s, v in zip(sts, ok, strict=True) if v]
             unit = "deg" if zone.bend_angle_deg is not None else "1/mm"
             what = "bend angle" if zone.bend_angle_deg is not None else "curvature"
-            reach = (f"{what} 0..{max(vals, key=abs):.4g} {unit}" if vals else "no valid state")
+            reach = (f"{what} {min(vals):.4g}..{max(vals):.4g} {unit} (> 0 toward side 1)"
+                     if vals else "no valid state")
             invalid = [s for s, v in zip(sts, ok, strict=True) if not v]
             note = f"; beyond it: {invalid[0].warnings[0]}" if invalid else ""
             raise ProfileUnreachable(
                 f"{name}: {zone.describe()} at {P:g} kPa is out of reach: a piece "
                 f"{length:.4g} mm long with printable d {dmin:g}..{dmax:g} mm (base "
-                f"{base:g} mm) reaches {reach} toward side {side}{note}")
-        d1, d2 = _path_diameters(float(root), side, base, dmin, dmax)
+                f"{base:g} mm) reaches {reach}{note}")
+        d1, d2 = _path_diameters(float(root), base, dmin, dmax)
     if zone.elongation_mm is not None:
         scale = 1.0 if zone.bend_angle_deg is not None else length  # curvature -> angle-like
         w_b = WEIGHT_PER_DEG * scale
@@ -695,9 +712,10 @@ def design_zones(
 
     Each zone is solved on its own with the single-segment balance (docs/model.md,
     "Profiles"): the pressure force on the cap is the same axial force at every section and no
-    moment is applied, so the zones do not interact. The straight and the stiffer side of a
-    bending zone keep `base_diameter_mm` (default: the actuator's d2); the other side thins,
-    and past the thinnest printable strand the stiffer side thickens. A zone may bend either
+    moment is applied, so the zones do not interact. A straight zone, and one side of a
+    bending zone, keep `base_diameter_mm` (default: the actuator's d2); the other side thins,
+    and past the thinnest printable strand the first side thickens (`_path_diameters`; of the
+    two ways, the one nearest the base design that meets the target). A zone may bend either
     way (the sign of its target); all bend in the x-z plane, side 1 on +x.
 
     Raises ProfileUnreachable naming the zone and what it can reach, ValueError for a zone
