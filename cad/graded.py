@@ -28,7 +28,7 @@ from model.geometry import Actuator, LatticeGeometry
 #: near tangent (fabrication.md): closer than the printer resolves they print as one, with a
 #: knife-edge crease. The uniform lattice keeps 0.15 r >= 0.045 mm there (the joint bulge).
 JOINT_RADIUS_GAP = Limit(FORM3.xy_resolution_mm.value, "mm",
-                         f"[guide] FORM3.xy_resolution_mm: {FORM3.xy_resolution_mm.source}")
+                         f"FORM3.xy_resolution_mm {FORM3.xy_resolution_mm.source}")
 
 
 @dataclass(frozen=True)

@@ -441,6 +441,23 @@ def _path_diameters(t: float, base: float, dmin: float, dmax: float) -> tuple[fl
     return (stiff, soft) if t >= 0 else (soft, stiff)
 
 
+def zone_reach_deg(forward: ForwardModel, pressure_kPa: float, length_mm: float,
+                   base_diameter_mm: float, d_range_mm: tuple[float, float] | None = None
+                   ) -> tuple[float, float]:
+    """The signed bend (deg, > 0 toward side 1) a zone of `length_mm` reaches at a pressure
+    along the zone inverse's diameter path: (most toward side 2, most toward side 1) over
+    its valid states; (nan, nan) if none is valid."""
+    act = forward.actuator
+    dmin, dmax = d_range_mm or printable_diameter_range_mm(act.Ris_mm, act.lattice.alpha_deg)
+    vals = []
+    for t in np.linspace(-2.0, 2.0, 2 * PATH_POINTS - 1):
+        s = forward.states(*_path_diameters(t, base_diameter_mm, dmin, dmax), [pressure_kPa],
+                           length_mm)[0]
+        if s.valid:
+            vals.append(float(s.bend_angle_signed_deg))
+    return (min(vals), max(vals)) if vals else (math.nan, math.nan)
+
+
 def _solve_zone(zone: Zone, name: str, length: float, forward: ForwardModel, P: float,
                 base: float, dmin: float, dmax: float, tolerance_deg: float,
                 tolerance_mm: float, start: tuple[float, float] | None = None,
