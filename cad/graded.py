@@ -9,7 +9,7 @@ smoothstep taper the uniform lattice uses where a strand passes from side 1 to s
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -152,12 +152,26 @@ def check_graded_printable(graded: GradedLattice, end_rings: bool = True) -> Non
                 f"are near tangent, a knife edge; change one zone's diameter by a little")
 
 
+@dataclass
+class GradedLatticeMesh(LatticeMesh):
+    """A built graded lattice: a LatticeMesh (its geometry holds each side's largest
+    diameter) that also knows its zones and says them in its metadata."""
+
+    graded: GradedLattice | None = None
+
+    def metadata(self) -> dict[str, str]:
+        meta = super().metadata()
+        if self.graded is not None:
+            meta.update(self.graded.metadata())
+        return meta
+
+
 def build_graded_lattice(
     graded: GradedLattice,
     tolerance_mm: float = DEFAULT_TOLERANCE_MM,
     end_rings: bool = True,
     actuator: Actuator | None = None,
-) -> LatticeMesh:
+) -> GradedLatticeMesh:
     """Build the graded lattice as one watertight body (cad.lattice.build_lattice with the
     per-layer diameters). A graded lattice of one zone is today's uniform lattice, built by
     the same call; facets are sized for the largest strand."""
@@ -165,6 +179,8 @@ def build_graded_lattice(
     if actuator is not None:
         check_fits_actuator(graded.geometry, actuator, end_rings)
     layers = None if graded.uniform else graded.layer_diameters_mm()
-    return build_lattice(graded.geometry, tolerance_mm, end_rings, refuse_unprintable=False,
+    mesh = build_lattice(graded.geometry, tolerance_mm, end_rings, refuse_unprintable=False,
                          layer_diameters_mm=layers)
+    return GradedLatticeMesh(**{f.name: getattr(mesh, f.name) for f in fields(LatticeMesh)},
+                             graded=graded)
 
