@@ -421,3 +421,24 @@ def write_pictures(solution: ProfileSolution, out: Path,
         name = "centreline.png"
         plot_centreline(solution.length, out / name, pressures_kPa)
     return [name]
+
+
+def solve_profile_option(text: str, actuator: Actuator, silicone: Silicone | str,
+                         resin: Material | str, stiffer_side: int = 2,
+                         plot_path: Path | None = None) -> tuple[dict[str, Any], list[str]]:
+    """`dasper solve --profile 20:5,80:40`: the fit as a JSON-able dict and text lines.
+
+    Raises ProfileUnreachable (a ValueError: exit 2) naming the points out of reach and the
+    nearest reachable curve."""
+    target = ProfileTarget("pressure", points=parse_profile_option(text),
+                           stiffer_side=stiffer_side)
+    sol = solve_profile(target, actuator, silicone, resin)
+    if plot_path is not None:
+        plot_pressure_profile(sol.fit, sol.forward, Path(plot_path))
+    lines = [f"d1 {sol.fit.d1_mm:.4g} mm, d2 {sol.fit.d2_mm:.4g} mm (profile over pressure, "
+             f"least squares: {WEIGHT_PER_DEG:g} per deg, {WEIGHT_PER_MM:g} per mm)"]
+    for r in sol.fit.residuals:
+        u = "deg" if r.quantity.endswith("_deg") else "mm"
+        lines.append(f"  {r.pressure_kPa:g} kPa: {r.quantity} target {r.target:.4g}, predicted "
+                     f"{r.predicted:.4g}, residual {r.residual:+.3g} {u}")
+    return sol.summary(), lines
