@@ -442,3 +442,41 @@ def solve_profile_option(text: str, actuator: Actuator, silicone: Silicone | str
         lines.append(f"  {r.pressure_kPa:g} kPa: {r.quantity} target {r.target:.4g}, predicted "
                      f"{r.predicted:.4g}, residual {r.residual:+.3g} {u}")
     return sol.summary(), lines
+
+
+def plot_body_shapes(length: LengthProfile, states: Sequence[Any], path: Path) -> None:
+    """The graded body's shapes over pressure, to scale, in the bending plane: centreline and
+    the side lines at x0 = +-ro (each zone's arc offset along its normal), zone ends marked."""
+    from matplotlib import colormaps
+
+    fig = _figure((8.0, 6.5))
+    ax = fig.add_subplot(1, 1, 1)
+    act = length.forward.actuator
+    L, ro = sum(z.length_mm for z in length.zones), act.ro_mm
+    ax.plot([-ro, -ro, ro, ro], [0, L, L, 0], color="0.45", lw=2.5, alpha=0.5,
+            label="undeformed", zorder=0)
+    cm = colormaps["viridis"]
+    for i, st in enumerate(states):
+        c = cm(0.15 + 0.7 * i / max(len(states) - 1, 1))
+        pts = st.shape.points_mm
+        # headings along the chain: the tangent of each polyline step
+        d = np.diff(pts, axis=0)
+        phi = np.concatenate([[0.0], np.arctan2(d[:, 0], d[:, 1])])
+        nx, nz = np.cos(phi), -np.sin(phi)
+        label = (f"{st.pressure_kPa:g} kPa: tip {st.bend_angle_signed_deg:+.1f} deg, "
+                 f"+{st.elongation_mm:.1f} mm" + ("" if st.valid else " (invalid)"))
+        ax.plot(pts[:, 0] + ro * nx, pts[:, 1] + ro * nz, color=c, lw=1.4, label=label)
+        ax.plot(pts[:, 0] - ro * nx, pts[:, 1] - ro * nz, color=c, lw=1.4)
+        ax.plot(pts[:, 0], pts[:, 1], color=c, lw=0.8, ls="--")
+        ends = pts[list(st.shape.zone_ends[:-1])]
+        ax.plot(ends[:, 0], ends[:, 1], "o", color=c, ms=3)
+    ax.plot([-1.5 * ro, 1.5 * ro], [0, 0], color="k", lw=2)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm), side 1 at x > 0")
+    ax.set_ylabel("z (mm)")
+    ax.set_title(f"graded DAS-PER, {len(length.zones)} zones (model; dots: zone ends)",
+                 fontsize=10)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+    ax.grid(True, lw=0.3)
+    fig.subplots_adjust(left=0.1, right=0.6, bottom=0.08, top=0.95)
+    fig.savefig(path, dpi=150)

@@ -562,10 +562,20 @@ class LengthProfile:
 
     def shape_at(self, pressure_kPa: float) -> ChainedShape:
         """The predicted centreline at another pressure (same diameters)."""
-        states = [self.forward.states(z.d1_mm, z.d2_mm, [pressure_kPa], z.length_mm)[0]
-                  for z in self.zones]
-        return chain_arcs([s.stretch_centre for s in states], [s.theta_per_mm for s in states],
-                          [z.length_mm for z in self.zones])
+        return self.body_states([pressure_kPa])[0].shape
+
+    def body_states(self, pressures_kPa: Sequence[float]) -> list[BodyState]:
+        """The whole graded body at each pressure: its zones' states chained."""
+        per_zone = [self.forward.states(z.d1_mm, z.d2_mm, pressures_kPa, z.length_mm)
+                    for z in self.zones]
+        out = []
+        for j, P in enumerate(pressures_kPa):
+            st = [zs[j] for zs in per_zone]
+            shape = chain_arcs([s.stretch_centre for s in st], [s.theta_per_mm for s in st],
+                               [z.length_mm for z in self.zones])
+            out.append(BodyState(float(P), tuple(st), tuple(z.name for z in self.zones),
+                                 shape, float(sum(z.length_mm for z in self.zones))))
+        return out
 
     @property
     def predicted(self) -> ChainedShape:
@@ -610,6 +620,62 @@ class LengthProfile:
                 "zones": [z.to_dict() for z in self.zones],
                 "tip_mm": [float(tip[0]), float(tip[1])],
                 "tip_angle_deg": math.degrees(self.predicted.headings_rad[-1]), **dev}
+
+
+@dataclass(frozen=True)
+class BodyState:
+    """A graded body at one pressure: each zone's model state and the chained centreline; the
+    fields a report's actuation table reads (`to_dict`), for the whole body."""
+
+    pressure_kPa: float
+    zone_states: tuple
+    zone_names: tuple[str, ...]
+    shape: ChainedShape
+    length_mm: float
+
+    @property
+    def tip_mm(self) -> tuple[float, float]:
+        x, z = self.shape.points_mm[-1]
+        return float(x), float(z)
+
+    @property
+    def bend_angle_signed_deg(self) -> float:
+        """The tip's heading from +z, > 0 toward side 1: the sum of the zones' bends."""
+        return math.degrees(self.shape.headings_rad[-1])
+
+    @property
+    def elongation_mm(self) -> float:
+        """Of the whole centreline: the zones' elongations added."""
+        return float(sum(s.elongation_mm for s in self.zone_states))
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        return tuple(f"{n}: {w}" for n, s in zip(self.zone_names, self.zone_states, strict=True)
+                     for w in s.warnings)
+
+    @property
+    def converged(self) -> bool:
+        return all(s.converged for s in self.zone_states)
+
+    @property
+    def valid(self) -> bool:
+        return not self.warnings
+
+    def to_dict(self) -> dict[str, Any]:
+        tip = self.tip_mm
+        return {"pressure_kPa": self.pressure_kPa,
+                "bend_angle_deg": abs(self.bend_angle_signed_deg),
+                "bend_angle_signed_deg": self.bend_angle_signed_deg,
+                "bend_radius_mm": None,  # not one arc
+                "elongation_mm": self.elongation_mm,
+                "tip_mm": [abs(tip[0]), tip[1]], "tip_x_mm": tip[0],
+                "max_strain": max(float(s.max_strain) for s in self.zone_states),
+                "converged": self.converged,
+                "residual": max(float(s.residual) for s in self.zone_states),
+                "warnings": list(self.warnings),
+                "zones": [{"name": n, "bend_angle_deg": float(s.bend_angle_signed_deg),
+                           "elongation_mm": float(s.elongation_mm)}
+                          for n, s in zip(self.zone_names, self.zone_states, strict=True)]}
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from cad.checks import check_mesh
-from cad.export import stl_bytes
+from cad.exchange import stl_bytes
 from cad.graded import (
     JOINT_RADIUS_GAP,
     GradedLattice,
