@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from dasper.spec import Spec, SpecError, target_kind
-from model.constants import FORM3, RESINS, SILICONES, Material, Silicone
+from model.constants import FORM3, PAPER, RESINS, SILICONES, Material, Silicone
 from model.fidelity import (
     closed_form_warnings,
     defect_correction,
@@ -57,6 +57,7 @@ class Design:
     files: dict[str, int] = field(default_factory=dict)
     mold_summary: dict[str, Any] | None = None
     lattice_file: Path | None = None
+    profile: Any = None  # dasper.profile_design.ProfileSolution of a profile target
 
 
 # ---------------------------------------------------------------------------------------------
@@ -132,8 +133,16 @@ def resolve(spec: Spec) -> Design:
     def lattice_of(d1: float, d2: float) -> LatticeGeometry:
         return _lattice_geometry(spec, None if lattice_only else _actuator(spec, d1, d2), d1, d2)
 
+    profile = None
     try:
-        if kind == "diameters":
+        if kind == "profile":  # issue 15: a bend over pressure or a shape along the length
+            from dasper.profile_design import resolve_spec_profile
+
+            profile = resolve_spec_profile(spec, _actuator(spec, PAPER.d1_mm, PAPER.d2_mm),
+                                           silicone, resin, DesignError)
+            d1, d2 = profile.actuator.d1_mm, profile.actuator.d2_mm
+            solved["profile"] = profile.summary()
+        elif kind == "diameters":
             d1 = t["d1_mm"] if t["d1_mm"] is not None else 1.5
             d2 = t["d2_mm"] if t["d2_mm"] is not None else (
                 d1 if spec.is_given("target", "d1_mm") else 2.0)
@@ -181,6 +190,8 @@ def resolve(spec: Spec) -> Design:
     except (ValueError, ArithmeticError) as exc:
         raise DesignError(f"[target]: {exc}") from None
     actuator = None if lattice_only else _actuator(spec, d1, d2)
+    if profile is not None:
+        actuator = profile.actuator  # the zones set the length
     lattice = _lattice_geometry(spec, actuator, d1, d2)
     try:
         stiff = estimate_stiffness(lattice, resin, fidelity)
@@ -214,7 +225,7 @@ def resolve(spec: Spec) -> Design:
         notes += [f"stiffness: {w}" for w in stiff.warnings]
     return Design(spec=spec, resin=resin, silicone=silicone, actuator=actuator, lattice=lattice,
                   tolerance_mm=spec.get("printer", "tolerance_mm"), parts=parts,
-                  fidelity=fidelity, target=kind, solved=solved, notes=notes)
+                  fidelity=fidelity, target=kind, solved=solved, notes=notes, profile=profile)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -228,6 +239,13 @@ def stage_simulate(design: Design) -> None:
         return
     from model.actuation import simulate
 
+    if design.profile is not None and design.profile.length is not None:
+        from dasper.profile_design import body_actuation
+
+        design.actuation = body_actuation(design.profile,
+                                          design.spec.get("simulation", "pressures_kPa"))
+        design.notes += [f"actuation: {w}" for w in design.actuation.warnings]
+        return
     result = simulate(design.actuator, design.spec.get("simulation", "pressures_kPa"),
                       design.silicone, design.resin,
                       stiffness_scale=tuple(design.solved["stiffness_scale"]))
@@ -254,7 +272,15 @@ def stage_lattice(design: Design, out: Path) -> None:
             check_fits_actuator(design.lattice, design.actuator, end_rings)
     except ValueError as exc:
         raise DesignError(f"lattice: {exc}") from None
-    mesh = build_lattice(design.lattice, design.tolerance_mm, end_rings)
+    if design.profile is not None:  # a graded lattice for zones, None otherwise
+        from dasper.profile_design import build_profile_lattice
+
+        try:
+            mesh = build_profile_lattice(design.profile, design.tolerance_mm, end_rings)
+        except ValueError as exc:
+            raise DesignError(f"lattice: {exc}") from None
+    if design.profile is None or mesh is None:
+        mesh = build_lattice(design.lattice, design.tolerance_mm, end_rings)
     design.lattice_mesh = mesh
     path = out / "internal_structure.stl"
     export_lattice(path, mesh, resin=design.resin.name)

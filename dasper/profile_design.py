@@ -26,6 +26,7 @@ from model.profile import (
     PressureProfileFit,
     ProfilePoint,
     Zone,
+    design_centreline,
     design_zones,
     fit_pressure_profile,
     zones_from_centreline,
@@ -34,6 +35,9 @@ from model.profile import (
 #: the [target] keys that make a profile target, and the keys a profile target may also use
 PROFILE_KEYS = ("profile", "zones", "centreline_mm")
 PROFILE_OPTIONS = ("zone_lengths_mm", "tolerance_deg", "tolerance_mm")
+#: the other [target] keys a profile target reads: its working pressure (zones), the stiffer
+#: side (over pressure) and the base diameter (zones)
+TARGET_KEYS = ("pressure_kPa", "fixed_side", "fixed_d_mm")
 ZONE_KEYS = ("length_mm", "bend_angle_deg", "curvature_per_mm", "elongation_mm", "name")
 POINT_KEYS = ("pressure_kPa", "bend_angle_deg", "elongation_mm", "tip_mm", "weight")
 
@@ -314,9 +318,12 @@ def solve_profile(target: ProfileTarget, actuator: Actuator, silicone: Silicone 
         fit = fit_pressure_profile(target.points, fwd, target.stiffer_side,
                                    target.tolerance_deg, target.tolerance_mm)
         return ProfileSolution(target, fwd, fit=fit)
-    length = design_zones(target.zones, target.pressure_kPa, fwd, target.base_diameter_mm,
-                          target.tolerance_deg, target.tolerance_mm,
-                          target_points_mm=target.centreline, progress=progress)
+    if target.centreline is not None:
+        length = design_centreline(target.centreline, [z.length_mm for z in target.zones],
+                                   target.pressure_kPa, fwd, target.base_diameter_mm, progress)
+    else:
+        length = design_zones(target.zones, target.pressure_kPa, fwd, target.base_diameter_mm,
+                              target.tolerance_deg, target.tolerance_mm, progress=progress)
     return ProfileSolution(target, fwd, length=length)
 
 
@@ -480,3 +487,97 @@ def plot_body_shapes(length: LengthProfile, states: Sequence[Any], path: Path) -
     ax.grid(True, lw=0.3)
     fig.subplots_adjust(left=0.1, right=0.6, bottom=0.08, top=0.95)
     fig.savefig(path, dpi=150)
+
+
+# ---------------------------------------------------------------------------------------------
+# the pipeline's hooks (dasper/pipeline.py calls these; each a few lines there)
+
+
+def profile_target_of(spec: Any) -> ProfileTarget:
+    """The spec's profile target (ValueError naming the key)."""
+    raw = {k: v for k, v in spec.values["target"].items()
+           if v is not None and (spec.is_given("target", k) or k in ("fixed_side",
+                                                                   "fixed_d_mm"))}
+    return parse_profile_target(raw)
+
+
+def resolve_spec_profile(spec: Any, actuator: Actuator, silicone: Silicone | str,
+                         resin: Material | str, error: type[Exception] = ValueError,
+                         progress: Callable[[str], None] | None = None) -> ProfileSolution:
+    """Read and solve the spec's profile target; any refusal becomes `error` (the pipeline's
+    DesignError: exit 2) with its message, the key or zone first."""
+    try:
+        target = profile_target_of(spec)
+        return solve_profile(target, actuator, silicone, resin,
+                             length_given=spec.is_given("actuator", "L_mm"), progress=progress)
+    except ArithmeticError as exc:
+        raise error(f"[target]: {exc}") from None
+    except ValueError as exc:
+        text = str(exc)
+        raise error(text if text.startswith("[") else f"[target]: {text}") from None
+
+
+@dataclass(frozen=True)
+class BodyActuation:
+    """A graded body over the spec's pressures, in the shape the pipeline and report read
+    from `model.actuation.simulate`'s result: `states` (with `to_dict`), `warnings`,
+    `converged`."""
+
+    states: tuple
+    warnings: tuple[str, ...]
+
+    @property
+    def converged(self) -> bool:
+        return all(s.converged for s in self.states)
+
+
+def body_actuation(solution: ProfileSolution, pressures_kPa: Sequence[float]) -> BodyActuation:
+    """The zones' bodies chained at each pressure (a profile along the length only)."""
+    states = tuple(solution.length.body_states([float(p) for p in pressures_kPa]))
+    notes = tuple(dict.fromkeys(f"{s.pressure_kPa:g} kPa: {w}" for s in states
+                                for w in s.warnings))
+    return BodyActuation(states, notes)
+
+
+def build_profile_lattice(solution: ProfileSolution, tolerance_mm: float, end_rings: bool):
+    """The graded lattice of a zones profile, checked (ValueError naming the zone or the
+    transition) and built; None for a profile over pressure (a uniform lattice)."""
+    graded = solution.graded()
+    if graded is None:
+        return None
+    from cad.graded import build_graded_lattice
+
+    return build_graded_lattice(graded, tolerance_mm, end_rings, actuator=solution.actuator)
+
+
+def profile_pictures(design: Any, work: Path) -> list[str]:
+    """The report's profile pictures: for zones also `actuation.png` as the graded body's
+    shapes over pressure (the uniform `plot_shapes` would draw one arc)."""
+    sol = design.profile
+    pressures = design.spec.get("simulation", "pressures_kPa")
+    names = write_pictures(sol, work, pressures)
+    if sol.length is not None and design.actuation is not None:
+        plot_body_shapes(sol.length, design.actuation.states, work / "actuation.png")
+    return names
+
+
+def profile_markdown(design: Any) -> list[str]:
+    """The report's "Bending profile" section."""
+    sol = design.profile
+    pic = "centreline.png" if sol.length is not None else "profile_pressure.png"
+    lines = ["## Bending profile", "", f"![profile]({pic})", ""]
+    lines += sol.report_lines()
+    if sol.length is not None:
+        lines += ["", "The solved-design table above gives each side's largest diameter (what "
+                  "the collars and the mold are sized for); the lattice is graded zone by "
+                  "zone as in this table."]
+        graded = sol.graded()
+        from cad.graded import transitions
+
+        for t in transitions(graded):
+            a, b = t["between"]
+            lines.append(f"- transition {a} -> {b} at z {t['z_mm']:.4g} mm: over "
+                         f"{t['length_mm']:.3g} mm of strand ({t['layers']:.2f} layer), "
+                         f"steepest wall {t['slope']:.2f}, crossing tubes "
+                         f"{t['joint_gap_mm']:.3g} mm apart in radius at its joint")
+    return [*lines, ""]

@@ -131,7 +131,11 @@ def write_report(design: Any, work: Path) -> dict[str, Any]:
     caller writes it again with the report stage's own time, `write_report_files`)."""
     from dasper.render import render_meshes_png
 
-    if design.actuation is not None:
+    if design.profile is not None:
+        from dasper.profile_design import profile_pictures
+
+        profile_pictures(design, work)  # for zones also actuation.png, the graded body
+    if design.actuation is not None and not (design.profile and design.profile.length):
         from model.actuation import plot_shapes
 
         plot_shapes(design.actuation.states, design.actuator, str(work / "actuation.png"))
@@ -313,6 +317,10 @@ def markdown(design: Any, data: dict[str, Any]) -> str:
                   f"achieved bend {_fmt(inv['bend_angle_deg'])} deg, elongation "
                   f"{_fmt(inv['elongation_mm'])} mm, relative residual {inv['residual']:.2e}.",
                   ""]
+    if design.profile is not None:
+        from dasper.profile_design import profile_markdown
+
+        lines += profile_markdown(design)
     if data["states"]:
         lines += ["## Actuation (constant-curvature model)", "", "![actuation](actuation.png)", "",
                   "| pressure kPa | bend deg | bend radius mm | elongation mm | tip lateral, axial "

@@ -47,6 +47,27 @@ class Key:
 
 DEFAULT_PRESSURES_KPA = [0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0]
 
+#: bending profiles (issue 15), read by dasper.profile_design; docs/spec.md "Bending profiles"
+PROFILE_KEYS: dict[str, Key] = {
+    "profile": Key("raw", None, "kPa, deg", "Profile over pressure: [[pressure_kPa, "
+                   "bend_angle_deg], ...] (a third entry: elongation_mm) or a list of tables "
+                   "(pressure_kPa, bend_angle_deg, elongation_mm, tip_mm, weight); one design "
+                   "fitted by least squares, fixed_side the stiffer."),
+    "zones": Key("raw", None, "mm, deg", "Profile along the length at pressure_kPa: "
+                 "[[target.zones]] tables from the base up (length_mm; bend_angle_deg or "
+                 "curvature_per_mm, > 0 toward side 1; optional elongation_mm, name); "
+                 "fixed_d_mm is the base diameter."),
+    "centreline_mm": Key("raw", None, "mm", "Profile along the length: the target centreline "
+                         "at pressure_kPa as [[x, z], ...] from the base, with "
+                         "zone_lengths_mm."),
+    "zone_lengths_mm": Key("floats", None, "mm", "With centreline_mm: each zone's undeformed "
+                           "length, from the base.", low=0, low_open=True),
+    "tolerance_deg": Key("float", None, "deg", "Profiles: a bend within this of its target is "
+                         "met (default 1).", low=0, low_open=True),
+    "tolerance_mm": Key("float", None, "mm", "Profiles: an elongation or tip within this of "
+                        "its target is met (default 1).", low=0, low_open=True),
+}
+
 SCHEMA: dict[str, dict[str, Key]] = {
     "": {
         "name": Key("str", "das-per-a", "-",
@@ -76,6 +97,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
                           "stays fixed (1 or 2).", low=1, high=2),
         "fixed_d_mm": Key("float", PAPER.d2_mm, "mm", "For a single bend target: the fixed "
                           "side's diameter.", low=0, low_open=True),
+        **PROFILE_KEYS,
     },
     "actuator": {
         "Ris_mm": Key("float", PAPER.Ris_mm, "mm", "Radius of the internal structure (lattice).",
@@ -170,6 +192,8 @@ def _number(value: Any, path: str, key: Key, integer: bool) -> float | int:
 
 
 def _check_value(value: Any, path: str, key: Key) -> Any:
+    if key.kind == "raw":  # a profile's table, checked whole by dasper.profile_design
+        return value
     if key.kind == "float":
         return _number(value, path, key, integer=False)
     if key.kind == "int":
@@ -253,14 +277,31 @@ def parse(data: Any, source: str = "<spec>") -> Spec:
         raise SpecError(f"name must be 1-64 letters, digits, '.', '_' or '-' starting with a "
                         f"letter or digit (got {values['']['name']!r})")
     spec = Spec(values, frozenset(given), source)
-    target_kind(spec)  # the target's keys must make one target
+    if target_kind(spec) == "profile":  # the target's keys must make one target
+        from dasper.profile_design import profile_target_of
+
+        try:
+            profile_target_of(spec)
+        except ValueError as exc:
+            raise SpecError(str(exc)) from None
     return spec
+
+
+def _profile_kind(given: set[str]) -> str:
+    from dasper.profile_design import TARGET_KEYS
+
+    other = sorted(given - set(PROFILE_KEYS) - set(TARGET_KEYS))
+    if other:
+        raise SpecError(f"[target].{other[0]} cannot be combined with a profile target")
+    return "profile"
 
 
 def target_kind(spec: Spec) -> str:
     """Which target the spec gives: 'diameters', 'stiffness', 'half-stiffness' or 'bending'."""
     t = spec.values["target"]
     given = {k for k in t if spec.is_given("target", k)}
+    if given & {"profile", "zones", "centreline_mm"}:
+        return _profile_kind(given)
     kinds = []
     if {"d1_mm", "d2_mm"} & given:
         kinds.append("diameters")
