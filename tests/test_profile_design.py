@@ -86,3 +86,79 @@ def test_examples_solve_and_draw(example, tmp_path):
         assert "largest deviation" in text and "tip error" in text
     else:
         assert sol.fit.met and "| met |" in text
+
+
+# ---------------------------------------------------------------------------------------------
+# through the CLI (`dasper design`): every example runs in tests/test_design.py; here the
+# product is measured and the refusals are checked
+
+
+def design(spec_text: str, tmp_path: Path, *extra: str):
+    from click.testing import CliRunner
+
+    from dasper.cli import main
+
+    spec = tmp_path / "spec.toml"
+    spec.write_text(spec_text)
+    out = tmp_path / "out"
+    res = CliRunner().invoke(main, ["design", str(spec), "-o", str(out), "--quiet", *extra])
+    return res, out
+
+
+def test_hook_design_writes_a_graded_lattice_of_the_solved_zones(tmp_path):
+    import json
+
+    from cad.exchange import load_mesh
+    from tests.test_profile_lattice import _section_areas
+
+    text = (EXAMPLES / "hook.toml").read_text() + '\n[output]\nparts = ["lattice"]\n'
+    res, out = design(text, tmp_path)
+    assert res.exit_code == 0, res.output
+    report = json.loads((out / "report.json").read_text())
+    prof = report["solved"]["profile"]
+    assert [z["name"] for z in prof["zones"]] == ["proximal", "distal"]
+    assert {"centreline.png", "actuation.png", "internal_structure.stl"} <= set(report["files"])
+    md = (out / "report.md").read_text()
+    assert "## Bending profile" in md and "| distal |" in md and "tip error" in md
+    # the strands in the written file: each zone's side-2 strand at its own diameter
+    mesh = load_mesh(out / "internal_structure.stl")
+    h = prof["layer_spacing_mm"]
+    import math
+
+    sin_a = math.sin(math.radians(prof["alpha_used_deg"]))
+    for z_mm, zone in ((2.5 * h, prof["zones"][0]), ((prof["zones"][0]["layers"] + 4.5) * h,
+                                                     prof["zones"][1])):
+        sec = _section_areas(mesh, z_mm)
+        for side, d in ((1, zone["d1_mm"]), (2, zone["d2_mm"])):
+            assert len(sec[side]) == 2
+            for a in sec[side]:
+                # the ellipse pi r^2 / sin(alpha) of a straight tube; the helix's curvature
+                # adds ~3 % at d = 2 on R = 7.5 (measured 3.4 %)
+                assert a == pytest.approx(math.pi * (d / 2) ** 2 / sin_a, rel=0.06)
+    assert report["lattice_mesh"]["genus"] == 2 * sum(z["layers"] for z in prof["zones"]) + 3
+
+
+@pytest.mark.parametrize(("zones", "message"), [
+    ('[[target.zones]]\nlength_mm = 25\nbend_angle_deg = 0\n'
+     '[[target.zones]]\nname = "distal"\nlength_mm = 55\nbend_angle_deg = 170\n',
+     r"error: \[target\]: distal: bend 170 deg at 80 kPa is out of reach: a piece 54\.4 mm "
+     r"long .* reaches bend angle"),
+    ('[[target.zones]]\nlength_mm = 50\nbend_angle_deg = 3\n'
+     '[[target.zones]]\nname = "tip"\nlength_mm = 1\nbend_angle_deg = 1\n',
+     r"error: \[target\]: tip: length_mm 1 is shorter than one layer: h = 3\.157 mm"),
+    ('[[target.zones]]\nlength_mm = 50\nbend_angle_deg = 3\nwidth_mm = 2\n',
+     r"error: \[target\]\.zones\[0\]: unknown key 'width_mm'"),
+])
+def test_design_refuses_a_bad_zone_naming_it(zones, message, tmp_path):
+    res, out = design(f'name = "bad"\n[target]\npressure_kPa = 80.0\n{zones}', tmp_path)
+    assert res.exit_code == 2, res.output
+    assert len(res.output.strip().splitlines()) == 1
+    assert __import__("re").search(message, res.output), res.output
+    assert not out.exists() and [p.name for p in tmp_path.iterdir()] == ["spec.toml"]
+
+
+def test_design_refuses_an_unreachable_pressure_profile(tmp_path):
+    res, out = design('name = "bad"\n[target]\nprofile = [[20, 5], [80, 40]]\n', tmp_path)
+    assert res.exit_code == 2, res.output
+    assert "bend angle 5 deg at 20 kPa is out of reach" in res.output
+    assert "the nearest reachable curve" in res.output and not out.exists()
