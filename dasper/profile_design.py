@@ -379,7 +379,7 @@ def plot_centreline(length: LengthProfile, path: Path, pressures_kPa: Sequence[f
     Right: the predicted centreline at each of `pressures_kPa`."""
     from matplotlib import colormaps
 
-    fig = _figure((10.0, 7.5))
+    fig = _figure((10.0, 6.4))
     ax, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
     L = sum(z.length_mm for z in length.zones)
     pred = length.predicted
@@ -414,7 +414,7 @@ def plot_centreline(length: LengthProfile, path: Path, pressures_kPa: Sequence[f
         a.set_ylabel("z (mm)")
         a.grid(True, lw=0.3)
         a.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2)
-    fig.subplots_adjust(left=0.08, right=0.98, top=0.93, bottom=0.3, wspace=0.3)
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.93, bottom=0.24, wspace=0.3)
     fig.savefig(path, dpi=130)
 
 
