@@ -3,7 +3,7 @@ several points) and for a target shape along the length (zones with their own di
 
 Both use the single-segment actuation model only through `ForwardModel`, which calls the
 public `model.actuation.simulate` (whatever law it uses by default) and reads the public
-fields of its states. docs/model.md sec. "Profiles" states the zone model and its assumptions.
+fields of its states. docs/model.md sec. 6 states the zone model and its assumptions.
 """
 
 from __future__ import annotations
@@ -794,7 +794,7 @@ def design_zones(
     """Strand diameters of every zone so the body takes the target shape at `pressure_kPa`.
 
     Each zone is solved on its own with the single-segment balance (docs/model.md,
-    "Profiles"): the pressure force on the cap is the same axial force at every section and no
+    sec. 6): the pressure force on the cap is the same axial force at every section and no
     moment is applied, so the zones do not interact. A straight zone, and one side of a
     bending zone, keep `base_diameter_mm` (default: the actuator's d2); the other side thins,
     and past the thinnest printable strand the first side thickens (`_path_diameters`; of the
