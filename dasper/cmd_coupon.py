@@ -18,7 +18,8 @@ import numpy as np
 
 from dasper.cmd_model import resolve_geometry, resolve_resin
 from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input
-from model.constants import RESINS
+from dasper.options import Quantity
+from model.constants import DEFAULT_RESIN, RESINS
 from model.corotational import (
     COUPON_PLATES,
     DEFAULT_COUPON_ELEMENTS,
@@ -312,34 +313,40 @@ def write_plot(res: dict[str, Any], plot_path: str) -> None:
 
 
 @click.command()
-@click.option("--d", "d_mm", type=float, default=None, help="Strand diameter (both sides), mm.")
-@click.option("--d1", "d1_mm", type=float, default=None, help="Side-1 (x > 0) diameter, mm.")
-@click.option("--d2", "d2_mm", type=float, default=None, help="Side-2 (x < 0) diameter, mm.")
-@click.option("--radius-mm", type=float, default=5.0, show_default=True,
+@click.option("--d", "d_mm", type=Quantity("d_mm"),
+              default=None, help="Strand diameter (both sides), mm.")
+@click.option("--d1", "d1_mm", type=Quantity("d_mm"),
+              default=None, help="Side-1 (x > 0) diameter, mm.")
+@click.option("--d2", "d2_mm", type=Quantity("d_mm"),
+              default=None, help="Side-2 (x < 0) diameter, mm.")
+@click.option("--radius-mm", type=Quantity("radius_mm"), default=5.0, show_default=True,
               help="Lattice radius R (the paper's coupons: 5).")
-@click.option("--angle-deg", type=float, default=15.0, show_default=True,
+@click.option("--angle-deg", type=Quantity("alpha_deg"), default=15.0, show_default=True,
               help="Strand angle alpha to the horizontal.")
-@click.option("--layers", type=int, default=None,
+@click.option("--layers", type=Quantity("layers", integer=True), default=None,
               help="n, layer gaps (the paper's coupons: 10). Default 10, or from --length-mm.")
-@click.option("--length-mm", type=float, default=None,
+@click.option("--length-mm", type=Quantity("length_mm"), default=None,
               help="Lattice length instead of --layers (alpha adjusted so n h equals it).")
-@click.option("--stroke-mm", type=float, default=30.0, show_default=True,
+@click.option("--stroke-mm", type=Quantity("stroke_mm"), default=30.0, show_default=True,
               help="Total pull (the paper: 30).")
-@click.option("--step-mm", type=float, default=5.0, show_default=True,
+@click.option("--step-mm", type=Quantity("stroke_mm"), default=5.0, show_default=True,
               help="Increment of the protocol (the paper: 5).")
 @click.option("--linear-region", default="auto", show_default=True,
               help="Increments averaged into the protocol stiffness: auto, all or first-N.")
-@click.option("--linearity-tol", type=float, default=DEFAULT_LINEARITY_TOL, show_default=True,
+@click.option("--linearity-tol",
+              type=click.FloatRange(0, 1, min_open=True, max_open=True),
+              default=DEFAULT_LINEARITY_TOL, show_default=True,
               help="auto: largest deviation of an increment's slope from the region's mean.")
 @click.option("--plate", type=click.Choice(COUPON_PLATES), default="clamped", show_default=True,
               help="Pulled plate: clamped (no sideways motion, the paper's grips) or guided.")
-@click.option("--elements-per-segment", type=int, default=DEFAULT_COUPON_ELEMENTS,
+@click.option("--elements-per-segment", type=click.IntRange(2, 64), default=DEFAULT_COUPON_ELEMENTS,
               show_default=True, help="Beam elements per quarter-turn segment.")
-@click.option("--material", default="flexible-resin", show_default=True,
+@click.option("--material", default=DEFAULT_RESIN, show_default=True,
               type=click.Choice(sorted(RESINS)), help="Resin of the lattice.")
-@click.option("--E-mpa", "E_mpa", type=float, default=None,
+@click.option("--E-mpa", "E_mpa", type=Quantity("E_MPa"), default=None,
               help="Override the resin's Young's modulus (MPa).")
-@click.option("--poisson", type=float, default=None, help="Override the resin's Poisson ratio.")
+@click.option("--poisson", type=Quantity("poisson"),
+              default=None, help="Override the resin's Poisson ratio.")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
               help="Write the force-elongation chart (PNG).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")

@@ -34,7 +34,7 @@ from model.profile import (
 
 #: the [target] keys that make a profile target, and the keys a profile target may also use
 PROFILE_KEYS = ("profile", "zones", "centreline_mm")
-PROFILE_OPTIONS = ("zone_lengths_mm", "tolerance_deg", "tolerance_mm")
+PROFILE_OPTIONS = ("zone_lengths_mm", "profile_tolerance_deg", "profile_tolerance_mm")
 #: the other [target] keys a profile target reads: its working pressure (zones), the stiffer
 #: side (over pressure) and the base diameter (zones)
 TARGET_KEYS = ("pressure_kPa", "fixed_side", "fixed_d_mm")
@@ -142,7 +142,8 @@ def parse_profile_target(target: dict[str, Any], where: str = "[target]") -> Pro
         raise ValueError(f"{where}.{clash[0]} cannot be combined with {given[0]} (a profile "
                          "target sets the bend itself)")
     common: dict[str, Any] = {}
-    for key, name in (("tolerance_deg", "tolerance_deg"), ("tolerance_mm", "tolerance_mm")):
+    for key, name in (("profile_tolerance_deg", "tolerance_deg"),
+                      ("profile_tolerance_mm", "tolerance_mm")):
         if target.get(key) is not None:
             v = _number(f"{where}.{key}", target[key])
             if not v > 0:
@@ -505,13 +506,12 @@ def resolve_spec_profile(spec: Any, actuator: Actuator, silicone: Silicone | str
                          resin: Material | str, error: type[Exception] = ValueError,
                          progress: Callable[[str], None] | None = None) -> ProfileSolution:
     """Read and solve the spec's profile target; any refusal becomes `error` (the pipeline's
-    DesignError: exit 2) with its message, the key or zone first."""
+    DesignError: exit 2) with its message, the key or zone first. A numerical failure (the
+    centreline split not settling) stays an ArithmeticError for the caller to report."""
     try:
         target = profile_target_of(spec)
         return solve_profile(target, actuator, silicone, resin,
                              length_given=spec.is_given("actuator", "L_mm"), progress=progress)
-    except ArithmeticError as exc:
-        raise error(f"[target]: {exc}") from None
     except ValueError as exc:
         text = str(exc)
         raise error(text if text.startswith("[") else f"[target]: {text}") from None
