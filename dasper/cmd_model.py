@@ -272,6 +272,10 @@ def state_lines(states) -> list[str]:
               "diameters are then found.")
 @click.option("--tip-mm", default=None, metavar="LATERAL,AXIAL",
               help="Bending target at --pressure-kpa: tip position (both diameters found).")
+@click.option("--profile", default=None, metavar="P:DEG[:ELONG],...",
+              help="Profile over pressure: one design fitted by least squares to (pressure "
+              "kPa : bend deg toward side 2 [: elongation mm]) points, e.g. 20:2,80:27 "
+              "(docs/model.md sec. 6.1).")
 @click.option("--at-stroke-mm", type=Quantity("stroke_mm"), default=None,
               help="With --stiffness: the target is the coupon's secant stiffness at this "
               "pull (nonlinear frame, dasper coupon), not the small-strain stiffness.")
@@ -282,11 +286,25 @@ def state_lines(states) -> list[str]:
 @model_options
 @reports_bad_input(OPTION_OF)
 def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm,
-          at_stroke_mm, d1_mm, d2_mm, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm,
-          angle_deg, layers, length_mm, material, E_mpa, poisson, fidelity, as_json) -> None:
+          profile, at_stroke_mm, d1_mm, d2_mm, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone,
+          radius_mm, angle_deg, layers, length_mm, material, E_mpa, poisson, fidelity,
+          as_json) -> None:
     """Inverse design: the strand diameter(s) that give a target stiffness or bending."""
     bending = [v is not None for v in (bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm)]
     stiff = [v is not None for v in (stiffness, half_stiffness)]
+    if profile is not None:  # issue 15
+        if any(bending) or any(stiff) or pressure_kpa is not None or d1_mm or d2_mm:
+            raise InputError("--profile is a target of its own: give it without --stiffness, "
+                             "a bending target, --pressure-kpa, --d1 or --d2")
+        from dasper.profile_design import solve_profile_option
+
+        act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
+                               PAPER.d1_mm, PAPER.d2_mm)
+        with user_parameters(OPTION_OF):
+            result, lines = solve_profile_option(profile, act, silicone,
+                                                 resolve_resin(material, E_mpa, poisson))
+        emit(result, as_json, lines)
+        return
     if at_stroke_mm is not None:
         from dasper.cmd_coupon import check_at_stroke
         check_at_stroke(at_stroke_mm, stiffness, fidelity)

@@ -162,3 +162,26 @@ def test_design_refuses_an_unreachable_pressure_profile(tmp_path):
     assert res.exit_code == 2, res.output
     assert "bend angle 5 deg at 20 kPa is out of reach" in res.output
     assert "the nearest reachable curve" in res.output and not out.exists()
+
+
+def test_solve_profile_on_the_cli():
+    import json
+
+    from click.testing import CliRunner
+
+    from dasper.cli import main
+
+    run = CliRunner().invoke
+    res = run(main, ["solve", "--profile", "20:2,80:27"])
+    assert res.exit_code == 0, res.output
+    assert "residual" in res.output and "d1 " in res.output
+    res = run(main, ["solve", "--profile", "20:2,80:27", "--json"])
+    data = json.loads(res.stdout)
+    assert data["kind"] == "pressure" and len(data["points"]) == 2
+    assert all(p["met"] for p in data["points"])
+    res = run(main, ["solve", "--profile", "20:5,80:40"])
+    assert res.exit_code == 2 and "the nearest reachable curve" in res.output
+    res = run(main, ["solve", "--profile", "20:5,80"])
+    assert res.exit_code == 2 and "--profile point 2" in res.output
+    res = run(main, ["solve", "--profile", "20:2", "--pressure-kpa", "80"])
+    assert res.exit_code == 2 and "--profile is a target of its own" in res.output
