@@ -909,11 +909,15 @@ def design_centreline(
     if not np.sum(sol.fun**2) < np.sum(resid(x0) ** 2):
         return prof
     st = states(sol.x)
-    out = []
-    for k, (z, s) in enumerate(zip(prof.zones, st, strict=True)):
-        if not s.valid:
-            raise ProfileUnreachable(f"{z.name}: the centreline's nearest design is physically "
-                                     f"invalid at {P:g} kPa: {'; '.join(s.warnings)}")
-        out.append(dataclasses.replace(z, d1_mm=float(sol.x[2 * k]),
-                                       d2_mm=float(sol.x[2 * k + 1]), state=s))
+    if not all(s.valid for s in st):
+        # the shape fit left the valid designs: keep step 1's (valid, bends met); the reported
+        # deviation says how far that is from the target
+        if progress:
+            bad = next(s for s in st if not s.valid)
+            progress(f"centreline shape: its best design is invalid ({bad.warnings[0]}); the "
+                     "bends-only design is kept")
+        return prof
+    out = [dataclasses.replace(z, d1_mm=float(sol.x[2 * k]), d2_mm=float(sol.x[2 * k + 1]),
+                               state=s)
+           for k, (z, s) in enumerate(zip(prof.zones, st, strict=True))]
     return dataclasses.replace(prof, zones=tuple(out))

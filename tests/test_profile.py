@@ -34,10 +34,12 @@ diam = st.floats(0.7, 2.3)
 # numbers of one law: the profile code must not depend on which law it is.
 
 
-def working_pressure(fwd, d1, d2, length=None, candidates=(80.0, 60.0, 40.0, 20.0, 10.0)):
-    """The highest test pressure at which the design's state is valid."""
+def working_pressure(fwd, d1, d2, length=None, candidates=(80.0, 60.0, 40.0, 20.0, 10.0, 5.0),
+                     also=()):
+    """The highest test pressure at which the design's state (and those of `also`, (d1, d2)
+    pairs) is valid."""
     for P in candidates:
-        if fwd.states(d1, d2, [P], length)[0].valid:
+        if all(fwd.states(a, b, [P], length)[0].valid for a, b in ((d1, d2), *also)):
             return P
     raise AssertionError(f"no valid state for d1 {d1}, d2 {d2} at {candidates} kPa")
 
@@ -168,7 +170,7 @@ def test_centreline_target_from_the_forward_model_is_recovered():
     fwd = ForwardModel(Actuator(L_mm=60.0))
     lengths = zone_layout([30.0, 30.0], fwd.actuator).lengths_mm
     truth = [(1.0, 2.0), (1.0, 1.0)]
-    P = working_pressure(fwd, *truth[0], lengths[0])
+    P = working_pressure(fwd, *truth[0], lengths[0], also=[truth[1], (2.0, 2.0), (0.9, 2.0)])
     sa, sb = (fwd.states(d1, d2, [P], L)[0] for (d1, d2), L in zip(truth, lengths,
                                                                     strict=True))
     target = chain_arcs([sa.stretch_centre, sb.stretch_centre],
@@ -192,13 +194,16 @@ def test_centreline_target_from_the_forward_model_is_recovered():
 def test_a_centreline_off_the_reachable_shapes_shows_as_deviation():
     fwd = ForwardModel(Actuator(L_mm=60.0))
     lengths = zone_layout([30.0, 30.0], fwd.actuator).lengths_mm
-    P = working_pressure(fwd, 1.5, 1.9, lengths[0])
+    P = working_pressure(fwd, 1.5, 1.9, lengths[0], also=[(1.3, 2.0), (2.0, 2.0), (2.0, 1.3)])
     s = fwd.states(1.5, 1.9, [P], lengths[0])[0]
     target = chain_arcs([s.stretch_centre] * 2, [s.theta_per_mm] * 2, lengths).points_mm
-    bowed = target + np.column_stack((0.8 * np.sin(np.pi * target[:, 1] / target[-1, 1]),
+    # a bow of a fifth of the tip's sideways travel, so it stays within reach of any law
+    amp = 0.2 * abs(target[-1, 0])
+    bowed = target + np.column_stack((amp * np.sin(np.pi * target[:, 1] / target[-1, 1]),
                                       np.zeros(len(target))))
     dev = design_centreline(bowed, lengths, P, fwd).deviation()
-    assert 0.05 < dev["max_deviation_mm"] < 1.0  # two arcs cannot follow a sine bow exactly
+    # two arcs cannot follow a sine bow exactly
+    assert 0.05 * amp < dev["max_deviation_mm"] < amp
     # a body 30 % longer than any design stretches to: its tip is missed, and said so
     long = design_centreline(target * np.array([1.0, 1.3]), lengths, P, fwd).deviation()
     assert long["tip_error_mm"] > 10.0
@@ -246,7 +251,7 @@ def test_bad_zone_input_is_refused():
 @given(d_soft=st.floats(0.7, 1.6), d_stiff=st.floats(1.8, 2.3))
 def test_pressure_profile_inverse_recovers_the_design(d_soft, d_stiff):
     fwd = ForwardModel(Actuator())
-    states = [s for s in fwd.states(d_soft, d_stiff, [10.0, 20.0, 35.0, 50.0, 65.0, 80.0])
+    states = [s for s in fwd.states(d_soft, d_stiff, [5.0, 10.0, 20.0, 35.0, 50.0, 65.0, 80.0])
               if s.valid][-3:]
     assert len(states) >= 2
     pts = [ProfilePoint(s.pressure_kPa, s.bend_angle_deg, s.elongation_mm) for s in states]
