@@ -839,6 +839,8 @@ CENTRELINE_SAMPLES = 12
 #: evaluations of the shape fit (each solves every zone once); it stops there and keeps
 #: its best, which the reported deviation measures
 MAX_SHAPE_EVALUATIONS = 100
+#: what the shape fit adds to its residual for a zone whose state carries a warning, mm
+INVALID_PENALTY_MM = 100.0
 #: the centreline split is re-done from the solved zones' lengths until it moves less than this
 SPLIT_TOL_MM = 1e-6
 MAX_SPLITS = 12
@@ -896,8 +898,11 @@ def design_centreline(
         st = states(x)
         pred = chain_arcs([s.stretch_centre for s in st], [s.theta_per_mm for s in st],
                           lengths).points_mm
+        # an invalid zone state costs INVALID_PENALTY_MM: the trust region then keeps the
+        # fit among valid designs (it starts at one)
+        bad = [0.0 if s.valid else INVALID_PENALTY_MM for s in st]
         return WEIGHT_PER_MM * np.concatenate([_distance_to_polyline(tgt, pred),
-                                               pred[-1] - tgt[-1]])
+                                               pred[-1] - tgt[-1], bad])
 
     x0 = np.array([d for z in prof.zones for d in (z.d1_mm, z.d2_mm)])
     if progress:
