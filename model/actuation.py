@@ -39,6 +39,16 @@ from model.stiffness import (
     resolve_material,
     segment_compliance_m_per_N,
 )
+from model.strands import (
+    MAX_RADIAL_STRAIN,
+    d_net_stretch_d_strain,
+    d_tension_d_stretch,
+    net_axial_force_N,
+    net_stretch,
+    radial_strain,
+    strand_area_mm2,
+    strand_tension_N,
+)
 
 #: the paper's test pressures, 0..80 kPa gauge in 10 kPa steps (Sec. IV-A-2)
 PAPER_PRESSURES_KPA = tuple(float(p) for p in range(0, 81, 10))
@@ -55,6 +65,23 @@ MAX_NEWTON = 40
 NEAR_RESIDUAL = 1e-2
 #: at most this many halvings of a continuation step that failed to converge
 MAX_HALVINGS = 12
+
+#: how a half lattice's flexure carries force: "reduced" (the nonlinear frame's embedded law,
+#: model/reduced_law.py, the default: the linear spring is outside its range at working
+#: stretch, docs/model.md sec. 7) or "linear" (the small-strain Castigliano spring, the paper's)
+LATTICE_LAWS = ("reduced", "linear")
+DEFAULT_LATTICE_LAW = "reduced"
+#: the pressure's load on the strands (docs/model.md sec. 5): "full" (hoop tension, its axial
+#: pull and the strands' stretch), "inextensible" (tension and pull, no stretch) or "none"
+#: (the paper's model). Not a user option: "full" is the physics; the others exist to measure
+#: what each effect contributes (benchmarks/effect_contributions.py).
+STRAND_MODELS = ("full", "inextensible", "none")
+#: Gauss-Legendre nodes over each half's arc when the half's law is not linear; the bend angle
+#: of DAS-PER A and B at 80 kPa moves by < 1e-6 relative from 16 to 64 nodes (tested)
+ARC_NODES = 16
+_ARC_PHI, _ARC_W = np.polynomial.legendre.leggauss(ARC_NODES)
+_ARC_COS = np.cos(0.5 * math.pi * _ARC_PHI)
+_ARC_W = 0.5 * _ARC_W  # mean over the arc
 
 
 # ---------------------------------------------------------------------------------------------
@@ -83,6 +110,20 @@ class ActuationModel:
     L_mm: float
     cap_area_mm2: float  # pi ri^2
     axial_stiffness_N: NDArray  # 8 C1 A + K1 L + K2 L, the force per unit stretch at rest
+    d1_mm: NDArray | None = None
+    d2_mm: NDArray | None = None
+    ri_mm: float = 4.5
+    alpha_deg: float = 15.0  # the lattice's angle as built (alpha_used)
+    E_MPa: float = 10.05
+    lattice_law: str = "linear"
+    strand_model: str = "none"
+    law1: Any = None  # model.reduced_law.HalfLaw of side 1 (flat designs), or None (linear)
+    law2: Any = None
+
+    @property
+    def closed_form(self) -> bool:
+        """The paper's model: linear springs, no strand load; its balance has a closed form."""
+        return self.lattice_law == "linear" and self.strand_model == "none"
 
     @classmethod
     def of(
@@ -93,12 +134,22 @@ class ActuationModel:
         silicone: Silicone | str = DEFAULT_SILICONE,
         resin: Material | str = DEFAULT_RESIN,
         stiffness_scale: tuple[float, float] = (1.0, 1.0),
+        lattice_law: str = DEFAULT_LATTICE_LAW,
+        strand_model: str = "full",
     ) -> ActuationModel:
         """Build for `actuator` (default: the paper's DAS-PER A), designs d1, d2 (broadcast).
 
-        `stiffness_scale` multiplies the closed-form half stiffnesses: the defect correction
-        that carries a finer method's stiffness (model/fidelity.py) into the balance.
+        `stiffness_scale` multiplies the half lattices' force (closed-form spring or reduced
+        law): the defect correction that carries a finer method's stiffness
+        (model/fidelity.py) into the balance. `lattice_law` in LATTICE_LAWS, `strand_model`
+        in STRAND_MODELS.
         """
+        if lattice_law not in LATTICE_LAWS:
+            raise ValueError(f"lattice_law must be one of {list(LATTICE_LAWS)} "
+                             f"(got {lattice_law!r})")
+        if strand_model not in STRAND_MODELS:
+            raise ValueError(f"strand_model must be one of {list(STRAND_MODELS)} "
+                             f"(got {strand_model!r})")
         act = actuator if actuator is not None else Actuator()
         d1 = np.asarray(act.d1_mm if d1_mm is None else d1_mm, dtype=float)
         d2 = np.asarray(act.d2_mm if d2_mm is None else d2_mm, dtype=float)
@@ -124,6 +175,12 @@ class ActuationModel:
             raise ValueError(f"stiffness_scale must be two numbers > 0 (got {stiffness_scale!r})")
         k1L = s1 * K1 * 1e-3 * act.L_mm  # N/m -> N/mm, times L: N per unit stretch
         k2L = s2 * K2 * 1e-3 * act.L_mm
+        law1 = law2 = None
+        if lattice_law == "reduced":
+            from model.reduced_law import half_law
+
+            law1, law2 = (half_law("embedded", d, lat.radius_mm, lat.alpha_deg,
+                                   mat.E_Pa * 1e-6, s) for d, s in ((d1, s1), (d2, s2)))
         return cls(
             actuator=act,
             section=section,
@@ -139,6 +196,9 @@ class ActuationModel:
             L_mm=act.L_mm,
             cap_area_mm2=math.pi * act.ri_mm**2,
             axial_stiffness_N=8.0 * C1 * section.area_mm2 + k1L + k2L,
+            d1_mm=d1, d2_mm=d2, ri_mm=act.ri_mm, alpha_deg=lat.alpha_deg,
+            E_MPa=mat.E_Pa * 1e-6, lattice_law=lattice_law, strand_model=strand_model,
+            law1=law1, law2=law2,
         )
 
 
@@ -162,26 +222,108 @@ def _resin_gain(
 # the balance, its Jacobian and its potential
 
 
+def half_terms(m: ActuationModel, side: int, lam: NDArray, P_kPa: NDArray) -> dict[str, NDArray]:
+    """Axial force of half `side` (1 or 2) per its local stretch `lam` (flat designs first,
+    then any axes), with the strands' state there (docs/model.md sec. 5 and 7).
+
+    The strand tension T from hoop equilibrium stretches the strands by eps = T / (E A); with
+    the joints held on the cylinder the stretched strands reach the axial stretch lambda_0
+    (`net_stretch`), from which the half's flexure is measured: mu = lambda / lambda_0. The
+    half then pulls on the cap with its flexure law at mu plus the strands' axial pull F_T:
+
+    .. math:: g(\lambda) = F_{flex}(\lambda / \lambda_0(\varepsilon(T(\lambda))))
+              + F_T(\lambda)
+
+    Returns ``g`` (N, as if the whole half were at lam), ``dg`` (d g / d lam), ``mu``,
+    ``tension_N``, ``strand_strain`` (tension only), ``radial_strain``, ``flex_strain`` (the
+    strands' bending surface strain) and ``flex_N``.
+    """
+    lam = np.asarray(lam, dtype=float)
+    P = np.asarray(P_kPa, dtype=float).reshape((-1,) + (1,) * (lam.ndim - 1))
+    d = (m.d1_mm if side == 1 else m.d2_mm).ravel()
+    d = d.reshape((-1,) + (1,) * (lam.ndim - 1))
+    R, al = m.Ris_mm, m.alpha_deg
+    zero = np.zeros(lam.shape)
+    if m.strand_model == "none":
+        T = dT = eps = deps = FT = dFT = zero
+    else:
+        T = strand_tension_N(P, m.ri_mm, R, al, lam) + zero
+        dT = d_tension_d_stretch(P, m.ri_mm, R, al, lam) + zero
+        FT = net_axial_force_N(P, m.ri_mm, R, al, lam) + zero
+        dFT = 2.0 * FT / lam
+        if m.strand_model == "full":
+            EA = m.E_MPa * strand_area_mm2(d)
+            eps, deps = T / EA, dT / EA
+        else:
+            eps = deps = zero
+    lam0 = net_stretch(eps, al) if m.strand_model == "full" else 1.0 + zero
+    dlam0 = d_net_stretch_d_strain(eps, al) * deps if m.strand_model == "full" else zero
+    mu = lam / lam0
+    dmu = 1.0 / lam0 - lam * dlam0 / lam0**2
+    law = m.law1 if side == 1 else m.law2
+    if law is None:
+        kL = (m.k1L_N if side == 1 else m.k2L_N).ravel().reshape(d.shape)
+        Ff, dFf = kL * (mu - 1.0), kL + zero
+        gain = (m.resin_gain1 if side == 1 else m.resin_gain2).ravel().reshape(d.shape)
+        flex_strain = gain * np.abs(mu - 1.0)
+    else:
+        Ff, dFf = law.force(mu)
+        flex_strain = law.surface_strain(mu)
+    return {"g": Ff + FT, "dg": dFf * dmu + dFT, "mu": mu, "tension_N": T,
+            "strand_strain": eps, "radial_strain": radial_strain(eps, lam, al),
+            "flex_strain": flex_strain, "flex_N": Ff, "pull_N": FT}
+
+
+def _arc_x(m: ActuationModel, side: int) -> NDArray:
+    """x of the arc nodes of half `side` (side 1 at x > 0)."""
+    return (1.0 if side == 1 else -1.0) * m.Ris_mm * _ARC_COS
+
+
+def lattice_force_moment(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray):
+    """F, M of both halves on the cap and their derivatives in (lambda_c, theta), by Gauss
+    quadrature over each half's arc (flat designs). Returns F, M, dFa, dFb, dMa, dMb."""
+    F = M = Fa = Fb = Ma = Mb = 0.0
+    for side in (1, 2):
+        x = _arc_x(m, side)
+        lam = a[:, None] - b[:, None] * x
+        t = half_terms(m, side, lam, P_kPa)
+        g, dg = t["g"], t["dg"]
+        F = F + g @ _ARC_W
+        M = M + g @ (_ARC_W * x)
+        Fa = Fa + dg @ _ARC_W
+        Fb = Fb - dg @ (_ARC_W * x)
+        Ma = Ma + dg @ (_ARC_W * x)
+        Mb = Mb - dg @ (_ARC_W * x * x)
+    return F, M, Fa, Fb, Ma, Mb
+
+
 def _balance(m: ActuationModel, a: NDArray, b: NDArray, P_MPa: NDArray):
     """Force and moment residuals on the cap, their Jacobian in (lambda_c, theta), the scale.
 
-    R_F = F_s + F_1 + F_2 - P pi ri^2, R_M = M_s + M_1 + M_2 with
-    F_i = K_i L (lambda_c - 1 - theta x_i), M_i = K_i L [(lambda_c - 1) x_i - theta Ris^2 / 2].
+    R_F = F_s + F_1 + F_2 - P pi ri^2, R_M = M_s + M_1 + M_2. With the paper's model
+    (`closed_form`) F_i = K_i L (lambda_c - 1 - theta x_i),
+    M_i = K_i L [(lambda_c - 1) x_i - theta Ris^2 / 2]; otherwise `lattice_force_moment`.
     """
     s = section_force_moment(a, b, m.section, m.C1_MPa)
+    Fp = P_MPa * m.cap_area_mm2
+    scale = Fp + m.axial_stiffness_N
+    if not m.closed_form:
+        F, M, Fa, Fb, Ma, Mb = lattice_force_moment(m, np.atleast_1d(a), np.atleast_1d(b),
+                                                    np.atleast_1d(P_MPa / KPA_TO_MPA))
+        RF = s.force_N + F - Fp
+        RM = s.moment_Nmm + M
+        return (RF, RM, s.dF_da + Fa, s.dF_db + Fb, s.dM_da + Ma, s.dM_db + Mb, scale)
     ksum = m.k1L_N + m.k2L_N
     kdif = m.k1L_N - m.k2L_N
     x1 = m.lever_mm
     half_R2 = 0.5 * m.Ris_mm**2
     e = a - 1.0
-    Fp = P_MPa * m.cap_area_mm2
     RF = s.force_N + ksum * e - kdif * x1 * b - Fp
     RM = s.moment_Nmm + kdif * x1 * e - ksum * half_R2 * b
     J11 = s.dF_da + ksum
     J12 = s.dF_db - kdif * x1
     J21 = s.dM_da + kdif * x1
     J22 = s.dM_db - ksum * half_R2
-    scale = Fp + m.axial_stiffness_N
     return RF, RM, J11, J12, J21, J22, scale
 
 
@@ -241,7 +383,7 @@ def _newton(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray, tol: floa
         # predictor lands there) the full Newton step is taken, only kept inside the domain.
         t = np.ones(a.shape)
         need = active & (res > NEAR_RESIDUAL)
-        if need.any():
+        if need.any() and m.closed_form:
             pi0 = potential_N(m, a, b, P_kPa)
             slope = RF * da - RM * db  # gradient . step, < 0 for the Newton direction
             for _ in range(30):
@@ -250,6 +392,22 @@ def _newton(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray, tol: floa
                     ok = _in_domain(m, at, bt) & (
                         potential_N(m, at, bt, P_kPa) <= pi0 + 1e-4 * t * slope
                     )
+                bad = need & ~ok
+                if not bad.any():
+                    break
+                t = np.where(bad, 0.5 * t, t)
+        elif need.any():
+            # no potential for the strand-loaded halves: backtrack on the residual's square,
+            # for which the Newton step is a descent direction (slope -2 merit)
+            merit0 = res * res
+            for _ in range(30):
+                at, bt = a + t * da, b + t * db
+                with np.errstate(invalid="ignore"):
+                    inside = _in_domain(m, at, bt)
+                    RFt, RMt, *_j, sc = _balance(m, np.where(inside, at, a),
+                                                 np.where(inside, bt, b), P)
+                    rt = _relative_residual(RFt, RMt, sc, ro)
+                    ok = inside & (rt * rt <= (1.0 - 2e-4 * t) * merit0)
                 bad = need & ~ok
                 if not bad.any():
                     break
@@ -269,13 +427,21 @@ def _newton(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray, tol: floa
 
 def _tangent(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray, dP_kPa: NDArray,
              J=None):
-    """Predictor: d(a, b)/dP dP from J d(a, b) = (pi ri^2 dP, 0)."""
+    """Predictor: d(a, b)/dP dP from J d(a, b) = -dR/dP dP; dR/dP = (-pi ri^2, 0) for the
+    paper's model, by a forward difference in P when the strands carry the pressure too."""
     if J is None:
         J = _balance(m, a, b, P_kPa * KPA_TO_MPA)[2:6]
     J11, J12, J21, J22 = J
     det = J11 * J22 - J12 * J21
-    dF = dP_kPa * KPA_TO_MPA * m.cap_area_mm2
-    return J22 * dF / det, -J21 * dF / det
+    if m.closed_form:
+        dF = dP_kPa * KPA_TO_MPA * m.cap_area_mm2
+        return J22 * dF / det, -J21 * dF / det
+    h = 1e-3  # kPa: the residual is linear in P but for lambda_0's dependence on T
+    R0 = _balance(m, a, b, P_kPa * KPA_TO_MPA)
+    R1 = _balance(m, a, b, (P_kPa + h) * KPA_TO_MPA)
+    gF = -(R1[0] - R0[0]) / h * dP_kPa
+    gM = -(R1[1] - R0[1]) / h * dP_kPa
+    return (gF * J22 - gM * J12) / det, (gM * J11 - gF * J21) / det
 
 
 def _advance(m: ActuationModel, a, b, P0, P1, depth=0, J=None):
@@ -304,11 +470,19 @@ def _advance(m: ActuationModel, a, b, P0, P1, depth=0, J=None):
     return an, bn, res, it, Jn
 
 
-_DESIGN_FIELDS = ("k1L_N", "k2L_N", "resin_gain1", "resin_gain2", "axial_stiffness_N")
+_DESIGN_FIELDS = ("k1L_N", "k2L_N", "resin_gain1", "resin_gain2", "axial_stiffness_N",
+                  "d1_mm", "d2_mm")
 
 
 def _take(m: ActuationModel, idx: NDArray) -> ActuationModel:
-    return dataclasses.replace(m, **{k: getattr(m, k)[idx] for k in _DESIGN_FIELDS})
+    """The designs `idx` of a flat model (the laws are flat already)."""
+    laws = {}
+    for k in ("law1", "law2"):
+        law = getattr(m, k)
+        if law is not None:
+            laws[k] = dataclasses.replace(law, value=law.value[idx], slope=law.slope[idx],
+                                          strain=law.strain[idx])
+    return dataclasses.replace(m, **{k: getattr(m, k)[idx] for k in _DESIGN_FIELDS}, **laws)
 
 
 def _check_pressures(pressures_kPa: ArrayLike) -> NDArray:
@@ -388,23 +562,71 @@ def _shape_quantities(a: NDArray, b: NDArray, L: float) -> dict[str, NDArray]:
     }
 
 
-def _strains(m: ActuationModel, a: NDArray, b: NDArray) -> dict[str, NDArray]:
+def _strains(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray | float = 0.0
+             ) -> dict[str, NDArray]:
+    """Silicone and strand strains, the strands' state and the lattice's share of the load.
+
+    a, b: (n_pressures, *designs) or (*designs,) with P_kPa of the leading axis (or one).
+    """
     ro = m.section.outer_mm
     lam1, lam2 = a - b * ro, a + b * ro  # the outer surface on side 1 (x = +ro) and side 2
-    # lattice of side 1 spans x in [0, Ris]: its stretch is extreme at x = 0 or x = Ris
-    e1 = np.maximum(np.abs(a - 1.0), np.abs(a - b * m.Ris_mm - 1.0))
-    e2 = np.maximum(np.abs(a - 1.0), np.abs(a + b * m.Ris_mm - 1.0))
-    return {
+    a = np.asarray(a, float)
+    dshape = np.shape(m.k1L_N)
+    nd = int(np.prod(dshape)) if dshape else 1
+    A = a.reshape(-1, nd)
+    B = np.asarray(b, float).reshape(-1, nd)
+    P = np.broadcast_to(np.asarray(P_kPa, float).reshape(-1, 1), A.shape)
+    out = {k: np.zeros(A.shape) for k in (
+        "resin_strain", "lattice_force_N", "lattice_share", "min_law_stretch",
+        "max_law_stretch")}
+    for k in ("strand_tension_N", "strand_strain", "radial_strain"):
+        out[k + "_1"] = np.zeros(A.shape)
+        out[k + "_2"] = np.zeros(A.shape)
+    flat = m if not dshape else dataclasses.replace(
+        m, **{k: np.ravel(getattr(m, k)) for k in _DESIGN_FIELDS})
+    out["min_law_stretch"][:] = np.inf
+    out["max_law_stretch"][:] = -np.inf
+    for j in range(A.shape[0]):
+        F = 0.0
+        for side in (1, 2):
+            # the arc nodes and both ends of the arc (x = 0 and x = +-Ris) where |lambda - 1|
+            # of a linear field is largest
+            x = np.concatenate([_arc_x(m, side), [0.0, (1 if side == 1 else -1) * m.Ris_mm]])
+            lam = A[j][:, None] - B[j][:, None] * x
+            t = half_terms(flat, side, lam, P[j])
+            F = F + t["g"][:, :ARC_NODES] @ _ARC_W
+            total = t["strand_strain"] + t["flex_strain"]
+            out["resin_strain"][j] = np.maximum(out["resin_strain"][j], total.max(axis=1))
+            out[f"strand_tension_N_{side}"][j] = t["tension_N"].max(axis=1)
+            out[f"strand_strain_{side}"][j] = t["strand_strain"].max(axis=1)
+            out[f"radial_strain_{side}"][j] = np.maximum(t["radial_strain"].max(axis=1), 0.0)
+            out["min_law_stretch"][j] = np.minimum(out["min_law_stretch"][j], t["mu"].min(1))
+            out["max_law_stretch"][j] = np.maximum(out["max_law_stretch"][j], t["mu"].max(1))
+        out["lattice_force_N"][j] = F
+        Fp = P[j] * KPA_TO_MPA * m.cap_area_mm2
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out["lattice_share"][j] = np.where(Fp > 0, F / np.where(Fp > 0, Fp, 1.0), 0.0)
+    shape = np.shape(a)
+    res = {k: v.reshape(shape) for k, v in out.items()}
+    res.update({
         "side_stretch_1": lam1,
         "side_stretch_2": lam2,
         "max_strain": np.maximum(np.abs(lam1 - 1.0), np.abs(lam2 - 1.0)),
-        "resin_strain": np.maximum(m.resin_gain1 * e1, m.resin_gain2 * e2),
-    }
+        "radial_strain": np.maximum(res["radial_strain_1"], res["radial_strain_2"]),
+    })
+    return res
+
+
+def _law_range(m: ActuationModel) -> tuple[float, float]:
+    if m.law1 is None:
+        return (-math.inf, math.inf)
+    return (m.law1.lo, m.law1.hi)
 
 
 def _state_warnings(
     m: ActuationModel, pressure_kPa: float, converged: bool, residual: float,
     lam1: float, lam2: float, max_strain: float, resin_strain: float,
+    radial: float = 0.0, law_stretch: tuple[float, float] = (1.0, 1.0),
 ) -> list[str]:
     w: list[str] = []
     if not converged:
@@ -417,8 +639,16 @@ def _state_warnings(
         w.append(f"silicone strain {max_strain:.3g} is past its elongation at break "
                  f"{m.silicone.elongation_at_break:g}")
     if resin_strain > m.resin.elongation_at_break:
-        w.append(f"resin strain {resin_strain:.3g} (strand surface estimate) is past its "
+        w.append(f"resin strain {resin_strain:.3g} (strand tension + bending) is past its "
                  f"elongation at break {m.resin.elongation_at_break:g}")
+    if radial > MAX_RADIAL_STRAIN.value:
+        w.append(f"radial strain {radial:.3g} of the strands is above "
+                 f"{MAX_RADIAL_STRAIN.value:g}: the hoop tension stretches them so far that "
+                 "they bulge between the joints (the paper's assumption 1 fails)")
+    lo, hi = _law_range(m)
+    if law_stretch[0] < lo - 1e-9 or law_stretch[1] > hi + 1e-9:
+        w.append(f"a half's flexure stretch {law_stretch[0]:.3g}..{law_stretch[1]:.3g} leaves "
+                 f"the reduced law's range {lo:g}..{hi:g} (extrapolated linearly)")
     if pressure_kPa > MAX_PRESSURE_KPA.value:
         w.append(f"pressure {pressure_kPa:g} kPa is above the model's stated limit "
                  f"{MAX_PRESSURE_KPA.value:g} kPa")
@@ -427,11 +657,14 @@ def _state_warnings(
 
 def _validity(m: ActuationModel, P: NDArray, d: dict[str, NDArray]) -> NDArray:
     """Vectorized: True where a state would carry no warning."""
+    lo, hi = _law_range(m)
     return (
         d["converged"]
         & (np.minimum(d["side_stretch_1"], d["side_stretch_2"]) >= MIN_SIDE_STRETCH.value)
         & (d["max_strain"] <= m.silicone.elongation_at_break)
         & (d["resin_strain"] <= m.resin.elongation_at_break)
+        & (d["radial_strain"] <= MAX_RADIAL_STRAIN.value)
+        & (d["min_law_stretch"] >= lo - 1e-9) & (d["max_law_stretch"] <= hi + 1e-9)
         & (P <= MAX_PRESSURE_KPA.value)
     )
 
@@ -455,11 +688,15 @@ class ActuationState:
     tip_x_mm: float  # signed lateral tip position, side 1 = +x
     side_stretch: tuple[float, float]  # lambda at x = +ro (side 1) and x = -ro (side 2)
     max_strain: float  # largest |lambda - 1| of the silicone
-    resin_strain: float  # estimated largest strand surface strain
+    resin_strain: float  # largest strand strain: hoop tension + flexure bending (estimate)
     converged: bool
     residual: float
     iterations: int
     warnings: tuple[str, ...] = ()
+    lattice_share: float = 0.0  # the lattice's share of the cap's axial load P pi ri^2
+    strand_tension_N: tuple[float, float] = (0.0, 0.0)  # hoop tension of a strand, per side
+    strand_strain: tuple[float, float] = (0.0, 0.0)  # its stretch under that tension
+    radial_strain: tuple[float, float] = (0.0, 0.0)  # the strands' bulge, per side (A1 check)
 
     @property
     def valid(self) -> bool:
@@ -471,6 +708,8 @@ class ActuationState:
         d["side_stretch"] = list(self.side_stretch)
         d["warnings"] = list(self.warnings)
         d["pressure_kPa"] = self.pressure_kPa
+        for k in ("strand_tension_N", "strand_strain", "radial_strain"):
+            d[k] = list(getattr(self, k))
         return d
 
 
@@ -484,6 +723,8 @@ class ActuationResult:
     layers: int
     alpha_used_deg: float
     warnings: tuple[str, ...] = field(default=())
+    lattice_law: str = DEFAULT_LATTICE_LAW
+    strand_model: str = "full"
 
     @property
     def converged(self) -> bool:
@@ -493,7 +734,7 @@ class ActuationResult:
 def _states_from(m: ActuationModel, p: NDArray, sol: dict[str, NDArray]) -> list[ActuationState]:
     a, b = sol["stretch_centre"], sol["theta_per_mm"]
     shp = _shape_quantities(a, b, m.L_mm)
-    st = _strains(m, a, b)
+    st = _strains(m, a, b, p)
     states = []
     for j, P in enumerate(p):
         signed = float(shp["bend_angle_signed_deg"][j])
@@ -502,6 +743,10 @@ def _states_from(m: ActuationModel, p: NDArray, sol: dict[str, NDArray]) -> list
         res = float(sol["residual"][j])
         lam1, lam2 = float(st["side_stretch_1"][j]), float(st["side_stretch_2"][j])
         radius = float(shp["bend_radius_mm"][j])
+
+        def pair(key: str, j: int = j) -> tuple[float, float]:
+            return (float(st[key + "_1"][j]), float(st[key + "_2"][j]))
+
         states.append(ActuationState(
             pressure_kPa=float(P),
             stretch_centre=float(a[j]),
@@ -518,9 +763,14 @@ def _states_from(m: ActuationModel, p: NDArray, sol: dict[str, NDArray]) -> list
             converged=conv,
             residual=res,
             iterations=int(sol["iterations"][j]),
-            warnings=tuple(_state_warnings(m, float(P), conv, res, lam1, lam2,
-                                           float(st["max_strain"][j]),
-                                           float(st["resin_strain"][j]))),
+            warnings=tuple(_state_warnings(
+                m, float(P), conv, res, lam1, lam2, float(st["max_strain"][j]),
+                float(st["resin_strain"][j]), float(st["radial_strain"][j]),
+                (float(st["min_law_stretch"][j]), float(st["max_law_stretch"][j])))),
+            lattice_share=float(st["lattice_share"][j]),
+            strand_tension_N=pair("strand_tension_N"),
+            strand_strain=pair("strand_strain"),
+            radial_strain=pair("radial_strain"),
         ))
     return states
 
@@ -531,6 +781,8 @@ def simulate(
     silicone: Silicone | str = DEFAULT_SILICONE,
     resin: Material | str = DEFAULT_RESIN,
     stiffness_scale: tuple[float, float] = (1.0, 1.0),
+    lattice_law: str = DEFAULT_LATTICE_LAW,
+    strand_model: str = "full",
 ) -> ActuationResult:
     """Bend and elongation of one design at each pressure (default: DAS-PER A at 0..80 kPa).
 
@@ -539,6 +791,8 @@ def simulate(
     actuator : Actuator        geometry and strand diameters (mm); default the paper's A
     pressures_kPa : (n,) float, kPa gauge, >= 0, any order
     silicone, resin : material table keys or objects
+    lattice_law : "reduced" (default, the nonlinear frame's embedded law) or "linear"
+    strand_model : "full" (default), "inextensible" or "none" (see STRAND_MODELS)
 
     Returns
     -------
@@ -547,7 +801,8 @@ def simulate(
     """
     act = actuator if actuator is not None else Actuator()
     p = _check_pressures(pressures_kPa)
-    m = ActuationModel.of(act, silicone=silicone, resin=resin, stiffness_scale=stiffness_scale)
+    m = ActuationModel.of(act, silicone=silicone, resin=resin, stiffness_scale=stiffness_scale,
+                          lattice_law=lattice_law, strand_model=strand_model)
     sol = solve_equilibrium(m, p)
     states = _states_from(m, p, sol)
     lat = act.lattice
@@ -561,6 +816,8 @@ def simulate(
         layers=lat.layers,
         alpha_used_deg=lat.alpha_deg,
         warnings=notes,
+        lattice_law=lattice_law,
+        strand_model=strand_model,
     )
 
 
@@ -572,6 +829,8 @@ def sweep(
     silicone: Silicone | str = DEFAULT_SILICONE,
     resin: Material | str = DEFAULT_RESIN,
     stiffness_scale: tuple[float, float] = (1.0, 1.0),
+    lattice_law: str = DEFAULT_LATTICE_LAW,
+    strand_model: str = "full",
 ) -> dict[str, NDArray]:
     """The model vectorized over designs: every quantity as an array (n_pressures, *designs).
 
@@ -581,11 +840,12 @@ def sweep(
     (side_stretch_1/2, max_strain, resin_strain), ``valid`` (no warning), ``pressure_kPa``.
     """
     p = _check_pressures(pressures_kPa)
-    m = ActuationModel.of(actuator, d1_mm, d2_mm, silicone, resin, stiffness_scale)
+    m = ActuationModel.of(actuator, d1_mm, d2_mm, silicone, resin, stiffness_scale,
+                          lattice_law, strand_model)
     sol = solve_equilibrium(m, p)
     out = dict(sol)
     out.update(_shape_quantities(sol["stretch_centre"], sol["theta_per_mm"], m.L_mm))
-    out.update(_strains(m, sol["stretch_centre"], sol["theta_per_mm"]))
+    out.update(_strains(m, sol["stretch_centre"], sol["theta_per_mm"], p))
     Pb = p.reshape((-1,) + (1,) * m.k1L_N.ndim)
     out["valid"] = _validity(m, Pb, out)
     out["pressure_kPa"] = p
@@ -637,13 +897,16 @@ class _Forward:
     """Forward evaluations at one pressure, warm-started from the nearest solved design."""
 
     def __init__(self, actuator: Actuator, pressure_kPa: float, silicone, resin,
-                 stiffness_scale: tuple[float, float] = (1.0, 1.0)):
+                 stiffness_scale: tuple[float, float] = (1.0, 1.0),
+                 lattice_law: str = DEFAULT_LATTICE_LAW):
         self.act, self.P, self.silicone, self.resin = actuator, pressure_kPa, silicone, resin
         self.scale = stiffness_scale
+        self.law = lattice_law
         self._seed: tuple[NDArray, NDArray, NDArray, NDArray] | None = None
 
     def grid(self, d1: NDArray, d2: NDArray) -> dict[str, NDArray]:
-        out = sweep(d1, d2, [self.P], self.act, self.silicone, self.resin, self.scale)
+        out = sweep(d1, d2, [self.P], self.act, self.silicone, self.resin, self.scale,
+                    self.law)
         out = {k: (v[0] if k != "pressure_kPa" else v) for k, v in out.items()}
         self._seed = (np.ravel(np.broadcast_to(d1, out["stretch_centre"].shape)),
                       np.ravel(np.broadcast_to(d2, out["stretch_centre"].shape)),
@@ -652,7 +915,7 @@ class _Forward:
 
     def at(self, d1: float, d2: float) -> dict[str, float]:
         m = ActuationModel.of(self.act, np.array([d1]), np.array([d2]), self.silicone,
-                              self.resin, self.scale)
+                              self.resin, self.scale, self.law)
         a0, b0 = np.ones(1), np.zeros(1)
         if self._seed is not None:
             s1, s2, sa, sb = self._seed
@@ -665,7 +928,7 @@ class _Forward:
         out = {"stretch_centre": a, "theta_per_mm": b, "residual": res,
                "converged": res < RESIDUAL_TOL}
         out.update(_shape_quantities(a, b, m.L_mm))
-        out.update(_strains(m, a, b))
+        out.update(_strains(m, a, b, self.P))
         out["valid"] = _validity(m, np.array([self.P]), out)
         return {k: (float(v[0]) if np.ndim(v) else float(v)) for k, v in out.items()}
 
@@ -723,6 +986,7 @@ def inverse_design(
     d_max_mm: float = STRANDS.max_diameter_mm.value,
     rtol: float = 1e-9,
     stiffness_scale: tuple[float, float] = (1.0, 1.0),
+    lattice_law: str = DEFAULT_LATTICE_LAW,
 ) -> InverseResult:
     """Strand diameters (d1, d2) in d_min..d_max that reach bending targets at `pressure_kPa`.
 
@@ -770,7 +1034,7 @@ def inverse_design(
     if two_d and (d1_mm is not None or d2_mm is not None):
         raise ValueError("two targets need both diameters free: do not fix d1_mm or d2_mm")
 
-    fwd = _Forward(act, P, silicone, resin, stiffness_scale)
+    fwd = _Forward(act, P, silicone, resin, stiffness_scale, lattice_law)
     targets: dict[str, Any] = {}
     if bend_angle_deg is not None:
         targets["bend_angle_deg"] = bend_angle_deg
@@ -788,7 +1052,7 @@ def inverse_design(
         d1, d2 = _inverse_2d(fwd, targets, stiffer_side, d_min_mm, d_max_mm, rtol,
                              UnreachableTarget)
     result = simulate(dataclasses.replace(act, d1_mm=d1, d2_mm=d2), [P], silicone, resin,
-                      stiffness_scale)
+                      stiffness_scale, lattice_law)
     state = result.states[0]
     mism = []
     for k, v in targets.items():
