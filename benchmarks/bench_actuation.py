@@ -9,7 +9,9 @@
   bracket + Brent with warm-started Newton). Naive: Brent on d1 with a cold continuation per
   evaluation (`simulate`), the straightforward composition.
 - section integrals: the measured order/error/time table (closed form vs Gauss-Chebyshev).
-Aims (issue 3): sweep < 5 ms, inverse < 100 ms.
+- the default model (reduced law + strand load) beside the paper's (linear springs): the same
+  9-point sweep, and the cost of building the model (the law's table interpolation).
+Aims (issue 3): sweep < 5 ms, inverse < 100 ms; issue 13: the default 9-point sweep < 10 ms.
 """
 
 from __future__ import annotations
@@ -24,12 +26,12 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 from scipy.optimize import brentq
 
+from benchmarks.naive_actuation import solve_naive
 from model.actuation import (
     PAPER_PRESSURES_KPA,
     ActuationModel,
     inverse_design,
     simulate,
-    solve_naive,
 )
 from model.geometry import Actuator
 from model.silicone import quadrature_error_table
@@ -51,8 +53,11 @@ def main() -> None:
     args = ap.parse_args()
     act = Actuator(d1_mm=1.0, d2_mm=2.0)
 
-    t_ours, res = median_ms(lambda: simulate(act, PAPER_PRESSURES_KPA), args.repeats)
-    m = ActuationModel.of(act)
+    paper = {"lattice_law": "linear", "strand_model": "none"}
+    t_default, dres = median_ms(lambda: simulate(act, PAPER_PRESSURES_KPA), args.repeats)
+    t_build, _ = median_ms(lambda: ActuationModel.of(act), args.repeats)
+    t_ours, res = median_ms(lambda: simulate(act, PAPER_PRESSURES_KPA, **paper), args.repeats)
+    m = ActuationModel.of(act, **paper)
 
     def naive_sweep():
         return [solve_naive(m, p) for p in PAPER_PRESSURES_KPA]
@@ -62,20 +67,27 @@ def main() -> None:
     ok_naive = sum(s["converged"] for s in nres)
     print("| task | method | median (ms) | converged | ratio naive/ours |")
     print("|---|---|---|---|---|")
-    print(f"| 9-point sweep | ours (continuation + Newton) | {t_ours:.2f} | {ok_ours}/9 | |")
+    ok_def = sum(s.converged for s in dres.states)
+    print(f"| 9-point sweep | default: reduced law + strands | {t_default:.2f} | {ok_def}/9 | "
+          f"|")
+    print(f"| build the default model (law table interpolation) | | {t_build:.2f} | | |")
+    print(f"| 9-point sweep | ours, paper's model (continuation + Newton) | {t_ours:.2f} | "
+          f"{ok_ours}/9 | |")
     print(f"| 9-point sweep | naive fsolve (R_b, psi) | {t_naive:.2f} | {ok_naive}/9 "
           f"| {t_naive / t_ours:.1f} |")
 
     target, P = 15.0, 80.0
-    t_inv, inv = median_ms(lambda: inverse_design(P, bend_angle_deg=target), args.repeats)
+    t_inv, inv = median_ms(lambda: inverse_design(P, bend_angle_deg=target, **paper),
+                           args.repeats)
 
     def naive_inverse():
         def f(d1):
-            return simulate(Actuator(d1_mm=d1, d2_mm=2.0), [P]).states[0].bend_angle_deg - target
+            return simulate(Actuator(d1_mm=d1, d2_mm=2.0), [P],
+                            **paper).states[0].bend_angle_deg - target
         return brentq(f, 0.6, 1.999, xtol=1e-12)
 
     t_ninv, d_naive = median_ms(naive_inverse, max(3, args.repeats // 3))
-    print(f"| inverse 15 deg at 80 kPa | ours | {t_inv:.2f} | d1 {inv.d1_mm:.6f} mm, "
+    print(f"| inverse 15 deg at 80 kPa (paper's model) | ours | {t_inv:.2f} | d1 {inv.d1_mm:.6f} mm, "
           f"residual {inv.residual:.1e} | |")
     print(f"| inverse 15 deg at 80 kPa | naive Brent + cold continuation | {t_ninv:.2f} | "
           f"d1 {d_naive:.6f} mm | {t_ninv / t_inv:.1f} |")

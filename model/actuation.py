@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -41,10 +40,7 @@ from model.stiffness import (
 )
 from model.strands import (
     MAX_RADIAL_STRAIN,
-    d_net_stretch_d_strain,
-    d_tension_d_stretch,
     net_axial_force_N,
-    net_stretch,
     radial_strain,
     strand_area_mm2,
     strand_tension_N,
@@ -68,10 +64,10 @@ MAX_HALVINGS = 12
 
 #: how a half lattice's flexure carries force: "reduced" (the nonlinear frame's embedded law,
 #: model/reduced_law.py, the default: the linear spring is outside its range at working
-#: stretch, docs/model.md sec. 7) or "linear" (the small-strain Castigliano spring, the paper's)
+#: stretch, docs/model.md sec. 8) or "linear" (the small-strain Castigliano spring, the paper's)
 LATTICE_LAWS = ("reduced", "linear")
 DEFAULT_LATTICE_LAW = "reduced"
-#: the pressure's load on the strands (docs/model.md sec. 5): "full" (hoop tension, its axial
+#: the pressure's load on the strands (docs/model.md sec. 6): "full" (hoop tension, its axial
 #: pull and the strands' stretch), "inextensible" (tension and pull, no stretch) or "none"
 #: (the paper's model). Not a user option: "full" is the physics; the others exist to measure
 #: what each effect contributes (benchmarks/effect_contributions.py).
@@ -222,56 +218,81 @@ def _resin_gain(
 # the balance, its Jacobian and its potential
 
 
+def _strand_state(m: ActuationModel, side: int, lam: NDArray, P: NDArray) -> dict[str, NDArray]:
+    """The strands of half `side` at local axial stretch `lam` under the pressure P (kPa).
+
+    Hoop equilibrium gives the tension T; it stretches the strands by eps = T / (E A); the FREE
+    kinematics (1 + eps)^2 = lambda^2 sin^2(alpha) + lambda_theta^2 cos^2(alpha) then set the
+    radius the strands hold, lambda_theta. T is first taken on the reference radius and then
+    once more on the radius that gives (one fixed-point step; the next would move
+    lambda_theta by O(eps^3)). docs/model.md sec. 6.
+    """
+    d = (m.d1_mm if side == 1 else m.d2_mm).ravel()
+    d = d.reshape((-1,) + (1,) * (lam.ndim - 1))
+    R, al, ri = m.Ris_mm, m.alpha_deg, m.ri_mm
+    t = math.tan(math.radians(al))
+    zero = np.zeros(lam.shape)
+    if m.strand_model == "none":
+        return {"T": zero, "eps": zero, "hoop": 1.0 + zero, "pull": zero}
+    T = strand_tension_N(P, ri, R, al, lam) + zero
+    if m.strand_model == "inextensible":
+        return {"T": T, "eps": zero, "hoop": 1.0 + zero,
+                "pull": net_axial_force_N(P, ri, R, al, lam) + zero}
+    EA = m.E_MPa * strand_area_mm2(d)
+    hoop = 1.0 + radial_strain(T / EA, lam, al)
+    # the tension on the radius the strands hold: tan(alpha') = lambda tan(alpha) / hoop
+    hoop = np.maximum(hoop, 0.5)
+    ap = np.arctan(lam * t / hoop)
+    pk = P * 1e-3
+    T = math.pi * pk * ri * R * hoop * np.sin(ap) / (2.0 * np.cos(ap) ** 2)
+    eps = T / EA
+    hoop = np.maximum(1.0 + radial_strain(eps, lam, al), 0.5)
+    pull = net_axial_force_N(P, ri, R, al, lam) / hoop  # pi p ri R' tan^2(alpha')
+    return {"T": T, "eps": eps, "hoop": hoop, "pull": pull}
+
+
+#: step of the central difference that gives d(pull)/d(lambda) of the stretched strands
+_DLAM = 1e-6
+
+
 def half_terms(m: ActuationModel, side: int, lam: NDArray, P_kPa: NDArray) -> dict[str, NDArray]:
     """Axial force of half `side` (1 or 2) per its local stretch `lam` (flat designs first,
-    then any axes), with the strands' state there (docs/model.md sec. 5 and 7).
+    then any axes), with the strands' state there (docs/model.md sec. 6 and 8).
 
-    The strand tension T from hoop equilibrium stretches the strands by eps = T / (E A); with
-    the joints held on the cylinder the stretched strands reach the axial stretch lambda_0
-    (`net_stretch`), from which the half's flexure is measured: mu = lambda / lambda_0. The
-    half then pulls on the cap with its flexure law at mu plus the strands' axial pull F_T:
+    The half pulls on the cap with its flexure law at lambda plus the strands' axial pull,
+    the axial component of their hoop tension on the radius they hold:
 
-    .. math:: g(\lambda) = F_{flex}(\lambda / \lambda_0(\varepsilon(T(\lambda))))
-              + F_T(\lambda)
+    .. math:: g(\\lambda) = F_{flex}(\\lambda) + \\pi p r_i R \\lambda^2 \tan^2\alpha /
+              \\lambda_\theta
 
-    Returns ``g`` (N, as if the whole half were at lam), ``dg`` (d g / d lam), ``mu``,
-    ``tension_N``, ``strand_strain`` (tension only), ``radial_strain``, ``flex_strain`` (the
-    strands' bending surface strain) and ``flex_N``.
+    The thinner the strands, the more the tension stretches them, the larger the radius they
+    hold and the less they pull: the thin side lengthens more, the robot bends toward the
+    stiffer side. Returns ``g`` (N, as if the whole half were at lam), ``dg`` (d g / d lam),
+    ``mu`` (the flexure's stretch), ``tension_N``, ``strand_strain`` (tension only),
+    ``radial_strain`` (lambda_theta - 1), ``flex_strain`` (the strands' bending surface
+    strain), ``flex_N`` and ``pull_N``.
     """
     lam = np.asarray(lam, dtype=float)
     P = np.asarray(P_kPa, dtype=float).reshape((-1,) + (1,) * (lam.ndim - 1))
-    d = (m.d1_mm if side == 1 else m.d2_mm).ravel()
-    d = d.reshape((-1,) + (1,) * (lam.ndim - 1))
-    R, al = m.Ris_mm, m.alpha_deg
-    zero = np.zeros(lam.shape)
-    if m.strand_model == "none":
-        T = dT = eps = deps = FT = dFT = zero
+    st = _strand_state(m, side, lam, P)
+    if m.strand_model == "full":
+        dpull = (_strand_state(m, side, lam + _DLAM, P)["pull"]
+                 - _strand_state(m, side, lam - _DLAM, P)["pull"]) / (2 * _DLAM)
     else:
-        T = strand_tension_N(P, m.ri_mm, R, al, lam) + zero
-        dT = d_tension_d_stretch(P, m.ri_mm, R, al, lam) + zero
-        FT = net_axial_force_N(P, m.ri_mm, R, al, lam) + zero
-        dFT = 2.0 * FT / lam
-        if m.strand_model == "full":
-            EA = m.E_MPa * strand_area_mm2(d)
-            eps, deps = T / EA, dT / EA
-        else:
-            eps = deps = zero
-    lam0 = net_stretch(eps, al) if m.strand_model == "full" else 1.0 + zero
-    dlam0 = d_net_stretch_d_strain(eps, al) * deps if m.strand_model == "full" else zero
-    mu = lam / lam0
-    dmu = 1.0 / lam0 - lam * dlam0 / lam0**2
+        dpull = 2.0 * st["pull"] / lam
     law = m.law1 if side == 1 else m.law2
+    shape = (-1,) + (1,) * (lam.ndim - 1)
     if law is None:
-        kL = (m.k1L_N if side == 1 else m.k2L_N).ravel().reshape(d.shape)
-        Ff, dFf = kL * (mu - 1.0), kL + zero
-        gain = (m.resin_gain1 if side == 1 else m.resin_gain2).ravel().reshape(d.shape)
-        flex_strain = gain * np.abs(mu - 1.0)
+        kL = (m.k1L_N if side == 1 else m.k2L_N).ravel().reshape(shape)
+        Ff, dFf = kL * (lam - 1.0), kL + np.zeros(lam.shape)
+        gain = (m.resin_gain1 if side == 1 else m.resin_gain2).ravel().reshape(shape)
+        flex_strain = gain * np.abs(lam - 1.0)
     else:
-        Ff, dFf = law.force(mu)
-        flex_strain = law.surface_strain(mu)
-    return {"g": Ff + FT, "dg": dFf * dmu + dFT, "mu": mu, "tension_N": T,
-            "strand_strain": eps, "radial_strain": radial_strain(eps, lam, al),
-            "flex_strain": flex_strain, "flex_N": Ff, "pull_N": FT}
+        Ff, dFf = law.force(lam)
+        flex_strain = law.surface_strain(lam)
+    return {"g": Ff + st["pull"], "dg": dFf + dpull, "mu": lam, "tension_N": st["T"],
+            "strand_strain": st["eps"], "radial_strain": st["hoop"] - 1.0,
+            "flex_strain": flex_strain, "flex_N": Ff, "pull_N": st["pull"]}
 
 
 def _arc_x(m: ActuationModel, side: int) -> NDArray:
@@ -853,43 +874,6 @@ def sweep(
 
 
 # ---------------------------------------------------------------------------------------------
-# the naive alternative: fsolve on (bend radius, bend angle) from a fixed start
-
-
-def solve_naive(
-    m: ActuationModel, pressure_kPa: float, start: tuple[float, float] = (100.0, 0.5),
-    index: int | None = None,
-) -> dict[str, float]:
-    """The textbook route, for comparison only: scipy.optimize.fsolve on (R_b mm, psi rad).
-
-    lambda_c = R_b psi / L and theta = psi / L: singular at psi = 0 (straight, R_b infinite),
-    and started from a fixed guess rather than continued. Returns stretch_centre,
-    theta_per_mm, residual (same measure as ours), converged (fsolve's flag and residual <
-    RESIDUAL_TOL ... relaxed to 1e-8, since fsolve's own tolerance is 1.5e-8 in x).
-    """
-    from scipy.optimize import fsolve
-
-    sub = m if index is None else _take(m, np.array([index]))
-    P = np.array([pressure_kPa * KPA_TO_MPA])
-    ro, L = sub.section.outer_mm, sub.L_mm
-
-    def f(x):
-        a = np.array([x[0] * x[1] / L])
-        b = np.array([x[1] / L])
-        RF, RM, *_rest, scale = _balance(sub, a, b, P)
-        return [float(RF[0] / scale[0]), float(RM[0] / (scale[0] * ro))]
-
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("ignore")
-        x, _info, ier, _msg = fsolve(f, start, full_output=True)
-        a, b = x[0] * x[1] / L, x[1] / L
-        r = np.abs(f(x))
-    res = float(np.max(r)) if np.all(np.isfinite(r)) and a > abs(b) * ro else math.inf
-    return {"stretch_centre": float(a), "theta_per_mm": float(b), "residual": res,
-            "converged": bool(ier == 1 and res < 1e-8)}
-
-
-# ---------------------------------------------------------------------------------------------
 # inverse design
 
 
@@ -898,15 +882,16 @@ class _Forward:
 
     def __init__(self, actuator: Actuator, pressure_kPa: float, silicone, resin,
                  stiffness_scale: tuple[float, float] = (1.0, 1.0),
-                 lattice_law: str = DEFAULT_LATTICE_LAW):
+                 lattice_law: str = DEFAULT_LATTICE_LAW, strand_model: str = "full"):
         self.act, self.P, self.silicone, self.resin = actuator, pressure_kPa, silicone, resin
         self.scale = stiffness_scale
         self.law = lattice_law
+        self.strands = strand_model
         self._seed: tuple[NDArray, NDArray, NDArray, NDArray] | None = None
 
     def grid(self, d1: NDArray, d2: NDArray) -> dict[str, NDArray]:
         out = sweep(d1, d2, [self.P], self.act, self.silicone, self.resin, self.scale,
-                    self.law)
+                    self.law, self.strands)
         out = {k: (v[0] if k != "pressure_kPa" else v) for k, v in out.items()}
         self._seed = (np.ravel(np.broadcast_to(d1, out["stretch_centre"].shape)),
                       np.ravel(np.broadcast_to(d2, out["stretch_centre"].shape)),
@@ -915,7 +900,7 @@ class _Forward:
 
     def at(self, d1: float, d2: float) -> dict[str, float]:
         m = ActuationModel.of(self.act, np.array([d1]), np.array([d2]), self.silicone,
-                              self.resin, self.scale, self.law)
+                              self.resin, self.scale, self.law, self.strands)
         a0, b0 = np.ones(1), np.zeros(1)
         if self._seed is not None:
             s1, s2, sa, sb = self._seed
@@ -987,6 +972,7 @@ def inverse_design(
     rtol: float = 1e-9,
     stiffness_scale: tuple[float, float] = (1.0, 1.0),
     lattice_law: str = DEFAULT_LATTICE_LAW,
+    strand_model: str = "full",
 ) -> InverseResult:
     """Strand diameters (d1, d2) in d_min..d_max that reach bending targets at `pressure_kPa`.
 
@@ -1034,7 +1020,7 @@ def inverse_design(
     if two_d and (d1_mm is not None or d2_mm is not None):
         raise ValueError("two targets need both diameters free: do not fix d1_mm or d2_mm")
 
-    fwd = _Forward(act, P, silicone, resin, stiffness_scale, lattice_law)
+    fwd = _Forward(act, P, silicone, resin, stiffness_scale, lattice_law, strand_model)
     targets: dict[str, Any] = {}
     if bend_angle_deg is not None:
         targets["bend_angle_deg"] = bend_angle_deg
@@ -1052,7 +1038,7 @@ def inverse_design(
         d1, d2 = _inverse_2d(fwd, targets, stiffer_side, d_min_mm, d_max_mm, rtol,
                              UnreachableTarget)
     result = simulate(dataclasses.replace(act, d1_mm=d1, d2_mm=d2), [P], silicone, resin,
-                      stiffness_scale, lattice_law)
+                      stiffness_scale, lattice_law, strand_model)
     state = result.states[0]
     mism = []
     for k, v in targets.items():
@@ -1298,52 +1284,3 @@ def _colormap(n: int) -> list:
 
     cm = colormaps["viridis"]
     return [cm(0.15 + 0.7 * i / max(n - 1, 1)) for i in range(n)]
-
-
-# ---------------------------------------------------------------------------------------------
-# where methods fail
-
-
-def convergence_map(
-    d1_mm: ArrayLike,
-    d2_mm: ArrayLike,
-    pressures_kPa: ArrayLike,
-    actuator: Actuator | None = None,
-    naive: bool = True,
-    naive_start: tuple[float, float] = (100.0, 0.5),
-) -> dict[str, NDArray]:
-    """Convergence and residual of our solver and of the naive one over a (d1, d2, P) grid.
-
-    Returns arrays of shape (n_pressures, n_d1, n_d2): ``ours_converged``, ``ours_residual``,
-    ``ours_iterations``, ``valid`` (our state carries no warning), and with `naive`:
-    ``naive_converged`` (fsolve's flag and residual < 1e-8), ``naive_residual``,
-    ``naive_agrees`` (converged to our state: |d lambda_c| < 1e-6 and |d theta| L < 1e-6 rad).
-    """
-    d1 = np.asarray(d1_mm, dtype=float)
-    d2 = np.asarray(d2_mm, dtype=float)
-    p = _check_pressures(pressures_kPa)
-    D1, D2 = np.meshgrid(d1, d2, indexing="ij")
-    out = sweep(D1, D2, p, actuator)
-    res = {
-        "d1_mm": d1, "d2_mm": d2, "pressure_kPa": p,
-        "ours_converged": out["converged"], "ours_residual": out["residual"],
-        "ours_iterations": out["iterations"], "valid": out["valid"],
-    }
-    if naive:
-        m = ActuationModel.of(actuator, D1.ravel(), D2.ravel())
-        nc = np.zeros(out["converged"].shape, dtype=bool)
-        nr = np.full(out["converged"].shape, np.inf)
-        agree = np.zeros(out["converged"].shape, dtype=bool)
-        L = m.L_mm
-        for j, P in enumerate(p):
-            for k in range(D1.size):
-                i1, i2 = np.unravel_index(k, D1.shape)
-                s = solve_naive(m, float(P), naive_start, index=k)
-                nc[j, i1, i2] = s["converged"]
-                nr[j, i1, i2] = s["residual"]
-                agree[j, i1, i2] = s["converged"] and (
-                    abs(s["stretch_centre"] - out["stretch_centre"][j, i1, i2]) < 1e-6
-                    and abs(s["theta_per_mm"] - out["theta_per_mm"][j, i1, i2]) * L < 1e-6
-                )
-        res.update(naive_converged=nc, naive_residual=nr, naive_agrees=agree)
-    return res

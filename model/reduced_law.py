@@ -4,7 +4,7 @@ for the embedded half lattice (joints held on the cylinder, stretch imposed) and
 
 `python -m model.reduced_law --regenerate` rebuilds the table (model/data/reduced_law.json) from
 model/corotational.py; `--validate` checks it against fresh frame solves off its grid and
-`--chart FILE.png` draws that error. docs/model.md (sec. 6) states the law and its limits.
+`--chart FILE.png` draws that error. docs/model.md (sec. 7) states the law and its limits.
 """
 
 from __future__ import annotations
@@ -157,23 +157,32 @@ def frame_curve(
             "d_mm": d_mm, "length_mm": L_m * 1e3}
 
 
-def regenerate(path: Path = DATA_PATH, say: Callable[[str], None] | None = None) -> dict:
-    """Solve the frame on the whole grid and write the table (JSON). Minutes; progress to `say`."""
+def regenerate(path: Path = DATA_PATH, say: Callable[[str], None] | None = None,
+               cases: tuple[str, ...] = BOUNDARY_CASES) -> dict:
+    """Solve the frame on the whole grid and write the table (JSON). Minutes; progress to `say`.
+
+    `cases` rebuilds only those boundary cases and keeps the others of an existing table.
+    """
     say = say or (lambda _m: None)
     lam = np.array(STRETCH_NODES)
+    old = json.loads(path.read_text()) if path.exists() else {}
     table: dict = {
         "about": "F_half R^2 / (E I) of a half quad-helix lattice from the corotational frame "
-                 "(model/corotational.py); docs/model.md sec. 6",
+                 "(model/corotational.py); docs/model.md sec. 7",
         "command": REGENERATE,
         "stretch": list(STRETCH_NODES), "alpha_deg": list(ALPHA_NODES),
         "fill": list(FILL_NODES), "elements_per_segment": ELEMENTS_PER_SEGMENT,
         "embedded_layers": EMBEDDED_LAYERS, "coupon_layers": COUPON_LAYERS,
         "material": "flexible-resin (poisson 0.45)", "cases": {},
     }
+    same_grid = all(old.get(k) == table[k] for k in ("stretch", "alpha_deg", "fill",
+                                                      "elements_per_segment"))
+    if same_grid:
+        table["cases"].update({k: v for k, v in old.get("cases", {}).items() if k not in cases})
     t0 = time.perf_counter()
-    total = len(BOUNDARY_CASES) * len(ALPHA_NODES) * len(FILL_NODES)
+    total = len(cases) * len(ALPHA_NODES) * len(FILL_NODES)
     k = 0
-    for case in BOUNDARY_CASES:
+    for case in cases:
         F = np.zeros((len(ALPHA_NODES), len(FILL_NODES), lam.size))
         S = np.zeros_like(F)
         for i, a in enumerate(ALPHA_NODES):
@@ -187,11 +196,12 @@ def regenerate(path: Path = DATA_PATH, say: Callable[[str], None] | None = None)
                     f"{time.perf_counter() - t0:.0f} s")
         table["cases"][case] = {"f": np.round(F, 10).tolist(),
                                 "surface_strain": np.round(S, 8).tolist()}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(table, separators=(",", ":")) + "\n")
-    tmp.replace(path)
-    _table.cache_clear()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(table, separators=(",", ":")) + "\n")
+        tmp.replace(path)  # after each case: a long run keeps what it finished
+        _table.cache_clear()
+        _interpolators.cache_clear()
     return table
 
 
@@ -238,7 +248,8 @@ class HalfLaw:
         h = float(self.nodes[1] - self.nodes[0])
         shape = lam.shape
         flat = lam.reshape(shape[0], -1)
-        j = np.clip(np.floor((flat - self.lo) / h).astype(int), 0, n - 2)
+        # the small shift puts a stretch on a node exactly on it (t = 0): lambda = 1 gives 0 N
+        j = np.clip(np.floor((flat - self.lo) / h + 1e-9).astype(int), 0, n - 2)
         t = (flat - self.nodes[j]) / h
         v0 = np.take_along_axis(self.value, j, 1)
         v1 = np.take_along_axis(self.value, j + 1, 1)
@@ -276,14 +287,9 @@ def dimensionless_law(case: str, alpha_deg: ArrayLike, fill: ArrayLike) -> tuple
     log(f / (lambda - 1)), which is smooth and positive where f is (the law is monotonic);
     at lambda = 1 the node carries no force.
     """
-    from scipy.interpolate import RegularGridInterpolator
-
     if case not in BOUNDARY_CASES:
         raise ValueError(f"case must be one of {list(BOUNDARY_CASES)} (got {case!r})")
     tab = _table()
-    lam = np.array(tab["stretch"])
-    f = np.array(tab["cases"][case]["f"])
-    s = np.array(tab["cases"][case]["surface_strain"])
     a, u = np.broadcast_arrays(np.atleast_1d(np.asarray(alpha_deg, float)),
                                np.atleast_1d(np.asarray(fill, float)))
     a, u = a.ravel(), u.ravel()
@@ -298,6 +304,25 @@ def dimensionless_law(case: str, alpha_deg: ArrayLike, fill: ArrayLike) -> tuple
         raise ValueError(f"strand fill d / ((pi/2) R sin alpha) must be in the reduced law's "
                          f"range {lo_u:g}..{hi_u:g} (got {u[bad][0]:.3g})")
     u = np.clip(u, lo_u, hi_u)
+    secant, strain = _interpolators(case)
+    pts = np.column_stack([a, np.log(u)])
+    dl = np.array(tab["stretch"]) - 1.0
+    return np.exp(secant(pts)) * dl, strain(pts)
+
+
+@lru_cache(maxsize=4)
+def _interpolators(case: str):
+    """The (alpha, log fill) interpolators of one case's secant log(f / (lambda - 1)) and
+    strain, built once (the design loop builds models thousands of times)."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    tab = _table()
+    if case not in tab["cases"]:
+        raise FileNotFoundError(f"the reduced law's table has no {case!r} case; run "
+                                f"`{REGENERATE} --case {case}`")
+    lam = np.array(tab["stretch"])
+    f = np.array(tab["cases"][case]["f"])
+    s = np.array(tab["cases"][case]["surface_strain"])
     dl = lam - 1.0
     off = np.abs(dl) > 1e-12
     sec = np.full(f.shape, np.nan)
@@ -306,10 +331,8 @@ def dimensionless_law(case: str, alpha_deg: ArrayLike, fill: ArrayLike) -> tuple
     k1 = int(np.flatnonzero(~off)[0])
     sec[..., k1] = 0.5 * (sec[..., k1 - 1] + sec[..., k1 + 1])
     grid = (np.array(tab["alpha_deg"]), np.log(np.array(tab["fill"])))
-    pts = np.column_stack([a, np.log(u)])
-    g = RegularGridInterpolator(grid, sec, method="cubic")(pts)
-    strain = RegularGridInterpolator(grid, s, method="linear")(pts)
-    return np.exp(g) * dl, strain
+    return (RegularGridInterpolator(grid, sec, method="cubic"),
+            RegularGridInterpolator(grid, s, method="linear"))
 
 
 def half_law(case: str, d_mm: ArrayLike, R_mm: float, alpha_deg: float, E_MPa: float,
@@ -402,24 +425,28 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--regenerate", action="store_true", help="rebuild the table (minutes)")
     p.add_argument("--validate", action="store_true", help="check it against fresh solves")
     p.add_argument("--chart", metavar="FILE.png", help="with --validate: draw the error")
+    p.add_argument("--case", choices=BOUNDARY_CASES, action="append",
+                   help="only this boundary case (repeatable; default both)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     args = p.parse_args(argv)
 
     def say(msg: str) -> None:
         if not args.quiet:
-            print(msg, file=sys.stderr, flush=True)
+            sys.stderr.write(msg + "\n")
+            sys.stderr.flush()
 
     if not (args.regenerate or args.validate):
         p.error("give --regenerate and/or --validate")
+    cases = tuple(args.case) if args.case else BOUNDARY_CASES
     if args.regenerate:
-        regenerate(say=say)
+        regenerate(say=say, cases=cases)
         say(f"wrote {DATA_PATH}")
     if args.validate:
-        rows = validate(say=say)
-        for case in BOUNDARY_CASES:
+        rows = validate(say=say, cases=cases)
+        for case in cases:
             e = np.array([abs(r["rel_error"]) for r in rows if r["case"] == case])
-            print(f"{case}: {len(e)} points, max |error| {100 * e.max():.2f} %, "
-                  f"mean {100 * e.mean():.2f} %")
+            sys.stdout.write(f"{case}: {len(e)} points, max |error| {100 * e.max():.2f} %, "
+                             f"mean {100 * e.mean():.2f} %\n")
         if args.chart:
             chart(rows, args.chart)
             say(f"wrote {args.chart}")

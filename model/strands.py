@@ -3,7 +3,7 @@ the tension stretches it, and the helix turns that stretch into axial extension 
 
 This is the mechanism of fiber-reinforced actuators (Bishop-Moehle and Krishnan's FREE
 kinematics; Polygerinos et al., IEEE T-RO 2015; Connolly, Walsh and Bertoldi, PNAS 2017), here
-with strands that are stiff beams, not inextensible fibres. docs/model.md (sec. 5) derives it.
+with strands that are stiff beams, not inextensible fibres. docs/model.md (sec. 6) derives it.
 Units inside: mm, N, MPa (N/mm^2); pressure in at the interface as kPa gauge.
 """
 

@@ -9,12 +9,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from benchmarks.naive_actuation import convergence_map
 from model.actuation import (
     PAPER_PRESSURES_KPA,
     RESIDUAL_TOL,
     ActuationModel,
     centreline_and_sides,
-    convergence_map,
     inverse_design,
     plot_shapes,
     simulate,
@@ -30,6 +30,9 @@ DMIN, DMAX = STRANDS.min_diameter_mm.value, STRANDS.max_diameter_mm.value
 diam = st.floats(DMIN, DMAX)
 pressure = st.floats(5.0, 80.0)
 FEW = settings(max_examples=15, deadline=None)
+#: the paper's model: linear springs, no strand load (its closed-form properties are tested here;
+#: tests/test_actuation_nonlinear.py tests the default)
+PAPER_MODEL = {"lattice_law": "linear", "strand_model": "none"}
 
 
 def act(d1, d2):
@@ -55,7 +58,8 @@ def test_equal_diameters_do_not_bend_exactly(d, p):
 @FEW
 @given(d1=diam, d2=diam, p=pressure)
 def test_swapping_diameters_mirrors_the_bend(d1, d2, p):
-    a, b = simulate(act(d1, d2), [p]).states[0], simulate(act(d2, d1), [p]).states[0]
+    a, b = (simulate(act(d1, d2), [p], **PAPER_MODEL).states[0],
+            simulate(act(d2, d1), [p], **PAPER_MODEL).states[0])
     assert b.bend_angle_signed_deg == pytest.approx(-a.bend_angle_signed_deg, rel=1e-12,
                                                     abs=1e-12)
     assert b.tip_x_mm == pytest.approx(-a.tip_x_mm, rel=1e-12, abs=1e-12)
@@ -68,7 +72,7 @@ def test_swapping_diameters_mirrors_the_bend(d1, d2, p):
 
 @pytest.mark.parametrize("d1,d2", [(1.5, 2.0), (1.0, 2.0), (2.4, 0.6)])
 def test_bend_and_elongation_grow_with_pressure(d1, d2):
-    r = simulate(act(d1, d2), PAPER_PRESSURES_KPA)
+    r = simulate(act(d1, d2), PAPER_PRESSURES_KPA, **PAPER_MODEL)
     ang = [s.bend_angle_deg for s in r.states]
     el = [s.elongation_mm for s in r.states]
     assert np.all(np.diff(ang) > 0) and np.all(np.diff(el) > 0)
@@ -80,8 +84,8 @@ def test_equilibrium_holds_with_an_independent_quadrature(d1, d2, p):
     # re-assemble the balance from its parts, with Gauss quadrature for the silicone instead
     # of the closed form, and the stiffness straight from the stiffness model
     a = act(d1, d2)
-    s = simulate(a, [p]).states[0]
-    m = ActuationModel.of(a)
+    s = simulate(a, [p], **PAPER_MODEL).states[0]
+    m = ActuationModel.of(a, **PAPER_MODEL)
     F, M = section_force_moment_quadrature(s.stretch_centre, s.theta_per_mm, m.section,
                                            m.C1_MPa, 96)
     lat = a.lattice
@@ -118,7 +122,7 @@ def test_pressure_order_and_vectorized_sweep_agree_with_single_runs():
 def test_newton_converges_without_continuation_from_the_unloaded_state():
     # the potential is convex, so the damped Newton converges from any start: one jump 0 -> 120
     import model.actuation as A
-    m = ActuationModel.of(act(0.6, 2.4))
+    m = ActuationModel.of(act(0.6, 2.4), **PAPER_MODEL)
     a, b, res, _it, _J = A._newton(m, np.ones(1), np.zeros(1), np.array([120.0]))
     ref = solve_equilibrium(m, [120.0])
     assert res[0] < RESIDUAL_TOL
@@ -145,17 +149,17 @@ def test_shape_quantities_are_consistent():
 def test_invalid_states_are_flagged():
     base = act(0.6, 2.4)
     stiff = dataclasses.replace(RESINS["flexible-resin"], E_Pa=2e9)
-    s = simulate(base, [130.0], resin=stiff).states[0]
+    s = simulate(base, [130.0], resin=stiff, **PAPER_MODEL).states[0]
     assert not s.valid
     assert any("inner-side stretch" in w for w in s.warnings)
     assert any("above the model's stated limit" in w for w in s.warnings)
     weak = dataclasses.replace(SILICONES["ecoflex-00-35"], elongation_at_break=0.3)
-    s = simulate(base, [80.0], silicone=weak).states[0]
+    s = simulate(base, [80.0], silicone=weak, **PAPER_MODEL).states[0]
     assert any("silicone strain" in w for w in s.warnings)
     brittle = dataclasses.replace(RESINS["flexible-resin"], elongation_at_break=0.02)
-    s = simulate(base, [80.0], resin=brittle).states[0]
+    s = simulate(base, [80.0], resin=brittle, **PAPER_MODEL).states[0]
     assert any("resin strain" in w for w in s.warnings)
-    r = simulate(base, [40.0, 80.0])
+    r = simulate(base, [40.0, 80.0], **PAPER_MODEL)
     assert r.states[0].valid and r.states[1].valid and not r.warnings
 
 
@@ -168,8 +172,8 @@ def test_bad_pressures_raise(bad):
 @FEW
 @given(d1=st.floats(DMIN, 1.9), p=st.floats(20.0, 80.0))
 def test_inverse_of_forward_bend_angle_recovers_d1(d1, p):
-    s = simulate(act(d1, 2.0), [p]).states[0]
-    inv = inverse_design(p, bend_angle_deg=s.bend_angle_deg)
+    s = simulate(act(d1, 2.0), [p], **PAPER_MODEL).states[0]
+    inv = inverse_design(p, bend_angle_deg=s.bend_angle_deg, **PAPER_MODEL)
     assert inv.d2_mm == 2.0
     assert inv.d1_mm == pytest.approx(d1, rel=1e-6)
     assert inv.state.bend_angle_deg == pytest.approx(s.bend_angle_deg, rel=1e-8)
@@ -180,18 +184,18 @@ def test_inverse_of_forward_bend_angle_recovers_d1(d1, p):
 @given(d1=st.floats(DMIN, 1.6), dd=st.floats(0.3, 1.0), p=st.floats(30.0, 80.0))
 def test_inverse_of_forward_two_targets_recovers_both(d1, dd, p):
     d2 = min(d1 + dd, DMAX)
-    s = simulate(act(d1, d2), [p]).states[0]
+    s = simulate(act(d1, d2), [p], **PAPER_MODEL).states[0]
     for kw in ({"bend_angle_deg": s.bend_angle_deg, "elongation_mm": s.elongation_mm},
                {"tip_mm": s.tip_mm}):
-        inv = inverse_design(p, **kw)
+        inv = inverse_design(p, **kw, **PAPER_MODEL)
         assert inv.d1_mm == pytest.approx(d1, rel=1e-5)
         assert inv.d2_mm == pytest.approx(d2, rel=1e-5)
         assert inv.residual < 1e-6
 
 
 def test_inverse_bend_radius_and_fixed_d1():
-    s = simulate(act(1.0, 1.7), [60.0]).states[0]
-    inv = inverse_design(60.0, bend_radius_mm=s.bend_radius_mm, d1_mm=1.0)
+    s = simulate(act(1.0, 1.7), [60.0], **PAPER_MODEL).states[0]
+    inv = inverse_design(60.0, bend_radius_mm=s.bend_radius_mm, d1_mm=1.0, **PAPER_MODEL)
     assert inv.d1_mm == 1.0 and inv.d2_mm == pytest.approx(1.7, rel=1e-6)
     assert inv.state.bend_radius_mm == pytest.approx(s.bend_radius_mm, rel=1e-8)
 
@@ -201,12 +205,12 @@ def test_unreachable_targets_say_what_is_reachable():
                        r"with d2 2 mm fixed, printable d1 0.6..2.4 mm reach 0..\d"):
         inverse_design(80.0, bend_angle_deg=120.0)
     with pytest.raises(UnreachableTarget, match=r"bend radius 10 mm at 80 kPa is out of reach"):
-        inverse_design(80.0, bend_radius_mm=10.0)
+        inverse_design(80.0, bend_radius_mm=10.0, **PAPER_MODEL)
     with pytest.raises(UnreachableTarget, match=r"tip \(60, 80\) mm at 80 kPa is out of reach: "
                        r"printable diameters 0.6..2.4 mm reach tip lateral"):
-        inverse_design(80.0, tip_mm=(60.0, 80.0))
+        inverse_design(80.0, tip_mm=(60.0, 80.0), **PAPER_MODEL)
     with pytest.raises(UnreachableTarget, match="elongation"):
-        inverse_design(80.0, bend_angle_deg=10.0, elongation_mm=5.0)
+        inverse_design(80.0, bend_angle_deg=10.0, elongation_mm=5.0, **PAPER_MODEL)
 
 
 @pytest.mark.parametrize("kw,match", [
@@ -227,7 +231,7 @@ def test_inverse_bad_input(kw, match):
 
 def test_coarse_convergence_map():
     d = np.linspace(DMIN, DMAX, 5)
-    r = convergence_map(d, d, [0.0, 40.0, 80.0])
+    r = convergence_map(d, d, [0.0, 40.0, 80.0], model=PAPER_MODEL)
     # ours: converged and valid everywhere in the printable design space
     assert r["ours_converged"].all() and r["valid"].all()
     assert r["ours_residual"].max() < RESIDUAL_TOL

@@ -1,0 +1,175 @@
+"""The default actuation model: the half lattices on the embedded reduced law, the strands under
+the pressure's hoop tension (model/strands.py). Symmetry, an independent re-assembly of the
+balance, the arc quadrature, the new per-state outputs and the warnings that must trip."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import model.actuation as A
+from model.actuation import (
+    RESIDUAL_TOL,
+    ActuationModel,
+    half_terms,
+    lattice_force_moment,
+    simulate,
+    sweep,
+)
+from model.constants import STRANDS
+from model.geometry import Actuator
+from model.silicone import section_force_moment_quadrature
+from model.strands import MAX_RADIAL_STRAIN, strand_tension_N
+
+DMIN, DMAX = STRANDS.min_diameter_mm.value, STRANDS.max_diameter_mm.value
+diam = st.floats(DMIN, DMAX)
+FEW = settings(max_examples=10, deadline=None)
+
+
+def act(d1, d2):
+    return Actuator(d1_mm=d1, d2_mm=d2)
+
+
+def test_default_is_the_reduced_law_with_loaded_strands():
+    r = simulate(act(1.5, 2.0), [80.0])
+    assert (r.lattice_law, r.strand_model) == ("reduced", "full")
+    m = ActuationModel.of(act(1.5, 2.0))
+    assert m.law1 is not None and not m.closed_form
+
+
+def test_arc_quadrature_of_linear_springs_equals_the_closed_form():
+    m = ActuationModel.of(act(1.0, 2.0), lattice_law="linear", strand_model="none")
+    a, b = np.array([1.0, 1.3, 1.7]), np.array([0.0, 2e-3, -4e-3])
+    F, M, Fa, Fb, Ma, Mb = lattice_force_moment(m, a, b, np.zeros(3))
+    k1, k2, x1, R = float(m.k1L_N), float(m.k2L_N), m.lever_mm, m.Ris_mm
+    assert F == pytest.approx((k1 + k2) * (a - 1) - (k1 - k2) * x1 * b, rel=1e-13, abs=1e-15)
+    assert M == pytest.approx((k1 - k2) * x1 * (a - 1) - (k1 + k2) * R**2 / 2 * b, rel=1e-13,
+                              abs=1e-15)
+    assert Fa == pytest.approx(np.full(3, k1 + k2), rel=1e-13)
+    assert Mb == pytest.approx(np.full(3, -(k1 + k2) * R**2 / 2), rel=1e-13)
+
+
+@FEW
+@given(d=diam, p=st.floats(5.0, 80.0))
+def test_equal_diameters_do_not_bend_exactly(d, p):
+    s = simulate(act(d, d), [p]).states[0]
+    assert s.theta_per_mm == 0.0 and s.bend_radius_mm is None and s.converged
+    assert s.strand_tension_N[0] == s.strand_tension_N[1]
+
+
+@FEW
+@given(d1=diam, d2=diam, p=st.floats(5.0, 80.0))
+def test_swapping_diameters_mirrors_the_bend(d1, d2, p):
+    a, b = simulate(act(d1, d2), [p]).states[0], simulate(act(d2, d1), [p]).states[0]
+    assert b.bend_angle_signed_deg == pytest.approx(-a.bend_angle_signed_deg, rel=1e-9,
+                                                    abs=1e-10)
+    assert b.elongation_mm == pytest.approx(a.elongation_mm, rel=1e-10)
+    assert b.radial_strain == pytest.approx(a.radial_strain[::-1], rel=1e-9, abs=1e-12)
+    assert a.converged and b.converged
+
+
+@pytest.mark.parametrize("d1,d2,p", [(1.0, 2.0, 80.0), (1.5, 2.0, 40.0), (2.2, 0.9, 100.0)])
+def test_equilibrium_holds_with_independent_quadratures(d1, d2, p):
+    """Re-assemble the balance: silicone by Gauss-Chebyshev, each half by a 2000-point
+    midpoint rule over its arc (not the solver's Gauss-Legendre nodes)."""
+    a = act(d1, d2)
+    s = simulate(a, [p]).states[0]
+    m = ActuationModel.of(a)
+    F, M = section_force_moment_quadrature(s.stretch_centre, s.theta_per_mm, m.section,
+                                           m.C1_MPa, 96)
+    n = 2000
+    phi = (np.arange(n) + 0.5) / n * math.pi - math.pi / 2
+    for side, sign in ((1, 1.0), (2, -1.0)):
+        x = sign * a.Ris_mm * np.cos(phi)
+        lam = (s.stretch_centre - s.theta_per_mm * x)[None, :]
+        g = half_terms(m, side, lam, np.array([p]))["g"][0]
+        F += g.mean()
+        M += (g * x).mean()
+    Fp = p * 1e-3 * math.pi * a.ri_mm**2
+    assert float(F) == pytest.approx(Fp, rel=1e-6)
+    assert abs(float(M)) < 1e-6 * Fp * a.ro_mm
+
+
+def test_jacobian_matches_finite_differences():
+    m = ActuationModel.of(act(1.0, 2.0))
+    a, b, P = np.array([1.3]), np.array([1.5e-3]), np.array([60.0 * 1e-3])
+    RF, RM, J11, J12, J21, J22, _ = A._balance(m, a, b, P)
+    h = 1e-7
+    for i, (da, db) in enumerate(((h, 0.0), (0.0, h))):
+        p = A._balance(m, a + da, b + db, P)
+        q = A._balance(m, a - da, b - db, P)
+        dRF = (p[0] - q[0]) / (2 * h)
+        dRM = (p[1] - q[1]) / (2 * h)
+        assert float((J11, J12)[i][0]) == pytest.approx(float(dRF[0]), rel=1e-5)
+        assert float((J21, J22)[i][0]) == pytest.approx(float(dRM[0]), rel=1e-5)
+
+
+def test_arc_nodes_are_enough(monkeypatch):
+    base = simulate(act(1.0, 2.0), [80.0]).states[0]
+    phi, w = np.polynomial.legendre.leggauss(64)
+    monkeypatch.setattr(A, "ARC_NODES", 64)
+    monkeypatch.setattr(A, "_ARC_COS", np.cos(0.5 * math.pi * phi))
+    monkeypatch.setattr(A, "_ARC_W", 0.5 * w)
+    fine = simulate(act(1.0, 2.0), [80.0]).states[0]
+    assert base.bend_angle_signed_deg == pytest.approx(fine.bend_angle_signed_deg, rel=1e-6)
+    assert base.elongation_mm == pytest.approx(fine.elongation_mm, rel=1e-8)
+
+
+def test_state_reports_the_strands_and_the_lattice_share():
+    a = act(1.5, 2.0)
+    r = simulate(a, [0.0, 40.0, 80.0])
+    s0, s80 = r.states[0], r.states[2]
+    assert s0.strand_tension_N == (0.0, 0.0) and s0.lattice_share == 0.0
+    assert s0.radial_strain == (0.0, 0.0)
+    lat = a.lattice
+    lam_max = max(s80.stretch_centre + abs(s80.theta_per_mm) * a.Ris_mm, s80.stretch_centre)
+    # the largest tension sits where the half is most stretched: at an end of its arc
+    T = float(strand_tension_N(80.0, a.ri_mm, a.Ris_mm, lat.alpha_deg, lam_max))
+    assert max(s80.strand_tension_N) == pytest.approx(T, rel=1e-9)
+    # thin strands stretch more: side 1 (1.5 mm) more than side 2 (2.0 mm)
+    assert s80.strand_strain[0] > s80.strand_strain[1] > 0
+    assert s80.resin_strain >= max(s80.strand_strain)
+    paper = simulate(a, [80.0], lattice_law="linear", strand_model="none").states[0]
+    assert 0 < paper.lattice_share < s80.lattice_share < 1
+    d = s80.to_dict()
+    for k in ("lattice_share", "strand_tension_N", "strand_strain", "radial_strain"):
+        assert k in d
+
+
+def test_radial_strain_warning_trips_and_stays_quiet():
+    thin = simulate(act(0.6, 0.6), [80.0]).states[0]
+    assert max(thin.radial_strain) > MAX_RADIAL_STRAIN.value
+    assert any("radial strain" in w and "assumption 1" in w for w in thin.warnings)
+    assert not thin.valid
+    low = simulate(act(2.0, 2.0), [10.0]).states[0]
+    assert max(low.radial_strain) < MAX_RADIAL_STRAIN.value and low.valid
+
+
+def test_law_range_warning_trips():
+    # thin strands at high pressure: the stretched strands reach far beyond the held half
+    s = simulate(act(0.6, 2.4), [120.0]).states[0]
+    assert any("reduced law's range" in w for w in s.warnings)
+    out = sweep(np.array([0.6, 2.0]), np.array([2.4, 2.0]), [120.0, 10.0])
+    assert not out["valid"][0, 0] and out["valid"][1, 1]
+
+
+def test_sweep_matches_simulate_on_the_default():
+    d1 = np.array([[0.8, 1.2], [2.0, 2.4]])
+    d2 = np.array([[2.0, 2.1], [0.9, 2.4]])
+    out = sweep(d1, d2, [20.0, 80.0])
+    for i in range(2):
+        for j in range(2):
+            s = simulate(act(d1[i, j], d2[i, j]), [80.0]).states[0]
+            assert out["bend_angle_signed_deg"][1, i, j] == pytest.approx(
+                s.bend_angle_signed_deg, rel=1e-8, abs=1e-10)
+            assert out["lattice_share"][1, i, j] == pytest.approx(s.lattice_share, rel=1e-9)
+    assert out["converged"].all() and out["residual"].max() < RESIDUAL_TOL
+
+
+def test_bad_law_names_raise():
+    with pytest.raises(ValueError, match="lattice_law must be one of"):
+        ActuationModel.of(act(1.0, 2.0), lattice_law="cubic")
+    with pytest.raises(ValueError, match="strand_model must be one of"):
+        ActuationModel.of(act(1.0, 2.0), strand_model="rubber")
