@@ -283,7 +283,7 @@ def dimensionless_law(case: str, alpha_deg: ArrayLike, fill: ArrayLike) -> tuple
     """f = F_half R^2 / (E I) at the stretch nodes and the strands' largest strain, for every
     (alpha, fill) pair (broadcast): arrays (designs, nodes).
 
-    Interpolation across the grid is cubic in (alpha, log fill) on the secant
+    Interpolation across the grid is bicubic in (alpha, log fill) on the secant
     log(f / (lambda - 1)), which is smooth and positive where f is (the law is monotonic);
     at lambda = 1 the node carries no force.
     """
@@ -314,7 +314,7 @@ def dimensionless_law(case: str, alpha_deg: ArrayLike, fill: ArrayLike) -> tuple
 def _interpolators(case: str):
     """The (alpha, log fill) interpolators of one case's secant log(f / (lambda - 1)) and
     strain, built once (the design loop builds models thousands of times)."""
-    from scipy.interpolate import RegularGridInterpolator
+    from scipy.interpolate import RectBivariateSpline, RegularGridInterpolator
 
     tab = _table()
     if case not in tab["cases"]:
@@ -331,8 +331,14 @@ def _interpolators(case: str):
     k1 = int(np.flatnonzero(~off)[0])
     sec[..., k1] = 0.5 * (sec[..., k1 - 1] + sec[..., k1 + 1])
     grid = (np.array(tab["alpha_deg"]), np.log(np.array(tab["fill"])))
-    return (RegularGridInterpolator(grid, sec, method="cubic"),
-            RegularGridInterpolator(grid, s, method="linear"))
+    # bicubic interpolating splines (s = 0: through every node exactly), one per stretch node
+    splines = [RectBivariateSpline(*grid, sec[..., k], kx=3, ky=3, s=0)
+               for k in range(lam.size)]
+
+    def secant(pts: NDArray) -> NDArray:
+        return np.stack([sp.ev(pts[:, 0], pts[:, 1]) for sp in splines], axis=-1)
+
+    return secant, RegularGridInterpolator(grid, s, method="linear")
 
 
 def half_law(case: str, d_mm: ArrayLike, R_mm: float, alpha_deg: float, E_MPa: float,
@@ -447,6 +453,12 @@ def main(argv: list[str] | None = None) -> int:
             e = np.array([abs(r["rel_error"]) for r in rows if r["case"] == case])
             sys.stdout.write(f"{case}: {len(e)} points, max |error| {100 * e.max():.2f} %, "
                              f"mean {100 * e.mean():.2f} %\n")
+            sub = sorted((r for r in rows if r["case"] == case),
+                         key=lambda r: -abs(r["rel_error"]))
+            for r in sub[:6]:
+                sys.stdout.write(f"  alpha {r['alpha_deg']:g} fill {r['fill']:g} stretch "
+                                 f"{r['stretch']:g}: frame {r['f_frame']:.5g}, law "
+                                 f"{r['f_law']:.5g}, {100 * r['rel_error']:+.2f} %\n")
         if args.chart:
             chart(rows, args.chart)
             say(f"wrote {args.chart}")

@@ -262,13 +262,17 @@ def run(*args):
 def test_cli_simulate_table_json_and_plot(tmp_path):
     import json
     res = run("simulate", "--d1", "1.0", "--d2", "2.0", "--pressure-kpa", "0:80:10")
-    assert res.exit_code == 0, res.output
+    # DAS-PER B: the 1 mm strands' hoop stretch bulges them past the stated limit from 30 kPa
+    # on (the paper's assumption 1 fails in the model): printed as warnings, exit 1
+    assert res.exit_code == 1, res.output
+    assert "warning: 80 kPa: radial strain" in res.stdout
+    assert "warning: 20 kPa" not in res.stdout
     rows = [ln for ln in res.stdout.splitlines() if ln[:6].strip().replace(".", "").isdigit()]
     assert [float(r.split()[0]) for r in rows] == list(PAPER_PRESSURES_KPA)
     plot = tmp_path / "b.png"
     res = run("simulate", "--d1", "1.0", "--d2", "2.0", "--pressure-kpa", "20,40,80",
               "--plot", str(plot), "--json")
-    assert res.exit_code == 0, res.output
+    assert res.exit_code == 1, res.output
     out = json.loads(res.stdout)
     # the stiffness keys stay; the actuation adds `states`
     assert {"d1_mm", "d2_mm", "stiffness_N_per_m", "half_stiffness_N_per_m"} <= set(out)

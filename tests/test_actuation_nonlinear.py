@@ -125,9 +125,10 @@ def test_state_reports_the_strands_and_the_lattice_share():
     assert s0.radial_strain == (0.0, 0.0)
     lat = a.lattice
     lam_max = max(s80.stretch_centre + abs(s80.theta_per_mm) * a.Ris_mm, s80.stretch_centre)
-    # the largest tension sits where the half is most stretched: at an end of its arc
+    # the largest tension sits where the half is most stretched, at an end of its arc; on the
+    # radius the stretched strands hold it differs from the reference radius's by O(eps)
     T = float(strand_tension_N(80.0, a.ri_mm, a.Ris_mm, lat.alpha_deg, lam_max))
-    assert max(s80.strand_tension_N) == pytest.approx(T, rel=1e-9)
+    assert max(s80.strand_tension_N) == pytest.approx(T, rel=0.02)
     # thin strands stretch more: side 1 (1.5 mm) more than side 2 (2.0 mm)
     assert s80.strand_strain[0] > s80.strand_strain[1] > 0
     assert s80.resin_strain >= max(s80.strand_strain)
@@ -136,6 +137,33 @@ def test_state_reports_the_strands_and_the_lattice_share():
     d = s80.to_dict()
     for k in ("lattice_share", "strand_tension_N", "strand_strain", "radial_strain"):
         assert k in d
+
+
+@pytest.mark.parametrize("side", [1, 2])
+def test_hoop_equilibrium_on_the_radius_the_strands_hold(side):
+    m = ActuationModel.of(act(1.0, 2.0))
+    lam = np.array([[1.0, 1.3, 1.7, 2.1]])
+    t = half_terms(m, side, lam, np.array([80.0]))
+    hoop = 1.0 + t["radial_strain"]
+    tan_a = lam * math.tan(math.radians(m.alpha_deg)) / hoop
+    a = np.arctan(tan_a)
+    pitch = 2 * math.pi * m.Ris_mm * hoop * tan_a
+    assert 4 * t["tension_N"] * np.cos(a) == pytest.approx(80e-3 * m.ri_mm * pitch, rel=1e-12)
+    assert t["pull_N"] == pytest.approx(2 * t["tension_N"] * np.sin(a), rel=1e-12)
+    # the strands fit the helix of that radius (the fixed point has converged)
+    al = math.radians(m.alpha_deg)
+    fit = (lam * math.sin(al)) ** 2 + (hoop * math.cos(al)) ** 2
+    assert fit == pytest.approx((1 + t["strand_strain"]) ** 2, rel=1e-4)
+
+
+def test_strand_fixed_point_converges_on_thin_strands_at_high_pressure():
+    m = ActuationModel.of(act(0.6, 0.6))
+    lam = np.array([[1.0, 1.5, 2.2]])
+    t = half_terms(m, 1, lam, np.array([120.0]))
+    al = math.radians(m.alpha_deg)
+    hoop = 1.0 + t["radial_strain"]
+    fit = (lam * math.sin(al)) ** 2 + (hoop * math.cos(al)) ** 2
+    assert fit == pytest.approx((1 + t["strand_strain"]) ** 2, rel=1e-4)
 
 
 def test_radial_strain_warning_trips_and_stays_quiet():
@@ -148,10 +176,18 @@ def test_radial_strain_warning_trips_and_stays_quiet():
 
 
 def test_law_range_warning_trips():
-    # thin strands at high pressure: the stretched strands reach far beyond the held half
-    s = simulate(act(0.6, 2.4), [120.0]).states[0]
-    assert any("reduced law's range" in w for w in s.warnings)
-    out = sweep(np.array([0.6, 2.0]), np.array([2.4, 2.0]), [120.0, 10.0])
+    # the strands' pull locks the default robot near the netting angle (lambda ~ 2), so the
+    # law's 0.8..2.2 is left only without it: a soft silicone and no strand load
+    import dataclasses
+
+    from model.constants import SILICONES
+
+    soft = dataclasses.replace(SILICONES["ecoflex-00-35"], C1_Pa=2e3)
+    s = simulate(act(0.8, 0.8), [100.0], silicone=soft, strand_model="none").states[0]
+    assert s.stretch_centre > 2.2
+    assert any("reduced law's range" in w for w in s.warnings) and not s.valid
+    out = sweep(np.array([0.8, 2.0]), np.array([0.8, 2.0]), [100.0, 10.0], silicone=soft,
+                strand_model="none")
     assert not out["valid"][0, 0] and out["valid"][1, 1]
 
 
