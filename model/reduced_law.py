@@ -283,7 +283,7 @@ def dimensionless_law(case: str, alpha_deg: ArrayLike, fill: ArrayLike) -> tuple
     """f = F_half R^2 / (E I) at the stretch nodes and the strands' largest strain, for every
     (alpha, fill) pair (broadcast): arrays (designs, nodes).
 
-    Interpolation across the grid is bicubic in (alpha, log fill) on the secant
+    Interpolation across the grid is local bicubic in (alpha, log fill) on the secant
     log(f / (lambda - 1)), which is smooth and positive where f is (the law is monotonic);
     at lambda = 1 the node carries no force.
     """
@@ -310,12 +310,27 @@ def dimensionless_law(case: str, alpha_deg: ArrayLike, fill: ArrayLike) -> tuple
     return np.exp(secant(pts)) * dl, strain(pts)
 
 
+def _lagrange(nodes: NDArray, x: NDArray, order: int) -> tuple[NDArray, NDArray]:
+    """Indices (n, order + 1) of the nodes nearest each x and the Lagrange weights on them:
+    a local polynomial through those nodes (order 3: cubic; 1: linear), exact at the nodes."""
+    k = order + 1
+    i = np.searchsorted(nodes, x) - k // 2
+    i = np.clip(i, 0, nodes.size - k)
+    idx = i[:, None] + np.arange(k)[None, :]
+    xn = nodes[idx]
+    w = np.ones(idx.shape)
+    for a in range(k):
+        for b in range(k):
+            if a != b:
+                w[:, a] *= (x - xn[:, b]) / (xn[:, a] - xn[:, b])
+    return idx, w
+
+
 @lru_cache(maxsize=4)
 def _interpolators(case: str):
-    """The (alpha, log fill) interpolators of one case's secant log(f / (lambda - 1)) and
-    strain, built once (the design loop builds models thousands of times)."""
-    from scipy.interpolate import RectBivariateSpline, RegularGridInterpolator
-
+    """The (alpha, log fill) interpolants of one case's secant log(f / (lambda - 1)) (local
+    bicubic, through every node) and strain (bilinear), built once. numpy only: the design
+    loop must not pay for importing scipy.interpolate (~0.3-1.5 s)."""
     tab = _table()
     if case not in tab["cases"]:
         raise FileNotFoundError(f"the reduced law's table has no {case!r} case; run "
@@ -330,30 +345,34 @@ def _interpolators(case: str):
     # the node at lambda = 1: the tangent there, from the neighbours' secants (mean)
     k1 = int(np.flatnonzero(~off)[0])
     sec[..., k1] = 0.5 * (sec[..., k1 - 1] + sec[..., k1 + 1])
-    grid = (np.array(tab["alpha_deg"]), np.log(np.array(tab["fill"])))
-    # bicubic interpolating splines (s = 0: through every node exactly), one per stretch node
-    splines = [RectBivariateSpline(*grid, sec[..., k], kx=3, ky=3, s=0)
-               for k in range(lam.size)]
+    ga, gu = np.array(tab["alpha_deg"]), np.log(np.array(tab["fill"]))
 
-    def secant(pts: NDArray) -> NDArray:
-        return np.stack([sp.ev(pts[:, 0], pts[:, 1]) for sp in splines], axis=-1)
+    def tensor(values: NDArray, order: int):
+        def ev(pts: NDArray) -> NDArray:
+            ia, wa = _lagrange(ga, pts[:, 0], order)
+            iu, wu = _lagrange(gu, pts[:, 1], order)
+            v = values[ia[:, :, None], iu[:, None, :]]  # (n, k, k, nodes)
+            return np.einsum("ia,iu,iaun->in", wa, wu, v)
+        return ev
 
-    return secant, RegularGridInterpolator(grid, s, method="linear")
+    return tensor(sec, 3), tensor(s, 1)
+
+
+def node_slopes(nodes: NDArray, F: NDArray) -> NDArray:
+    """dF/dlambda at the (evenly spaced) nodes, second-order differences (ends one-sided)."""
+    return np.gradient(F, nodes, axis=1, edge_order=2)
 
 
 def half_law(case: str, d_mm: ArrayLike, R_mm: float, alpha_deg: float, E_MPa: float,
              scale: float | ArrayLike = 1.0) -> HalfLaw:
     """The law of the half lattices of strand diameters `d_mm` (any shape, flattened) at radius
     R and angle alpha: force in N, `scale` a factor on it (the fidelity correction)."""
-    from scipy.interpolate import CubicSpline
-
     d = np.atleast_1d(np.asarray(d_mm, float)).ravel()
     u = fill_fraction(d, R_mm, alpha_deg)
     f, strain = dimensionless_law(case, np.full(d.shape, float(alpha_deg)), u)
     nodes = np.array(_table()["stretch"])
     F = f * (force_scale_N(d, R_mm, E_MPa) * np.broadcast_to(scale, d.shape))[:, None]
-    slope = CubicSpline(nodes, F, axis=1)(nodes, 1)
-    return HalfLaw(nodes, F, slope, strain)
+    return HalfLaw(nodes, F, node_slopes(nodes, F), strain)
 
 
 # --------------------------------------------------------------------------------------------
@@ -381,7 +400,7 @@ def validate(say: Callable[[str], None] | None = None, cases=BOUNDARY_CASES) -> 
             f_tab, _ = dimensionless_law(case, a, u)
             nodes = np.array(_table()["stretch"])
             # evaluate the law between its nodes as the actuation does (Hermite)
-            law = HalfLaw(nodes, f_tab, _spline_slope(nodes, f_tab), np.zeros_like(f_tab))
+            law = HalfLaw(nodes, f_tab, node_slopes(nodes, f_tab), np.zeros_like(f_tab))
             f_law, _ = law.force(lam[None, :])
             for i, l in enumerate(lam):
                 rows.append({"case": case, "alpha_deg": a, "fill": u, "stretch": float(l),
@@ -390,12 +409,6 @@ def validate(say: Callable[[str], None] | None = None, cases=BOUNDARY_CASES) -> 
             say(f"validate: {case} {k + 1}/{len(VALIDATION_POINTS)}, "
                 f"{time.perf_counter() - t0:.0f} s")
     return rows
-
-
-def _spline_slope(nodes: NDArray, F: NDArray) -> NDArray:
-    from scipy.interpolate import CubicSpline
-
-    return CubicSpline(nodes, F, axis=1)(nodes, 1)
 
 
 def chart(rows: list[dict], path: str) -> None:
@@ -431,6 +444,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--regenerate", action="store_true", help="rebuild the table (minutes)")
     p.add_argument("--validate", action="store_true", help="check it against fresh solves")
     p.add_argument("--chart", metavar="FILE.png", help="with --validate: draw the error")
+    p.add_argument("--rows", metavar="FILE.json", help="with --validate: write every point")
     p.add_argument("--case", choices=BOUNDARY_CASES, action="append",
                    help="only this boundary case (repeatable; default both)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -455,10 +469,17 @@ def main(argv: list[str] | None = None) -> int:
                              f"mean {100 * e.mean():.2f} %\n")
             sub = sorted((r for r in rows if r["case"] == case),
                          key=lambda r: -abs(r["rel_error"]))
+            for lo, hi in ((0.0, 0.15), (0.15, 1.0)):
+                band = [abs(r["rel_error"]) for r in sub if lo <= r["fill"] < hi]
+                if band:
+                    sys.stdout.write(f"  fill {lo:g}..{hi:g}: {len(band)} points, max |error| "
+                                     f"{100 * max(band):.2f} %\n")
             for r in sub[:6]:
                 sys.stdout.write(f"  alpha {r['alpha_deg']:g} fill {r['fill']:g} stretch "
                                  f"{r['stretch']:g}: frame {r['f_frame']:.5g}, law "
                                  f"{r['f_law']:.5g}, {100 * r['rel_error']:+.2f} %\n")
+        if args.rows:
+            Path(args.rows).write_text(json.dumps(rows, indent=1) + "\n")
         if args.chart:
             chart(rows, args.chart)
             say(f"wrote {args.chart}")

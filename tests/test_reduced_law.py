@@ -92,7 +92,7 @@ def test_law_agrees_with_a_fresh_frame_solve_off_the_grid():
     assert c["converged"].all()
     f, _ = RL.dimensionless_law("embedded", alpha, fill)
     nodes = np.array(RL.STRETCH_NODES)
-    law = RL.HalfLaw(nodes, f, RL._spline_slope(nodes, f), np.zeros_like(f))
+    law = RL.HalfLaw(nodes, f, RL.node_slopes(nodes, f), np.zeros_like(f))
     got, _ = law.force(np.array([lam]))
     assert got[0] == pytest.approx(c["f"], rel=0.02)
 
