@@ -8,6 +8,7 @@ derives every equation and ties it to the paper's assumptions 1-5.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -40,10 +41,7 @@ from model.stiffness import (
 )
 from model.strands import (
     MAX_RADIAL_STRAIN,
-    net_axial_force_N,
-    radial_strain,
     strand_area_mm2,
-    strand_tension_N,
 )
 
 #: the paper's test pressures, 0..80 kPa gauge in 10 kPa steps (Sec. IV-A-2)
@@ -115,6 +113,24 @@ class ActuationModel:
     strand_model: str = "none"
     law1: Any = None  # model.reduced_law.HalfLaw of side 1 (flat designs), or None (linear)
     law2: Any = None
+
+    @functools.cached_property
+    def arc_EA_N(self) -> NDArray:
+        """E A of the strands at every arc node of both halves, (designs, 2 ARC_NODES)."""
+        n = ARC_NODES
+        ea1 = self.E_MPa * strand_area_mm2(np.ravel(self.d1_mm))[:, None]
+        ea2 = self.E_MPa * strand_area_mm2(np.ravel(self.d2_mm))[:, None]
+        return np.concatenate([np.repeat(ea1, n, 1), np.repeat(ea2, n, 1)], axis=1)
+
+    @functools.cached_property
+    def laws(self):
+        """Both halves' laws as one (2 designs) law: side 1's rows, then side 2's."""
+        if self.law1 is None:
+            return None
+        return type(self.law1)(self.law1.nodes,
+                               np.concatenate([self.law1.value, self.law2.value]),
+                               np.concatenate([self.law1.slope, self.law2.slope]),
+                               np.concatenate([self.law1.strain, self.law2.strain]))
 
     @property
     def closed_form(self) -> bool:
@@ -222,41 +238,63 @@ def _resin_gain(
 #: to their helix is then within 1e-4 relative for 0.6 mm strands at 120 kPa (tested)
 STRAND_FIXED_POINT = 4
 
-def _strand_state(m: ActuationModel, side: int, lam: NDArray, P: NDArray) -> dict[str, NDArray]:
-    """The strands of half `side` at local axial stretch `lam` under the pressure P (kPa).
+def _strand_core(strand_model: str, lam: NDArray, P_kPa: NDArray, EA_N: NDArray, ri: float,
+                 R: float, alpha_deg: float, with_slope: bool = False) -> dict[str, NDArray]:
+    """Tension, stretch, held radius and axial pull of the strands (arrays broadcast), and
+    d(pull)/d(lambda) if asked. docs/model.md sec. 6.
 
-    Hoop equilibrium gives the tension T; it stretches the strands by eps = T / (E A); the FREE
-    kinematics (1 + eps)^2 = lambda^2 sin^2(alpha) + lambda_theta^2 cos^2(alpha) then set the
-    radius the strands hold, lambda_theta, and T is taken again on that radius
-    (STRAND_FIXED_POINT passes from the reference radius; the returned T and pull are in
-    equilibrium on the returned radius exactly). docs/model.md sec. 6.
+    With u = tan(alpha') = lambda tan(alpha) / lambda_theta the hoop balance reads
+    T = c lambda t sqrt(1 + u^2), c = pi p ri R / 2, t = tan(alpha), and the pull
+    2 T sin(alpha') = 2 c (lambda t)^2 / lambda_theta. The FREE kinematics
+    lambda_theta^2 cos^2(alpha) = (1 + T / EA)^2 - lambda^2 sin^2(alpha) close the loop,
+    solved by STRAND_FIXED_POINT passes from lambda_theta = 1; the slope is the implicit
+    derivative at the result.
     """
-    d = (m.d1_mm if side == 1 else m.d2_mm).ravel()
-    d = d.reshape((-1,) + (1,) * (lam.ndim - 1))
-    R, al, ri = m.Ris_mm, m.alpha_deg, m.ri_mm
-    t = math.tan(math.radians(al))
-    zero = np.zeros(lam.shape)
-    if m.strand_model == "none":
-        return {"T": zero, "eps": zero, "hoop": 1.0 + zero, "pull": zero}
-    T = strand_tension_N(P, ri, R, al, lam) + zero
-    if m.strand_model == "inextensible":
-        return {"T": T, "eps": zero, "hoop": 1.0 + zero,
-                "pull": net_axial_force_N(P, ri, R, al, lam) + zero}
-    EA = m.E_MPa * strand_area_mm2(d)
-    pk = P * 1e-3
+    al = math.radians(alpha_deg)
+    t, s2, c2 = math.tan(al), math.sin(al) ** 2, math.cos(al) ** 2
+    c = math.pi * P_kPa * 1e-3 * ri * R / 2.0
+    lt = lam * t
+    zero = np.zeros(np.broadcast(lam, P_kPa, EA_N).shape)
+    if strand_model == "none":
+        out = {"T": zero, "eps": zero, "hoop": 1.0 + zero, "pull": zero}
+        if with_slope:
+            out["dpull"] = zero
+        return out
+    if strand_model == "inextensible":
+        T = c * lt * np.sqrt(1.0 + lt * lt) + zero
+        out = {"T": T, "eps": zero, "hoop": 1.0 + zero, "pull": 2.0 * c * lt * lt + zero}
+        if with_slope:
+            out["dpull"] = 4.0 * c * lt * t + zero
+        return out
     hoop = 1.0 + zero
     for _ in range(STRAND_FIXED_POINT):
-        hoop = np.maximum(1.0 + radial_strain(T / EA, lam, al), 0.5)
-        # the tension on the radius the strands hold: tan(alpha') = lambda tan(alpha) / hoop
-        ap = np.arctan(lam * t / hoop)
-        T = math.pi * pk * ri * R * hoop * np.sin(ap) / (2.0 * np.cos(ap) ** 2)
-    eps = T / EA
-    pull = 2.0 * T * np.sin(ap)  # = pi p ri R lambda^2 tan^2(alpha) / hoop
-    return {"T": T, "eps": eps, "hoop": hoop, "pull": pull}
+        q = np.sqrt(1.0 + (lt / hoop) ** 2)
+        T = c * lt * q
+        e1 = 1.0 + T / EA_N
+        hoop = np.maximum(np.sqrt(np.maximum(e1 * e1 - lam * lam * s2, 0.0) / c2), 0.5)
+    q = np.sqrt(1.0 + (lt / hoop) ** 2)
+    T = c * lt * q
+    out = {"T": T, "eps": T / EA_N, "hoop": hoop, "pull": 2.0 * c * lt * lt / hoop}
+    if with_slope:
+        e1 = 1.0 + T / EA_N
+        T_lam = c * t * (q + (lt / hoop) ** 2 / q)
+        T_h = -c * lt * (lt * lt / hoop**3) / q
+        F_h = 2.0 * hoop * c2 - 2.0 * e1 * T_h / EA_N
+        F_l = -2.0 * e1 * T_lam / EA_N + 2.0 * lam * s2
+        dh = -F_l / F_h
+        out["dpull"] = 2.0 * c * t * t * (2.0 * lam / hoop - lam * lam * dh / hoop**2)
+    return out
 
 
-#: step of the central difference that gives d(pull)/d(lambda) of the stretched strands
-_DLAM = 1e-6
+def _EA(m: ActuationModel, side: int, ndim: int) -> NDArray:
+    d = (m.d1_mm if side == 1 else m.d2_mm).ravel()
+    return (m.E_MPa * strand_area_mm2(d)).reshape((-1,) + (1,) * (ndim - 1))
+
+
+def _strand_state(m: ActuationModel, side: int, lam: NDArray, P: NDArray) -> dict[str, NDArray]:
+    """The strands of half `side` at local axial stretch `lam` under the pressure P (kPa)."""
+    return _strand_core(m.strand_model, lam, P, _EA(m, side, lam.ndim), m.ri_mm, m.Ris_mm,
+                        m.alpha_deg, with_slope=True)
 
 
 def half_terms(m: ActuationModel, side: int, lam: NDArray, P_kPa: NDArray) -> dict[str, NDArray]:
@@ -279,11 +317,7 @@ def half_terms(m: ActuationModel, side: int, lam: NDArray, P_kPa: NDArray) -> di
     lam = np.asarray(lam, dtype=float)
     P = np.asarray(P_kPa, dtype=float).reshape((-1,) + (1,) * (lam.ndim - 1))
     st = _strand_state(m, side, lam, P)
-    if m.strand_model == "full":
-        dpull = (_strand_state(m, side, lam + _DLAM, P)["pull"]
-                 - _strand_state(m, side, lam - _DLAM, P)["pull"]) / (2 * _DLAM)
-    else:
-        dpull = 2.0 * st["pull"] / lam
+    dpull = st["dpull"]
     law = m.law1 if side == 1 else m.law2
     shape = (-1,) + (1,) * (lam.ndim - 1)
     if law is None:
@@ -306,20 +340,33 @@ def _arc_x(m: ActuationModel, side: int) -> NDArray:
 
 def lattice_force_moment(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray):
     """F, M of both halves on the cap and their derivatives in (lambda_c, theta), by Gauss
-    quadrature over each half's arc (flat designs). Returns F, M, dFa, dFb, dMa, dMb."""
-    F = M = Fa = Fb = Ma = Mb = 0.0
-    for side in (1, 2):
-        x = _arc_x(m, side)
-        lam = a[:, None] - b[:, None] * x
-        t = half_terms(m, side, lam, P_kPa)
-        g, dg = t["g"], t["dg"]
-        F = F + g @ _ARC_W
-        M = M + g @ (_ARC_W * x)
-        Fa = Fa + dg @ _ARC_W
-        Fb = Fb - dg @ (_ARC_W * x)
-        Ma = Ma + dg @ (_ARC_W * x)
-        Mb = Mb - dg @ (_ARC_W * x * x)
-    return F, M, Fa, Fb, Ma, Mb
+    quadrature over each half's arc (flat designs). Returns F, M, dFa, dFb, dMa, dMb.
+
+    The lean path of `half_terms` (the same g and dg, tested equal): both halves' arc nodes in
+    one array, since the solver calls this some fifty times per pressure sweep.
+    """
+    x = m.Ris_mm * _ARC_COS
+    x2 = np.concatenate([x, -x])  # side 1's nodes, then side 2's
+    lam = a[:, None] - b[:, None] * x2
+    P = np.asarray(P_kPa, dtype=float)[:, None]
+    n = ARC_NODES
+    st = _strand_core(m.strand_model, lam, P, m.arc_EA_N, m.ri_mm, m.Ris_mm, m.alpha_deg, True)
+    if m.law1 is None:
+        kL = np.concatenate([np.broadcast_to(m.k1L_N.ravel()[:, None], (a.size, n)),
+                             np.broadcast_to(m.k2L_N.ravel()[:, None], (a.size, n))], axis=1)
+        Ff, dFf = kL * (lam - 1.0), kL
+    else:
+        F, dF = m.laws.force(np.concatenate([lam[:, :n], lam[:, n:]]))
+        Ff = np.concatenate([F[:a.size], F[a.size:]], axis=1)
+        dFf = np.concatenate([dF[:a.size], dF[a.size:]], axis=1)
+    g = Ff + st["pull"]
+    dg = dFf + st["dpull"]
+    # side 2's nodes mirror side 1's (x -> -x): sums and differences of the halves keep the
+    # symmetric robot's moment exactly zero
+    gs, gd = g[:, :n] + g[:, n:], g[:, :n] - g[:, n:]
+    dgs, dgd = dg[:, :n] + dg[:, n:], dg[:, :n] - dg[:, n:]
+    wx = _ARC_W * x
+    return gs @ _ARC_W, gd @ wx, dgs @ _ARC_W, -(dgd @ wx), dgd @ wx, -(dgs @ (wx * x))
 
 
 def _balance(m: ActuationModel, a: NDArray, b: NDArray, P_MPa: NDArray):
@@ -447,22 +494,25 @@ def _newton(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray, tol: floa
         a = a + t * da
         b = b + t * db
         iters = iters + active
-    return a, b, res, iters, (J11, J12, J21, J22)
+    # the residuals ride along: the strand-loaded predictor differences them in P
+    return a, b, res, iters, (J11, J12, J21, J22, RF, RM)
 
 
 def _tangent(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray, dP_kPa: NDArray,
-             J=None):
+             J=None, R0=None):
     """Predictor: d(a, b)/dP dP from J d(a, b) = -dR/dP dP; dR/dP = (-pi ri^2, 0) for the
     paper's model, by a forward difference in P when the strands carry the pressure too."""
     if J is None:
         J = _balance(m, a, b, P_kPa * KPA_TO_MPA)[2:6]
-    J11, J12, J21, J22 = J
+    if len(J) == 6:
+        R0 = J[4:6]
+    J11, J12, J21, J22 = J[:4]
     det = J11 * J22 - J12 * J21
     if m.closed_form:
         dF = dP_kPa * KPA_TO_MPA * m.cap_area_mm2
         return J22 * dF / det, -J21 * dF / det
-    h = 1e-3  # kPa: the residual is linear in P but for lambda_0's dependence on T
-    R0 = _balance(m, a, b, P_kPa * KPA_TO_MPA)
+    h = 1e-3  # kPa: the residual is linear in P but for the strands' stretch
+    R0 = R0 if R0 is not None else _balance(m, a, b, P_kPa * KPA_TO_MPA)[:2]
     R1 = _balance(m, a, b, (P_kPa + h) * KPA_TO_MPA)
     gF = -(R1[0] - R0[0]) / h * dP_kPa
     gM = -(R1[1] - R0[1]) / h * dP_kPa
@@ -607,30 +657,36 @@ def _strains(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray | float =
     for k in ("strand_tension_N", "strand_strain", "radial_strain"):
         out[k + "_1"] = np.zeros(A.shape)
         out[k + "_2"] = np.zeros(A.shape)
-    flat = m if not dshape else dataclasses.replace(
-        m, **{k: np.ravel(getattr(m, k)) for k in _DESIGN_FIELDS})
+    flat = dataclasses.replace(
+        m, **{k: np.atleast_1d(np.ravel(getattr(m, k))) for k in _DESIGN_FIELDS})
     out["min_law_stretch"][:] = np.inf
     out["max_law_stretch"][:] = -np.inf
-    for j in range(A.shape[0]):
-        F = 0.0
-        for side in (1, 2):
-            # the arc nodes and both ends of the arc (x = 0 and x = +-Ris) where |lambda - 1|
-            # of a linear field is largest
-            x = np.concatenate([_arc_x(m, side), [0.0, (1 if side == 1 else -1) * m.Ris_mm]])
-            lam = A[j][:, None] - B[j][:, None] * x
-            t = half_terms(flat, side, lam, P[j])
-            F = F + t["g"][:, :ARC_NODES] @ _ARC_W
-            total = t["strand_strain"] + t["flex_strain"]
-            out["resin_strain"][j] = np.maximum(out["resin_strain"][j], total.max(axis=1))
-            out[f"strand_tension_N_{side}"][j] = t["tension_N"].max(axis=1)
-            out[f"strand_strain_{side}"][j] = t["strand_strain"].max(axis=1)
-            out[f"radial_strain_{side}"][j] = np.maximum(t["radial_strain"].max(axis=1), 0.0)
-            out["min_law_stretch"][j] = np.minimum(out["min_law_stretch"][j], t["mu"].min(1))
-            out["max_law_stretch"][j] = np.maximum(out["max_law_stretch"][j], t["mu"].max(1))
-        out["lattice_force_N"][j] = F
-        Fp = P[j] * KPA_TO_MPA * m.cap_area_mm2
-        with np.errstate(invalid="ignore", divide="ignore"):
-            out["lattice_share"][j] = np.where(Fp > 0, F / np.where(Fp > 0, Fp, 1.0), 0.0)
+    # every (pressure, design) pair as one design of a tiled model: one evaluation for all
+    tiled = _take(flat, np.tile(np.arange(nd), A.shape[0]))
+    Af, Bf, Pf = A.ravel(), B.ravel(), P.ravel()
+    F = 0.0
+    for side in (1, 2):
+        # the arc nodes and both ends of the arc (x = 0 and x = +-Ris) where |lambda - 1|
+        # of a linear field is largest
+        x = np.concatenate([_arc_x(m, side), [0.0, (1 if side == 1 else -1) * m.Ris_mm]])
+        lam = Af[:, None] - Bf[:, None] * x
+        t = half_terms(tiled, side, lam, Pf)
+        F = F + t["g"][:, :ARC_NODES] @ _ARC_W
+        total = t["strand_strain"] + t["flex_strain"]
+        out["resin_strain"] = np.maximum(out["resin_strain"], total.max(1).reshape(A.shape))
+        out[f"strand_tension_N_{side}"] = t["tension_N"].max(1).reshape(A.shape)
+        out[f"strand_strain_{side}"] = t["strand_strain"].max(1).reshape(A.shape)
+        out[f"radial_strain_{side}"] = np.maximum(t["radial_strain"].max(1), 0.0).reshape(
+            A.shape)
+        out["min_law_stretch"] = np.minimum(out["min_law_stretch"], t["mu"].min(1).reshape(
+            A.shape))
+        out["max_law_stretch"] = np.maximum(out["max_law_stretch"], t["mu"].max(1).reshape(
+            A.shape))
+    out["lattice_force_N"] = F.reshape(A.shape)
+    Fp = P * KPA_TO_MPA * m.cap_area_mm2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out["lattice_share"] = np.where(Fp > 0, out["lattice_force_N"] / np.where(Fp > 0, Fp, 1.0),
+                                        0.0)
     shape = np.shape(a)
     res = {k: v.reshape(shape) for k, v in out.items()}
     res.update({

@@ -230,6 +230,16 @@ class HalfLaw:
     slope: NDArray
     strain: NDArray
 
+    def __post_init__(self) -> None:
+        # per-interval cubic coefficients in t = (lambda - node_j) / h (Hermite form), flat
+        # over (design, interval): one gather per evaluation
+        h = float(self.nodes[1] - self.nodes[0])
+        v0, v1 = self.value[:, :-1], self.value[:, 1:]
+        s0, s1 = self.slope[:, :-1] * h, self.slope[:, 1:] * h
+        c = np.stack([v0, s0, -3 * v0 - 2 * s0 + 3 * v1 - s1, 2 * v0 + s0 - 2 * v1 + s1], -1)
+        object.__setattr__(self, "_coef", c.reshape(-1, 4))
+        object.__setattr__(self, "_h", h)
+
     @property
     def lo(self) -> float:
         return float(self.nodes[0])
@@ -244,38 +254,32 @@ class HalfLaw:
         Cubic Hermite between the nodes; beyond them, the end tangent (the caller flags it).
         """
         lam = np.asarray(stretch, float)
-        n = self.nodes.size
-        h = float(self.nodes[1] - self.nodes[0])
+        n_int = self.nodes.size - 1
+        h = self._h
         shape = lam.shape
         flat = lam.reshape(shape[0], -1)
         # the small shift puts a stretch on a node exactly on it (t = 0): lambda = 1 gives 0 N
-        j = np.clip(np.floor((flat - self.lo) / h + 1e-9).astype(int), 0, n - 2)
-        t = (flat - self.nodes[j]) / h
-        v0 = np.take_along_axis(self.value, j, 1)
-        v1 = np.take_along_axis(self.value, j + 1, 1)
-        s0 = np.take_along_axis(self.slope, j, 1) * h
-        s1 = np.take_along_axis(self.slope, j + 1, 1) * h
-        below, above = flat < self.lo, flat > self.hi
+        u = (flat - self.lo) / h
+        j = np.clip(np.floor(u + 1e-9).astype(int), 0, n_int - 1)
+        t = (flat - self.nodes[j]) / h  # exactly 0 on a node
         tc = np.clip(t, 0.0, 1.0)
-        t2, t3 = tc * tc, tc * tc * tc
-        F = ((2 * t3 - 3 * t2 + 1) * v0 + (t3 - 2 * t2 + tc) * s0 + (-2 * t3 + 3 * t2) * v1
-             + (t3 - t2) * s1)
-        dF = ((6 * t2 - 6 * tc) * v0 + (3 * t2 - 4 * tc + 1) * s0 + (-6 * t2 + 6 * tc) * v1
-              + (3 * t2 - 2 * tc) * s1) / h
-        # straight extrapolation with the end slope
-        F = np.where(below, self.value[:, :1] + self.slope[:, :1] * (flat - self.lo), F)
-        F = np.where(above, self.value[:, -1:] + self.slope[:, -1:] * (flat - self.hi), F)
-        dF = np.where(below, self.slope[:, :1], np.where(above, self.slope[:, -1:], dF))
-        return F.reshape(shape), dF.reshape(shape)
+        C = self._coef[np.arange(shape[0])[:, None] * n_int + j]
+        dFdt = (3.0 * C[..., 3] * tc + 2.0 * C[..., 2]) * tc + C[..., 1]
+        F = ((C[..., 3] * tc + C[..., 2]) * tc + C[..., 1]) * tc + C[..., 0]
+        F = F + dFdt * (t - tc)  # straight on with the end slope beyond the table
+        return F.reshape(shape), (dFdt / h).reshape(shape)
 
     def surface_strain(self, stretch: NDArray) -> NDArray:
-        """Largest strand fibre strain of the flexure at `stretch` (linear between nodes)."""
-        lam = np.clip(np.asarray(stretch, float), self.lo, self.hi)
-        flat = lam.reshape(lam.shape[0], -1)
-        out = np.empty_like(flat)
-        for k in range(flat.shape[0]):
-            out[k] = np.interp(flat[k], self.nodes, self.strain[k])
-        return out.reshape(lam.shape)
+        """Largest strand fibre strain of the flexure at `stretch` (linear between nodes,
+        held at the ends)."""
+        lam = np.asarray(stretch, float)
+        flat = np.clip(lam.reshape(lam.shape[0], -1), self.lo, self.hi)
+        u = (flat - self.lo) / self._h
+        j = np.clip(np.floor(u).astype(int), 0, self.nodes.size - 2)
+        t = u - j
+        rows = np.arange(flat.shape[0])[:, None]
+        s = self.strain[rows, j] * (1.0 - t) + self.strain[rows, j + 1] * t
+        return s.reshape(lam.shape)
 
 
 def dimensionless_law(case: str, alpha_deg: ArrayLike, fill: ArrayLike) -> tuple[NDArray,
