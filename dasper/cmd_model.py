@@ -10,6 +10,7 @@ from typing import Any
 import click
 
 from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input
+from model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
 from model.constants import DEFAULT_SILICONE, PAPER, RESINS, SILICONES
 from model.fidelity import (
     DEFAULT_FIDELITY,
@@ -193,6 +194,10 @@ def actuator_options(fn: Any) -> Any:
                      help="Outer radius of the body."),
         click.option("--silicone", default=DEFAULT_SILICONE, show_default=True,
                      type=click.Choice(sorted(SILICONES)), help="Silicone of the body."),
+        click.option("--lattice-law", type=click.Choice(LATTICE_LAWS),
+                     default=DEFAULT_LATTICE_LAW, show_default=True,
+                     help="Half-lattice force law: the nonlinear frame's reduced law or the "
+                     "paper's linear spring (docs/model.md sec. 8)."),
     ]
     for option in reversed(options):
         fn = option(fn)
@@ -254,12 +259,13 @@ def _num(v: float | None, fmt: str) -> str:
 def state_lines(states) -> list[str]:
     lines = [f"{'P kPa':>6} {'bend deg':>9} {'radius mm':>10} {'elong mm':>9} "
              f"{'tip lat mm':>10} {'tip ax mm':>9} {'max strain':>10} {'conv':>5} "
-             f"{'residual':>9}"]
+             f"{'residual':>9} {'lat share':>9} {'strand eps':>10} {'radial':>7}"]
     for s in states:
         lines.append(
             f"{s.pressure_kPa:6.4g} {s.bend_angle_deg:9.3f} {_num(s.bend_radius_mm, '10.1f'):>10}"
             f" {s.elongation_mm:9.3f} {s.tip_mm[0]:10.3f} {s.tip_mm[1]:9.3f}"
             f" {s.max_strain:10.3f} {'yes' if s.converged else 'NO':>5} {s.residual:9.1e}"
+            f" {s.lattice_share:9.3f} {max(s.strand_strain):10.4f} {max(s.radial_strain):7.4f}"
         )
     for s in states:
         for w in s.warnings:
@@ -289,8 +295,8 @@ def state_lines(states) -> list[str]:
 @geometry_options
 @reports_bad_input(OPTION_OF)
 def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm,
-          d1_mm, d2_mm, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg,
-          layers, length_mm, material, E_mpa, poisson, fidelity, as_json) -> None:
+          d1_mm, d2_mm, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, lattice_law, radius_mm,
+          angle_deg, layers, length_mm, material, E_mpa, poisson, fidelity, as_json) -> None:
     """Inverse design: the strand diameter(s) that give a target stiffness or bending."""
     bending = [v is not None for v in (bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm)]
     stiff = [v is not None for v in (stiffness, half_stiffness)]
@@ -301,7 +307,8 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
             raise InputError("bending targets need --pressure-kpa P (the pressure they hold at)")
         solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, d2_mm,
                       pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg,
-                      layers, length_mm, material, E_mpa, poisson, fidelity, as_json)
+                      layers, length_mm, material, E_mpa, poisson, fidelity, as_json,
+                      lattice_law)
         return
     if pressure_kpa is not None or d1_mm is not None or d2_mm is not None:
         raise InputError("--pressure-kpa, --d1 and --d2 go with a bending target "
@@ -360,7 +367,8 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
 
 def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, d2_mm,
                   pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg, layers,
-                  length_mm, material, E_mpa, poisson, fidelity, as_json) -> None:
+                  length_mm, material, E_mpa, poisson, fidelity, as_json,
+                  lattice_law=DEFAULT_LATTICE_LAW) -> None:
     from model.actuation import inverse_design
 
     pressures = parse_pressures(pressure_kpa)
@@ -382,7 +390,7 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
         solved["inv"] = inverse_design(
             pressures[0], bend_angle_deg=bend_angle_deg, bend_radius_mm=bend_radius_mm,
             elongation_mm=elongation_mm, tip_mm=tip, d1_mm=d1_mm, d2_mm=d2_mm, actuator=act,
-            silicone=silicone, resin=mat, stiffness_scale=scale)
+            silicone=silicone, resin=mat, stiffness_scale=scale, lattice_law=lattice_law)
         return solved["inv"].d1_mm, solved["inv"].d2_mm
 
     defect_correction(closed_inverse,
@@ -412,9 +420,9 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
 @actuator_options
 @geometry_options
 @reports_bad_input(OPTION_OF)
-def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm,
-             angle_deg, layers, length_mm, material, E_mpa, poisson, fidelity,
-             as_json) -> int | None:
+def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone,
+             lattice_law, radius_mm, angle_deg, layers, length_mm, material, E_mpa, poisson,
+             fidelity, as_json) -> int | None:
     """Forward model: the lattice stiffness; with --pressure-kpa, bending and elongation.
 
     Exit code 1 when a state is physically invalid (its warnings are printed).
@@ -433,9 +441,10 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
     act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
                            d1_mm, d2_mm)
     scale = stiffness_scale(act.lattice, mat, fidelity)
-    res = run_model(act, pressures, silicone=silicone, resin=mat, stiffness_scale=scale)
+    res = run_model(act, pressures, silicone=silicone, resin=mat, stiffness_scale=scale,
+                    lattice_law=lattice_law)
     result = {**stiffness_result(act.lattice, mat, fidelity), "actuator": actuator_dict(act),
-              "silicone": SILICONES[silicone].name,
+              "silicone": SILICONES[silicone].name, "lattice_law": lattice_law,
               "states": [state_dict(s) for s in res.states], "warnings": list(res.warnings)}
     if plot_path is not None:
         plot_shapes(res.states, act, plot_path)

@@ -171,7 +171,8 @@ def resolve(spec: Spec) -> Design:
                     t["pressure_kPa"], bend_angle_deg=t["bend_angle_deg"],
                     bend_radius_mm=t["bend_radius_mm"], elongation_mm=t["elongation_mm"],
                     tip_mm=t["tip_mm"], actuator=act0, silicone=silicone, resin=resin,
-                    stiffer_side=fixed_side, stiffness_scale=scale, **fixed_d_arg)
+                    stiffer_side=fixed_side, stiffness_scale=scale,
+                    lattice_law=spec.get("simulation", "lattice_law"), **fixed_d_arg)
                 return found["inv"].d1_mm, found["inv"].d2_mm
 
             defect_correction(closed_inverse, lattice_of, resin, fidelity)
@@ -233,7 +234,8 @@ def stage_simulate(design: Design) -> None:
 
     result = simulate(design.actuator, design.spec.get("simulation", "pressures_kPa"),
                       design.silicone, design.resin,
-                      stiffness_scale=tuple(design.solved["stiffness_scale"]))
+                      stiffness_scale=tuple(design.solved["stiffness_scale"]),
+                      lattice_law=design.spec.get("simulation", "lattice_law"))
     design.actuation = result
     for w in result.warnings:
         design.notes.append(f"actuation: {w}")

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
 from model.constants import (
     DEFAULT_RESIN,
     DEFAULT_SILICONE,
@@ -129,6 +130,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
                         "closed form with rigid joint cores, the frame model, or the solid FE "
                         "(needs the fem extra; minutes).",
                         choices=FIDELITIES),
+        "lattice_law": Key("str", DEFAULT_LATTICE_LAW, "-", "Half-lattice force law of the "
+                           "actuation: the nonlinear frame's reduced law, or the paper's "
+                           "linear spring.", choices=LATTICE_LAWS),
     },
     "output": {
         "parts": Key("strs", ["lattice", "mold"], "-", "Parts to make: lattice, mold.",

@@ -292,17 +292,42 @@ def test_cli_simulate_invalid_state_warns_and_exits_1():
 
 def test_cli_solve_bending_targets():
     import json
-    res = run("solve", "--bend-angle-deg", "12", "--pressure-kpa", "80", "--json")
+    # the default model at 80 kPa: thin strands bulge past the radial limit, so with d2 2 mm
+    # fixed the valid bends are small; 5 deg is reached with d1 above d2 (toward side 1)
+    res = run("solve", "--bend-angle-deg", "5", "--pressure-kpa", "80", "--json")
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout)
-    assert out["d2_mm"] == 2.0 and out["bend_angle_deg"] == pytest.approx(12, rel=1e-9)
+    assert out["d2_mm"] == 2.0 and out["bend_angle_deg"] == pytest.approx(5, rel=1e-9)
     for k in ("d1_mm", "bend_radius_mm", "elongation_mm", "tip_mm", "residual"):
         assert k in out
-    tip = simulate(act(1.2, 2.2), [60.0]).states[0].tip_mm
-    res = run("solve", "--tip-mm", f"{tip[0]!r},{tip[1]!r}", "--pressure-kpa", "60", "--json")
+    assert out["warnings"] == []
+    # the paper's linear springs stay selectable
+    res = run("solve", "--bend-angle-deg", "4", "--pressure-kpa", "80", "--lattice-law",
+              "linear", "--json")
+    assert res.exit_code == 0, res.output
+    lin = json.loads(res.stdout)
+    direct = inverse_design(80.0, bend_angle_deg=4.0, lattice_law="linear")
+    assert lin["d1_mm"] == pytest.approx(direct.d1_mm, rel=1e-9)
+    tip = simulate(act(1.9, 2.3), [50.0]).states[0].tip_mm
+    res = run("solve", "--tip-mm", f"{tip[0]!r},{tip[1]!r}", "--pressure-kpa", "50", "--json")
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout)
-    assert (out["d1_mm"], out["d2_mm"]) == pytest.approx((1.2, 2.2), rel=1e-5)
+    assert (out["d1_mm"], out["d2_mm"]) == pytest.approx((1.9, 2.3), rel=1e-5)
+
+
+def test_cli_simulate_lattice_law_option():
+    import json
+    res = run("simulate", "--d1", "1.5", "--d2", "2.0", "--pressure-kpa", "40", "--json",
+              "--lattice-law", "linear")
+    out = json.loads(res.stdout)
+    assert out["lattice_law"] == "linear"
+    direct = simulate(act(1.5, 2.0), [40.0], lattice_law="linear").states[0]
+    s = out["states"][0]
+    assert s["bend_angle_deg"] == pytest.approx(direct.bend_angle_deg, rel=1e-12)
+    for k in ("lattice_share", "strand_tension_N", "strand_strain", "radial_strain"):
+        assert k in s
+    res = run("simulate", "--d1", "1.5", "--pressure-kpa", "40", "--lattice-law", "cubic")
+    assert res.exit_code == 2 and "lattice-law" in res.stderr
 
 
 @pytest.mark.parametrize("args,message", [
