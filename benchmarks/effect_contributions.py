@@ -71,7 +71,8 @@ def main() -> None:
           "lattice share | radial strain | valid |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for x in r:
-        rad = "straight" if x["bend_radius_mm"] is None else f"{x['bend_radius_mm']:.0f}"
+        rad = ("straight" if x["bend_radius_mm"] is None or abs(x["bend_deg"]) < 1e-6
+               else f"{x['bend_radius_mm']:.0f}")
         print(f"| {x['robot']} | {x['model']} | {x['bend_deg']:+.2f} | "
               f"{x['tip_lateral_mm']:.2f} | {x['elongation_mm']:.2f} | "
               f"{x['lateral_over_elongation']:.3f} | {rad} | {x['lattice_share']:.3f} | "

@@ -255,16 +255,18 @@ def _strand_core(strand_model: str, lam: NDArray, P_kPa: NDArray, EA_N: NDArray,
     c = math.pi * P_kPa * 1e-3 * ri * R / 2.0
     lt = lam * t
     zero = np.zeros(np.broadcast(lam, P_kPa, EA_N).shape)
+    c1 = math.pi * 1e-3 * ri * R / 2.0  # c per kPa
     if strand_model == "none":
         out = {"T": zero, "eps": zero, "hoop": 1.0 + zero, "pull": zero}
         if with_slope:
-            out["dpull"] = zero
+            out["dpull"] = out["dpull_dP"] = zero
         return out
     if strand_model == "inextensible":
         T = c * lt * np.sqrt(1.0 + lt * lt) + zero
         out = {"T": T, "eps": zero, "hoop": 1.0 + zero, "pull": 2.0 * c * lt * lt + zero}
         if with_slope:
             out["dpull"] = 4.0 * c * lt * t + zero
+            out["dpull_dP"] = 2.0 * c1 * lt * lt + zero
         return out
     hoop = 1.0 + zero
     for _ in range(STRAND_FIXED_POINT):
@@ -283,6 +285,9 @@ def _strand_core(strand_model: str, lam: NDArray, P_kPa: NDArray, EA_N: NDArray,
         F_l = -2.0 * e1 * T_lam / EA_N + 2.0 * lam * s2
         dh = -F_l / F_h
         out["dpull"] = 2.0 * c * t * t * (2.0 * lam / hoop - lam * lam * dh / hoop**2)
+        # d/dP: T is proportional to P at a fixed radius, so P dF/dP = -2 e1 T / EA
+        P_dh = 2.0 * e1 * (T / EA_N) / F_h
+        out["dpull_dP"] = 2.0 * c1 * lt * lt / hoop * (1.0 - P_dh / hoop)
     return out
 
 
@@ -338,7 +343,8 @@ def _arc_x(m: ActuationModel, side: int) -> NDArray:
     return (1.0 if side == 1 else -1.0) * m.Ris_mm * _ARC_COS
 
 
-def lattice_force_moment(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray):
+def lattice_force_moment(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray,
+                         with_dP: bool = False):
     """F, M of both halves on the cap and their derivatives in (lambda_c, theta), by Gauss
     quadrature over each half's arc (flat designs). Returns F, M, dFa, dFb, dMa, dMb.
 
@@ -366,10 +372,14 @@ def lattice_force_moment(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArr
     gs, gd = g[:, :n] + g[:, n:], g[:, :n] - g[:, n:]
     dgs, dgd = dg[:, :n] + dg[:, n:], dg[:, :n] - dg[:, n:]
     wx = _ARC_W * x
-    return gs @ _ARC_W, gd @ wx, dgs @ _ARC_W, -(dgd @ wx), dgd @ wx, -(dgs @ (wx * x))
+    out = (gs @ _ARC_W, gd @ wx, dgs @ _ARC_W, -(dgd @ wx), dgd @ wx, -(dgs @ (wx * x)))
+    if with_dP:  # d(F, M)/dP (N per kPa) for the continuation's predictor
+        q = st["dpull_dP"]
+        out = (*out, (q[:, :n] + q[:, n:]) @ _ARC_W, (q[:, :n] - q[:, n:]) @ wx)
+    return out
 
 
-def _balance(m: ActuationModel, a: NDArray, b: NDArray, P_MPa: NDArray):
+def _balance(m: ActuationModel, a: NDArray, b: NDArray, P_MPa: NDArray, with_dP: bool = False):
     """Force and moment residuals on the cap, their Jacobian in (lambda_c, theta), the scale.
 
     R_F = F_s + F_1 + F_2 - P pi ri^2, R_M = M_s + M_1 + M_2. With the paper's model
@@ -380,11 +390,14 @@ def _balance(m: ActuationModel, a: NDArray, b: NDArray, P_MPa: NDArray):
     Fp = P_MPa * m.cap_area_mm2
     scale = Fp + m.axial_stiffness_N
     if not m.closed_form:
-        F, M, Fa, Fb, Ma, Mb = lattice_force_moment(m, np.atleast_1d(a), np.atleast_1d(b),
-                                                    np.atleast_1d(P_MPa / KPA_TO_MPA))
+        F, M, Fa, Fb, Ma, Mb, *dP = lattice_force_moment(
+            m, np.atleast_1d(a), np.atleast_1d(b), np.atleast_1d(P_MPa / KPA_TO_MPA), with_dP)
         RF = s.force_N + F - Fp
         RM = s.moment_Nmm + M
-        return (RF, RM, s.dF_da + Fa, s.dF_db + Fb, s.dM_da + Ma, s.dM_db + Mb, scale)
+        out = (RF, RM, s.dF_da + Fa, s.dF_db + Fb, s.dM_da + Ma, s.dM_db + Mb, scale)
+        if with_dP:  # d(R_F, R_M)/dP, per kPa
+            out = (*out, dP[0] - KPA_TO_MPA * m.cap_area_mm2, dP[1])
+        return out
     ksum = m.k1L_N + m.k2L_N
     kdif = m.k1L_N - m.k2L_N
     x1 = m.lever_mm
@@ -438,11 +451,12 @@ def _newton(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray, tol: floa
     res = np.full(a.shape, np.inf)
     polished = np.zeros(a.shape, dtype=bool)
     for _ in range(MAX_NEWTON):
-        RF, RM, J11, J12, J21, J22, scale = _balance(m, a, b, P)
+        RF, RM, J11, J12, J21, J22, scale, *dRdP = _balance(m, a, b, P, not m.closed_form)
         res = np.where(_in_domain(m, a, b), _relative_residual(RF, RM, scale, ro), np.inf)
-        # one more step after reaching tol: quadratic convergence takes it to round-off
+        # one more step after reaching tol: quadratic convergence takes it to round-off (the
+        # paper's model; the strand-loaded one stops at tol, its evaluation costs 4x more)
         met = res < tol
-        active = ~met | ~polished
+        active = ~met | (~polished if m.closed_form else False)
         polished = polished | met
         if not active.any():
             break
@@ -495,27 +509,23 @@ def _newton(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray, tol: floa
         b = b + t * db
         iters = iters + active
     # the residuals ride along: the strand-loaded predictor differences them in P
-    return a, b, res, iters, (J11, J12, J21, J22, RF, RM)
+    # d(R_F, R_M)/dP ride along: the strand-loaded predictor needs them
+    return a, b, res, iters, (J11, J12, J21, J22, *dRdP)
 
 
 def _tangent(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray, dP_kPa: NDArray,
-             J=None, R0=None):
+             J=None):
     """Predictor: d(a, b)/dP dP from J d(a, b) = -dR/dP dP; dR/dP = (-pi ri^2, 0) for the
-    paper's model, by a forward difference in P when the strands carry the pressure too."""
+    paper's model, analytic through the strands' pull when they carry the pressure too."""
     if J is None:
         J = _balance(m, a, b, P_kPa * KPA_TO_MPA)[2:6]
-    if len(J) == 6:
-        R0 = J[4:6]
     J11, J12, J21, J22 = J[:4]
     det = J11 * J22 - J12 * J21
     if m.closed_form:
         dF = dP_kPa * KPA_TO_MPA * m.cap_area_mm2
         return J22 * dF / det, -J21 * dF / det
-    h = 1e-3  # kPa: the residual is linear in P but for the strands' stretch
-    R0 = R0 if R0 is not None else _balance(m, a, b, P_kPa * KPA_TO_MPA)[:2]
-    R1 = _balance(m, a, b, (P_kPa + h) * KPA_TO_MPA)
-    gF = -(R1[0] - R0[0]) / h * dP_kPa
-    gM = -(R1[1] - R0[1]) / h * dP_kPa
+    dRF, dRM = J[4:6] if len(J) == 6 else _balance(m, a, b, P_kPa * KPA_TO_MPA, True)[7:9]
+    gF, gM = -dRF * dP_kPa, -dRM * dP_kPa
     return (gF * J22 - gM * J12) / det, (gM * J11 - gF * J21) / det
 
 
