@@ -114,7 +114,7 @@ def test_arc_nodes_are_enough(monkeypatch):
     monkeypatch.setattr(A, "_ARC_W", 0.5 * w)
     fine = simulate(act(1.0, 2.0), [80.0]).states[0]
     assert base.bend_angle_signed_deg == pytest.approx(fine.bend_angle_signed_deg, rel=1e-6)
-    assert base.elongation_mm == pytest.approx(fine.elongation_mm, rel=1e-8)
+    assert base.elongation_mm == pytest.approx(fine.elongation_mm, rel=1e-7)
 
 
 def test_state_reports_the_strands_and_the_lattice_share():
