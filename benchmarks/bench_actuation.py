@@ -87,7 +87,11 @@ def main() -> None:
         return brentq(f, 0.6, 1.999, xtol=1e-12)
 
     t_ninv, d_naive = median_ms(naive_inverse, max(3, args.repeats // 3))
-    print(f"| inverse 15 deg at 80 kPa (paper's model) | ours | {t_inv:.2f} | d1 {inv.d1_mm:.6f} mm, "
+    t_dinv, dinv = median_ms(lambda: inverse_design(P, bend_angle_deg=5.0), args.repeats)
+    print(f"| inverse 5 deg at 80 kPa (default model) | ours | {t_dinv:.2f} | d1 "
+          f"{dinv.d1_mm:.6f} mm | |")
+    print(f"| inverse 15 deg at 80 kPa (paper's model) | ours | {t_inv:.2f} | "
+          f"d1 {inv.d1_mm:.6f} mm, "
           f"residual {inv.residual:.1e} | |")
     print(f"| inverse 15 deg at 80 kPa | naive Brent + cold continuation | {t_ninv:.2f} | "
           f"d1 {d_naive:.6f} mm | {t_ninv / t_inv:.1f} |")

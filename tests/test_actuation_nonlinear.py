@@ -48,6 +48,8 @@ def test_arc_quadrature_of_linear_springs_equals_the_closed_form():
     assert M == pytest.approx((k1 - k2) * x1 * (a - 1) - (k1 + k2) * R**2 / 2 * b, rel=1e-13,
                               abs=1e-15)
     assert Fa == pytest.approx(np.full(3, k1 + k2), rel=1e-13)
+    assert Fb == pytest.approx(np.full(3, -(k1 - k2) * x1), rel=1e-13)
+    assert Ma == pytest.approx(np.full(3, (k1 - k2) * x1), rel=1e-13)
     assert Mb == pytest.approx(np.full(3, -(k1 + k2) * R**2 / 2), rel=1e-13)
 
 
@@ -95,7 +97,7 @@ def test_equilibrium_holds_with_independent_quadratures(d1, d2, p):
 def test_jacobian_matches_finite_differences():
     m = ActuationModel.of(act(1.0, 2.0))
     a, b, P = np.array([1.3]), np.array([1.5e-3]), np.array([60.0 * 1e-3])
-    RF, RM, J11, J12, J21, J22, _ = A._balance(m, a, b, P)
+    _RF, _RM, J11, J12, J21, J22, _ = A._balance(m, a, b, P)
     h = 1e-7
     for i, (da, db) in enumerate(((h, 0.0), (0.0, h))):
         p = A._balance(m, a + da, b + db, P)
