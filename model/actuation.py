@@ -1,8 +1,12 @@
 """Bending and elongation of the DAS-PER under pressure (paper Sec. III-B/C), a pressure sweep by
 continuation, the inverse design of strand diameters from bending targets, and shape plots.
 
-Units inside: mm, N, MPa (N/mm^2); interfaces: mm, kPa gauge, deg. docs/model.md (sec. 4)
-derives every equation and ties it to the paper's assumptions 1-5.
+By default each half lattice follows the nonlinear frame's reduced law (model/reduced_law.py)
+at its own local stretch, and the strands carry the pressure's hoop load (model/strands.py);
+the paper's model (linear springs, no strand load) stays available. Units inside: mm, N, MPa
+(N/mm^2); interfaces: mm, kPa gauge, deg. docs/model.md sec. 4 derives the paper's model,
+sec. 6-8 the strand load and the default; the benchmark-only solvers are in
+benchmarks/naive_actuation.py.
 """
 
 from __future__ import annotations
