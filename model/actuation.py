@@ -1094,6 +1094,23 @@ def inverse_design(
     if two_d and (d1_mm is not None or d2_mm is not None):
         raise ValueError("two targets need both diameters free: do not fix d1_mm or d2_mm")
 
+    if lattice_law == "reduced":
+        # the law's table ends at strand fill 0.97 (strands of adjacent layers all but touching,
+        # past the printable slit): search only the diameters it covers
+        from model.reduced_law import FILL_NODES
+
+        lat = act.lattice
+        d_law = FILL_NODES[-1] * 0.5 * math.pi * lat.radius_mm * math.sin(
+            math.radians(lat.alpha_deg))
+        if d_law < d_max_mm:
+            if d_law <= d_min_mm:
+                raise ValueError(f"the reduced law covers strands up to {d_law:.3g} mm at this "
+                                 f"lattice, below d_min_mm {d_min_mm:g}")
+            d_max_mm = d_law
+            for name, d in (("d1_mm", d1_mm), ("d2_mm", d2_mm)):
+                if d is not None and d > d_max_mm:
+                    raise ValueError(f"{name} must be at most {d_max_mm:.4g} mm, where the "
+                                     f"reduced law's table ends (got {d:g})")
     fwd = _Forward(act, P, silicone, resin, stiffness_scale, lattice_law, strand_model)
     targets: dict[str, Any] = {}
     if bend_angle_deg is not None:

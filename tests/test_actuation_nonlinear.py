@@ -211,3 +211,22 @@ def test_bad_law_names_raise():
         ActuationModel.of(act(1.0, 2.0), lattice_law="cubic")
     with pytest.raises(ValueError, match="strand_model must be one of"):
         ActuationModel.of(act(1.0, 2.0), strand_model="rubber")
+
+
+def test_inverse_searches_only_what_the_law_covers():
+    # R 6 mm at alpha 10 deg: the law's table ends at d 1.57 mm (fill 0.97), below the
+    # printable 2.4 mm; the inverse searches up to there instead of refusing the grid
+    from model.actuation import inverse_design
+
+    a = Actuator(Ris_mm=6.0, alpha_deg=10.0, d1_mm=1.0, d2_mm=1.5)
+    s = simulate(dataclasses_replace(a, d1_mm=1.2), [40.0]).states[0]
+    inv = inverse_design(40.0, bend_angle_deg=s.bend_angle_deg, actuator=a, d2_mm=1.5)
+    assert inv.d1_mm == pytest.approx(1.2, rel=1e-6)
+    with pytest.raises(ValueError, match="reduced law's table ends"):
+        inverse_design(40.0, bend_angle_deg=1.0, actuator=a, d2_mm=2.0)
+
+
+def dataclasses_replace(obj, **kw):
+    import dataclasses
+
+    return dataclasses.replace(obj, **kw)
