@@ -91,15 +91,16 @@ def test_bend_target_holds_the_fixed_side_default_side_2(fixed_side, tmp_path):
     is solved, softer, so the robot bends toward side 2 (x < 0)."""
     spec = tmp_path / "bend.toml"
     extra = "" if fixed_side is None else f"fixed_side = {fixed_side}\n"
-    spec.write_text("[target]\npressure_kPa = 80.0\nbend_angle_deg = 10.0\n" + extra
+    # 3 deg at 40 kPa: within the default model's reach with the softer side below 2 mm (at
+    # 80 kPa such strands bulge past the radial-strain limit, docs/model.md sec. 8.3)
+    spec.write_text("[target]\npressure_kPa = 40.0\nbend_angle_deg = 3.0\n" + extra
                     + '[output]\nparts = ["lattice"]\n')
     res = run("design", spec, "-o", tmp_path / "out", "--quiet", "--tolerance-mm", "0.1")
     assert res.exit_code == 0, res.output
     report = json.loads((tmp_path / "out" / "report.json").read_text())
     d1, d2 = report["solved"]["d1_mm"], report["solved"]["d2_mm"]
-    last = report["states"][-1]
-    assert last["pressure_kPa"] == 80.0
-    assert last["bend_angle_deg"] == pytest.approx(10.0, rel=1e-6)
+    last = next(s for s in report["states"] if s["pressure_kPa"] == 40.0)
+    assert last["bend_angle_deg"] == pytest.approx(3.0, rel=1e-6)
     if fixed_side is None:
         assert d2 == 2.0 and d1 < d2
         assert last["tip_x_mm"] < 0  # toward the stiffer side 2
