@@ -120,14 +120,15 @@ def test_overrides_build_what_was_asked(args, d1, d2, tmp_path):
 
 
 def test_bending_target_by_overrides_alone(tmp_path):
-    # two bending keys at once on the default (no target): one bending target, solved
+    # two bending keys at once on the default (no target): one bending target, solved (3 deg
+    # at 40 kPa: within the default model's reach, docs/model.md sec. 8.3)
     out = tmp_path / "bend"
-    res = run("design", "--set", "target.bend_angle_deg=15", "--set", "target.pressure_kPa=80",
+    res = run("design", "--set", "target.bend_angle_deg=3", "--set", "target.pressure_kPa=40",
               "-o", out, "--quiet", "--set", 'output.parts=["lattice"]')
     assert res.exit_code == 0, res.output
     report, (m1, m2) = built(out)
     assert report["solved"]["target"] == "bending"
-    assert report["solved"]["inverse"]["bend_angle_deg"] == pytest.approx(15, abs=1e-3)
+    assert report["solved"]["inverse"]["bend_angle_deg"] == pytest.approx(3, abs=1e-3)
     assert report["solved"]["d2_mm"] == 2.0  # fixed_side 2 at its default
     assert m1 == pytest.approx(report["solved"]["d1_mm"], abs=STRAND_TOL_MM)
     assert m2 == pytest.approx(2.0, abs=STRAND_TOL_MM)
@@ -178,7 +179,7 @@ def test_merge_keeps_the_other_keys_of_the_same_kind():
     bend = read(EXAMPLES / "bend-target.toml")
     over = with_overrides(bend, {"target.bend_angle_deg": 20.0})
     assert target_kind(over) == "bending"
-    assert over.get("target", "pressure_kPa") == 80.0  # same kind: only the key changes
+    assert over.get("target", "pressure_kPa") == 40.0  # same kind: only the key changes
     over = with_overrides(bend, [("target.stiffness_N_per_m", 25.0)])
     assert target_kind(over) == "stiffness"
     assert not over.is_given("target", "fixed_side")  # a bending option goes with bending
