@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from dasper.errors import EnvError, InputError
+from model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
 from model.constants import (
     DEFAULT_RESIN,
     DEFAULT_SILICONE,
@@ -110,7 +111,7 @@ RANGES: dict[str, Range] = {
     "stroke_mm": Range(0, _HEIGHT_MM, "mm", "pull of a coupon test (the paper: 30 mm); the "
                        "command also holds it to 5 x the lattice length", low_open=True),
     "profile_tolerance_deg": Range(0.001, 90, "deg", "how near a profile's bend must come to "
-                                   "its target (docs/model.md sec. 6.1)"),
+                                   "its target (docs/model.md sec. 9.1)"),
     "profile_tolerance_mm": Range(0.001, _HEIGHT_MM, "mm", "how near a profile's elongation or "
                                   "tip must come to its target"),
 }
@@ -235,6 +236,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
                         "closed form with rigid joint cores, the frame model, or the solid FE "
                         "(needs the fem extra; minutes).",
                         choices=FIDELITIES),
+        "lattice_law": Key("str", DEFAULT_LATTICE_LAW, "-", "Half-lattice force law of the "
+                           "actuation: the nonlinear frame's reduced law, or the paper's "
+                           "linear spring.", choices=LATTICE_LAWS),
     },
     "output": {
         "parts": Key("strs", ["lattice", "mold"], "-", "Parts to make: lattice, mold.",
