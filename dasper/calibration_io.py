@@ -1,0 +1,277 @@
+"""Files of the calibration loop: the samples file (TOML, with one CSV per trial) that
+`dasper calibrate` reads, and the calibration file it writes and every prediction reads.
+
+Formats: docs/calibration.md. Paths inside a samples file are relative to that file.
+"""
+
+from __future__ import annotations
+
+import csv
+import datetime as dt
+import hashlib
+import math
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from model.calibration import (
+    REGIONS,
+    Calibration,
+    CalibrationError,
+    Coupon,
+    CouponTest,
+    Curve,
+    CylinderTest,
+    Protocol,
+    ResinFit,
+    SiliconeFit,
+)
+from model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, RESINS, SILICONES
+
+CALIBRATION_FORMAT = 1
+
+#: column headers a trial CSV may carry (no header: elongation mm, force N)
+ELONGATION_HEADERS = ("elongation_mm", "elongation", "x_mm", "displacement_mm")
+FORCE_HEADERS = ("force_n", "force", "f_n")
+
+_COUPON_KEYS = {"name", "d_mm", "radius_mm", "alpha_deg", "layers", "resin", "stiffness_N_per_m",
+                "curves", "calipered_d_mm", "protocol"}
+_CYLINDER_KEYS = {"name", "silicone", "area_mm2", "length_mm", "curves"}
+_PROTOCOL_KEYS = {"step_mm", "stroke_mm", "trials", "region"}
+_TOP_KEYS = {"samples", "coupon", "cylinder", "fit"}
+
+
+def read_curve(path: Path) -> Curve:
+    """A trial's CSV: two columns, elongation (mm) and force (N), an optional header row that
+    must name those units; '#' lines are comments."""
+    if not path.is_file():
+        raise CalibrationError(f"curve file not found (got {str(path)!r})")
+    rows: list[tuple[float, float]] = []
+    with path.open(newline="") as fh:
+        lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+    for i, rec in enumerate(csv.reader(lines)):
+        cells = [c.strip() for c in rec if c.strip() != ""]
+        if len(cells) != 2:
+            raise CalibrationError(f"{path}: row {i + 1} must have two columns, elongation_mm "
+                                   f"and force_N (got {len(cells)})")
+        try:
+            rows.append((float(cells[0]), float(cells[1])))
+        except ValueError:
+            if i != 0:
+                raise CalibrationError(f"{path}: row {i + 1} is not two numbers "
+                                       f"(got {rec!r})") from None
+            head = [c.lower() for c in cells]
+            if head[0] not in ELONGATION_HEADERS or head[1] not in FORCE_HEADERS:
+                raise CalibrationError(
+                    f"{path}: units look wrong: the header {','.join(cells)!r} must be "
+                    "elongation_mm,force_N (elongation in mm, force in N)")
+    if not rows:
+        raise CalibrationError(f"{path}: no data rows")
+    a = np.asarray(rows, dtype=float)
+    return Curve(a[:, 0], a[:, 1], source=str(path))
+
+
+def _check_keys(where: str, table: dict, allowed: set[str]) -> None:
+    extra = sorted(set(table) - allowed)
+    if extra:
+        raise CalibrationError(f"{where}: unknown key {extra[0]!r} (allowed: "
+                               f"{', '.join(sorted(allowed))})")
+
+
+def _number(where: str, table: dict, key: str, default: Any = None) -> Any:
+    v = table.get(key, default)
+    if v is None:
+        raise CalibrationError(f"{where}: {key} is required")
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise CalibrationError(f"{where}: {key} must be a number (got {v!r})")
+    return v
+
+
+def _numbers(where: str, table: dict, key: str) -> tuple[float, ...]:
+    v = table.get(key)
+    if v is None:
+        return ()
+    vals = v if isinstance(v, list) else [v]
+    for x in vals:
+        if isinstance(x, bool) or not isinstance(x, (int, float)):
+            raise CalibrationError(f"{where}: {key} must be a number or a list of numbers "
+                                   f"(got {v!r})")
+    return tuple(float(x) for x in vals)
+
+
+def _protocol(where: str, table: dict | None) -> Protocol:
+    table = table or {}
+    if not isinstance(table, dict):
+        raise CalibrationError(f"{where}.protocol must be a table (got {table!r})")
+    _check_keys(f"{where}.protocol", table, _PROTOCOL_KEYS)
+    region = table.get("region", "linear")
+    if region not in REGIONS:
+        raise CalibrationError(f"{where}.protocol: region must be one of {', '.join(REGIONS)} "
+                               f"(got {region!r})")
+    try:
+        return Protocol(step_mm=table.get("step_mm", 5.0), stroke_mm=table.get("stroke_mm", 30.0),
+                        trials=table.get("trials", 5), region=region)
+    except ValueError as exc:
+        raise CalibrationError(f"{where}: {exc}") from None
+
+
+def _curves(where: str, table: dict, base: Path) -> tuple[Curve, ...]:
+    files = table.get("curves", [])
+    if isinstance(files, str):
+        files = [files]
+    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
+        raise CalibrationError(f"{where}: curves must be a list of CSV paths (got {files!r})")
+    return tuple(read_curve(base / f) for f in files)
+
+
+def read_samples(path: str | Path) -> tuple[list[CouponTest], list[CylinderTest], dict]:
+    """Parse a samples file: its coupons, its cylinders and its [fit] options."""
+    path = Path(path)
+    if not path.is_file():
+        raise CalibrationError(f"samples file not found (got {str(path)!r})")
+    try:
+        data = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise CalibrationError(f"{path}: not valid TOML: {exc}") from None
+    _check_keys(str(path), data, _TOP_KEYS)
+    base = path.parent
+    head = data.get("samples", {})
+    default_resin = head.get("resin", DEFAULT_RESIN)
+    coupons = []
+    for i, c in enumerate(data.get("coupon", [])):
+        where = f"coupon {i + 1}"
+        _check_keys(where, c, _COUPON_KEYS)
+        name = str(c.get("name", f"coupon-{i + 1}"))
+        where = f"coupon {name!r}"
+        resin = c.get("resin", default_resin)
+        if resin not in RESINS:
+            raise CalibrationError(f"{where}: resin must be one of {', '.join(sorted(RESINS))} "
+                                   f"(got {resin!r})")
+        try:
+            coupon = Coupon(d_mm=float(_number(where, c, "d_mm")),
+                            radius_mm=float(_number(where, c, "radius_mm", 5.0)),
+                            alpha_deg=float(_number(where, c, "alpha_deg", 15.0)),
+                            layers=_number(where, c, "layers", 10))
+            coupon.geometry()
+        except ValueError as exc:
+            raise CalibrationError(f"{where}: {exc}") from None
+        coupons.append(CouponTest(
+            name=name, coupon=coupon, resin=resin, protocol=_protocol(where, c.get("protocol")),
+            curves=_curves(where, c, base), stiffness_N_per_m=_numbers(where, c,
+                                                                       "stiffness_N_per_m"),
+            calipered_d_mm=_numbers(where, c, "calipered_d_mm")))
+    cylinders = []
+    for i, c in enumerate(data.get("cylinder", [])):
+        _check_keys(f"cylinder {i + 1}", c, _CYLINDER_KEYS)
+        name = str(c.get("name", f"cylinder-{i + 1}"))
+        where = f"cylinder {name!r}"
+        sil = c.get("silicone", head.get("silicone", DEFAULT_SILICONE))
+        if sil not in SILICONES:
+            raise CalibrationError(f"{where}: silicone must be one of "
+                                   f"{', '.join(sorted(SILICONES))} (got {sil!r})")
+        cylinders.append(CylinderTest(name=name, silicone=sil,
+                                      area_mm2=float(_number(where, c, "area_mm2")),
+                                      length_mm=float(_number(where, c, "length_mm")),
+                                      curves=_curves(where, c, base)))
+    if not coupons and not cylinders:
+        raise CalibrationError(f"{path}: no [[coupon]] or [[cylinder]] tests to fit")
+    fit = data.get("fit", {})
+    _check_keys(f"{path} [fit]", fit, {"diameter_offset"})
+    return coupons, cylinders, fit
+
+
+# ---------------------------------------------------------------------------------------------
+# the calibration file
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        if not math.isfinite(v):
+            raise ValueError(f"cannot write {v!r} to TOML")
+        return repr(float(v))
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+def _table(lines: list[str], header: str, values: dict[str, Any]) -> None:
+    lines.append(f"\n{header}")
+    for k, v in values.items():
+        if v is not None:
+            lines.append(f"{k} = {_toml_value(v)}")
+
+
+def calibration_toml(samples_path: Path, resin: ResinFit | None, silicone: SiliconeFit | None,
+                     command: str, date: str | None = None) -> str:
+    """The calibration file's text (TOML; `None` entries are left out)."""
+    date = date or dt.datetime.now(dt.UTC).replace(microsecond=0).isoformat()
+    digest = hashlib.sha256(samples_path.read_bytes()).hexdigest()
+    names = [c.name for c in (resin.coupons if resin else ())] + \
+        [c.name for c in (silicone.cylinders if silicone else ())]
+    lines = [f"# written by: {command}", "# every number below was fitted from the samples file;"
+             " docs/calibration.md says how"]
+    _table(lines, "[calibration]", {
+        "format": CALIBRATION_FORMAT, "date": date, "samples_file": str(samples_path),
+        "samples_sha256": digest, "samples": names})
+    if resin is not None:
+        _table(lines, "[resin]", {
+            "resin": resin.resin, "predictor": resin.predictor,
+            "E_nominal_MPa": resin.E_nominal_Pa / 1e6, "scale": resin.scale,
+            "E_effective_MPa": resin.E_effective_Pa / 1e6,
+            "diameter_offset_mm": resin.diameter_offset_mm,
+            "diameter_offset_fitted": resin.offset_fitted,
+            "diameter_offset_std_mm": resin.offset_std_mm, "band": resin.band,
+            "d_range_mm": list(resin.d_range_mm), "warnings": list(resin.warnings)})
+        for c in resin.coupons:
+            _table(lines, "[[resin.coupon]]", c.to_dict())
+    if silicone is not None:
+        _table(lines, "[silicone]", {
+            "silicone": silicone.silicone, "C1_nominal_kPa": silicone.C1_nominal_Pa / 1e3,
+            "C1_kPa": silicone.C1_Pa / 1e3, "r_squared": silicone.r_squared,
+            "band": silicone.band, "warnings": list(silicone.warnings)})
+        for c in silicone.cylinders:
+            _table(lines, "[[silicone.cylinder]]", c.to_dict())
+    return "\n".join(lines) + "\n"
+
+
+def read_calibration(path: str | Path) -> Calibration:
+    """Read a calibration file written by `dasper calibrate` (ValueError naming what is wrong)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"calibration file not found (got {str(path)!r})")
+    try:
+        data = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"calibration file {path}: not valid TOML: {exc}") from None
+    head = data.get("calibration")
+    if not isinstance(head, dict) or head.get("format") != CALIBRATION_FORMAT:
+        raise ValueError(f"calibration file {path}: [calibration] format must be "
+                         f"{CALIBRATION_FORMAT} (got {head.get('format') if head else None!r}); "
+                         "write it with dasper calibrate")
+    resin = data.get("resin", {})
+    sil = data.get("silicone", {})
+    try:
+        return Calibration(
+            source=str(path), date=str(head.get("date", "")),
+            samples=str(head.get("samples_file", "")),
+            sample_names=tuple(str(s) for s in head.get("samples", [])),
+            predictor=str(resin.get("predictor", "")),
+            resin=resin.get("resin"), resin_scale=resin.get("scale"),
+            E_nominal_Pa=resin["E_nominal_MPa"] * 1e6 if "E_nominal_MPa" in resin else None,
+            diameter_offset_mm=float(resin.get("diameter_offset_mm", 0.0)),
+            resin_band=resin.get("band"),
+            d_range_mm=tuple(resin["d_range_mm"]) if "d_range_mm" in resin else None,
+            silicone=sil.get("silicone"),
+            C1_Pa=sil["C1_kPa"] * 1e3 if "C1_kPa" in sil else None,
+            silicone_band=sil.get("band"),
+            warnings=tuple(resin.get("warnings", [])) + tuple(sil.get("warnings", [])))
+    except (TypeError, KeyError, ValueError) as exc:
+        raise ValueError(f"calibration file {path}: {exc}") from None

@@ -1,0 +1,153 @@
+"""`dasper calibrate`: fit the resin's modulus (and diameter offset) and the silicone's C1 from
+the lab's pull tests, and write the calibration file every prediction can use."""
+
+from __future__ import annotations
+
+import json
+import shlex
+from pathlib import Path
+from typing import Any
+
+import click
+
+from cad.export import write_atomic
+from dasper.calibration_io import calibration_toml, read_samples
+from dasper.errors import InputError, one_line
+from model.calibration import (
+    DEFAULT_PREDICTOR,
+    PREDICTORS,
+    CalibrationError,
+    ResinFit,
+    SiliconeFit,
+    fit_resin,
+    fit_silicone,
+    predictor_named,
+)
+
+
+def _pct(v: float | None) -> str:
+    return "-" if v is None else f"{v:+.1%}"
+
+
+def _num(v: float | None, fmt: str = ".4g") -> str:
+    return "-" if v is None else format(v, fmt)
+
+
+def resin_lines(fit: ResinFit) -> list[str]:
+    off = (f"as-printed diameter offset {fit.diameter_offset_mm:+.3f} mm"
+           + (f" (+-{fit.offset_std_mm:.3f})" if fit.offset_std_mm is not None else "")
+           + " from the calipered diameters" if fit.offset_fitted
+           else "diameter offset not fitted (no calipered diameters)")
+    lines = [
+        f"resin {fit.resin}: model {fit.predictor}",
+        f"  fitted modulus scale {fit.scale:.4g}: E_eff {fit.E_effective_Pa / 1e6:.4g} MPa "
+        f"(data sheet {fit.E_nominal_Pa / 1e6:.4g} MPa); {off}",
+        f"  {'coupon':<16} {'d mm':>6} {'trials':>6} {'measured':>9} {'raw model':>9} "
+        f"{'fitted':>9} {'residual':>8} {'LOO pred':>9} {'LOO err':>8}  (N/m)",
+    ]
+    for c in fit.coupons:
+        lines.append(
+            f"  {c.name:<16} {c.d_mm:6.3g} {c.trials:6d} {c.measured_N_per_m:9.4g} "
+            f"{c.raw_N_per_m:9.4g} {c.fitted_N_per_m:9.4g} {_pct(c.residual):>8} "
+            f"{_num(c.loo_N_per_m):>9} {_pct(c.loo_error):>8}")
+        if c.curve_residual is not None:
+            lines.append(f"  {'':<16} curve residual {c.curve_residual:.1%} of the peak force "
+                         f"(RMS over the trials' points); trial scatter {c.trial_scatter:.1%}")
+    if fit.band is not None:
+        lines.append(f"  band for a new design: +-{fit.band:.1%} (RMS of the leave-one-out "
+                     f"errors over {len(fit.coupons)} coupons, d {fit.d_range_mm[0]:g}.."
+                     f"{fit.d_range_mm[1]:g} mm)")
+    else:
+        lines.append("  band for a new design: not estimated (one coupon)")
+    return lines
+
+
+def silicone_lines(fit: SiliconeFit) -> list[str]:
+    lines = [
+        f"silicone {fit.silicone}: neo-Hookean uniaxial F = A0 2 C1 (lambda - lambda^-2)",
+        f"  fitted C1 {fit.C1_Pa / 1e3:.4g} kPa (data sheet/paper {fit.C1_nominal_Pa / 1e3:.4g} "
+        f"kPa), R^2 {fit.r_squared:.4f}",
+        f"  {'cylinder':<16} {'C1 alone kPa':>12} {'residual':>9} {'max stretch':>11} "
+        f"{'LOO err':>8}",
+    ]
+    for c in fit.cylinders:
+        lines.append(f"  {c.name:<16} {c.C1_alone_kPa:12.4g} {c.residual_rms:9.1%} "
+                     f"{c.max_stretch:11.3g} {_pct(c.loo_error):>8}")
+    lines.append("  band on C1: " + ("not estimated (one cylinder)" if fit.band is None
+                                     else f"+-{fit.band:.1%} (leave-one-out RMS)"))
+    return lines
+
+
+def fit_dict(resin: ResinFit | None, silicone: SiliconeFit | None) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    if resin is not None:
+        out["resin"] = {
+            "resin": resin.resin, "predictor": resin.predictor,
+            "E_nominal_MPa": resin.E_nominal_Pa / 1e6, "scale": resin.scale,
+            "E_effective_MPa": resin.E_effective_Pa / 1e6,
+            "diameter_offset_mm": resin.diameter_offset_mm,
+            "diameter_offset_fitted": resin.offset_fitted,
+            "diameter_offset_std_mm": resin.offset_std_mm, "band": resin.band,
+            "d_range_mm": list(resin.d_range_mm),
+            "coupons": [c.to_dict() for c in resin.coupons], "warnings": list(resin.warnings)}
+    if silicone is not None:
+        out["silicone"] = {
+            "silicone": silicone.silicone, "C1_nominal_kPa": silicone.C1_nominal_Pa / 1e3,
+            "C1_kPa": silicone.C1_Pa / 1e3, "r_squared": silicone.r_squared,
+            "band": silicone.band, "cylinders": [c.to_dict() for c in silicone.cylinders],
+            "warnings": list(silicone.warnings)}
+    return out
+
+
+@click.command()
+@click.argument("samples_file", metavar="SAMPLES.toml")
+@click.option("-o", "--output", "out", default="calibration.toml", show_default=True,
+              metavar="FILE.toml", help="The calibration file to write.")
+@click.option("--model", "model_name", type=click.Choice(sorted(PREDICTORS)),
+              default=DEFAULT_PREDICTOR, show_default=True,
+              help="The coupon model the scale is fitted to; predictions should use the same.")
+@click.option("--force", is_flag=True, help="Replace an existing calibration file.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+@click.option("--quiet", is_flag=True, help="No progress lines on stderr.")
+def calibrate(samples_file, out, model_name, force, as_json, quiet) -> None:
+    """Fit the resin's modulus scale (and the as-printed diameter offset, from calipered
+    diameters) and the silicone's C1 from pull tests; write a calibration file.
+
+    Exit codes: 0 fitted; 2 bad input or a fit refused as ill-posed (nothing is written).
+    """
+    say = (lambda _m: None) if (quiet or as_json) else (lambda m: click.echo(m, err=True))
+    out_path = Path(out)
+    if out_path.exists() and not force:
+        raise InputError(f"-o: {out} exists; pass --force to replace it")
+    if not out_path.parent.exists():
+        raise InputError(f"-o: directory {str(out_path.parent)!r} does not exist")
+    try:
+        coupons, cylinders, options = read_samples(samples_file)
+        resin = silicone = None
+        if coupons:
+            say(f"fitting the resin to {len(coupons)} coupons ({model_name} model)")
+            resin = fit_resin(coupons, predictor_named(model_name, progress=say),
+                              diameter_offset=options.get("diameter_offset", "auto"))
+        if cylinders:
+            say(f"fitting C1 to {len(cylinders)} cylinders")
+            silicone = fit_silicone(cylinders)
+    except CalibrationError as exc:
+        raise InputError(one_line(str(exc))) from None
+    command = (f"dasper calibrate {shlex.quote(str(samples_file))} -o {shlex.quote(str(out))} "
+               f"--model {model_name}")
+    text = calibration_toml(Path(samples_file), resin, silicone, command)
+    write_atomic(out_path, text.encode())
+    warnings = [*(resin.warnings if resin else ()), *(silicone.warnings if silicone else ())]
+    if as_json:
+        click.echo(json.dumps({**fit_dict(resin, silicone), "calibration_file": str(out_path)},
+                              indent=2, allow_nan=False))
+        return
+    lines = [*(resin_lines(resin) if resin else []),
+             *(silicone_lines(silicone) if silicone else [])]
+    lines += [f"warning: {w}" for w in warnings]
+    lines.append(f"wrote {out_path}")
+    for line in lines:
+        click.echo(line)
+
+
+COMMANDS = [calibrate]
