@@ -18,29 +18,28 @@ from model.constants import DEFAULT_TOLERANCE_MM, Limit
 from model.geometry import LatticeGeometry
 
 
-@dataclass(frozen=True)
 class GripRules:
     """The grip blocks at the coupon's ends (mm). The blocks are printed in the coupon's own
     resin, one piece with the lattice: nothing to glue, and the lattice's end joints are held
     as the model's clamped end plates hold them."""
 
-    margin_mm: Limit = Limit(
+    margin_mm = Limit(
         1.0, "mm", "[choice] the square block reaches this far past the end collar's outer "
         "radius, so the whole collar face sits on the block (no collar overhangs its edge)")
-    height_mm: Limit = Limit(
+    height_mm = Limit(
         12.0, "mm", "[choice] axial length of a block: 8 mm of clamp-jaw engagement on its "
         "plain faces plus 4 mm so the jaws stay clear of the collar and the strands")
-    pin_hole_d_mm: Limit = Limit(
+    pin_hole_d_mm = Limit(
         3.4, "mm", "[choice] transverse hole through each block (M3 clearance, ISO 273 "
         "medium): a pin or the force gauge's hook instead of jaws; it also drains the vent")
-    vent_d_mm: Limit = Limit(
+    vent_d_mm = Limit(
         2.0, "mm", "[choice] axial vent from the lattice bore into the pin hole: lets resin "
         "drain and air in (a closed bore is a cup: cad/checks.py's cups); above the 0.5 mm "
         "closing-hole rule [guide]")
-    overlap_mm: Limit = Limit(
+    overlap_mm = Limit(
         0.3, "mm", "[choice] the block reaches this far into the collar, so the union has no "
         "coplanar faces to resolve")
-    compliance_note: str = (
+    compliance_note = (
         "a solid block of the resin, 14-16 mm square and 12 mm long, stretches by F L / (E A): "
         "about 1e5 N/m at the data-sheet modulus, over 1000x the stiffest paper coupon")
 

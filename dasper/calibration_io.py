@@ -66,7 +66,7 @@ def read_curve(path: Path) -> Curve:
             if head[0] not in ELONGATION_HEADERS or head[1] not in FORCE_HEADERS:
                 raise CalibrationError(
                     f"{path}: units look wrong: the header {','.join(cells)!r} must be "
-                    "elongation_mm,force_N (elongation in mm, force in N)")
+                    "elongation_mm,force_N (elongation in mm, force in N)") from None
     if not rows:
         raise CalibrationError(f"{path}: no data rows")
     a = np.asarray(rows, dtype=float)

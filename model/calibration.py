@@ -1,6 +1,6 @@
 """Calibration from the lab's own tests: the resin's effective modulus (one scale) and the
 as-printed strand-diameter offset from pulled lattice coupons, the silicone's C1 from a pulled
-cylinder, each with its residuals, leave-one-out errors and the band they imply (docs/calibration.md).
+cylinder, with residuals, leave-one-out errors and the band they imply (docs/calibration.md).
 
 No file I/O here: dasper/calibration_io.py reads the samples and writes the calibration file.
 """
@@ -89,7 +89,7 @@ class Protocol:
     @property
     def elongations_mm(self) -> NDArray:
         """The increments 0, step, 2 step, ... up to the stroke (the stroke included)."""
-        n = int(math.floor(self.stroke_mm / self.step_mm + 1e-9))
+        n = math.floor(self.stroke_mm / self.step_mm + 1e-9)
         x = self.step_mm * np.arange(n + 1)
         if x[-1] < self.stroke_mm - 1e-9:
             x = np.append(x, self.stroke_mm)
@@ -376,10 +376,10 @@ class CouponFit:
     trial_scatter: float  # std of the trials / their mean
     raw_N_per_m: float  # the model at the data-sheet modulus and nominal d
     fitted_N_per_m: float  # the model at the fitted scale and d_used
-    residual: float  # (measured - fitted) / measured
+    residual: float  # 1 - fitted scale / this coupon's own best scale ((k - k_fit) / k)
     curve_residual: float | None  # RMS of (F - F_fit) / F_max over the trials' points
     loo_N_per_m: float | None  # predicted from the other coupons (nominal d + their offset)
-    loo_error: float | None  # (loo - measured) / measured
+    loo_error: float | None  # relative error of the prediction from the others (fit_resin)
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -429,12 +429,29 @@ class SiliconeFit:
     warnings: tuple[str, ...] = ()
 
 
-def _weighted_scale(measured: NDArray, predicted: NDArray) -> float:
-    """Least-squares scale s of predicted to measured, each coupon weighted by 1/measured^2
-    (relative residuals: the 5 N/m coupon counts as much as the 110 N/m one):
-    s = sum(a) / sum(a^2), a = predicted / measured."""
-    a = predicted / measured
-    return float(np.sum(a) / np.sum(a * a))
+def _normal_terms(t: CouponTest, predictor: CouponPredictor, material: Material,
+                  offset_mm: float) -> tuple[float, float]:
+    """A coupon's share (sum w p m, sum w p^2) of the least-squares scale s = sum / sum.
+
+    Curves: every point's force, p the model's force at the measured elongation (fitting the
+    points, not their region rule, keeps noise from shifting which increments a rule picks);
+    stiffnesses: every trial, p the model's protocol stiffness. Weights 1 / (points m_max^2):
+    relative residuals, and every coupon counts alike (the 5 N/m coupon as much as the
+    110 N/m one; a specimen is the unit that varies).
+    """
+    if t.curves:
+        pm = pp = 0.0
+        n = sum(c.force_N.size for c in t.curves)
+        for c in t.curves:
+            p = predictor.curve_N(t.coupon, material, c.elongation_mm, offset_mm)
+            w = 1.0 / (n * max(float(c.force_N.max()), 1e-300) ** 2)
+            pm += w * float(np.dot(p, c.force_N))
+            pp += w * float(np.dot(p, p))
+        return pm, pp
+    k = t.trial_stiffness_N_per_m
+    p = predictor.protocol_stiffness_N_per_m(t.coupon, material, t.protocol, offset_mm)
+    w = 1.0 / (k.size * float(k.mean()) ** 2)
+    return w * p * float(k.sum()), w * p * p * k.size
 
 
 def scale_offset_correlation(tests: Sequence[CouponTest], predictor: CouponPredictor,
@@ -523,11 +540,13 @@ def fit_resin(tests: Sequence[CouponTest], predictor: CouponPredictor | None = N
 
     def solve(subset: Sequence[CouponTest]) -> tuple[float, float, float | None, int]:
         delta, std, m = _offset(subset) if fit_offset else (0.0, None, 0)
-        meas = np.array([t.measured_N_per_m for t in subset])
-        pred = np.array([predictor.protocol_stiffness_N_per_m(t.coupon, mat, t.protocol,
-                                                              _d_used(t, delta) - t.coupon.d_mm)
-                         for t in subset])
-        return _weighted_scale(meas, pred), delta, std, m
+        terms = [_normal_terms(t, predictor, mat, _d_used(t, delta) - t.coupon.d_mm)
+                 for t in subset]
+        return sum(a for a, _ in terms) / sum(b for _, b in terms), delta, std, m
+
+    def own_scale(t: CouponTest, offset_mm: float) -> float:
+        a, b = _normal_terms(t, predictor, mat, offset_mm)
+        return a / b
 
     scale, delta, delta_std, n_cal = solve(tests)
     lo, hi = 1.0 / SCALE_RANGE.value, SCALE_RANGE.value
@@ -543,12 +562,16 @@ def fit_resin(tests: Sequence[CouponTest], predictor: CouponPredictor | None = N
         warnings.append(f"diameter offset {delta:+.3g} mm is large for an SLA print (Form 3 "
                         "features deviate ~0.1 mm): check the calipered readings")
 
-    loo: dict[str, float] = {}
+    # leave-one-out: coupon i from the others' scale and offset at its nominal d, as a new
+    # design would be predicted; its error is the ratio of that scale to the coupon's own
+    # best one on the same model curve (for a stiffness, exactly (predicted - measured) /
+    # measured; for curves, the least-squares error of the predicted force curve)
+    loo: dict[str, tuple[float, float]] = {}
     if len(tests) >= 2:
         for i, t in enumerate(tests):
             s_i, d_i, _, _ = solve([u for j, u in enumerate(tests) if j != i])
-            loo[t.name] = s_i * predictor.protocol_stiffness_N_per_m(t.coupon, mat, t.protocol,
-                                                                     d_i)
+            k_i = s_i * predictor.protocol_stiffness_N_per_m(t.coupon, mat, t.protocol, d_i)
+            loo[t.name] = (k_i, s_i / own_scale(t, d_i) - 1.0)
     else:
         warnings.append("one coupon: no leave-one-out error, so no band for a new design; "
                         "print and pull a second coupon of another diameter")
@@ -570,14 +593,14 @@ def fit_resin(tests: Sequence[CouponTest], predictor: CouponPredictor | None = N
                 sq += float(np.sum(((c.force_N - model) / max(c.force_N.max(), 1e-300)) ** 2))
                 n += c.force_N.size
             curve_res = math.sqrt(sq / n)
-        lv = loo.get(t.name)
+        lv, le = loo.get(t.name, (None, None))
         rows.append(CouponFit(
             name=t.name, d_mm=t.coupon.d_mm, d_used_mm=used, trials=int(trials.size),
             measured_N_per_m=meas,
             trial_scatter=float(trials.std(ddof=1) / meas) if trials.size > 1 else 0.0,
-            raw_N_per_m=raw, fitted_N_per_m=fitted, residual=(meas - fitted) / meas,
-            curve_residual=curve_res, loo_N_per_m=lv,
-            loo_error=None if lv is None else (lv - meas) / meas))
+            raw_N_per_m=raw, fitted_N_per_m=fitted,
+            residual=1.0 - scale / own_scale(t, used - t.coupon.d_mm),
+            curve_residual=curve_res, loo_N_per_m=lv, loo_error=le))
     band = None
     if loo:
         band = math.sqrt(float(np.mean([r.loo_error**2 for r in rows])))
@@ -626,7 +649,8 @@ def fit_silicone(tests: Sequence[CylinderTest],
                                "calibration fits one C1")
     sil = (silicones or {}).get(kinds[0]) or resolve_silicone(kinds[0])
     parts_of = {t.name: _cylinder_basis(t) for t in tests}
-    npts = sum(c.force_N.size for t in tests for c in t.curves)
+    # the zero point carries no information on C1 (F = 0 there at any C1)
+    npts = sum(int(np.sum(c.elongation_mm > 0)) for t in tests for c in t.curves)
     if npts < 2:
         raise CalibrationError("one point cannot fit C1: give the whole force-elongation curve")
 

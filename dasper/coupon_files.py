@@ -1,0 +1,249 @@
+"""`dasper coupon -o DIR`: the printable pull-test coupon, its predicted force-elongation curve
+and a one-page protocol, written into a temp folder and moved into place (never partial)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from cad.checks import FAIL, check_mesh, format_results, worst_status
+from cad.coupon import GRIPS, CouponMesh, block_compliance_ratio, build_coupon, plate_position_mm
+from cad.export import export_mesh, load_mesh
+from model.calibration import (
+    Calibration,
+    Coupon,
+    CouponPredictor,
+    Protocol,
+    as_printed_mm,
+    calibrated_material,
+    stiffness_band,
+    uncalibrated_note,
+)
+from model.constants import FORM3, RESINS
+
+
+@dataclass
+class CouponFiles:
+    out_dir: Path
+    files: list[str]
+    checks: list[dict[str, Any]]
+    predicted_N_per_m: float
+    band: dict[str, Any]
+    curve: dict[str, list[float]]
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def failed(self) -> bool:
+        return any(c["status"] == FAIL for c in self.checks)
+
+
+def predicted_curve(coupon: Coupon, resin: str, protocol: Protocol, predictor: CouponPredictor,
+                    cal: Calibration | None) -> dict[str, Any]:
+    """The predicted pull test at the protocol's increments, with its band (N, N/m)."""
+    mat = calibrated_material(RESINS[resin], cal, resin)
+    offset = as_printed_mm(coupon.d_mm, cal) - coupon.d_mm
+    x = protocol.elongations_mm
+    f = predictor.curve_N(coupon, mat, x, offset)
+    k = predictor.protocol_stiffness_N_per_m(coupon, mat, protocol, offset)
+    band = stiffness_band(k, cal, coupon.d_mm)
+    lo = hi = None
+    if band.low is not None:
+        lo, hi = f * band.low / k, f * band.high / k
+    return {"elongation_mm": x, "force_N": f, "force_low_N": lo, "force_high_N": hi,
+            "protocol_stiffness_N_per_m": k, "band": band, "material": mat,
+            "d_as_printed_mm": coupon.d_mm + offset}
+
+
+def _curve_csv(curve: dict[str, Any]) -> str:
+    lines = ["elongation_mm,force_N" + (",force_low_N,force_high_N"
+                                        if curve["force_low_N"] is not None else "")]
+    for i, x in enumerate(curve["elongation_mm"]):
+        row = [f"{x:.6g}", f"{curve['force_N'][i]:.6g}"]
+        if curve["force_low_N"] is not None:
+            row += [f"{curve['force_low_N'][i]:.6g}", f"{curve['force_high_N'][i]:.6g}"]
+        lines.append(",".join(row))
+    return "\n".join(lines) + "\n"
+
+
+def _curve_png(curve: dict[str, Any], title: str, model: str, path: Path) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.0, 4.2), dpi=120)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    x, f = curve["elongation_mm"], curve["force_N"]
+    if curve["force_low_N"] is not None:
+        ax.fill_between(x, curve["force_low_N"], curve["force_high_N"], color="tab:blue",
+                        alpha=0.2, label="calibration band")
+    ax.plot(x, f, "o-", color="tab:blue", label=f"predicted ({model})")
+    k = curve["protocol_stiffness_N_per_m"]
+    ax.plot(x, k * x * 1e-3, "--", color="grey",
+            label=f"protocol stiffness {k:.4g} N/m")
+    ax.set_xlabel("elongation (mm)")
+    ax.set_ylabel("force (N)")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(str(path))
+
+
+def protocol_markdown(coupon_mesh: CouponMesh, resin: str, protocol: Protocol,
+                      curve: dict[str, Any], checks_text: str, model: str,
+                      cal: Calibration | None, command: str) -> str:
+    """The one-page protocol: print, mount, pull, record, fit."""
+    g = coupon_mesh.geometry
+    band = curve["band"]
+    cal_line = (f"Calibration: {cal.label}." if cal is not None
+                else f"Prediction {uncalibrated_note('resin')}.")
+    rows = "\n".join(
+        f"| {x:g} | {f:.4g} |" + (f" {lo:.4g}..{hi:.4g} |" if curve["force_low_N"] is not None
+                                  else "")
+        for x, f, lo, hi in zip(curve["elongation_mm"], curve["force_N"],
+                                curve["force_low_N"] if curve["force_low_N"] is not None
+                                else curve["force_N"],
+                                curve["force_high_N"] if curve["force_high_N"] is not None
+                                else curve["force_N"], strict=True))
+    head = "| elongation mm | predicted force N |" + (" band N |" if curve["force_low_N"]
+                                                      is not None else "")
+    sep = "|---|---|" + ("---|" if curve["force_low_N"] is not None else "")
+    n_read = len(curve["elongation_mm"])
+    gauge, side = coupon_mesh.gauge_length_mm, coupon_mesh.block_side_mm
+    block_h, pin, vent = coupon_mesh.block_height_mm, GRIPS.pin_hole_d_mm.value, \
+        GRIPS.vent_d_mm.value
+    d = g.d1_mm
+    return f"""# Pull-test coupon: d {d:g} mm, R {g.radius_mm:g} mm, alpha {g.alpha_deg:.4g} deg, \
+n {g.layers} ({RESINS[resin].name})
+
+Written by `{command}`. Files: `coupon.stl` (the part, mm, z up), `coupon-plate.3mf` (the part
+centred on the {FORM3.name} plate), `predicted-curve.csv` and `.png`, `checks.json`.
+
+## 1. Print
+- Resin {RESINS[resin].name}, standing on a grip block as written (z up), on supports (the
+  overhang check below warns: the upper block's underside and the strands at {g.alpha_deg:.3g}
+  deg are flatter than the printer's self-supporting angle). Wash, post-cure as you will for
+  the robots' lattices, and write down how: the modulus moves with the cure.
+- Checks (cad/checks.py): {checks_text}
+
+## 2. Measure before pulling
+- Caliper the strand diameter at three mid-segment places on different strands (not at a
+  joint): nominal {d:g} mm. These go into `calipered_d_mm` and let the calibration fit the
+  printer's diameter offset.
+
+## 3. Mount
+- Coupon: lattice {g.length_mm:.4g} mm between the end joint planes, {gauge:.4g} mm between
+  the collar faces; grip blocks {side:.3g} x {side:.3g} x {block_h:g} mm, each with a
+  {pin:g} mm transverse pin hole (along y) and a {vent:g} mm axial vent.
+- Fixed end: clamp the bottom block by its two plain faces (the +-x faces, no hole) with at
+  least 8 mm of jaw engagement, or pin it through the hole. Stage end: the top block in the
+  clamp (or on the hook) of the force gauge on the linear stage. Align the coupon's axis with
+  the stage's travel; a tilted coupon bends.
+- With the coupon hanging unloaded, zero the gauge and the elongation reading.
+- The blocks are stiff next to the lattice: their stretch is {curve['block_ratio']:.2g} of the
+  lattice's (solid blocks, F L / (E A)).
+
+## 4. Pull
+- {protocol.trials} trials. In each: pull in {protocol.step_mm:g} mm increments up to
+  {protocol.stroke_mm:g} mm ({n_read} readings with zero), read the force at each increment
+  once it has settled (the resin relaxes: wait the same time, e.g. 10 s, at every increment),
+  then return to zero and let the coupon rest a minute before the next trial.
+- Stop and note it if a strand cracks, a grip slips or strands touch.
+- Predicted ({model}; {band.text()}):
+
+{head}
+{sep}
+{rows}
+
+## 5. Record
+- One CSV per trial, header `elongation_mm,force_N`, a row per increment (zero included).
+- Coupon ID, print date, resin and lot, post-cure, the calipered diameters, room temperature.
+- Add the coupon to a samples file:
+
+```toml
+[[coupon]]
+name = "coupon-d{d:g}-1"
+d_mm = {d:g}
+radius_mm = {g.radius_mm:g}
+alpha_deg = {g.alpha_deg:.6g}
+layers = {g.layers}
+resin = "{resin}"
+calipered_d_mm = []        # the three readings, mm
+curves = ["trial-1.csv", "trial-2.csv", "trial-3.csv", "trial-4.csv", "trial-5.csv"]
+protocol = {{ step_mm = {protocol.step_mm:g}, stroke_mm = {protocol.stroke_mm:g}, \
+trials = {protocol.trials}, region = "{protocol.region}" }}
+```
+
+## 6. Fit
+`dasper calibrate samples.toml -o calibration.toml`, then pass `--calibration calibration.toml`
+to solve, simulate, coupon and design (or `[materials] calibration` in a spec). Two coupons of
+different diameters give a leave-one-out band; five make it firm (docs/calibration.md).
+
+{cal_line}
+"""
+
+
+def write_coupon_files(out_dir: str | Path, coupon: Coupon, resin: str, protocol: Protocol,
+                       predictor: CouponPredictor, cal: Calibration | None, command: str,
+                       force: bool = False, tolerance_mm: float | None = None,
+                       progress: Callable[[str], None] | None = None) -> CouponFiles:
+    """Build, check and write the coupon's files into `out_dir` (ValueError on bad input)."""
+    say = progress or (lambda _m: None)
+    out = Path(out_dir)
+    if out.exists() and not (out.is_dir() and (force or not any(out.iterdir()))):
+        raise ValueError(f"-o: {out} exists and is not an empty folder; pass --force to "
+                         "replace it")
+    if not out.parent.exists():
+        raise ValueError(f"-o: directory {str(out.parent)!r} does not exist")
+    say("building the coupon")
+    kwargs = {} if tolerance_mm is None else {"tolerance_mm": tolerance_mm}
+    mesh = build_coupon(coupon.d_mm, coupon.radius_mm, coupon.alpha_deg, coupon.layers,
+                        **kwargs)
+    say("predicting the pull test")
+    curve = predicted_curve(coupon, resin, protocol, predictor, cal)
+    curve["block_ratio"] = block_compliance_ratio(mesh, curve["protocol_stiffness_N_per_m"],
+                                                  curve["material"].E_Pa)
+    work = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        meta = mesh.metadata()
+        export_mesh(work / "coupon.stl", mesh.vertices, mesh.faces, meta)
+        shift = plate_position_mm(mesh, (FORM3.build_x_mm.value, FORM3.build_y_mm.value))
+        export_mesh(work / "coupon-plate.3mf", mesh.vertices + shift, mesh.faces, meta)
+        say("checking the coupon (cad/checks.py)")
+        results = check_mesh(load_mesh(work / "coupon.stl"), material=resin)
+        checks = [r.to_dict() for r in results]
+        (work / "checks.json").write_text(json.dumps(checks, indent=2) + "\n")
+        summary = (f"overall {worst_status(results)}; "
+                   + ", ".join(f"{r.name} {r.status}" for r in results if r.status != "pass"))
+        (work / "predicted-curve.csv").write_text(_curve_csv(curve))
+        g = mesh.geometry
+        _curve_png(curve, f"coupon d {g.d1_mm:g} mm, R {g.radius_mm:g} mm, alpha "
+                   f"{g.alpha_deg:.3g} deg, n {g.layers}: {curve['band'].text('.3g')}",
+                   predictor.name, work / "predicted-curve.png")
+        (work / "protocol.md").write_text(protocol_markdown(
+            mesh, resin, protocol, curve, summary, predictor.name, cal, command))
+        (work / "checks.txt").write_text(format_results(results) + "\n")
+        if out.exists():
+            shutil.rmtree(out)
+        work.rename(out)
+    except BaseException:
+        shutil.rmtree(work, ignore_errors=True)
+        raise
+    notes = [curve["band"].text()]
+    return CouponFiles(
+        out_dir=out, files=sorted(p.name for p in out.iterdir()), checks=checks,
+        predicted_N_per_m=curve["protocol_stiffness_N_per_m"], band=curve["band"].to_dict(),
+        curve={"elongation_mm": [float(v) for v in curve["elongation_mm"]],
+               "force_N": [float(v) for v in curve["force_N"]]},
+        notes=notes)
+
+
+def coupon_files_dict(res: CouponFiles) -> dict[str, Any]:
+    return {"output_dir": str(res.out_dir), "files": res.files,
+            "predicted_protocol_stiffness_N_per_m": res.predicted_N_per_m, "band": res.band,
+            "checks": res.checks, "predicted_curve": res.curve}
