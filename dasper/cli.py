@@ -17,7 +17,6 @@ def main() -> None:
 
 # Each command lives in the module of its concept; the group only collects them.
 for _module in ("dasper.cmd_model", "dasper.cmd_cad", "dasper.cmd_mold", "dasper.cmd_design",
-for _module in ("dasper.cmd_model", "dasper.cmd_cad", "dasper.cmd_mold", "dasper.cmd_design",
                 "dasper.cmd_coupon", "dasper.cmd_calibrate"):
     try:
         _mod = importlib.import_module(_module)
