@@ -76,7 +76,8 @@ class CouponMesh:
         g = self.geometry
         return {
             "dasper:part": "pull-test coupon",
-            "dasper:d_mm": f"{g.d1_mm:.6g}",
+            "dasper:d1_mm": f"{g.d1_mm:.6g}",
+            "dasper:d2_mm": f"{g.d2_mm:.6g}",
             "dasper:radius_mm": f"{g.radius_mm:.6g}",
             "dasper:alpha_deg": f"{g.alpha_deg:.6g}",
             "dasper:layers": str(g.layers),
@@ -94,9 +95,10 @@ def coupon_expected_genus(layers: int) -> int:
     return 2 * layers + 1 + 4
 
 
-def build_coupon(d_mm: float, radius_mm: float, alpha_deg: float, layers: int,
-                 tolerance_mm: float = DEFAULT_TOLERANCE_MM) -> CouponMesh:
-    """Build the coupon as one watertight body, standing on its bottom block at z = 0.
+def build_coupon(geometry: LatticeGeometry, tolerance_mm: float = DEFAULT_TOLERANCE_MM
+                 ) -> CouponMesh:
+    """Build the coupon of a lattice (R, alpha, n, d1, d2) as one watertight body, standing on
+    its bottom block at z = 0.
 
     Raises
     ------
@@ -105,8 +107,6 @@ def build_coupon(d_mm: float, radius_mm: float, alpha_deg: float, layers: int,
     LatticeBuildError
         The union is not one body of the expected genus.
     """
-    geometry = LatticeGeometry(radius_mm=radius_mm, alpha_deg=alpha_deg, layers=layers,
-                               d1_mm=d_mm, d2_mm=d_mm)
     lattice = build_lattice(geometry, tolerance_mm=tolerance_mm, end_rings=True)
     ring = lattice.rings[0]
     z_lo, z_hi = end_planes_mm(geometry, lattice.rings)

@@ -17,7 +17,6 @@ from typing import Any
 import numpy as np
 
 from model.calibration import (
-    REGIONS,
     Calibration,
     CalibrationError,
     Coupon,
@@ -106,10 +105,7 @@ def _protocol(where: str, table: dict | None) -> Protocol:
     if not isinstance(table, dict):
         raise CalibrationError(f"{where}.protocol must be a table (got {table!r})")
     _check_keys(f"{where}.protocol", table, _PROTOCOL_KEYS)
-    region = table.get("region", "linear")
-    if region not in REGIONS:
-        raise CalibrationError(f"{where}.protocol: region must be one of {', '.join(REGIONS)} "
-                               f"(got {region!r})")
+    region = table.get("region", "auto")
     try:
         return Protocol(step_mm=table.get("step_mm", 5.0), stroke_mm=table.get("stroke_mm", 30.0),
                         trials=table.get("trials", 5), region=region)

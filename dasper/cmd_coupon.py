@@ -17,6 +17,7 @@ import click
 import numpy as np
 
 from dasper.cmd_model import resolve_geometry, resolve_resin
+from dasper.coupon_files import coupon_calibration, coupon_run_outputs
 from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input
 from model.constants import RESINS
 from model.corotational import (
@@ -250,10 +251,17 @@ def write_plot(res: dict[str, Any], plot_path: str) -> None:
               help="Write the force-elongation chart (PNG).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress on stderr.")
+@click.option("-o", "--output", "out_dir", default=None, metavar="DIR",
+              help="Write the printable coupon (STL, plate 3MF), its predicted curve (CSV, PNG) "
+              "and protocol.md into DIR (docs/calibration.md).")
+@click.option("--force", is_flag=True, help="With -o: replace an existing folder.")
+@click.option("--calibration", "calibration_file", default=None, metavar="FILE.toml",
+              help="A calibration from dasper calibrate: the fitted modulus, the as-printed "
+              "diameter offset and the band.")
 @reports_bad_input(OPTION_OF)
 def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_mm, step_mm,
            linear_region, linearity_tol, plate, elements_per_segment, material, E_mpa, poisson,
-           plot_path, as_json, quiet) -> int:
+           plot_path, as_json, quiet, out_dir, force, calibration_file) -> int:
     """Simulate the paper's coupon pull test (5 mm increments to 30 mm) with the nonlinear frame.
 
     One end plate clamped, the other pulled along the axis on a rigid plate that does not
@@ -282,6 +290,7 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
     if layers is not None and length_mm is not None:
         raise InputError("give --layers or --length-mm, not both")
     mat = resolve_resin(material, E_mpa, poisson)
+    cal, mat, printed = coupon_calibration(calibration_file, material, mat, E_mpa)
     if layers is None and length_mm is None:
         layers = 10
     geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm if length_mm else 0.0,
@@ -303,19 +312,23 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
                        err=True)
 
     try:
-        curve = coupon_test(geo.d1_mm, geo.d2_mm, geo.radius_mm, geo.alpha_deg, geo.layers,
-                            stroke_mm, step_mm, mat, elements_per_segment, plate,
-                            raise_on_failure=False, progress=progress)
+        curve = coupon_test(printed(geo.d1_mm), printed(geo.d2_mm), geo.radius_mm,
+                            geo.alpha_deg, geo.layers, stroke_mm, step_mm, mat,
+                            elements_per_segment, plate, raise_on_failure=False,
+                            progress=progress)
     except NonlinearFrameError as exc:  # not raised with raise_on_failure=False; kept for safety
         raise InputError(str(exc)) from None
     seconds = time.perf_counter() - t0
     res = coupon_result(curve, geo, mat, plate, linear_region, linearity_tol, seconds)
+    say = (lambda m: click.echo(m, err=True)) if show else None
+    extra, files = coupon_run_outputs(out_dir, res, geo, material, stroke_mm, step_mm,
+                                      linear_region, cal, force, say)
     if plot_path:
         write_plot(res, plot_path)
     if as_json:
         click.echo(json.dumps(res, indent=2))
     else:
-        for line in result_lines(res):
+        for line in [*result_lines(res), *extra]:
             click.echo(line)
     if not as_json and not quiet:
         if res["max_strand_strain"]["exceeds_break"]:
@@ -327,7 +340,7 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
     if not curve.completed:
         click.echo(f"error: the nonlinear solve stopped: {curve.message}", err=True)
         return EXIT_CHECK_FAILED
-    return 0
+    return EXIT_CHECK_FAILED if files is not None and files.failed else 0
 
 
 COMMANDS = [coupon]

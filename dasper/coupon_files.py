@@ -11,9 +11,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from cad.checks import FAIL, check_mesh, format_results, worst_status
 from cad.coupon import GRIPS, CouponMesh, block_compliance_ratio, build_coupon, plate_position_mm
 from cad.export import export_mesh, load_mesh
+from dasper.calibration_io import read_calibration
 from model.calibration import (
     Calibration,
     Coupon,
@@ -24,7 +27,8 @@ from model.calibration import (
     stiffness_band,
     uncalibrated_note,
 )
-from model.constants import FORM3, RESINS
+from model.constants import FORM3, RESINS, Material
+from model.geometry import LatticeGeometry
 
 
 @dataclass
@@ -44,19 +48,28 @@ class CouponFiles:
 
 def predicted_curve(coupon: Coupon, resin: str, protocol: Protocol, predictor: CouponPredictor,
                     cal: Calibration | None) -> dict[str, Any]:
-    """The predicted pull test at the protocol's increments, with its band (N, N/m)."""
+    """The predicted pull test at the protocol's increments, with its band (N, N/m): the
+    resin calibrated, the strand as printed (nominal + the calibration's offset)."""
     mat = calibrated_material(RESINS[resin], cal, resin)
     offset = as_printed_mm(coupon.d_mm, cal) - coupon.d_mm
     x = protocol.elongations_mm
     f = predictor.curve_N(coupon, mat, x, offset)
     k = predictor.protocol_stiffness_N_per_m(coupon, mat, protocol, offset)
-    band = stiffness_band(k, cal, coupon.d_mm)
+    return curve_with_band(x, f, k, cal, coupon.d_mm, predictor.name, mat.E_Pa)
+
+
+def curve_with_band(elongation_mm, force_N, stiffness_N_per_m: float, cal: Calibration | None,
+                    d_mm: float, model: str, E_Pa: float) -> dict[str, Any]:
+    """A predicted curve (already at the calibrated modulus) with the calibration's band."""
+    x = np.asarray(elongation_mm, dtype=float)
+    f = np.asarray(force_N, dtype=float)
+    k = float(stiffness_N_per_m)
+    band = stiffness_band(k, cal, d_mm)
     lo = hi = None
     if band.low is not None:
         lo, hi = f * band.low / k, f * band.high / k
     return {"elongation_mm": x, "force_N": f, "force_low_N": lo, "force_high_N": hi,
-            "protocol_stiffness_N_per_m": k, "band": band, "material": mat,
-            "d_as_printed_mm": coupon.d_mm + offset}
+            "protocol_stiffness_N_per_m": k, "band": band, "model": model, "E_Pa": E_Pa}
 
 
 def _curve_csv(curve: dict[str, Any]) -> str:
@@ -70,6 +83,14 @@ def _curve_csv(curve: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _short(band, cal: Calibration | None) -> str:
+    if band.low is None:
+        return (f"protocol stiffness {band.value:.3g} N/m, "
+                + ("uncalibrated" if cal is None else f"{Path(cal.source).name}, no band"))
+    return (f"protocol stiffness {band.value:.3g} N/m, band {band.low:.3g}..{band.high:.3g} N/m "
+            f"({Path(cal.source).name})")
+
+
 def _curve_png(curve: dict[str, Any], title: str, model: str, path: Path) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -81,7 +102,7 @@ def _curve_png(curve: dict[str, Any], title: str, model: str, path: Path) -> Non
     if curve["force_low_N"] is not None:
         ax.fill_between(x, curve["force_low_N"], curve["force_high_N"], color="tab:blue",
                         alpha=0.2, label="calibration band")
-    ax.plot(x, f, "o-", color="tab:blue", label=f"predicted ({model})")
+    ax.plot(x, f, "o-", color="tab:blue", label=f"predicted: {model}")
     k = curve["protocol_stiffness_N_per_m"]
     ax.plot(x, k * x * 1e-3, "--", color="grey",
             label=f"protocol stiffness {k:.4g} N/m")
@@ -95,11 +116,12 @@ def _curve_png(curve: dict[str, Any], title: str, model: str, path: Path) -> Non
 
 
 def protocol_markdown(coupon_mesh: CouponMesh, resin: str, protocol: Protocol,
-                      curve: dict[str, Any], checks_text: str, model: str,
-                      cal: Calibration | None, command: str) -> str:
+                      curve: dict[str, Any], checks_text: str, cal: Calibration | None,
+                      command: str) -> str:
     """The one-page protocol: print, mount, pull, record, fit."""
     g = coupon_mesh.geometry
     band = curve["band"]
+    model = curve["model"]
     cal_line = (f"Calibration: {cal.label}." if cal is not None
                 else f"Prediction {uncalibrated_note('resin')}.")
     rows = "\n".join(
@@ -118,8 +140,9 @@ def protocol_markdown(coupon_mesh: CouponMesh, resin: str, protocol: Protocol,
     block_h, pin, vent = coupon_mesh.block_height_mm, GRIPS.pin_hole_d_mm.value, \
         GRIPS.vent_d_mm.value
     d = g.d1_mm
-    return f"""# Pull-test coupon: d {d:g} mm, R {g.radius_mm:g} mm, alpha {g.alpha_deg:.4g} deg, \
-n {g.layers} ({RESINS[resin].name})
+    dname = f"{d:g}" if g.symmetric else f"{g.d1_mm:g} / {g.d2_mm:g}"
+    return f"""# Pull-test coupon: d {dname} mm, R {g.radius_mm:g} mm, alpha {g.alpha_deg:.4g} \
+deg, n {g.layers} ({RESINS[resin].name})
 
 Written by `{command}`. Files: `coupon.stl` (the part, mm, z up), `coupon-plate.3mf` (the part
 centred on the {FORM3.name} plate), `predicted-curve.csv` and `.png`, `checks.json`.
@@ -133,7 +156,7 @@ centred on the {FORM3.name} plate), `predicted-curve.csv` and `.png`, `checks.js
 
 ## 2. Measure before pulling
 - Caliper the strand diameter at three mid-segment places on different strands (not at a
-  joint): nominal {d:g} mm. These go into `calipered_d_mm` and let the calibration fit the
+  joint): nominal {dname} mm. These go into `calipered_d_mm` and let the calibration fit the
   printer's diameter offset.
 
 ## 3. Mount
@@ -188,11 +211,14 @@ different diameters give a leave-one-out band; five make it firm (docs/calibrati
 """
 
 
-def write_coupon_files(out_dir: str | Path, coupon: Coupon, resin: str, protocol: Protocol,
-                       predictor: CouponPredictor, cal: Calibration | None, command: str,
-                       force: bool = False, tolerance_mm: float | None = None,
+def write_coupon_files(out_dir: str | Path, geometry: LatticeGeometry, resin: str,
+                       protocol: Protocol, curve: dict[str, Any], cal: Calibration | None,
+                       command: str, force: bool = False, tolerance_mm: float | None = None,
                        progress: Callable[[str], None] | None = None) -> CouponFiles:
-    """Build, check and write the coupon's files into `out_dir` (ValueError on bad input)."""
+    """Build, check and write the coupon's files into `out_dir` (ValueError on bad input).
+
+    `curve` is the predicted pull test (`predicted_curve`, or `curve_with_band` on a curve
+    `dasper coupon` has just solved)."""
     say = progress or (lambda _m: None)
     out = Path(out_dir)
     if out.exists() and not (out.is_dir() and (force or not any(out.iterdir()))):
@@ -202,12 +228,9 @@ def write_coupon_files(out_dir: str | Path, coupon: Coupon, resin: str, protocol
         raise ValueError(f"-o: directory {str(out.parent)!r} does not exist")
     say("building the coupon")
     kwargs = {} if tolerance_mm is None else {"tolerance_mm": tolerance_mm}
-    mesh = build_coupon(coupon.d_mm, coupon.radius_mm, coupon.alpha_deg, coupon.layers,
-                        **kwargs)
-    say("predicting the pull test")
-    curve = predicted_curve(coupon, resin, protocol, predictor, cal)
-    curve["block_ratio"] = block_compliance_ratio(mesh, curve["protocol_stiffness_N_per_m"],
-                                                  curve["material"].E_Pa)
+    mesh = build_coupon(geometry, **kwargs)
+    curve = {**curve, "block_ratio": block_compliance_ratio(
+        mesh, curve["protocol_stiffness_N_per_m"], curve["E_Pa"])}
     work = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
         meta = mesh.metadata()
@@ -218,32 +241,82 @@ def write_coupon_files(out_dir: str | Path, coupon: Coupon, resin: str, protocol
         results = check_mesh(load_mesh(work / "coupon.stl"), material=resin)
         checks = [r.to_dict() for r in results]
         (work / "checks.json").write_text(json.dumps(checks, indent=2) + "\n")
+        (work / "checks.txt").write_text(format_results(results) + "\n")
         summary = (f"overall {worst_status(results)}; "
                    + ", ".join(f"{r.name} {r.status}" for r in results if r.status != "pass"))
         (work / "predicted-curve.csv").write_text(_curve_csv(curve))
         g = mesh.geometry
-        _curve_png(curve, f"coupon d {g.d1_mm:g} mm, R {g.radius_mm:g} mm, alpha "
-                   f"{g.alpha_deg:.3g} deg, n {g.layers}: {curve['band'].text('.3g')}",
-                   predictor.name, work / "predicted-curve.png")
+        _curve_png(curve, f"coupon d {g.d1_mm:g}/{g.d2_mm:g} mm, R {g.radius_mm:g} mm, alpha "
+                   f"{g.alpha_deg:.3g} deg, n {g.layers}\n{_short(curve['band'], cal)}",
+                   curve["model"], work / "predicted-curve.png")
         (work / "protocol.md").write_text(protocol_markdown(
-            mesh, resin, protocol, curve, summary, predictor.name, cal, command))
-        (work / "checks.txt").write_text(format_results(results) + "\n")
+            mesh, resin, protocol, curve, summary, cal, command))
         if out.exists():
             shutil.rmtree(out)
         work.rename(out)
     except BaseException:
         shutil.rmtree(work, ignore_errors=True)
         raise
-    notes = [curve["band"].text()]
     return CouponFiles(
         out_dir=out, files=sorted(p.name for p in out.iterdir()), checks=checks,
         predicted_N_per_m=curve["protocol_stiffness_N_per_m"], band=curve["band"].to_dict(),
         curve={"elongation_mm": [float(v) for v in curve["elongation_mm"]],
                "force_N": [float(v) for v in curve["force_N"]]},
-        notes=notes)
+        notes=[curve["band"].text()])
 
 
 def coupon_files_dict(res: CouponFiles) -> dict[str, Any]:
     return {"output_dir": str(res.out_dir), "files": res.files,
             "predicted_protocol_stiffness_N_per_m": res.predicted_N_per_m, "band": res.band,
             "checks": res.checks, "predicted_curve": res.curve}
+
+
+def coupon_run_outputs(out_dir: str | Path | None, res: dict[str, Any], geometry: LatticeGeometry,
+                       resin: str, stroke_mm: float, step_mm: float, region: str,
+                       cal: Calibration | None, force: bool,
+                       progress: Callable[[str], None] | None = None
+                       ) -> tuple[list[str], CouponFiles | None]:
+    """What `dasper coupon` adds to its simulation: the band line of the protocol stiffness
+    and, with -o, the print files built on the curve it has just solved."""
+    k = res.get("protocol_stiffness_N_per_m")
+    if k is None:
+        return [], None
+    band = stiffness_band(k, cal, geometry.d1_mm)
+    res["protocol_stiffness_band"] = band.to_dict()
+    res["calibration"] = None if cal is None else cal.label
+    lines = [f"protocol stiffness {band.text()}"]
+    if out_dir is None:
+        return lines, None
+    protocol = Protocol(step_mm=step_mm, stroke_mm=stroke_mm, region=region)
+    x = [r["stroke_mm"] for r in res["curve"]]
+    f = [r["force_N"] for r in res["curve"]]
+    curve = curve_with_band(x, f, k, cal, geometry.d1_mm,
+                            "nonlinear frame (dasper coupon)", res["material"]["E_MPa"] * 1e6)
+    g = geometry
+    d = f"--d {g.d1_mm:g}" if g.symmetric else f"--d1 {g.d1_mm:g} --d2 {g.d2_mm:g}"
+    command = (f"dasper coupon {d} --radius-mm {g.radius_mm:g} --angle-deg {g.alpha_deg:.6g} "
+               f"--layers {g.layers} --stroke-mm {stroke_mm:g} --step-mm {step_mm:g} "
+               f"-o {out_dir}" + (f" --calibration {cal.source}" if cal else ""))
+    files = write_coupon_files(out_dir, geometry, resin, protocol, curve, cal, command, force,
+                               progress=progress)
+    res["output"] = coupon_files_dict(files)
+    checks = files.checks
+    fails = [c["name"] for c in checks if c["status"] == FAIL]
+    lines.append(f"wrote {files.out_dir}/: {', '.join(files.files)}")
+    lines.append(f"checks: {sum(c['status'] == 'pass' for c in checks)} pass, "
+                 f"{sum(c['status'] == 'warn' for c in checks)} warn, {len(fails)} fail"
+                 + (": " + ", ".join(fails) if fails else ""))
+    return lines, files
+
+
+def coupon_calibration(calibration_file: str | None, resin: str, material: Material,
+                       E_mpa: float | None) -> tuple[Calibration | None, Material,
+                                                     Callable[[float], float]]:
+    """`--calibration` of dasper coupon: the calibration, the calibrated resin, and the map
+    from a nominal strand to the one the printer makes."""
+    if calibration_file is None:
+        return None, material, lambda d: d
+    if E_mpa is not None:
+        raise ValueError("--E-mpa and --calibration both set the modulus: give one")
+    cal = read_calibration(calibration_file)
+    return cal, calibrated_material(material, cal, resin), lambda d: as_printed_mm(d, cal)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol as TypingProtocol
@@ -23,14 +24,23 @@ from model.stiffness import lattice_stiffness_N_per_m, resolve_material
 MM = 1e-3  # metres per millimetre
 
 #: Region rules for the protocol stiffness ("the average gradient in the linear region",
-#: paper Sec. IV-A-1); see `protocol_stiffness_N_per_m`.
-REGIONS = ("linear", "secant", "initial")
+#: paper Sec. IV-A-1), the same as `dasper coupon --linear-region`: see `linear_region`.
+REGIONS = ("auto", "all", "first-N")
 
-#: Increments whose slope stays within this fraction of the run's mean slope count as one
-#: linear region (rule "linear").
+#: rule "auto": every increment's slope in the region stays within this fraction of the
+#: region's mean slope (dasper coupon's DEFAULT_LINEARITY_TOL, the same reasoning)
 LINEAR_REGION_TOLERANCE = Limit(
-    0.15, "-", "[choice] the paper's Fig. 8 curves bend visibly beyond ~15 % slope change; "
-    "a looser rule takes in the stiffening part of the stroke")
+    0.10, "-", "[choice] a reader of a force-elongation plot calls a part linear while its "
+    "slope changes by less than ~10 % (dasper/cmd_coupon.py DEFAULT_LINEARITY_TOL)")
+
+
+def check_region(region: str) -> str:
+    """A region rule's name, or ValueError naming the rule."""
+    m = re.fullmatch(r"first-(\d+)", str(region))
+    if region in ("auto", "all") or (m and int(m.group(1)) >= 1):
+        return region
+    raise ValueError(f"region must be auto, all or first-N with N >= 1 (got {region!r})")
+
 
 #: A force may fall between two successive points by this fraction of the curve's force range
 #: before the curve is called not monotonic (measurement noise, the gauge's resolution).
@@ -70,7 +80,7 @@ class Protocol:
     step_mm: float = 5.0
     stroke_mm: float = 30.0
     trials: int = 5
-    region: str = "linear"
+    region: str = "auto"
 
     def __post_init__(self) -> None:
         for name in ("step_mm", "stroke_mm"):
@@ -82,9 +92,7 @@ class Protocol:
                              f"(got {self.step_mm:g} > {self.stroke_mm:g})")
         if isinstance(self.trials, bool) or int(self.trials) != self.trials or self.trials < 1:
             raise ValueError(f"protocol trials must be a whole number >= 1 (got {self.trials!r})")
-        if self.region not in REGIONS:
-            raise ValueError(f"protocol region must be one of {', '.join(REGIONS)} "
-                             f"(got {self.region!r})")
+        check_region(self.region)
 
     @property
     def elongations_mm(self) -> NDArray:
@@ -106,21 +114,23 @@ class Region:
     slopes_N_per_m: tuple[float, ...]
 
 
-def linear_region(elongation_mm: ArrayLike, force_N: ArrayLike, region: str = "linear"
+def linear_region(elongation_mm: ArrayLike, force_N: ArrayLike, region: str = "auto"
                   ) -> Region:
     """The average gradient of a curve's linear region, and which increments that is.
 
-    Rules:
-    - "linear": the longest run of successive increments whose slopes all lie within
-      LINEAR_REGION_TOLERANCE of the run's mean slope (the earliest such run on a tie); its mean
-      slope. On a curve that stiffens steadily this is the initial part of the stroke.
-    - "secant": the mean of every increment's slope, (F_end - F_0) / stroke.
-    - "initial": the first increment's slope.
-    A curve that does not start at zero elongation gets the point (0, 0) first: elongation is
-    measured from the unloaded coupon.
+    The rules of `dasper coupon --linear-region` (dasper/cmd_coupon.py), so a measured curve
+    and a simulated one are read alike:
+    - "auto": the longest run of increments from the first in which every increment's slope
+      lies within LINEAR_REGION_TOLERANCE of the run's mean slope (at least the first
+      increment). A helix lattice stiffens as it straightens, so its straightest part is
+      the start.
+    - "all": every increment (on equal steps, the secant over the whole stroke).
+    - "first-N": the first N increments.
+    The stiffness is the mean of the region's increment slopes. A curve that does not start
+    at zero elongation gets the point (0, 0) first: elongation is measured from the unloaded
+    coupon.
     """
-    if region not in REGIONS:
-        raise ValueError(f"region must be one of {', '.join(REGIONS)} (got {region!r})")
+    check_region(region)
     x = np.asarray(elongation_mm, dtype=float)
     f = np.asarray(force_N, dtype=float)
     if x.size and x[0] > 0:
@@ -129,29 +139,26 @@ def linear_region(elongation_mm: ArrayLike, force_N: ArrayLike, region: str = "l
         raise ValueError("a curve needs at least one increment (two points)")
     slopes = np.diff(f) / (np.diff(x) * MM)
     m = slopes.size
-    if region == "initial":
-        first = last = 0
-    elif region == "secant":
-        first, last = 0, m - 1
-    else:
+    if region == "all":
+        k = m
+    elif region == "auto":
         tol = LINEAR_REGION_TOLERANCE.value
-        first, last = 0, 0
-        for i in range(m):
-            for j in range(m - 1, i - 1, -1):
-                if j - i <= last - first:
-                    break
-                run = slopes[i:j + 1]
-                mean = run.mean()
-                if mean > 0 and np.all(np.abs(run - mean) <= tol * mean):
-                    first, last = i, j
-                    break
-    # the gradient averaged over the increments of the region, weighted by their length
-    k = (f[last + 1] - f[first]) / ((x[last + 1] - x[first]) * MM)
-    return Region(float(k), first, last, tuple(float(s) for s in slopes))
+        k = 1
+        for j in range(2, m + 1):
+            run = slopes[:j]
+            if np.all(np.abs(run - run.mean()) <= tol * abs(run.mean())):
+                k = j
+            else:
+                break
+    else:
+        k = int(region.split("-")[1])
+        if k > m:
+            raise ValueError(f"region {region} needs {k} increments; the curve has {m}")
+    return Region(float(np.mean(slopes[:k])), 0, k - 1, tuple(float(v) for v in slopes))
 
 
 def protocol_stiffness_N_per_m(elongation_mm: ArrayLike, force_N: ArrayLike,
-                               region: str = "linear") -> float:
+                               region: str = "auto") -> float:
     """One curve's protocol stiffness (N/m) by the named region rule (`linear_region`)."""
     return linear_region(elongation_mm, force_N, region).stiffness_N_per_m
 
@@ -214,11 +221,66 @@ class LinearPredictor:
         return self.stiffness_N_per_m(coupon, material, offset_mm)
 
 
+class FramePredictor:
+    """The geometrically nonlinear frame (model/corotational.py coupon_test): the free coupon,
+    one end plate clamped, the other pulled, as `dasper coupon` simulates it.
+
+    The path under displacement control does not depend on E (every beam stiffness is
+    proportional to it), so each coupon geometry is solved once, at the data sheet's modulus,
+    and its force scaled by E / E_solved: a fit of the scale costs one solve per coupon and
+    diameter. Forces between the solved increments are interpolated monotonically (PCHIP).
+    """
+
+    name = "nonlinear frame (corotational, model/corotational.py coupon_test)"
+
+    def __init__(self, progress: Callable[[str], None] | None = None,
+                 elements_per_segment: int | None = None) -> None:
+        self._cache: dict[tuple, tuple[NDArray, NDArray, float]] = {}
+        self._say = progress or (lambda _m: None)
+        self._elements = elements_per_segment
+
+    def _solve(self, coupon: Coupon, material: Material, stroke_mm: float, step_mm: float,
+               offset_mm: float) -> tuple[NDArray, NDArray]:
+        from model.corotational import DEFAULT_COUPON_ELEMENTS, coupon_test
+
+        g = coupon.geometry(offset_mm)
+        key = (round(g.d1_mm, 9), g.radius_mm, g.alpha_deg, g.layers, material.poisson,
+               float(stroke_mm), float(step_mm))
+        if key not in self._cache:
+            self._say(f"nonlinear frame: coupon d {g.d1_mm:.4g} mm to {stroke_mm:g} mm")
+            curve = coupon_test(g.d1_mm, g.d2_mm, g.radius_mm, g.alpha_deg, g.layers,
+                                stroke_mm, step_mm, material,
+                                self._elements or DEFAULT_COUPON_ELEMENTS)
+            if not (curve.completed and np.all(curve.converged)):
+                raise ArithmeticError(f"nonlinear frame did not reach {stroke_mm:g} mm on the "
+                                      f"d {g.d1_mm:.4g} mm coupon: {curve.message}")
+            self._cache[key] = (curve.stroke_mm, curve.force_N / material.E_Pa, material.E_Pa)
+        x, f_per_E, _ = self._cache[key]
+        return x, f_per_E * material.E_Pa
+
+    def curve_N(self, coupon: Coupon, material: Material, elongation_mm: NDArray,
+                offset_mm: float = 0.0) -> NDArray:
+        from scipy.interpolate import PchipInterpolator
+
+        e = np.asarray(elongation_mm, dtype=float)
+        reach = float(e.max()) if e.size else 0.0
+        # solve in the paper's 5 mm increments (finer when the curve is short) to the reach
+        stroke = max(reach, 1e-3)
+        x, f = self._solve(coupon, material, stroke, min(5.0, stroke), offset_mm)
+        return PchipInterpolator(x, f)(e)
+
+    def protocol_stiffness_N_per_m(self, coupon: Coupon, material: Material,
+                                   protocol: Protocol, offset_mm: float = 0.0) -> float:
+        x, f = self._solve(coupon, material, protocol.stroke_mm, protocol.step_mm, offset_mm)
+        return linear_region(x, f, protocol.region).stiffness_N_per_m
+
+
 #: the coupon models a calibration can be fitted with, by name
 PREDICTORS: dict[str, Callable[..., CouponPredictor]] = {
     "linear": lambda progress=None: LinearPredictor(),
+    "frame": lambda progress=None: FramePredictor(progress),
 }
-DEFAULT_PREDICTOR = "linear"
+DEFAULT_PREDICTOR = "frame"
 
 
 def predictor_named(name: str, progress: Callable[[str], None] | None = None) -> CouponPredictor:

@@ -18,6 +18,7 @@ from model.calibration import (
     CouponTest,
     Curve,
     CylinderTest,
+    FramePredictor,
     LinearPredictor,
     Protocol,
     calibrated_material,
@@ -36,6 +37,7 @@ from model.silicone import nominal_stress_MPa
 RESIN = "flexible-resin"
 MAT = RESINS[RESIN]
 PROTOCOL = Protocol()
+FRAME = FramePredictor()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -88,6 +90,28 @@ def test_recovers_a_known_modulus_from_noisy_curves(predictor):
         assert c.curve_residual < 0.03  # the noise is 1 % of the peak force
         assert abs(c.loo_error) < 0.03
     assert fit.band < 0.03
+
+
+def test_recovers_a_known_modulus_with_the_nonlinear_frame():
+    """Curves from the corotational frame at 1.3 x the data-sheet modulus, 1 % noise: the fit
+    on the same model recovers the modulus within 1 % (one frame solve per diameter)."""
+    rng = np.random.default_rng(5)
+    tests = [CouponTest(f"c{d}", Coupon(d), RESIN, PROTOCOL,
+                        curves=synthetic_curves(Coupon(d), 1.3, FRAME, rng))
+             for d in (0.74, 1.66)]
+    fit = fit_resin(tests, FRAME)
+    assert fit.scale == pytest.approx(1.3, rel=0.01)
+    assert "nonlinear frame" in fit.predictor
+    for c in fit.coupons:
+        assert abs(c.loo_error) < 0.02
+        # the frame's protocol stiffness is above its small-strain one: the lattice stiffens
+        assert c.raw_N_per_m > LinearPredictor().stiffness_N_per_m(Coupon(c.d_mm), MAT)
+    # the linear model read through the same curves needs a larger scale: it misses the
+    # stiffening, which the scale then absorbs
+    lin = fit_resin(tests, LinearPredictor())
+    assert lin.scale > fit.scale * 1.05
+    assert max(c.curve_residual for c in lin.coupons) > \
+        2 * max(c.curve_residual for c in fit.coupons)
 
 
 def test_recovers_diameter_offset_from_calipers_and_then_the_scale():
@@ -154,28 +178,43 @@ def test_exact_data_fit_exactly_with_zero_loo(scale, diameters):
 def test_region_rules():
     x = PROTOCOL.elongations_mm
     assert list(x) == [0, 5, 10, 15, 20, 25, 30]
-    f = 0.02 * x  # 20 N/m * mm -> N with x in mm: 0.02 N/mm = 20 N/m
-    for rule in ("linear", "secant", "initial"):
+    f = 0.02 * x  # 0.02 N/mm = 20 N/m
+    for rule in ("auto", "all", "first-1", "first-6"):
         assert linear_region(x, f, rule).stiffness_N_per_m == pytest.approx(20.0)
-    # a curve that stiffens: the linear rule takes the longest run of increments within 15 %
-    # of their mean, the earliest on a tie
-    g = 0.02 * x * (1 + x / 40)
-    r = linear_region(x, g, "linear")
+    # a curve that stiffens: auto takes the longest run from the start whose slopes stay
+    # within 10 % of their mean
+    g = 0.02 * x * (1 + x / 60)
+    r = linear_region(x, g, "auto")
     slopes = np.diff(g) / 5e-3
 
-    def ok(i, j):
-        run = slopes[i:j + 1]
-        return bool(np.all(np.abs(run - run.mean()) <= 0.15 * run.mean()))
+    def ok(k):
+        run = slopes[:k]
+        return bool(np.all(np.abs(run - run.mean()) <= 0.10 * run.mean()))
 
-    runs = [(j - i, -i, i, j) for i in range(slopes.size) for j in range(i, slopes.size)
-            if ok(i, j)]
-    _, _, i, j = max(runs)
-    assert (r.first, r.last) == (i, j) == (2, 4)  # the earliest three-increment run
-    assert r.stiffness_N_per_m == pytest.approx((g[j + 1] - g[i]) / ((j + 1 - i) * 5e-3))
-    assert linear_region(x, g, "secant").stiffness_N_per_m == pytest.approx(g[-1] / 30e-3)
-    assert linear_region(x, g, "initial").stiffness_N_per_m == pytest.approx(slopes[0])
+    k = r.last + 1
+    assert r.first == 0 and ok(k) and not ok(k + 1) and 1 < k < 6
+    assert r.stiffness_N_per_m == pytest.approx(slopes[:k].mean())
+    assert linear_region(x, g, "all").stiffness_N_per_m == pytest.approx(g[-1] / 30e-3)
+    assert linear_region(x, g, "first-1").stiffness_N_per_m == pytest.approx(slopes[0])
     # a curve without its zero point gets (0, 0) first
-    assert linear_region(x[1:], f[1:], "initial").stiffness_N_per_m == pytest.approx(20.0)
+    assert linear_region(x[1:], f[1:], "first-1").stiffness_N_per_m == pytest.approx(20.0)
+    with pytest.raises(ValueError, match="region must be auto, all or first-N"):
+        linear_region(x, f, "linear")
+    with pytest.raises(ValueError, match="needs 7 increments"):
+        linear_region(x, f, "first-7")
+
+
+def test_region_rule_matches_dasper_coupon():
+    """The model's rule and `dasper coupon --linear-region auto` read a curve alike."""
+    from dasper.cmd_coupon import DEFAULT_LINEARITY_TOL
+    from dasper.cmd_coupon import linear_region as coupon_rule
+
+    x = PROTOCOL.elongations_mm
+    for c in (20, 40, 60, 1e9):
+        g = 0.02 * x * (1 + x / c)
+        slopes = list(np.diff(g) / 5e-3)
+        k, _ = coupon_rule(slopes, "auto", DEFAULT_LINEARITY_TOL)
+        assert linear_region(x, g, "auto").last + 1 == k
 
 
 def test_silicone_law_is_the_free_uniaxial_one():
