@@ -290,7 +290,8 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
     if layers is not None and length_mm is not None:
         raise InputError("give --layers or --length-mm, not both")
     mat = resolve_resin(material, E_mpa, poisson)
-    cal, mat, printed = coupon_calibration(calibration_file, material, mat, E_mpa)
+    cal, mat, printed = coupon_calibration(calibration_file, material, mat, E_mpa, out_dir,
+                                           force)
     if layers is None and length_mm is None:
         layers = 10
     geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm if length_mm else 0.0,

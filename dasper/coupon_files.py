@@ -221,11 +221,7 @@ def write_coupon_files(out_dir: str | Path, geometry: LatticeGeometry, resin: st
     `dasper coupon` has just solved)."""
     say = progress or (lambda _m: None)
     out = Path(out_dir)
-    if out.exists() and not (out.is_dir() and (force or not any(out.iterdir()))):
-        raise ValueError(f"-o: {out} exists and is not an empty folder; pass --force to "
-                         "replace it")
-    if not out.parent.exists():
-        raise ValueError(f"-o: directory {str(out.parent)!r} does not exist")
+    check_output_dir(out, force)
     say("building the coupon")
     kwargs = {} if tolerance_mm is None else {"tolerance_mm": tolerance_mm}
     mesh = build_coupon(geometry, **kwargs)
@@ -309,11 +305,26 @@ def coupon_run_outputs(out_dir: str | Path | None, res: dict[str, Any], geometry
     return lines, files
 
 
+def check_output_dir(out_dir: str | Path | None, force: bool) -> None:
+    """Refuse an -o folder that is not empty (without --force) or has no parent: before the
+    solve, so a refusal costs nothing."""
+    if out_dir is None:
+        return
+    out = Path(out_dir)
+    if out.exists() and not (out.is_dir() and (force or not any(out.iterdir()))):
+        raise ValueError(f"-o: {out} exists and is not an empty folder; pass --force to "
+                         "replace it")
+    if not out.parent.exists():
+        raise ValueError(f"-o: directory {str(out.parent)!r} does not exist")
+
+
 def coupon_calibration(calibration_file: str | None, resin: str, material: Material,
-                       E_mpa: float | None) -> tuple[Calibration | None, Material,
+                       E_mpa: float | None, out_dir: str | Path | None = None,
+                       force: bool = False) -> tuple[Calibration | None, Material,
                                                      Callable[[float], float]]:
-    """`--calibration` of dasper coupon: the calibration, the calibrated resin, and the map
-    from a nominal strand to the one the printer makes."""
+    """`--calibration` and `-o` of dasper coupon, checked before the solve: the calibration,
+    the calibrated resin, and the map from a nominal strand to the one the printer makes."""
+    check_output_dir(out_dir, force)
     if calibration_file is None:
         return None, material, lambda d: d
     if E_mpa is not None:

@@ -1,0 +1,245 @@
+"""`dasper calibrate` and `dasper coupon -o` through click's CliRunner, in tmp_path."""
+
+from __future__ import annotations
+
+import json
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+from click.testing import CliRunner
+
+from cad.checks import check_mesh
+from cad.coupon import GRIPS, coupon_expected_genus
+from cad.export import load_mesh
+from dasper.calibration_io import read_calibration
+from dasper.cli import main
+from model.calibration import Coupon, LinearPredictor, uniaxial_nominal_stress_MPa
+from model.constants import RESINS
+
+EXAMPLE = Path(__file__).parent.parent / "examples" / "calibration" / "paper-coupons.toml"
+MAT = RESINS["flexible-resin"]
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def write(path: Path, text: str) -> Path:
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def test_paper_example_fits_and_writes_a_calibration(tmp_path):
+    out = tmp_path / "cal.toml"
+    res = run("calibrate", EXAMPLE, "-o", out, "--model", "linear")
+    assert res.exit_code == 0, res.output
+    assert "fitted modulus scale" in res.stdout and "band for a new design" in res.stdout
+    cal = read_calibration(out)
+    # the linear closed form at the data sheet's modulus, and the measured values
+    k = [LinearPredictor().stiffness_N_per_m(Coupon(d), MAT) for d in (0.74, 1.66)]
+    m = np.array([5.52, 109.66])
+    a = np.array(k) / m
+    assert cal.resin_scale == pytest.approx(a.sum() / (a * a).sum(), rel=1e-12)
+    assert cal.sample_names == ("table2-0.74mm", "table2-1.66mm")
+    assert cal.diameter_offset_mm == 0.0 and cal.d_range_mm == (0.74, 1.66)
+    # two coupons: each predicted from the other's scale alone
+    s = m / np.array(k)
+    expected = np.sqrt(np.mean([(s[1] / s[0] - 1) ** 2, (s[0] / s[1] - 1) ** 2]))
+    assert cal.resin_band == pytest.approx(expected, rel=1e-9)
+    # --json carries the same numbers
+    res = run("calibrate", EXAMPLE, "-o", out, "--model", "linear", "--force", "--json")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    assert doc["resin"]["scale"] == pytest.approx(cal.resin_scale)
+    assert [c["raw_N_per_m"] for c in doc["resin"]["coupons"]] == pytest.approx(k)
+
+
+def synthetic_samples(tmp_path: Path, scale: float, rng) -> Path:
+    """Two coupons with five noisy trials each (linear model at `scale` x the data sheet) and a
+    silicone cylinder at C1 = 12 kPa, as CSV files next to the samples file."""
+    x = np.arange(0, 31, 5.0)
+    blocks = []
+    for d in (0.8, 1.5):
+        k = scale * LinearPredictor().stiffness_N_per_m(Coupon(d), MAT)
+        files = []
+        for t in range(5):
+            f = k * x * 1e-3 * (1 + rng.normal(0, 0.005, x.size))
+            name = f"c{d}-t{t}.csv"
+            rows = "\n".join(f"{a:g},{b:.6g}" for a, b in zip(x, f, strict=True))
+            (tmp_path / name).write_text(f"elongation_mm,force_N\n{rows}\n")
+            files.append(name)
+        blocks.append(f"""
+            [[coupon]]
+            name = "d{d}"
+            d_mm = {d}
+            curves = {json.dumps(files)}
+            """)
+    xs = np.linspace(0, 63, 10)
+    fs = 250 * uniaxial_nominal_stress_MPa(1 + xs / 42, 12e-3)
+    (tmp_path / "cyl.csv").write_text("elongation_mm,force_N\n" + "\n".join(
+        f"{a:g},{b:.6g}" for a, b in zip(xs, fs, strict=True)) + "\n")
+    blocks.append("""
+        [[cylinder]]
+        name = "cyl"
+        area_mm2 = 250
+        length_mm = 42
+        curves = ["cyl.csv"]
+        """)
+    return write(tmp_path / "samples.toml", "".join(textwrap.dedent(b) for b in blocks))
+
+
+def test_csv_samples_recover_scale_and_C1(tmp_path):
+    rng = np.random.default_rng(2)
+    samples = synthetic_samples(tmp_path, 2.2, rng)
+    res = run("calibrate", samples, "-o", tmp_path / "cal.toml", "--model", "linear")
+    assert res.exit_code == 0, res.output
+    cal = read_calibration(tmp_path / "cal.toml")
+    assert cal.resin_scale == pytest.approx(2.2, rel=0.01)
+    assert cal.C1_Pa == pytest.approx(12e3, rel=1e-6)
+    assert "R^2 1.0000" in res.stdout
+    assert "one cylinder" in res.stdout  # flagged: no band on C1
+
+
+REFUSALS = {
+    "one point": ("""
+        [[coupon]]
+        d_mm = 1.0
+        stiffness_N_per_m = 20.0
+        """, "one measurement"),
+    "trade-off": ("""
+        [fit]
+        diameter_offset = true
+        [[coupon]]
+        name = "a"
+        d_mm = 0.74
+        stiffness_N_per_m = 5.52
+        [[coupon]]
+        name = "b"
+        d_mm = 1.66
+        stiffness_N_per_m = 109.66
+        """, "trades off with the modulus scale"),
+    "units": ("""
+        [[coupon]]
+        name = "a"
+        d_mm = 0.74
+        stiffness_N_per_m = 0.00552
+        [[coupon]]
+        name = "b"
+        d_mm = 1.66
+        stiffness_N_per_m = 0.10966
+        """, "units look wrong"),
+    "mixed resins": ("""
+        [[coupon]]
+        name = "a"
+        d_mm = 0.74
+        stiffness_N_per_m = 5.52
+        [[coupon]]
+        name = "b"
+        d_mm = 1.66
+        resin = "flexible-80a"
+        stiffness_N_per_m = 109.66
+        """, "more than one resin"),
+    "unknown key": ("""
+        [[coupon]]
+        d_mm = 0.74
+        stifness_N_per_m = 5.52
+        """, "unknown key 'stifness_N_per_m'"),
+    "bad region": ("""
+        [[coupon]]
+        d_mm = 0.74
+        stiffness_N_per_m = [5.5, 5.6]
+        protocol = { region = "linear" }
+        """, "region must be auto, all or first-N"),
+    "empty": ("""
+        [samples]
+        name = "nothing"
+        """, "no [[coupon]] or [[cylinder]]"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(REFUSALS))
+def test_refusals_exit_2_with_one_line_and_no_file(tmp_path, case):
+    text, message = REFUSALS[case]
+    samples = write(tmp_path / "s.toml", text)
+    out = tmp_path / "cal.toml"
+    res = run("calibrate", samples, "-o", out, "--model", "linear")
+    assert res.exit_code == 2, res.output
+    assert message in res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert lines[-1].startswith("error: ") and "Traceback" not in res.output
+    assert sum(line.startswith("error") for line in lines) == 1
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == [samples]
+
+
+def test_refuses_csv_problems(tmp_path):
+    x = np.arange(0, 31, 5.0)
+    cases = {
+        "mN.csv": ("elongation_mm,force_mN\n" + "\n".join(f"{a:g},{a:g}" for a in x),
+                   "units look wrong: the header"),
+        "drop.csv": ("\n".join(f"{a:g},{v:g}" for a, v in zip(x, [0, 1, 2, 1, 4, 5, 6],
+                                                            strict=True)),
+                     "not monotonic"),
+        "metres.csv": ("\n".join(f"{a / 1000:g},{a:g}" for a in x), "elongation must be in mm"),
+    }
+    for name, (body, message) in cases.items():
+        (tmp_path / name).write_text(body + "\n")
+        samples = write(tmp_path / "s.toml", f"""
+            [[coupon]]
+            d_mm = 1.0
+            curves = ["{name}"]
+            """)
+        res = run("calibrate", samples, "-o", tmp_path / "cal.toml", "--model", "linear")
+        assert res.exit_code == 2, (name, res.output)
+        assert message in res.stderr, (name, res.stderr)
+        assert not (tmp_path / "cal.toml").exists()
+    res = run("calibrate", tmp_path / "missing.toml", "-o", tmp_path / "cal.toml")
+    assert res.exit_code == 2 and "samples file not found" in res.stderr
+
+
+def test_existing_output_needs_force(tmp_path):
+    out = tmp_path / "cal.toml"
+    out.write_text("keep")
+    res = run("calibrate", EXAMPLE, "-o", out, "--model", "linear")
+    assert res.exit_code == 2 and "--force" in res.stderr
+    assert out.read_text() == "keep"
+
+
+def test_coupon_writes_a_printable_coupon(tmp_path):
+    """The issue's command: the coupon passes the checks, and the STL is the part described."""
+    out = tmp_path / "coupon"
+    res = run("coupon", "--d", "1.11", "--radius-mm", "5", "--layers", "10", "-o", out)
+    assert res.exit_code == 0, res.output
+    files = sorted(p.name for p in out.iterdir())
+    assert files == ["checks.json", "checks.txt", "coupon-plate.3mf", "coupon.stl",
+                     "predicted-curve.csv", "predicted-curve.png", "protocol.md"]
+    assert "uncalibrated" in res.stdout
+    mesh = load_mesh(out / "coupon.stl")
+    results = check_mesh(mesh)
+    assert all(r.status != "fail" for r in results)
+    assert mesh.is_watertight and mesh.body_count == 1
+    assert mesh.euler_number == 2 - 2 * coupon_expected_genus(10)
+    # the blocks: square, 12 mm each, the lattice between them; the plate copy on the plate
+    ext = mesh.extents
+    assert ext[0] == pytest.approx(ext[1], abs=0.05)
+    assert ext[2] > 2 * GRIPS.height_mm.value + 21.0
+    plate = trimesh.load(str(out / "coupon-plate.3mf"), force="mesh")
+    assert plate.bounds[0][2] == pytest.approx(0.0, abs=1e-6)
+    assert plate.bounds.mean(axis=0)[:2] == pytest.approx([72.5, 72.5], abs=0.05)
+    # strands: a ray across a strand between joints measures ~1.11 mm (the wall thickness
+    # check's minimum is the thinnest feature, the strands)
+    wall = next(r for r in results if r.name == "wall thickness")
+    assert wall.value == pytest.approx(1.11, rel=0.05)
+    curve = np.loadtxt(out / "predicted-curve.csv", delimiter=",", skiprows=1)
+    assert curve[:, 0].tolist() == [0, 5, 10, 15, 20, 25, 30]
+    assert np.all(np.diff(curve[:, 1]) > 0)
+    text = (out / "protocol.md").read_text()
+    for needle in ("5 mm increments", "30 mm", "5 trials", "calipered_d_mm", "dasper calibrate"):
+        assert needle in text
+    # refuses to overwrite, leaves the folder as it was
+    res = run("coupon", "--d", "1.11", "--radius-mm", "5", "--layers", "10", "-o", out,
+              "--quiet")
+    assert res.exit_code == 2 and "--force" in res.stderr
