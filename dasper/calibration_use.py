@@ -1,0 +1,184 @@
+"""Predictions with a calibration: the `--calibration FILE` option of solve, simulate, coupon and
+design and `[materials] calibration` of a spec all go through here (docs/calibration.md)."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import Any
+
+from dasper.calibration_io import read_calibration
+from model.calibration import (
+    RESIN_TEST,
+    SILICONE_TEST,
+    Calibration,
+    as_printed_mm,
+    calibrated_material,
+    calibrated_silicone,
+    corner_band,
+    nominal_for_mm,
+    stiffness_band,
+)
+from model.constants import Material, Silicone
+
+CALIBRATION_HELP = ("A calibration file from dasper calibrate: the fitted resin modulus, the "
+                    "as-printed diameter offset, the silicone's C1, and the band every "
+                    "prediction then carries.")
+
+
+def load(path: str | None) -> Calibration | None:
+    """The calibration of a `--calibration` option (None: uncalibrated); ValueError if bad."""
+    return None if path in (None, "") else read_calibration(path)
+
+
+def calibrate_materials(cal: Calibration | None, resin_key: str, resin: Material,
+                        silicone_key: str, silicone: Silicone, resin_overridden: bool = False,
+                        silicone_overridden: bool = False) -> tuple[Material, Silicone]:
+    """The resin and silicone a calibrated prediction uses.
+
+    An explicit modulus or C1 override and a calibration of the same material would both set
+    it: refused (ValueError), since which one wins is not obvious to the reader of a report.
+    """
+    if cal is None:
+        return resin, silicone
+    if resin_overridden and cal.resin == resin_key and cal.resin_scale is not None:
+        raise ValueError(f"the resin modulus is set twice: by an override and by the "
+                         f"calibration {cal.source}; give one")
+    if silicone_overridden and cal.silicone == silicone_key and cal.C1_Pa is not None:
+        raise ValueError(f"the silicone C1 is set twice: by an override and by the "
+                         f"calibration {cal.source}; give one")
+    return (calibrated_material(resin, cal, resin_key),
+            calibrated_silicone(silicone, cal, silicone_key))
+
+
+def applies(cal: Calibration | None, resin_key: str) -> bool:
+    return cal is not None and cal.resin == resin_key and cal.resin_scale is not None
+
+
+def printed_mm(d_nominal_mm: float, cal: Calibration | None, resin_key: str) -> float:
+    """The strand the printer makes for a CAD diameter (the calibration's offset)."""
+    return as_printed_mm(d_nominal_mm, cal) if applies(cal, resin_key) else d_nominal_mm
+
+
+def nominal_mm(d_as_printed_mm: float, cal: Calibration | None, resin_key: str) -> float:
+    """The CAD diameter to draw for a strand the model asks for."""
+    return nominal_for_mm(d_as_printed_mm, cal) if applies(cal, resin_key) else d_as_printed_mm
+
+
+def calibration_section(cal: Calibration | None, resin_key: str, silicone_key: str
+                        ) -> dict[str, Any]:
+    """What a report says about the calibration (JSON-ready): the file, its date and samples,
+    what it changed; or that the prediction is uncalibrated and which test calibrates it."""
+    resin_cal = applies(cal, resin_key)
+    sil_cal = cal is not None and cal.silicone == silicone_key and cal.C1_Pa is not None
+    out: dict[str, Any] = {"calibrated": bool(resin_cal or sil_cal)}
+    if cal is not None:
+        out.update(file=cal.source, date=cal.date, samples_file=cal.samples,
+                   samples=list(cal.sample_names), model=cal.predictor,
+                   warnings=list(cal.warnings))
+    if resin_cal:
+        out["resin"] = {"resin": resin_key, "modulus_scale": cal.resin_scale,
+                        "E_effective_MPa": cal.resin_scale * cal.E_nominal_Pa / 1e6
+                        if cal.E_nominal_Pa else None,
+                        "diameter_offset_mm": cal.diameter_offset_mm, "band": cal.resin_band,
+                        "d_range_mm": list(cal.d_range_mm) if cal.d_range_mm else None}
+    else:
+        out["resin"] = {"resin": resin_key, "uncalibrated": RESIN_TEST}
+    if sil_cal:
+        out["silicone"] = {"silicone": silicone_key, "C1_kPa": cal.C1_Pa / 1e3,
+                           "band": cal.silicone_band}
+    else:
+        out["silicone"] = {"silicone": silicone_key, "uncalibrated": SILICONE_TEST}
+    if cal is not None and not (resin_cal or sil_cal):
+        out["note"] = (f"{cal.source} calibrates {cal.resin or '-'} / {cal.silicone or '-'}, "
+                       f"not {resin_key} / {silicone_key}: not applied")
+    return out
+
+
+def calibration_lines(section: dict[str, Any]) -> list[str]:
+    """The report's calibration lines (terminal and report.md)."""
+    lines = []
+    if "file" in section:
+        lines.append(f"calibration: {section['file']} ({section['date']}; samples "
+                     f"{', '.join(section['samples'])} from {section['samples_file']}; "
+                     f"fitted with the {section['model'] or 'unnamed'} model)")
+    r, s = section["resin"], section["silicone"]
+    if "uncalibrated" in r:
+        lines.append(f"resin {r['resin']}: uncalibrated (data-sheet modulus); to calibrate: "
+                     f"{r['uncalibrated']}")
+    else:
+        band = "band not estimated" if r["band"] is None else f"band +-{r['band']:.1%}"
+        lines.append(f"resin {r['resin']}: modulus x {r['modulus_scale']:.4g} "
+                     f"(E_eff {r['E_effective_MPa']:.4g} MPa), diameter offset "
+                     f"{r['diameter_offset_mm']:+.3f} mm, {band}")
+    if "uncalibrated" in s:
+        lines.append(f"silicone {s['silicone']}: uncalibrated (C1 from the paper); to "
+                     f"calibrate: {s['uncalibrated']}")
+    else:
+        band = "band not estimated" if s["band"] is None else f"band +-{s['band']:.1%}"
+        lines.append(f"silicone {s['silicone']}: C1 {s['C1_kPa']:.4g} kPa, {band}")
+    if "note" in section:
+        lines.append(f"note: {section['note']}")
+    return lines
+
+
+def stiffness_band_dict(stiffness_N_per_m: float, cal: Calibration | None, resin_key: str,
+                        d_mm: float | None = None) -> dict[str, Any]:
+    """The band of a lattice stiffness (proportional to the resin's modulus)."""
+    return stiffness_band(stiffness_N_per_m, cal if applies(cal, resin_key) else None,
+                          d_mm).to_dict()
+
+
+def band_line(name: str, band: dict[str, Any], fmt: str = ".4g") -> str:
+    if band["low"] is None:
+        return f"{name}: {format(band['value'], fmt)} {band['unit']} ({band['note']})"
+    return (f"{name}: {format(band['value'], fmt)} {band['unit']}, band "
+            f"{format(band['low'], fmt)}..{format(band['high'], fmt)} {band['unit']} "
+            f"({band['note']})")
+
+
+#: the actuation quantities a band is given for, and how to read them from a state
+STATE_QUANTITIES: dict[str, Callable[[Any], float]] = {
+    "bend_angle_deg": lambda s: s.bend_angle_deg,
+    "elongation_mm": lambda s: s.elongation_mm,
+    "tip_lateral_mm": lambda s: s.tip_mm[0],
+    "tip_axial_mm": lambda s: s.tip_mm[1],
+}
+
+
+def actuation_bands(simulate: Callable[[Material, Silicone], Any], resin: Material,
+                    silicone: Silicone, cal: Calibration | None, resin_key: str,
+                    silicone_key: str) -> list[dict[str, list[float]]] | None:
+    """Per pressure, the band of bend, elongation and tip over the calibration's corners
+    (model.calibration.corner_band): `simulate(resin, silicone)` returns an ActuationResult;
+    the resin's modulus and the C1 are moved by their bands. None without a band."""
+    use = dataclasses.replace(cal, resin_scale=cal.resin_scale if applies(cal, resin_key)
+                              else None,
+                              C1_Pa=cal.C1_Pa if cal is not None and cal.silicone ==
+                              silicone_key else None) if cal is not None else None
+
+    def predict(a: float, c: float) -> dict[str, float]:
+        res = simulate(dataclasses.replace(resin, E_Pa=resin.E_Pa * a),
+                       dataclasses.replace(silicone, C1_Pa=silicone.C1_Pa * c))
+        return {f"{i}:{k}": fn(s) for i, s in enumerate(res.states)
+                for k, fn in STATE_QUANTITIES.items()}
+
+    corners = corner_band(predict, use)
+    if corners is None:
+        return None
+    n = 1 + max(int(k.split(":")[0]) for k in corners)
+    return [{k: list(corners[f"{i}:{k}"]) for k in STATE_QUANTITIES} for i in range(n)]
+
+
+def actuation_band_lines(pressures_kPa: list[float], bands: list[dict[str, list[float]]] | None,
+                         cal: Calibration | None) -> list[str]:
+    if bands is None:
+        return ["band: uncalibrated prediction (no band); " + RESIN_TEST] if cal is None \
+            else [f"band: {cal.source} carries no band (one coupon / one cylinder)"]
+    lines = [f"band over the calibration ({cal.source}: resin modulus and C1 at their "
+             "leave-one-out bands):"]
+    for p, b in zip(pressures_kPa, bands, strict=True):
+        bend, el, lat = b["bend_angle_deg"], b["elongation_mm"], b["tip_lateral_mm"]
+        lines.append(f"  {p:6.4g} kPa: bend {bend[0]:.3f}..{bend[1]:.3f} deg, elongation "
+                     f"{el[0]:.3f}..{el[1]:.3f} mm, tip lateral {lat[0]:.3f}..{lat[1]:.3f} mm")
+    return lines
