@@ -99,6 +99,38 @@ def fit_dict(resin: ResinFit | None, silicone: SiliconeFit | None) -> dict[str, 
     return out
 
 
+def fit_chart_png(fit: ResinFit, label: str) -> bytes:
+    """Measured, raw-model, fitted and leave-one-out stiffness of every coupon against d."""
+    import io
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.0, 4.2), dpi=120)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    c = sorted(fit.coupons, key=lambda r: r.d_mm)
+    d = [r.d_mm for r in c]
+    ax.plot(d, [r.measured_N_per_m for r in c], "ko", label="measured")
+    ax.plot(d, [r.raw_N_per_m for r in c], "s--", color="grey",
+            label="raw model (data-sheet E)")
+    ax.plot(d, [r.fitted_N_per_m for r in c], "^-", color="tab:blue",
+            label=f"fitted (modulus x {fit.scale:.3g})")
+    if all(r.loo_N_per_m is not None for r in c):
+        ax.plot(d, [r.loo_N_per_m for r in c], "v", color="tab:red",
+                label=f"leave-one-out (band +-{fit.band:.1%})")
+    ax.set_yscale("log")
+    ax.set_xlabel("strand diameter d (mm)")
+    ax.set_ylabel("protocol stiffness (N/m)")
+    ax.set_title(f"{label}: {fit.predictor}", fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return buf.getvalue()
+
+
 @click.command()
 @click.argument("samples_file", metavar="SAMPLES.toml")
 @click.option("-o", "--output", "out", default="calibration.toml", show_default=True,
@@ -106,10 +138,13 @@ def fit_dict(resin: ResinFit | None, silicone: SiliconeFit | None) -> dict[str, 
 @click.option("--model", "model_name", type=click.Choice(sorted(PREDICTORS)),
               default=DEFAULT_PREDICTOR, show_default=True,
               help="The coupon model the scale is fitted to; predictions should use the same.")
+@click.option("--plot", "plot_path", default=None, metavar="FILE.png",
+              help="Chart the coupons: measured, raw model, fitted and leave-one-out, "
+              "against d.")
 @click.option("--force", is_flag=True, help="Replace an existing calibration file.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress lines on stderr.")
-def calibrate(samples_file, out, model_name, force, as_json, quiet) -> None:
+def calibrate(samples_file, out, model_name, plot_path, force, as_json, quiet) -> None:
     """Fit the resin's modulus scale (and the as-printed diameter offset, from calipered
     diameters) and the silicone's C1 from pull tests; write a calibration file.
 
@@ -121,6 +156,8 @@ def calibrate(samples_file, out, model_name, force, as_json, quiet) -> None:
         raise InputError(f"-o: {out} exists; pass --force to replace it")
     if not out_path.parent.exists():
         raise InputError(f"-o: directory {str(out_path.parent)!r} does not exist")
+    if plot_path is not None and not Path(plot_path).suffix.lower() == ".png":
+        raise InputError(f"--plot must name a .png file (got {plot_path!r})")
     try:
         coupons, cylinders, options = read_samples(samples_file)
         resin = silicone = None
@@ -136,6 +173,8 @@ def calibrate(samples_file, out, model_name, force, as_json, quiet) -> None:
     command = (f"dasper calibrate {shlex.quote(str(samples_file))} -o {shlex.quote(str(out))} "
                f"--model {model_name}")
     text = calibration_toml(Path(samples_file), resin, silicone, command)
+    if plot_path is not None and resin is not None:
+        write_atomic(Path(plot_path), fit_chart_png(resin, str(out_path)))
     write_atomic(out_path, text.encode())
     warnings = [*(resin.warnings if resin else ()), *(silicone.warnings if silicone else ())]
     if as_json:
@@ -145,7 +184,7 @@ def calibrate(samples_file, out, model_name, force, as_json, quiet) -> None:
     lines = [*(resin_lines(resin) if resin else []),
              *(silicone_lines(silicone) if silicone else [])]
     lines += [f"warning: {w}" for w in warnings]
-    lines.append(f"wrote {out_path}")
+    lines.append(f"wrote {out_path}" + (f" and {plot_path}" if plot_path and resin else ""))
     for line in lines:
         click.echo(line)
 
