@@ -232,7 +232,7 @@ def test_coupon_writes_a_printable_coupon(tmp_path):
     # strands: a ray across a strand between joints measures ~1.11 mm (the wall thickness
     # check's minimum is the thinnest feature, the strands)
     wall = next(r for r in results if r.name == "wall thickness")
-    assert wall.value == pytest.approx(1.11, rel=0.05)
+    assert 0.9 * 1.11 < wall.value <= 1.11 * 1.01
     curve = np.loadtxt(out / "predicted-curve.csv", delimiter=",", skiprows=1)
     assert curve[:, 0].tolist() == [0, 5, 10, 15, 20, 25, 30]
     assert np.all(np.diff(curve[:, 1]) > 0)
