@@ -243,3 +243,37 @@ def test_coupon_writes_a_printable_coupon(tmp_path):
     res = run("coupon", "--d", "1.11", "--radius-mm", "5", "--layers", "10", "-o", out,
               "--quiet")
     assert res.exit_code == 2 and "--force" in res.stderr
+
+
+def test_coupon_with_a_calibration_carries_its_band(tmp_path):
+    cal = tmp_path / "cal.toml"
+    res = run("calibrate", EXAMPLE, "-o", cal, "--model", "linear", "--plot", tmp_path / "f.png")
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "f.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    band = read_calibration(cal).resin_band
+    out = tmp_path / "short"
+    args = ("coupon", "--d", "1.0", "--radius-mm", "5", "--layers", "4", "--stroke-mm", "10",
+            "--quiet")
+    plain = run(*args, "--json")
+    assert plain.exit_code == 0, plain.output
+    k_plain = json.loads(plain.stdout)["protocol_stiffness_N_per_m"]
+    res = run(*args, "-o", out, "--calibration", cal, "--json")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    scale = read_calibration(cal).resin_scale
+    # force is proportional to E: the calibrated prediction is the scale times the raw one
+    assert doc["protocol_stiffness_N_per_m"] == pytest.approx(scale * k_plain, rel=1e-6)
+    b = doc["protocol_stiffness_band"]
+    assert (b["low"], b["high"]) == pytest.approx(
+        (doc["protocol_stiffness_N_per_m"] * (1 - band), doc["protocol_stiffness_N_per_m"]
+         * (1 + band)))
+    assert doc["calibration"].startswith(str(cal))
+    curve = np.loadtxt(out / "predicted-curve.csv", delimiter=",", skiprows=1)
+    assert curve.shape[1] == 4 and np.all(curve[1:, 2] < curve[1:, 1])
+    assert np.all(curve[1:, 1] < curve[1:, 3])
+    assert "cal.toml" in (out / "protocol.md").read_text()
+    # a calibration and an explicit modulus both set E: refused before any solve
+    res = run(*args, "--calibration", cal, "--E-mpa", "20")
+    assert res.exit_code == 2 and "set the modulus" in res.stderr
+    res = run(*args, "--calibration", tmp_path / "missing.toml")
+    assert res.exit_code == 2 and "calibration file not found" in res.stderr
