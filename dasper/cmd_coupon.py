@@ -113,6 +113,10 @@ def coupon_result(curve, geo, mat, plate: str, rule: str, tol: float,
         "small_strain_stiffness_N_per_m": curve.small_strain_stiffness_N_per_m,
         "closed_form_stiffness_N_per_m": float(lattice_stiffness(
             geo.d1_mm, geo.d2_mm, geo.radius_mm, geo.alpha_deg, geo.layers, mat).stiffness_N_per_m),
+        # every strand straight: beyond this stroke the strands themselves must stretch
+        "straight_strand_stroke_mm": float(
+            geo.layers * 0.5 * math.pi * geo.radius_mm / math.cos(math.radians(geo.alpha_deg))
+            - curve.length_mm),
         "completed": curve.completed,
         "message": curve.message,
         "solve_time_s": seconds,
@@ -136,6 +140,8 @@ def coupon_result(curve, geo, mat, plate: str, rule: str, tol: float,
         "at_stroke_mm": float(stroke[i_max]),
         "elongation_at_break": mat.elongation_at_break,
         "exceeds_break": bool(strain > mat.elongation_at_break),
+        "break_stroke_mm": None if strain <= mat.elongation_at_break
+        else curve.stroke_at_strain_mm(mat.elongation_at_break),
     }
     result["contact"] = {
         "stroke_mm": None if math.isnan(contact) else float(contact),
@@ -162,6 +168,8 @@ def result_lines(res: dict[str, Any]) -> list[str]:
         flag += "  (beyond contact)" if r["beyond_contact"] else ""
         lines.append(f"{r['stroke_mm']:9.3g} {r['force_N']:10.4g} {slope:>10} {tang:>11} "
                      f"{100 * r['max_strand_strain']:8.2f} {r['residual']:9.1e}{flag}")
+    lines.append(f"strands straight at a stroke of {res['straight_strand_stroke_mm']:.1f} mm "
+                 "(strand length minus lattice length)")
     lines.append(f"small-strain stiffness: {res['small_strain_stiffness_N_per_m']:.4g} N/m "
                  "(tangent at zero stroke: the linear frame); closed form (the paper's method): "
                  f"{res['closed_form_stiffness_N_per_m']:.4g} N/m")
@@ -171,9 +179,11 @@ def result_lines(res: dict[str, Any]) -> list[str]:
                      f"gradient over {lr['increments']} increment(s), 0-{lr['stroke_mm'][1]:g} "
                      f"mm; linear region {lr['how']})")
     ms = res["max_strand_strain"]
-    verdict = "EXCEEDS it" if ms["exceeds_break"] else "below it"
+    verdict = (f"EXCEEDS it from {ms['break_stroke_mm']:.1f} mm" if ms["exceeds_break"]
+               else "below it")
     lines.append(f"largest strand strain: {100 * ms['value']:.1f} % (axial "
-                 f"{100 * ms['axial_only']:.2f} %) at {ms['at_stroke_mm']:g} mm; resin elongation at break "
+                 f"{100 * ms['axial_only']:.2f} %) at {ms['at_stroke_mm']:g} mm; resin elongation "
+                 "at break "
                  f"{100 * ms['elongation_at_break']:.0f} %: {verdict}")
     c = res["contact"]
     if c["stroke_mm"] is None:
@@ -183,6 +193,55 @@ def result_lines(res: dict[str, Any]) -> list[str]:
         lines.append(f"contact: strands touch at {c['stroke_mm']:.2f} mm; the frame has no "
                      "contact, so the curve beyond is not the coupon's")
     return lines
+
+
+#: fidelities whose small-strain stiffness `solve --at-stroke-mm` can carry to a stroke: the
+#: solid one takes minutes per design and the carry needs several designs
+AT_STROKE_FIDELITIES = ("closed-form", "corrected", "frame")
+
+
+def diameter_at_stroke(geo, mat, fidelity: str, target_N_per_m: float, stroke_mm: float,
+                       elements_per_segment: int = DEFAULT_COUPON_ELEMENTS) -> dict[str, Any]:
+    """The symmetric lattice whose stiffness at `stroke_mm` of the coupon pull is the target.
+
+    The stiffness at a stroke S is the secant F(S) / S of the free coupon (clamped plate) on
+    the nonlinear frame. It is carried to the chosen fidelity through the frame's stiffening
+    factor: K_S(d) = K_fidelity(d) * (F(S) / S) / K_0,frame(d), so the small-strain design basis
+    (closed form, corrected, frame) keeps its meaning and only the large-stretch factor is the
+    frame's. Solved for d by fixed-point steps d <- d (target / K_S(d))^(1/4) (K ~ d^4 at small
+    strain), from `geo`'s diameter, to 1e-4 relative.
+    """
+    import dataclasses
+
+    from model.fidelity import estimate_stiffness
+
+    if fidelity not in AT_STROKE_FIDELITIES:
+        raise InputError(f"--at-stroke-mm works with --fidelity {', '.join(AT_STROKE_FIDELITIES)}"
+                         f" (got {fidelity!r})")
+    if not (math.isfinite(stroke_mm) and stroke_mm > 0):
+        raise InputError(f"--at-stroke-mm must be a finite number > 0 mm (got {stroke_mm:g})")
+    d = geo.d1_mm
+    history = []
+    for _ in range(12):
+        g = dataclasses.replace(geo, d1_mm=d, d2_mm=d)
+        k_small = estimate_stiffness(g, mat, fidelity).stiffness_N_per_m
+        curve = coupon_test(d, d, g.radius_mm, g.alpha_deg, g.layers, stroke_mm, stroke_mm, mat,
+                            elements_per_segment)
+        factor = curve.force_N[-1] / (stroke_mm * 1e-3) / curve.small_strain_stiffness_N_per_m
+        k_at = k_small * factor
+        history.append((d, k_at))
+        if abs(k_at / target_N_per_m - 1.0) < 1e-4:
+            return {"geometry": g, "stroke_mm": stroke_mm, "stiffness_at_stroke_N_per_m": k_at,
+                    "small_strain_stiffness_N_per_m": k_small, "stiffening_factor": factor,
+                    "max_strand_strain": float(curve.max_surface_strain[-1]),
+                    "contact_stroke_mm": None if math.isnan(curve.contact_stroke_mm)
+                    else float(curve.contact_stroke_mm),
+                    "iterations": len(history),
+                    "method": "secant F(S)/S of the free coupon on the nonlinear frame, as a "
+                              f"factor on the {fidelity} small-strain stiffness"}
+        d *= (target_N_per_m / k_at) ** 0.25
+    raise ArithmeticError(f"--at-stroke-mm: no diameter found in {len(history)} steps "
+                          f"(last d {history[-1][0]:.4g} mm, K {history[-1][1]:.4g} N/m)")
 
 
 def write_plot(res: dict[str, Any], plot_path: str) -> None:
@@ -287,8 +346,18 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
     if linear_region != "auto" and linear_region != "all" and not re.fullmatch(
             r"first-\d+", linear_region):
         raise InputError(f"--linear-region must be auto, all or first-N (got {linear_region!r})")
+    m = re.fullmatch(r"first-(\d+)", linear_region)
+    n_increments = math.ceil(stroke_mm / step_mm - 1e-9)
+    if m and not 1 <= int(m.group(1)) <= n_increments:
+        raise InputError(f"--linear-region: first-N needs 1 <= N <= {n_increments} increments "
+                         f"(got {linear_region!r})")
     if layers is not None and length_mm is not None:
         raise InputError("give --layers or --length-mm, not both")
+    # checked here too: the shared resolver's checks are moving into the options (trust-cli)
+    if E_mpa is not None and not (math.isfinite(E_mpa) and E_mpa > 0):
+        raise InputError(f"--E-mpa must be a finite number > 0 (got {E_mpa:g})")
+    if poisson is not None and not (math.isfinite(poisson) and 0 <= poisson < 0.5):
+        raise InputError(f"--poisson must be in [0, 0.5) (got {poisson:g})")
     mat = resolve_resin(material, E_mpa, poisson)
     cal, mat, printed = coupon_calibration(calibration_file, material, mat, E_mpa, out_dir,
                                            force)

@@ -12,11 +12,12 @@ Boundary(fixed, prescribed, prescribed_per_unit, tied=(), radial_nodes=(), load_
     set of free DOFs that share one unknown (a rigid, non-rotating plate); `radial_nodes` are
     held on the cylinder of their reference radius about the z axis (they may slide along z
     and around it); `load_per_unit` is a dead nodal load lam * F (N, N m) on free DOFs.
-solve_path(model, boundary, targets, ...) -> Path
+solve_path(model, boundary, targets, ..., start=None) -> Path
     Newton equilibrium at every lam in `targets` (increasing), stepping with cut-back in
-    between. Every state carries `converged` and `residual`; when cut-back is exhausted the
-    path ends with a flagged state and NonlinearFrameError is raised unless
-    raise_on_failure=False (then Path.completed is False).
+    between; `start` continues from a converged state (e.g. under another Boundary). Every
+    state carries `converged` and `residual`; when cut-back is exhausted the path ends with a
+    flagged state and NonlinearFrameError is raised unless raise_on_failure=False (then
+    Path.completed is False).
 FrameState: lam, converged, residual, iterations, positions_m, rotations, reaction (the force
     conjugate to lam: sum of prescribed_per_unit * internal force, N for a stroke in m),
     tangent (d reaction / d lam at the state), element axial force and strain fields.
@@ -280,59 +281,99 @@ class _ElementState:
 def _element_state(
     x1: NDArray, x2: NDArray, R1: NDArray, R2: NDArray, L0: NDArray, k_nat: NDArray,
 ) -> _ElementState:
-    """Internal forces of corotational elements; R1, R2 are the current nodal element triads."""
+    r"""Internal forces of corotational elements; R1, R2 are the current nodal element triads.
+
+    The corotated frame: e1 along the chord, e3 = e1 x q / |e1 x q|, e2 = e3 x e1, with q the
+    mean of the triads' second axes (Crisfield). Local rotations theta_i = log(Rr^T R_i). The
+    variation of the natural deformations is d(theta_i) = T_s^-1(theta_i) (dw_i - w_r) in
+    local components, w_r the spin of the corotated frame (Battini and Pacoste 2002):
+
+    .. math:: w_{r1} = \eta (dz_1 - dz_2) / l_n + \tfrac12 (\eta_{12} dw_{11}
+              - \eta_{11} dw_{12} + \eta_{22} dw_{21} - \eta_{21} dw_{22}),
+              \; w_{r2} = (dz_1 - dz_2) / l_n, \; w_{r3} = (dy_2 - dy_1) / l_n
+
+    with eta = q.e1 / q.e2 and eta_ij = q_i.e_j / q.e2; f = B^T K_nat d is built from these
+    rows directly (no 7 x 12 matrix).
+    """
     dx = x2 - x1
-    ln = np.linalg.norm(dx, axis=-1)
+    ln = np.sqrt(np.sum(dx * dx, axis=-1))
     e1 = dx / ln[..., None]
     q1, q2 = R1[..., :, 1], R2[..., :, 1]
     q = 0.5 * (q1 + q2)
     e3 = np.cross(e1, q)
-    e3 /= np.linalg.norm(e3, axis=-1)[..., None]
+    e3 /= np.sqrt(np.sum(e3 * e3, axis=-1))[..., None]
     e2 = np.cross(e3, e1)
     Rr = np.stack([e1, e2, e3], axis=-1)
     RrT = np.swapaxes(Rr, -1, -2)
-    th1 = rotation_log(RrT @ R1)
-    th2 = rotation_log(RrT @ R2)
+    th1 = _log_small(RrT @ R1)
+    th2 = _log_small(RrT @ R2)
     u = ln - L0
     dnat = np.concatenate([u[..., None], th1, th2], axis=-1)
-    fl = np.einsum("...ij,...j->...i", k_nat, dnat)
+    fl = (k_nat @ dnat[..., None])[..., 0]
 
-    # B (7 x 12) in local components: d(natural) = B d(q_local)
-    ql = np.einsum("...ji,...j->...i", Rr, q)  # (q . e1, q . e2, 0)
-    q1l = np.einsum("...ji,...j->...i", Rr, q1)
-    q2l = np.einsum("...ji,...j->...i", Rr, q2)
-    qn = ql[..., 1]
-    eta = ql[..., 0] / qn
+    qn = np.sum(q * e2, axis=-1)
+    eta = np.sum(q * e1, axis=-1) / qn
+    a1 = 0.5 * np.sum(q1 * e2, axis=-1) / qn  # eta_12 / 2
+    b1 = 0.5 * np.sum(q1 * e1, axis=-1) / qn  # eta_11 / 2
+    a2 = 0.5 * np.sum(q2 * e2, axis=-1) / qn
+    b2 = 0.5 * np.sum(q2 * e1, axis=-1) / qn
+    m1 = _ts_inverse_transpose_apply(th1, fl[..., 1:4])
+    m2 = _ts_inverse_transpose_apply(th2, fl[..., 4:7])
+    s = m1 + m2  # the moments the corotated frame's spin takes away
+    N = fl[..., 0]
     shape = ln.shape
-    G = np.zeros((*shape, 3, 12))  # spin of the corotated frame (local components)
-    G[..., 1, 2], G[..., 1, 8] = 1.0 / ln, -1.0 / ln
-    G[..., 2, 1], G[..., 2, 7] = -1.0 / ln, 1.0 / ln
-    G[..., 0, 2], G[..., 0, 8] = eta / ln, -eta / ln
-    G[..., 0, 3], G[..., 0, 4] = 0.5 * q1l[..., 1] / qn, -0.5 * q1l[..., 0] / qn
-    G[..., 0, 9], G[..., 0, 10] = 0.5 * q2l[..., 1] / qn, -0.5 * q2l[..., 0] / qn
-    P1 = -G.copy()
-    P1[..., 0, 3] += 1.0
-    P1[..., 1, 4] += 1.0
-    P1[..., 2, 5] += 1.0
-    P2 = -G
-    P2[..., 0, 9] += 1.0
-    P2[..., 1, 10] += 1.0
-    P2[..., 2, 11] += 1.0
-    B1 = _ts_inverse(th1) @ P1
-    B2 = _ts_inverse(th2) @ P2
-    # f_local = B^T fl, with the axial row r = (-1 at x1, +1 at x2)
-    f_local = np.einsum("...ki,...k->...i", B1, fl[..., 1:4]) + np.einsum(
-        "...ki,...k->...i", B2, fl[..., 4:7]
-    )
-    f_local[..., 0] -= fl[..., 0]
-    f_local[..., 6] += fl[..., 0]
-    f = np.einsum("...ij,...bj->...bi", Rr, f_local.reshape((*shape, 4, 3)))
+    fL = np.empty((*shape, 12))
+    fL[..., 0] = -N
+    fL[..., 6] = N
+    fL[..., 1] = s[..., 2] / ln
+    fL[..., 7] = -fL[..., 1]
+    fL[..., 2] = -(eta * s[..., 0] + s[..., 1]) / ln
+    fL[..., 8] = -fL[..., 2]
+    fL[..., 3:6] = m1
+    fL[..., 3] -= a1 * s[..., 0]
+    fL[..., 4] += b1 * s[..., 0]
+    fL[..., 9:12] = m2
+    fL[..., 9] -= a2 * s[..., 0]
+    fL[..., 10] += b2 * s[..., 0]
+    f = (Rr[..., None, :, :] @ fL.reshape((*shape, 4, 3, 1)))[..., 0]
     return _ElementState(
         force=f.reshape((*shape, 12)),
         natural_force=fl,
         local_rotation=np.stack([th1, th2], axis=-2),
         elongation_m=u,
     )
+
+
+def _log_small(R: NDArray) -> NDArray:
+    """rotation_log for angles below ~2.5 rad (the local rotations), without branches.
+
+    The quaternion's scalar part w = sqrt(1 + tr R) / 2 = cos(angle / 2) is then >= 0.3, so
+    dividing by it loses nothing; an angle near pi gives w ~ 0 and an angle the caller rejects
+    (MAX_LOCAL_ROTATION), never a silent wrong one.
+    """
+    tr = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]
+    w = 0.5 * np.sqrt(np.maximum(1.0 + tr, 1e-30))
+    v = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0],
+                  R[..., 1, 0] - R[..., 0, 1]], axis=-1) / (4.0 * w[..., None])
+    sv = np.sqrt(np.sum(v * v, axis=-1))
+    small = sv < 1e-8
+    angle = 2.0 * np.arctan2(sv, w)
+    factor = np.where(small, 2.0 / w, angle / np.where(small, 1.0, sv))
+    return factor[..., None] * v
+
+
+def _ts_inverse_transpose_apply(theta: NDArray, m: NDArray) -> NDArray:
+    """T_s^-T(theta) m = m + theta x m / 2 + eta theta x (theta x m), see _ts_inverse."""
+    t2 = np.sum(theta * theta, axis=-1)
+    t = np.sqrt(t2)
+    small = t < 1e-3
+    ts = np.where(small, 1.0, t)
+    eta = np.where(
+        small, 1.0 / 12.0 + t2 / 720.0,
+        (2.0 * np.sin(ts) - ts * (1.0 + np.cos(ts))) / (2.0 * ts**2 * np.sin(ts)),
+    )
+    c = np.cross(theta, m)
+    return m + 0.5 * c + eta[..., None] * np.cross(theta, c)
 
 
 def _triads(model: FrameModel, rotations: NDArray) -> tuple[NDArray, NDArray]:
@@ -350,7 +391,15 @@ def element_forces(model: FrameModel, positions_m: NDArray, rotations: NDArray) 
 
 
 def _element_tangent(model: FrameModel, x: NDArray, Q: NDArray) -> NDArray:
-    """(ne, 12, 12) d(element force)/d(element DOF), central differences, all at once.
+    """(ne, 12, 12) d(element force)/d(element DOF) for spin updates, analytic."""
+    el = model.elements
+    R1, R2 = _triads(model, Q)
+    return _element_tangent_local(x[el[:, 0]], x[el[:, 1]], R1, R2, model.length0_m,
+                                  model.k_natural)
+
+
+def _element_tangent_fd(model: FrameModel, x: NDArray, Q: NDArray) -> NDArray:
+    """(ne, 12, 12) the same by central differences of the internal force (the check).
 
     Translations are perturbed by h L0, rotations by spins h about the global axes (the
     variables Newton updates in), so this is the consistent tangent of the spin update.
@@ -381,6 +430,131 @@ def _element_tangent(model: FrameModel, x: NDArray, Q: NDArray) -> NDArray:
     step = np.concatenate([np.tile(h_t[:, None], (1, 3)), np.full((ne, 3), h_r)] * 2, axis=1)
     d = (st.force[0] - st.force[1]) / (2.0 * step.T[:, :, None])  # (12 dofs, ne, 12 forces)
     return np.transpose(d, (1, 2, 0))
+
+
+def _eta_and_derivative(theta: NDArray) -> tuple[NDArray, NDArray]:
+    """eta(t) of T_s^-1 and eta'(t) / t, t = |theta| (series below 1e-2: no cancellation)."""
+    t2 = np.sum(theta * theta, axis=-1)
+    t = np.sqrt(t2)
+    small = t < 1e-2
+    ts = np.where(small, 1.0, t)
+    sn, cs = np.sin(ts), np.cos(ts)
+    num = 2.0 * sn - ts * (1.0 + cs)
+    den = 2.0 * ts**2 * sn
+    dnum = cs - 1.0 + ts * sn
+    dden = 4.0 * ts * sn + 2.0 * ts**2 * cs
+    eta = np.where(small, 1.0 / 12.0 + t2 / 720.0 + t2**2 / 30240.0, num / den)
+    deta_over_t = np.where(small, 1.0 / 360.0 + t2 / 7560.0,
+                           (dnum * den - num * dden) / den**2 / ts)
+    return eta, deta_over_t
+
+
+def _element_tangent_local(
+    x1: NDArray, x2: NDArray, R1: NDArray, R2: NDArray, L0: NDArray, k_nat: NDArray,
+) -> NDArray:
+    """(ne, 12, 12) consistent tangent d f / d q of the corotational element, analytic.
+
+    The variation of f = E f_L (E = blockdiag(Rr)) has three parts: the spin of the corotated
+    frame turning f_L (-S(f_L,b) G per node block), the material part K_nat B, and the
+    variation of the operators in B: T_s^-T (through eta(theta)), the frame's eta, eta_ij
+    (through the nodal triads relative to the frame) and 1 / l_n. Same notation as
+    _element_state; checked against central differences of the analytic internal force
+    (tests/test_corotational.py).
+    """
+    dx = x2 - x1
+    ln = np.sqrt(np.sum(dx * dx, axis=-1))
+    e1 = dx / ln[..., None]
+    q1, q2 = R1[..., :, 1], R2[..., :, 1]
+    q = 0.5 * (q1 + q2)
+    e3 = np.cross(e1, q)
+    e3 /= np.sqrt(np.sum(e3 * e3, axis=-1))[..., None]
+    e2 = np.cross(e3, e1)
+    Rr = np.stack([e1, e2, e3], axis=-1)
+    RrT = np.swapaxes(Rr, -1, -2)
+    th = (_log_small(RrT @ R1), _log_small(RrT @ R2))
+    dnat = np.concatenate([(ln - L0)[..., None], th[0], th[1]], axis=-1)
+    fl = (k_nat @ dnat[..., None])[..., 0]
+    ql = (RrT @ q[..., None])[..., 0]
+    qil = ((RrT @ q1[..., None])[..., 0], (RrT @ q2[..., None])[..., 0])
+    qn = ql[..., 1]
+    eta = ql[..., 0] / qn
+    a = [0.5 * qil[i][..., 1] / qn for i in range(2)]
+    b = [0.5 * qil[i][..., 0] / qn for i in range(2)]
+    shape = ln.shape
+    G = np.zeros((*shape, 3, 12))  # spin of the corotated frame, local components
+    G[..., 1, 2], G[..., 1, 8] = 1.0 / ln, -1.0 / ln
+    G[..., 2, 1], G[..., 2, 7] = -1.0 / ln, 1.0 / ln
+    G[..., 0, 2], G[..., 0, 8] = eta / ln, -eta / ln
+    G[..., 0, 3], G[..., 0, 4] = a[0], -b[0]
+    G[..., 0, 9], G[..., 0, 10] = a[1], -b[1]
+    P = []
+    for i in range(2):
+        Pi = -G.copy()
+        for k in range(3):
+            Pi[..., k, 3 + 6 * i + k] += 1.0
+        P.append(Pi)
+    Tinv = [_ts_inverse(th[i]) for i in range(2)]
+    Bth = [Tinv[i] @ P[i] for i in range(2)]
+    r = np.zeros(12)
+    r[0], r[6] = -1.0, 1.0
+    B = np.concatenate([np.broadcast_to(r, (*shape, 1, 12)), Bth[0], Bth[1]], axis=-2)
+    dfl = k_nat @ B  # (..., 7, 12)
+    m, dm = [], []
+    for i in range(2):
+        t_, Mi = th[i], fl[..., 1 + 3 * i:4 + 3 * i]
+        e_, de_t = _eta_and_derivative(t_)
+        c = np.cross(t_, Mi)
+        cc = np.cross(t_, c)
+        m.append(Mi + 0.5 * c + e_[..., None] * cc)
+        tM = np.sum(t_ * Mi, axis=-1)
+        # d(T_s^-T(theta) M) / d theta at fixed M
+        H = (-0.5 * _skew(Mi)
+             + e_[..., None, None] * (tM[..., None, None] * np.eye(3)
+                                      + t_[..., :, None] * Mi[..., None, :]
+                                      - 2.0 * Mi[..., :, None] * t_[..., None, :])
+             + de_t[..., None, None] * cc[..., :, None] * t_[..., None, :])
+        dm.append(np.swapaxes(Tinv[i], -1, -2) @ dfl[..., 1 + 3 * i:4 + 3 * i, :]
+                  + H @ Bth[i])
+    s = m[0] + m[1]
+    ds = dm[0] + dm[1]
+    N, dN = fl[..., 0], dfl[..., 0, :]
+    dln = np.broadcast_to(r, (*shape, 12))
+    dqil = [-_skew(qil[i]) @ P[i] for i in range(2)]  # (..., 3, 12)
+    dq0 = 0.5 * (dqil[0][..., 0, :] + dqil[1][..., 0, :])
+    dqn = 0.5 * (dqil[0][..., 1, :] + dqil[1][..., 1, :])
+    qn_ = qn[..., None]
+    deta = (dq0 - eta[..., None] * dqn) / qn_
+    da = [0.5 * dqil[i][..., 1, :] / qn_ - a[i][..., None] * dqn / qn_ for i in range(2)]
+    db = [0.5 * dqil[i][..., 0, :] / qn_ - b[i][..., None] * dqn / qn_ for i in range(2)]
+    fL = np.zeros((*shape, 12))
+    J = np.zeros((*shape, 12, 12))  # d f_L / d q_local
+    fL[..., 0], fL[..., 6] = -N, N
+    J[..., 0, :], J[..., 6, :] = -dN, dN
+    L = ln[..., None]
+    fL[..., 1] = s[..., 2] / ln
+    J[..., 1, :] = ds[..., 2, :] / L - (s[..., 2] / ln**2)[..., None] * dln
+    fL[..., 7], J[..., 7, :] = -fL[..., 1], -J[..., 1, :]
+    w = eta * s[..., 0] + s[..., 1]
+    fL[..., 2] = -w / ln
+    J[..., 2, :] = (-(deta * s[..., 0, None] + eta[..., None] * ds[..., 0, :] + ds[..., 1, :]) / L
+                    + (w / ln**2)[..., None] * dln)
+    fL[..., 8], J[..., 8, :] = -fL[..., 2], -J[..., 2, :]
+    for i in range(2):
+        o = 3 + 6 * i
+        s0, ds0 = s[..., 0, None], ds[..., 0, :]
+        fL[..., o] = m[i][..., 0] - a[i] * s[..., 0]
+        J[..., o, :] = dm[i][..., 0, :] - da[i] * s0 - a[i][..., None] * ds0
+        fL[..., o + 1] = m[i][..., 1] + b[i] * s[..., 0]
+        J[..., o + 1, :] = dm[i][..., 1, :] + db[i] * s0 + b[i][..., None] * ds0
+        fL[..., o + 2] = m[i][..., 2]
+        J[..., o + 2, :] = dm[i][..., 2, :]
+    # the corotated frame's spin turns f_L: -S(f_L of block b) G
+    Sf = _skew(fL.reshape(*shape, 4, 3))  # (..., 4, 3, 3)
+    Kl = -(Sf @ G[..., None, :, :]).reshape(*shape, 12, 12) + J
+    # to global components: E Kl E^T, E = blockdiag(Rr)
+    Kb = np.swapaxes(Kl.reshape(*shape, 4, 3, 4, 3), -3, -2)  # (..., 4, 4, 3, 3)
+    Kg = Rr[..., None, None, :, :] @ Kb @ RrT[..., None, None, :, :]
+    return np.swapaxes(Kg, -3, -2).reshape(*shape, 12, 12)
 
 
 # --------------------------------------------------------------------------------------------
@@ -589,7 +763,10 @@ class _Solver:
             raise np.linalg.LinAlgError("tangent has a zero diagonal: a free mechanism")
         s = 1.0 / np.sqrt(diag)
         S = sp.diags(s)
-        lu = spla.splu((S @ Kr @ S).tocsc(), permc_spec="COLAMD")
+        # the tangent is symmetric at equilibrium and nearly so between: a symmetric ordering
+        # halves the fill of COLAMD; the pivot threshold still guards the iterates between
+        lu = spla.splu((S @ Kr @ S).tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1,
+                       options={"SymmetricMode": True})
         return s * lu.solve(s * rhs)
 
     def condensed_tangent(self, x: NDArray, Q: NDArray) -> float:
@@ -636,6 +813,7 @@ def solve_path(
     raise_on_failure: bool = True,
     progress: Callable[[float, float], None] | None = None,
     with_tangent: bool = True,
+    start: FrameState | None = None,
 ) -> Path:
     """Equilibrium path under displacement (or load) control, from the reference state.
 
@@ -649,6 +827,11 @@ def solve_path(
                        return the path with a last, flagged state and completed=False
     progress : called as progress(lam, lam_end) after every accepted increment
     with_tangent : compute each reported state's condensed tangent (one more factorization)
+    start : continue from this converged state (of the same model) instead of the reference;
+            targets must then exceed start.lam. The boundary may differ from the one that
+            produced it (e.g. a load applied first, then a stroke): prescribed and fixed
+            DOFs then move by (lam - start.lam) * prescribed_per_unit (resp. stay) from where
+            the start state has them; a dead load stays lam * load_per_unit in total.
 
     Returns
     -------
@@ -659,19 +842,27 @@ def solve_path(
     an easy increment (<= 4 iterations) the next one doubles, up to max_increment.
     """
     targets = [float(t) for t in targets]
-    if not targets or any(not math.isfinite(t) for t in targets) or targets[0] <= 0 or any(
+    lam0 = 0.0 if start is None else float(start.lam)
+    if start is not None and not start.converged:
+        raise ValueError("start must be a converged state")
+    if not targets or any(not math.isfinite(t) for t in targets) or targets[0] <= lam0 or any(
         b <= a for a, b in itertools.pairwise(targets)
     ):
-        raise ValueError(f"targets must be increasing finite values > 0 (got {targets!r})")
+        raise ValueError(f"targets must be increasing finite values > {lam0:g} "
+                         f"(got {targets!r})")
     solver = _Solver(model, boundary)
-    spacing = min([targets[0]] + [b - a for a, b in itertools.pairwise(targets)])
+    spacing = min([targets[0] - lam0] + [b - a for a, b in itertools.pairwise(targets)])
     dl_max = float(max_increment) if max_increment else spacing
-    dl = float(first_increment) if first_increment else min(dl_max, targets[0] / 4.0)
+    dl = float(first_increment) if first_increment else min(dl_max, (targets[0] - lam0) / 4.0)
     dl_min = dl / 2.0**MAX_CUTBACKS
-    x = model.nodes_m.copy()
-    Q = np.broadcast_to(np.eye(3), (model.n_nodes, 3, 3)).copy()
-    lam = 0.0
-    s0 = _state(solver, x, Q, 0.0, True, 0.0, 0, with_tangent)
+    if start is None:
+        x = model.nodes_m.copy()
+        Q = np.broadcast_to(np.eye(3), (model.n_nodes, 3, 3)).copy()
+    else:
+        x, Q = start.positions_m.copy(), start.rotations.copy()
+    lam = lam0
+    s0 = _state(solver, x, Q, lam0, True, 0.0 if start is None else start.residual, 0,
+                with_tangent)
     states, accepted = [s0], [s0]
     increments = cutbacks = total_iter = 0
     end = targets[-1]
@@ -813,6 +1004,8 @@ class CouponCurve:
     max_axial_strain : (k,) float   the same for the strands' axial (membrane) strain
     contact_stroke_mm : float       first stroke where two strands touch (nan: none)
     contact_gap_mm : (k,) float     smallest surface gap between non-adjacent strands
+    stroke_all_mm, surface_strain_all : (m,) float   stroke and largest fibre strain at every
+                                    accepted increment (finer than the reported states)
     length_mm : float               lattice length n h
     elements : int
     path : Path
@@ -833,6 +1026,20 @@ class CouponCurve:
     completed: bool
     message: str
     path: Path = field(repr=False)
+    stroke_all_mm: NDArray = field(default=None, repr=False)
+    surface_strain_all: NDArray = field(default=None, repr=False)
+
+    def stroke_at_strain_mm(self, strain: float) -> float:
+        """First stroke (interpolated between increments) where the largest fibre strain
+        reaches `strain`; nan if it never does along the path."""
+        s, e = self.stroke_all_mm, self.surface_strain_all
+        above = np.flatnonzero(e >= strain)
+        if not len(above):
+            return math.nan
+        i = int(above[0])
+        if i == 0:
+            return float(s[0])
+        return float(s[i - 1] + (s[i] - s[i - 1]) * (strain - e[i - 1]) / (e[i] - e[i - 1]))
 
 
 #: elements per quarter-turn segment for the nonlinear coupon; docs/speed-accuracy.md
@@ -928,6 +1135,8 @@ def coupon_test(
         completed=path.completed,
         message=path.message,
         path=path,
+        stroke_all_mm=strokes_all,
+        surface_strain_all=surf_all,
     )
 
 
@@ -978,7 +1187,18 @@ def _contact_tracker(mesh: LatticeMesh, model: FrameModel) -> Callable[[NDArray]
     def gap_mm(pos: NDArray) -> float:
         if len(i) == 0:
             return math.inf
-        d = _segment_distances(pos[el[i, 0]], pos[el[i, 1]], pos[el[j, 0]], pos[el[j, 1]])
-        return float(np.min(d - rsum) / MM)
+        a, b = pos[el[:, 0]], pos[el[:, 1]]
+        mid = 0.5 * (a + b)
+        half = 0.5 * np.linalg.norm(b - a, axis=1)
+        # two segments are no closer than their midpoints' distance minus both half lengths,
+        # and no farther than their midpoints' distance: the smallest gap is at most `upper`,
+        # so only pairs whose lower bound is below it need the exact distance
+        centre = np.linalg.norm(mid[i] - mid[j], axis=1)
+        lower = centre - half[i] - half[j] - rsum
+        upper = np.min(centre - rsum)
+        near = lower <= upper
+        ii, jj = i[near], j[near]
+        d = _segment_distances(a[ii], b[ii], a[jj], b[jj])
+        return float(np.min(d - rsum[near]) / MM)
 
     return gap_mm

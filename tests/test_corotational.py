@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
 
@@ -304,3 +306,79 @@ def test_a_mechanism_is_flagged() -> None:
     bc = cr.Boundary(fixed=np.arange(6), prescribed=[6], prescribed_per_unit=[1.0])
     path = cr.solve_path(model, bc, [1e-3], raise_on_failure=False)
     assert not path.completed and "singular" in path.message
+
+
+# --------------------------------------------------------------------------------------------
+# an independent implementation (optional: the crosscheck extra)
+
+
+def _opensees_available() -> bool:
+    try:
+        import openseespy.opensees  # noqa: F401
+    except (ImportError, RuntimeError):  # RuntimeError: installed but its libraries missing
+        return False
+    return True
+
+
+@pytest.mark.skipif(not _opensees_available(), reason="openseespy not installed (crosscheck)")
+def test_opensees_corotational_agrees_over_the_stroke() -> None:
+    """OpenSeesPy's Corotational transformation on the same mesh: within 2 % at every step of
+    a pull to 2.3 x the coupon's length (benchmarks/crosscheck_opensees.py runs the full one)."""
+    from benchmarks.crosscheck_opensees import TOLERANCE, crosscheck
+
+    r = crosscheck(1.11, 1.11, 5.0, 15.0, 4, stroke_mm=12.0, step_mm=3.0,
+                   elements_per_segment=4)
+    assert r["max_rel_diff"] < TOLERANCE
+    assert np.all(np.diff(r["opensees_N"]) > 0)
+
+
+def test_analytic_tangent_equals_finite_differences() -> None:
+    """The consistent tangent Newton uses, against central differences of the internal force,
+    on a state far from the reference (local rotations ~0.5 rad)."""
+    rng = np.random.default_rng(7)
+    mesh = lattice_mesh(1.0, 2.0, 5.0, 15.0, 3, 4)
+    model = cr.FrameModel.from_mesh(mesh)
+    x = mesh.nodes + rng.normal(scale=3e-4, size=mesh.nodes.shape)
+    Q = cr.rotation_exp(rng.normal(scale=0.5, size=(model.n_nodes, 3)))
+    K = cr._element_tangent(model, x, Q)
+    K_fd = cr._element_tangent_fd(model, x, Q)
+    assert np.abs(K - K_fd).max() < 1e-7 * np.abs(K_fd).max()
+
+
+# --------------------------------------------------------------------------------------------
+# over the design space
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    d1=st.floats(0.5, 2.0), d2=st.floats(0.5, 2.0), radius=st.floats(3.0, 10.0),
+    alpha=st.floats(8.0, 40.0), layers=st.integers(2, 4),
+)
+def test_coupon_over_the_design_space(d1: float, d2: float, radius: float, alpha: float,
+                                      layers: int) -> None:
+    """Any printable lattice pulled by a fifth of its length: converged at every step, the
+    start equal to the linear frame, the force rising and stiffening, strains positive."""
+    h = 0.5 * math.pi * radius * math.tan(math.radians(alpha))
+    stroke = 0.2 * layers * h
+    c = cr.coupon_test(d1, d2, radius, alpha, layers, stroke_mm=stroke, step_mm=stroke / 2,
+                       elements_per_segment=4)
+    assert c.completed and np.all(c.converged)
+    linear = lattice_frame(d1, d2, radius, alpha, layers, elements_per_segment=4)
+    assert c.small_strain_stiffness_N_per_m == pytest.approx(linear.stiffness_N_per_m, rel=1e-5)
+    assert np.all(np.diff(c.force_N) > 0)
+    assert c.tangent_N_per_m[-1] > c.tangent_N_per_m[0]
+    assert np.all(c.max_surface_strain[1:] > 0)
+
+
+def test_continuing_from_a_state_equals_one_path() -> None:
+    mesh = lattice_mesh(1.11, 1.11, 5.0, 15.0, 3, 4)
+    model = cr.FrameModel.from_mesh(mesh)
+    bc = cr.coupon_boundary(mesh)
+    direct = cr.solve_path(model, bc, [2e-3, 4e-3]).states[-1]
+    half = cr.solve_path(model, bc, [2e-3]).states[-1]
+    cont = cr.solve_path(model, bc, [4e-3], start=half).states[-1]
+    assert cont.lam == pytest.approx(4e-3)
+    assert cont.reaction == pytest.approx(direct.reaction, rel=1e-8)
+    assert np.abs(cont.positions_m - direct.positions_m).max() < 1e-12
+    with pytest.raises(ValueError, match="targets"):
+        cr.solve_path(model, bc, [1e-3], start=half)
