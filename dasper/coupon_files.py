@@ -63,6 +63,8 @@ def curve_with_band(elongation_mm, force_N, stiffness_N_per_m: float, cal: Calib
     """A predicted curve (already at the calibrated modulus) with the calibration's band."""
     x = np.asarray(elongation_mm, dtype=float)
     f = np.asarray(force_N, dtype=float)
+    # the solver's zero-stroke reaction is round-off (1e-35 N): print it as the zero it is
+    f = np.where(np.abs(f) < 1e-12 * max(float(np.abs(f).max()), 1e-300), 0.0, f)
     k = float(stiffness_N_per_m)
     band = stiffness_band(k, cal, d_mm)
     lo = hi = None
@@ -136,6 +138,7 @@ def protocol_markdown(coupon_mesh: CouponMesh, resin: str, protocol: Protocol,
                                                       is not None else "")
     sep = "|---|---|" + ("---|" if curve["force_low_N"] is not None else "")
     n_read = len(curve["elongation_mm"])
+    safety = "".join(f"\n- {note}" for note in curve.get("safety", ()))
     gauge, side = coupon_mesh.gauge_length_mm, coupon_mesh.block_side_mm
     block_h, pin, vent = coupon_mesh.block_height_mm, GRIPS.pin_hole_d_mm.value, \
         GRIPS.vent_d_mm.value
@@ -176,8 +179,8 @@ centred on the {FORM3.name} plate), `predicted-curve.csv` and `.png`, `checks.js
   {protocol.stroke_mm:g} mm ({n_read} readings with zero), read the force at each increment
   once it has settled (the resin relaxes: wait the same time, e.g. 10 s, at every increment),
   then return to zero and let the coupon rest a minute before the next trial.
-- Stop and note it if a strand cracks, a grip slips or strands touch.
-- Predicted ({model}; {band.text()}):
+- Stop and note it if a strand cracks, a grip slips or strands touch.{safety}
+- Predicted by the {model}: protocol stiffness {band.text()}. Forces:
 
 {head}
 {sep}
@@ -288,6 +291,18 @@ def coupon_run_outputs(out_dir: str | Path | None, res: dict[str, Any], geometry
     f = [r["force_N"] for r in res["curve"]]
     curve = curve_with_band(x, f, k, cal, geometry.d1_mm,
                             "nonlinear frame (dasper coupon)", res["material"]["E_MPa"] * 1e6)
+    ms, contact = res.get("max_strand_strain"), res.get("contact")
+    safety = []
+    if ms:
+        safety.append(f"Predicted largest strand strain {100 * ms['value']:.1f} % at "
+                      f"{ms['at_stroke_mm']:g} mm (the resin breaks at "
+                      f"{100 * ms['elongation_at_break']:.0f} %)"
+                      + (f": it would break from {ms['break_stroke_mm']:.1f} mm; stop before"
+                         if ms.get("exceeds_break") and ms.get("break_stroke_mm") else "."))
+    if contact and contact.get("stroke_mm") is not None:
+        safety.append(f"Strands are predicted to touch at {contact['stroke_mm']:.2f} mm: the "
+                      "curve beyond is not the model's.")
+    curve["safety"] = tuple(safety)
     g = geometry
     d = f"--d {g.d1_mm:g}" if g.symmetric else f"--d1 {g.d1_mm:g} --d2 {g.d2_mm:g}"
     command = (f"dasper coupon {d} --radius-mm {g.radius_mm:g} --angle-deg {g.alpha_deg:.6g} "
