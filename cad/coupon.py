@@ -163,14 +163,6 @@ def build_coupon(geometry: LatticeGeometry, tolerance_mm: float = DEFAULT_TOLERA
                       body.genus(), float(tolerance_mm))
 
 
-def plate_position_mm(coupon: CouponMesh, build_xy_mm: tuple[float, float]) -> np.ndarray:
-    """The translation that centres the coupon on a build plate of `build_xy_mm`, on z = 0."""
-    v = coupon.vertices
-    centre = 0.5 * (v[:, :2].min(axis=0) + v[:, :2].max(axis=0))
-    return np.array([build_xy_mm[0] / 2 - centre[0], build_xy_mm[1] / 2 - centre[1],
-                     -v[:, 2].min()])
-
-
 def block_compliance_ratio(coupon: CouponMesh, lattice_N_per_m: float, E_Pa: float) -> float:
     """Stiffness of the lattice over that of the two blocks in series (F L / (E A) each, the
     part below the pin hole): how much of the measured elongation is the grips'."""

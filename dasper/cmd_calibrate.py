@@ -10,7 +10,7 @@ from typing import Any
 
 import click
 
-from cad.export import write_atomic
+from cad.exchange import write_file_atomic
 from dasper.calibration_io import calibration_toml, read_samples
 from dasper.errors import InputError, one_line
 from model.calibration import (
@@ -174,8 +174,8 @@ def calibrate(samples_file, out, model_name, plot_path, force, as_json, quiet) -
                f"--model {model_name}")
     text = calibration_toml(Path(samples_file), resin, silicone, command)
     if plot_path is not None and resin is not None:
-        write_atomic(Path(plot_path), fit_chart_png(resin, str(out_path)))
-    write_atomic(out_path, text.encode())
+        write_file_atomic(Path(plot_path), fit_chart_png(resin, str(out_path)))
+    write_file_atomic(out_path, text.encode())
     warnings = [*(resin.warnings if resin else ()), *(silicone.warnings if silicone else ())]
     if as_json:
         click.echo(json.dumps({**fit_dict(resin, silicone), "calibration_file": str(out_path)},

@@ -4,8 +4,6 @@ and a one-page protocol, written into a temp folder and moved into place (never 
 from __future__ import annotations
 
 import json
-import shutil
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,8 +12,17 @@ from typing import Any
 import numpy as np
 
 from cad.checks import FAIL, check_mesh, format_results, worst_status
-from cad.coupon import GRIPS, CouponMesh, block_compliance_ratio, build_coupon, plate_position_mm
-from cad.export import export_mesh, load_mesh
+from cad.coupon import GRIPS, CouponMesh, block_compliance_ratio, build_coupon
+from cad.exchange import (
+    PrintPart,
+    centred_on_plate,
+    export_mesh,
+    load_mesh,
+    plate_file_name,
+    staged_folder,
+    threemf_bytes,
+    write_file_atomic,
+)
 from dasper.calibration_io import read_calibration
 from model.calibration import (
     Calibration,
@@ -119,7 +126,7 @@ def _curve_png(curve: dict[str, Any], title: str, model: str, path: Path) -> Non
 
 def protocol_markdown(coupon_mesh: CouponMesh, resin: str, protocol: Protocol,
                       curve: dict[str, Any], checks_text: str, cal: Calibration | None,
-                      command: str) -> str:
+                      command: str, plate_name: str) -> str:
     """The one-page protocol: print, mount, pull, record, fit."""
     g = coupon_mesh.geometry
     band = curve["band"]
@@ -147,7 +154,7 @@ def protocol_markdown(coupon_mesh: CouponMesh, resin: str, protocol: Protocol,
     return f"""# Pull-test coupon: d {dname} mm, R {g.radius_mm:g} mm, alpha {g.alpha_deg:.4g} \
 deg, n {g.layers} ({RESINS[resin].name})
 
-Written by `{command}`. Files: `coupon.stl` (the part, mm, z up), `coupon-plate.3mf` (the part
+Written by `{command}`. Files: `coupon.stl` (the part, mm, z up), `{plate_name}` (the part
 centred on the {FORM3.name} plate), `predicted-curve.csv` and `.png`, `checks.json`.
 
 ## 1. Print
@@ -230,12 +237,16 @@ def write_coupon_files(out_dir: str | Path, geometry: LatticeGeometry, resin: st
     mesh = build_coupon(geometry, **kwargs)
     curve = {**curve, "block_ratio": block_compliance_ratio(
         mesh, curve["protocol_stiffness_N_per_m"], curve["E_Pa"])}
-    work = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    resin_name = RESINS[resin].name
+    plate_name = plate_file_name(resin_name)
+    with staged_folder(out, force=force) as work:
         meta = mesh.metadata()
         export_mesh(work / "coupon.stl", mesh.vertices, mesh.faces, meta)
-        shift = plate_position_mm(mesh, (FORM3.build_x_mm.value, FORM3.build_y_mm.value))
-        export_mesh(work / "coupon-plate.3mf", mesh.vertices + shift, mesh.faces, meta)
+        g = mesh.geometry
+        part = PrintPart("pull_test_coupon", mesh.vertices, mesh.faces, resin_name,
+                         orientation="standing on its bottom grip block, as modelled")
+        write_file_atomic(work / plate_name, threemf_bytes(
+            centred_on_plate(part), f"DAS-PER pull-test coupon d {g.d1_mm:g} mm", meta))
         say("checking the coupon (cad/checks.py)")
         results = check_mesh(load_mesh(work / "coupon.stl"), material=resin)
         checks = [r.to_dict() for r in results]
@@ -244,18 +255,11 @@ def write_coupon_files(out_dir: str | Path, geometry: LatticeGeometry, resin: st
         summary = (f"overall {worst_status(results)}; "
                    + ", ".join(f"{r.name} {r.status}" for r in results if r.status != "pass"))
         (work / "predicted-curve.csv").write_text(_curve_csv(curve))
-        g = mesh.geometry
         _curve_png(curve, f"coupon d {g.d1_mm:g}/{g.d2_mm:g} mm, R {g.radius_mm:g} mm, alpha "
                    f"{g.alpha_deg:.3g} deg, n {g.layers}\n{_short(curve['band'], cal)}",
                    curve["model"], work / "predicted-curve.png")
         (work / "protocol.md").write_text(protocol_markdown(
-            mesh, resin, protocol, curve, summary, cal, command))
-        if out.exists():
-            shutil.rmtree(out)
-        work.rename(out)
-    except BaseException:
-        shutil.rmtree(work, ignore_errors=True)
-        raise
+            mesh, resin, protocol, curve, summary, cal, command, plate_name))
     return CouponFiles(
         out_dir=out, files=sorted(p.name for p in out.iterdir()), checks=checks,
         predicted_N_per_m=curve["protocol_stiffness_N_per_m"], band=curve["band"].to_dict(),

@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import trimesh
 from click.testing import CliRunner
 
 from cad.checks import check_mesh
@@ -21,6 +20,26 @@ from model.constants import RESINS
 
 EXAMPLE = Path(__file__).parent.parent / "examples" / "calibration" / "paper-coupons.toml"
 MAT = RESINS["flexible-resin"]
+
+
+def plate_vertices_strict(path: Path) -> np.ndarray:
+    """The one part of a plate 3MF, placed, as lib3mf reads it in strict mode."""
+    import lib3mf
+
+    model = lib3mf.get_wrapper().CreateModel()
+    reader = model.QueryReader("3mf")
+    reader.SetStrictModeActive(True)
+    reader.ReadFromFile(str(path))
+    assert reader.GetWarningCount() == 0
+    it = model.GetBuildItems()
+    assert it.MoveNext()
+    item = it.GetCurrent()
+    mesh = model.GetMeshObjectByID(item.GetObjectResource().GetResourceID())
+    v = np.array([list(p.Coordinates) for p in mesh.GetVertices()])
+    t = item.GetObjectTransform()
+    m = np.array([[t.Fields[i][j] for j in range(3)] for i in range(4)])
+    assert not it.MoveNext()
+    return np.hstack([v, np.ones((len(v), 1))]) @ m
 
 
 def run(*args):
@@ -214,7 +233,7 @@ def test_coupon_writes_a_printable_coupon(tmp_path):
     res = run("coupon", "--d", "1.11", "--radius-mm", "5", "--layers", "10", "-o", out)
     assert res.exit_code == 0, res.output
     files = sorted(p.name for p in out.iterdir())
-    assert files == ["checks.json", "checks.txt", "coupon-plate.3mf", "coupon.stl",
+    assert files == ["checks.json", "checks.txt", "coupon.stl", "plate_flexible-resin.3mf",
                      "predicted-curve.csv", "predicted-curve.png", "protocol.md"]
     assert "uncalibrated" in res.stdout
     mesh = load_mesh(out / "coupon.stl")
@@ -226,9 +245,11 @@ def test_coupon_writes_a_printable_coupon(tmp_path):
     ext = mesh.extents
     assert ext[0] == pytest.approx(ext[1], abs=0.05)
     assert ext[2] > 2 * GRIPS.height_mm.value + 21.0
-    plate = trimesh.load(str(out / "coupon-plate.3mf"), force="mesh")
-    assert plate.bounds[0][2] == pytest.approx(0.0, abs=1e-6)
-    assert plate.bounds.mean(axis=0)[:2] == pytest.approx([72.5, 72.5], abs=0.05)
+    on_plate = plate_vertices_strict(out / "plate_flexible-resin.3mf")
+    assert on_plate[:, 2].min() == pytest.approx(0.0, abs=1e-6)
+    centre = 0.5 * (on_plate.min(axis=0) + on_plate.max(axis=0))
+    assert centre[:2] == pytest.approx([72.5, 72.5], abs=0.05)
+    assert np.ptp(on_plate, axis=0) == pytest.approx(ext, abs=1e-3)
     # strands: a ray across a strand between joints measures ~1.11 mm (the wall thickness
     # check's minimum is the thinnest feature, the strands)
     wall = next(r for r in results if r.name == "wall thickness")
