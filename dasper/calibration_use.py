@@ -182,3 +182,62 @@ def actuation_band_lines(pressures_kPa: list[float], bands: list[dict[str, list[
         lines.append(f"  {p:6.4g} kPa: bend {bend[0]:.3f}..{bend[1]:.3f} deg, elongation "
                      f"{el[0]:.3f}..{el[1]:.3f} mm, tip lateral {lat[0]:.3f}..{lat[1]:.3f} mm")
     return lines
+
+
+# ---------------------------------------------------------------------------------------------
+# dasper design: the report's calibration section
+
+
+def cad_geometry(lattice: Any, cal: Calibration | None, resin_key: str) -> Any:
+    """The lattice to draw: the solved (as-printed) strands less the calibration's offset."""
+    if not applies(cal, resin_key) or cal.diameter_offset_mm == 0.0:
+        return lattice
+    return dataclasses.replace(lattice, d1_mm=nominal_mm(lattice.d1_mm, cal, resin_key),
+                               d2_mm=nominal_mm(lattice.d2_mm, cal, resin_key))
+
+
+def design_section(design: Any) -> dict[str, Any]:
+    """report.json's "calibration": the file, date and samples (or "uncalibrated" and the test
+    that calibrates), the band of the solved stiffness and of every actuation state."""
+    cal = getattr(design, "calibration", None)
+    resin_key = design.spec.get("materials", "resin")
+    silicone_key = design.spec.get("materials", "silicone")
+    section = calibration_section(cal, resin_key, silicone_key)
+    s = design.solved
+    section["stiffness_band"] = stiffness_band_dict(
+        s["stiffness_N_per_m"], cal, resin_key, max(design.lattice.d1_mm, design.lattice.d2_mm))
+    if applies(cal, resin_key) and cal.diameter_offset_mm != 0.0:
+        g = cad_geometry(design.lattice, cal, resin_key)
+        section["cad_d_mm"] = [g.d1_mm, g.d2_mm]
+    section["states_band"] = None
+    if design.actuation is not None and cal is not None:
+        from model.actuation import simulate
+
+        pressures = [st.pressure_kPa for st in design.actuation.states]
+        bands = actuation_bands(
+            lambda r, si: simulate(design.actuator, pressures, si, r,
+                                   stiffness_scale=tuple(s["stiffness_scale"])),
+            design.resin, design.silicone, cal, resin_key, silicone_key)
+        if bands is not None:
+            section["states_band"] = [{"pressure_kPa": p, **b}
+                                      for p, b in zip(pressures, bands, strict=True)]
+    return section
+
+
+def design_lines(section: dict[str, Any]) -> list[str]:
+    """The calibration lines `dasper design` prints and report.md lists."""
+    lines = calibration_lines(section)
+    lines.append(band_line("stiffness", section["stiffness_band"]))
+    if section.get("cad_d_mm"):
+        d1, d2 = section["cad_d_mm"]
+        lines.append(f"CAD strands drawn at d1 {d1:.4g} mm, d2 {d2:.4g} mm (the solved, "
+                     "as-printed strands less the calibration's diameter offset)")
+    for b in section.get("states_band") or []:
+        bend, el = b["bend_angle_deg"], b["elongation_mm"]
+        lines.append(f"band at {b['pressure_kPa']:g} kPa: bend {bend[0]:.4g}..{bend[1]:.4g} deg, "
+                     f"elongation {el[0]:.4g}..{el[1]:.4g} mm")
+    return lines
+
+
+def design_markdown(section: dict[str, Any]) -> list[str]:
+    return ["## Calibration", "", *[f"- {line}" for line in design_lines(section)], ""]
