@@ -241,3 +241,47 @@ def design_lines(section: dict[str, Any]) -> list[str]:
 
 def design_markdown(section: dict[str, Any]) -> list[str]:
     return ["## Calibration", "", *[f"- {line}" for line in design_lines(section)], ""]
+
+
+# ---------------------------------------------------------------------------------------------
+# dasper solve / simulate: a few lines each call these
+
+
+def calibration_option(fn: Callable) -> Callable:
+    """`--calibration FILE` (parameter calibration_file)."""
+    import click
+
+    return click.option("--calibration", "calibration_file", default=None,
+                        metavar="FILE.toml", help=CALIBRATION_HELP)(fn)
+
+
+def annotate_stiffness(result: dict[str, Any], lines: list[str], cal: Calibration | None,
+                       resin_key: str, silicone_key: str, solved: bool = False) -> None:
+    """Add the calibration and the stiffness band to a solve/simulate result and its lines.
+
+    `solved`: the diameters are the model's (as-printed) answer; with a diameter offset the
+    CAD diameters to draw are added."""
+    section = calibration_section(cal, resin_key, silicone_key)
+    band = stiffness_band_dict(result["stiffness_N_per_m"], cal, resin_key,
+                               max(result["d1_mm"], result["d2_mm"]))
+    result["calibration"] = section
+    result["stiffness_calibration_band"] = band
+    lines.append(band_line("stiffness", band))
+    if solved and applies(cal, resin_key) and cal.diameter_offset_mm != 0.0:
+        cad = [nominal_mm(result[k], cal, resin_key) for k in ("d1_mm", "d2_mm")]
+        result["cad_d_mm"] = cad
+        lines.append(f"draw the CAD strands at d1 {cad[0]:.4g} mm, d2 {cad[1]:.4g} mm (the "
+                     f"printer adds {cal.diameter_offset_mm:+.3f} mm, {cal.source})")
+    lines.extend(calibration_lines(section))
+
+
+def annotate_actuation(result: dict[str, Any], lines: list[str],
+                       simulate: Callable[[Material, Silicone], Any], resin: Material,
+                       silicone: Silicone, cal: Calibration | None, resin_key: str,
+                       silicone_key: str, pressures_kPa: list[float]) -> None:
+    """Add the band of every actuation state (over the calibration's corners)."""
+    bands = actuation_bands(simulate, resin, silicone, cal, resin_key, silicone_key) \
+        if cal is not None else None
+    result["states_band"] = None if bands is None else [
+        {"pressure_kPa": p, **b} for p, b in zip(pressures_kPa, bands, strict=True)]
+    lines.extend(actuation_band_lines(pressures_kPa, bands, cal))
