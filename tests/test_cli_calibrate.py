@@ -298,3 +298,54 @@ def test_coupon_with_a_calibration_carries_its_band(tmp_path):
     assert res.exit_code == 2 and "set the modulus" in res.stderr
     res = run(*args, "--calibration", tmp_path / "missing.toml")
     assert res.exit_code == 2 and "calibration file not found" in res.stderr
+
+
+def test_predictions_with_a_calibration_carry_band_and_source(tmp_path):
+    """dasper/calibration_use.py: what solve, simulate and design add to a prediction."""
+    import dataclasses
+
+    from dasper import calibration_use as cu
+    from model.actuation import simulate
+    from model.constants import SILICONES
+    from model.geometry import Actuator
+
+    path = tmp_path / "cal.toml"
+    assert run("calibrate", EXAMPLE, "-o", path, "--model", "linear").exit_code == 0
+    cal = cu.load(str(path))
+    resin, sil = cu.calibrate_materials(cal, "flexible-resin", MAT, "ecoflex-00-35",
+                                        SILICONES["ecoflex-00-35"])
+    assert resin.E_Pa == pytest.approx(cal.resin_scale * MAT.E_Pa)
+    assert sil == SILICONES["ecoflex-00-35"]  # no cylinder in the paper example
+    with pytest.raises(ValueError, match="set twice"):
+        cu.calibrate_materials(cal, "flexible-resin", MAT, "ecoflex-00-35",
+                               SILICONES["ecoflex-00-35"], resin_overridden=True)
+    result, lines = {"stiffness_N_per_m": 25.0, "d1_mm": 1.1, "d2_mm": 1.1}, []
+    cu.annotate_stiffness(result, lines, cal, "flexible-resin", "ecoflex-00-35", solved=True)
+    b = result["stiffness_calibration_band"]
+    assert (b["low"], b["high"]) == pytest.approx((25 * (1 - cal.resin_band),
+                                                   25 * (1 + cal.resin_band)))
+    text = "\n".join(lines)
+    assert str(path) in text and "table2-0.74mm" in text and cal.date in text
+    assert "silicone ecoflex-00-35: uncalibrated" in text and "cylinder" in text
+    assert "cad_d_mm" not in result  # no offset in the paper example
+    # with an offset the CAD strand is the solved one less it
+    off = dataclasses.replace(cal, diameter_offset_mm=0.05)
+    result, lines = {"stiffness_N_per_m": 25.0, "d1_mm": 1.1, "d2_mm": 1.2}, []
+    cu.annotate_stiffness(result, lines, off, "flexible-resin", "ecoflex-00-35", solved=True)
+    assert result["cad_d_mm"] == pytest.approx([1.05, 1.15])
+    # uncalibrated: said so, with the test that calibrates
+    result, lines = {"stiffness_N_per_m": 25.0, "d1_mm": 1.1, "d2_mm": 1.1}, []
+    cu.annotate_stiffness(result, lines, None, "flexible-resin", "ecoflex-00-35")
+    assert not result["calibration"]["calibrated"]
+    assert result["stiffness_calibration_band"]["low"] is None
+    assert any("uncalibrated" in line and "dasper coupon" in line for line in lines)
+    # actuation: the band over the resin modulus x (1 -+ band) brackets the prediction
+    act = Actuator(d1_mm=1.0, d2_mm=2.0)
+    res = simulate(act, [40.0, 80.0], sil, resin)
+    out, lines = {}, []
+    cu.annotate_actuation(out, lines, lambda r, s: simulate(act, [40.0, 80.0], s, r), resin,
+                          sil, cal, "flexible-resin", "ecoflex-00-35", [40.0, 80.0])
+    for st, band in zip(res.states, out["states_band"], strict=True):
+        lo, hi = band["bend_angle_deg"]
+        assert lo < st.bend_angle_deg < hi
+    assert len(lines) == 3 and "80 kPa" in lines[-1]
