@@ -599,6 +599,10 @@ def fit_resin(tests: Sequence[CouponTest], predictor: CouponPredictor | None = N
             "the strands or set diameter_offset = \"auto\"")
     fit_offset = has_calipers and diameter_offset is not False
     warnings: list[str] = []
+    for t in tests:
+        if t.curves and len(t.curves) != t.protocol.trials:
+            warnings.append(f"coupon {t.name!r}: {len(t.curves)} curves for a protocol of "
+                            f"{t.protocol.trials} trials")
 
     def solve(subset: Sequence[CouponTest]) -> tuple[float, float, float | None, int]:
         delta, std, m = _offset(subset) if fit_offset else (0.0, None, 0)

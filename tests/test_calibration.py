@@ -101,6 +101,7 @@ def test_recovers_a_known_modulus_with_the_nonlinear_frame():
              for d in (0.74, 1.66)]
     fit = fit_resin(tests, FRAME)
     assert fit.scale == pytest.approx(1.3, rel=0.01)
+    assert not any("curves for a protocol" in w for w in fit.warnings)
     assert "nonlinear frame" in fit.predictor
     for c in fit.coupons:
         assert abs(c.loo_error) < 0.02
@@ -271,6 +272,16 @@ def test_refuses_one_point():
     one = Curve(np.array([0.0, 10.0]), np.array([0.0, 1.0]))  # one point beyond zero
     with pytest.raises(CalibrationError, match="one point"):
         fit_silicone([CylinderTest("c", "ecoflex-00-35", 250, 42, (one,))])
+
+
+def test_fewer_curves_than_the_protocol_has_trials_is_flagged():
+    rng = np.random.default_rng(1)
+    p = LinearPredictor()
+    tests = [CouponTest(f"c{d}", Coupon(d), RESIN, PROTOCOL,
+                        curves=synthetic_curves(Coupon(d), 1.0, p, rng, trials=3))
+             for d in (0.8, 1.2)]
+    fit = fit_resin(tests, p)
+    assert sum("3 curves for a protocol of 5 trials" in w for w in fit.warnings) == 2
 
 
 def test_one_coupon_is_fitted_but_flagged_without_band():
