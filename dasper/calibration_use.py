@@ -8,6 +8,7 @@ from collections.abc import Callable
 from typing import Any
 
 from dasper.calibration_io import read_calibration
+from dasper.errors import user_parameters
 from model.calibration import (
     RESIN_TEST,
     SILICONE_TEST,
@@ -27,8 +28,11 @@ CALIBRATION_HELP = ("A calibration file from dasper calibrate: the fitted resin 
 
 
 def load(path: str | None) -> Calibration | None:
-    """The calibration of a `--calibration` option (None: uncalibrated); ValueError if bad."""
-    return None if path in (None, "") else read_calibration(path)
+    """The calibration of a `--calibration` option (None: uncalibrated); InputError if bad."""
+    if path in (None, ""):
+        return None
+    with user_parameters(prefix="--calibration: "):
+        return read_calibration(path)
 
 
 def calibrate_materials(cal: Calibration | None, resin_key: str, resin: Material,

@@ -12,7 +12,7 @@ import click
 
 from cad.exchange import write_file_atomic
 from dasper.calibration_io import calibration_toml, read_samples
-from dasper.errors import InputError, one_line
+from dasper.errors import InputError, numerical, one_line, reports_bad_input, writing
 from model.calibration import (
     DEFAULT_PREDICTOR,
     PREDICTORS,
@@ -144,6 +144,7 @@ def fit_chart_png(fit: ResinFit, label: str) -> bytes:
 @click.option("--force", is_flag=True, help="Replace an existing calibration file.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress lines on stderr.")
+@reports_bad_input()
 def calibrate(samples_file, out, model_name, plot_path, force, as_json, quiet) -> None:
     """Fit the resin's modulus scale (and the as-printed diameter offset, from calipered
     diameters) and the silicone's C1 from pull tests; write a calibration file.
@@ -159,12 +160,14 @@ def calibrate(samples_file, out, model_name, plot_path, force, as_json, quiet) -
     if plot_path is not None and not Path(plot_path).suffix.lower() == ".png":
         raise InputError(f"--plot must name a .png file (got {plot_path!r})")
     try:
-        coupons, cylinders, options = read_samples(samples_file)
+        with writing(samples_file):
+            coupons, cylinders, options = read_samples(samples_file)
         resin = silicone = None
         if coupons:
             say(f"fitting the resin to {len(coupons)} coupons ({model_name} model)")
-            resin = fit_resin(coupons, predictor_named(model_name, progress=say),
-                              diameter_offset=options.get("diameter_offset", "auto"))
+            with numerical(f"the {model_name} coupon model", ArithmeticError):
+                resin = fit_resin(coupons, predictor_named(model_name, progress=say),
+                                  diameter_offset=options.get("diameter_offset", "auto"))
         if cylinders:
             say(f"fitting C1 to {len(cylinders)} cylinders")
             silicone = fit_silicone(cylinders)
@@ -174,8 +177,10 @@ def calibrate(samples_file, out, model_name, plot_path, force, as_json, quiet) -
                f"--model {model_name}")
     text = calibration_toml(Path(samples_file), resin, silicone, command)
     if plot_path is not None and resin is not None:
-        write_file_atomic(Path(plot_path), fit_chart_png(resin, str(out_path)))
-    write_file_atomic(out_path, text.encode())
+        with writing(plot_path):
+            write_file_atomic(Path(plot_path), fit_chart_png(resin, str(out_path)))
+    with writing(out_path):
+        write_file_atomic(out_path, text.encode())
     warnings = [*(resin.warnings if resin else ()), *(silicone.warnings if silicone else ())]
     if as_json:
         click.echo(json.dumps({**fit_dict(resin, silicone), "calibration_file": str(out_path)},

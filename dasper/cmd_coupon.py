@@ -18,7 +18,8 @@ import numpy as np
 
 from dasper.cmd_model import resolve_geometry, resolve_resin
 from dasper.coupon_files import coupon_calibration, coupon_run_outputs
-from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input
+from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input, user_parameters
+from dasper.options import check_range
 from model.constants import RESINS
 from model.corotational import (
     COUPON_PLATES,
@@ -363,8 +364,11 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
                                            force)
     if layers is None and length_mm is None:
         layers = 10
-    geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm if length_mm else 0.0,
-                           d1_mm, d2_mm)
+    if layers is not None:
+        check_range("layers", layers, "--layers")
+    if plot_path and not os.path.isdir(os.path.dirname(os.path.abspath(plot_path))):
+        raise InputError(f"--plot: folder {os.path.dirname(plot_path)!r} does not exist")
+    geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm, d1_mm, d2_mm)
     h = layer_spacing_mm(geo.radius_mm, geo.alpha_deg)
     if stroke_mm > 5.0 * geo.layers * h:
         raise InputError(f"--stroke-mm must be at most 5 x the lattice length "
@@ -382,10 +386,11 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
                        err=True)
 
     try:
-        curve = coupon_test(printed(geo.d1_mm), printed(geo.d2_mm), geo.radius_mm,
-                            geo.alpha_deg, geo.layers, stroke_mm, step_mm, mat,
-                            elements_per_segment, plate, raise_on_failure=False,
-                            progress=progress)
+        with user_parameters(OPTION_OF):
+            curve = coupon_test(printed(geo.d1_mm), printed(geo.d2_mm), geo.radius_mm,
+                                geo.alpha_deg, geo.layers, stroke_mm, step_mm, mat,
+                                elements_per_segment, plate, raise_on_failure=False,
+                                progress=progress)
     except NonlinearFrameError as exc:  # not raised with raise_on_failure=False; kept for safety
         raise InputError(str(exc)) from None
     seconds = time.perf_counter() - t0

@@ -24,6 +24,7 @@ from cad.exchange import (
     write_file_atomic,
 )
 from dasper.calibration_io import read_calibration
+from dasper.errors import InputError, user_parameters, writing
 from model.calibration import (
     Calibration,
     Coupon,
@@ -239,7 +240,7 @@ def write_coupon_files(out_dir: str | Path, geometry: LatticeGeometry, resin: st
         mesh, curve["protocol_stiffness_N_per_m"], curve["E_Pa"])}
     resin_name = RESINS[resin].name
     plate_name = plate_file_name(resin_name)
-    with staged_folder(out, force=force) as work:
+    with writing(out), staged_folder(out, force=force) as work:
         meta = mesh.metadata()
         export_mesh(work / "coupon.stl", mesh.vertices, mesh.faces, meta)
         g = mesh.geometry
@@ -331,10 +332,10 @@ def check_output_dir(out_dir: str | Path | None, force: bool) -> None:
         return
     out = Path(out_dir)
     if out.exists() and not (out.is_dir() and (force or not any(out.iterdir()))):
-        raise ValueError(f"-o: {out} exists and is not an empty folder; pass --force to "
+        raise InputError(f"-o: {out} exists and is not an empty folder; pass --force to "
                          "replace it")
     if not out.parent.exists():
-        raise ValueError(f"-o: directory {str(out.parent)!r} does not exist")
+        raise InputError(f"-o: directory {str(out.parent)!r} does not exist")
 
 
 def coupon_calibration(calibration_file: str | None, resin: str, material: Material,
@@ -347,6 +348,7 @@ def coupon_calibration(calibration_file: str | None, resin: str, material: Mater
     if calibration_file is None:
         return None, material, lambda d: d
     if E_mpa is not None:
-        raise ValueError("--E-mpa and --calibration both set the modulus: give one")
-    cal = read_calibration(calibration_file)
+        raise InputError("--E-mpa and --calibration both set the modulus: give one")
+    with user_parameters(prefix="--calibration: "):
+        cal = read_calibration(calibration_file)
     return cal, calibrated_material(material, cal, resin), lambda d: as_printed_mm(d, cal)
