@@ -8,7 +8,7 @@ from collections.abc import Callable
 from typing import Any
 
 from dasper.calibration_io import read_calibration
-from dasper.errors import user_parameters
+from dasper.errors import InputError, user_parameters
 from model.calibration import (
     RESIN_TEST,
     SILICONE_TEST,
@@ -46,13 +46,25 @@ def calibrate_materials(cal: Calibration | None, resin_key: str, resin: Material
     if cal is None:
         return resin, silicone
     if resin_overridden and cal.resin == resin_key and cal.resin_scale is not None:
-        raise ValueError(f"the resin modulus is set twice: by an override and by the "
+        raise InputError(f"the resin modulus is set twice: by an override and by the "
                          f"calibration {cal.source}; give one")
     if silicone_overridden and cal.silicone == silicone_key and cal.C1_Pa is not None:
-        raise ValueError(f"the silicone C1 is set twice: by an override and by the "
+        raise InputError(f"the silicone C1 is set twice: by an override and by the "
                          f"calibration {cal.source}; give one")
     return (calibrated_material(resin, cal, resin_key),
             calibrated_silicone(silicone, cal, silicone_key))
+
+
+def calibrated(calibration_file: str | None, resin_key: str, resin: Material,
+               silicone_key: str, resin_overridden: bool = False
+               ) -> tuple[Calibration | None, Material, Silicone]:
+    """`--calibration FILE` of solve and simulate: the calibration and the materials it sets."""
+    from model.silicone import resolve_silicone
+
+    cal = load(calibration_file)
+    mat, sil = calibrate_materials(cal, resin_key, resin, silicone_key,
+                                   resolve_silicone(silicone_key), resin_overridden)
+    return cal, mat, sil
 
 
 def applies(cal: Calibration | None, resin_key: str) -> bool:

@@ -9,6 +9,13 @@ from typing import Any
 
 import click
 
+from dasper.calibration_use import (
+    annotate_actuation,
+    annotate_stiffness,
+    calibrated,
+    calibration_option,
+    printed_mm,
+)
 from dasper.errors import (
     EXIT_CHECK_FAILED,
     InputError,
@@ -277,10 +284,12 @@ def state_lines(states) -> list[str]:
                   d2_help="Keep d2 fixed (mm; default the paper's 2.0 for one bending target).")
 @actuator_options
 @model_options
+@calibration_option
 @reports_bad_input(OPTION_OF)
 def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm,
           d1_mm, d2_mm, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg,
-          layers, length_mm, material, E_mpa, poisson, fidelity, as_json) -> None:
+          layers, length_mm, material, E_mpa, poisson, fidelity, as_json,
+          calibration_file) -> None:
     """Inverse design: the strand diameter(s) that give a target stiffness or bending."""
     bending = [v is not None for v in (bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm)]
     stiff = [v is not None for v in (stiffness, half_stiffness)]
@@ -291,7 +300,8 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
             raise InputError("bending targets need --pressure-kpa P (the pressure they hold at)")
         solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, d2_mm,
                       pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg,
-                      layers, length_mm, material, E_mpa, poisson, fidelity, as_json)
+                      layers, length_mm, material, E_mpa, poisson, fidelity, as_json,
+                      calibration_file)
         return
     if pressure_kpa is not None or d1_mm is not None or d2_mm is not None:
         raise InputError("--pressure-kpa, --d1 and --d2 go with a bending target "
@@ -299,7 +309,8 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
     if sum(stiff) != 1:
         raise InputError("give exactly one target: --stiffness, --half-stiffness, "
                          "--bend-angle-deg, --bend-radius-mm or --tip-mm")
-    mat = resolve_resin(material, E_mpa, poisson)
+    cal, mat, _ = calibrated(calibration_file, material, resolve_resin(material, E_mpa, poisson),
+                             silicone, E_mpa is not None)
     # the geometry is validated with a placeholder diameter; the solved one replaces it
     geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm, 1e-3, 1e-3)
     args = (geo.radius_mm, geo.alpha_deg, geo.layers, mat)
@@ -341,20 +352,25 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
     if isinstance(alt, list):
         name = {"corrected": "joint-core corrected form", "closed-form": "plain closed form"}
         lines.append(f"band: the {name[other]} asks for d1 {alt[0]:.4g} mm, d2 {alt[1]:.4g} mm")
+    annotate_stiffness(result, lines, cal, material, silicone, solved=True)
     emit(result, as_json, lines)
 
 
 def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, d2_mm,
                   pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg, layers,
-                  length_mm, material, E_mpa, poisson, fidelity, as_json) -> None:
+                  length_mm, material, E_mpa, poisson, fidelity, as_json,
+                  calibration_file=None) -> None:
     from model.actuation import inverse_design
+    from model.actuation import simulate as run_model
 
     pressures = parse_pressures(pressure_kpa)
     if len(pressures) != 1:
         raise InputError(f"--pressure-kpa must be one pressure for a bending target "
                          f"(got {pressure_kpa!r})")
     check_range("target_pressure_kPa", pressures[0], "--pressure-kpa (a bending target's)")
-    mat = resolve_resin(material, E_mpa, poisson)
+    cal, mat, sil = calibrated(calibration_file, material,
+                               resolve_resin(material, E_mpa, poisson), silicone,
+                               E_mpa is not None)
     tip = None
     if tip_mm is not None:
         tip = parse_pair(tip_mm, "--tip-mm", "tip_mm")
@@ -371,7 +387,7 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
             solved["inv"] = inverse_design(
                 pressures[0], bend_angle_deg=bend_angle_deg, bend_radius_mm=bend_radius_mm,
                 elongation_mm=elongation_mm, tip_mm=tip, d1_mm=d1_mm, d2_mm=d2_mm,
-                actuator=act, silicone=silicone, resin=mat, stiffness_scale=scale)
+                actuator=act, silicone=sil, resin=mat, stiffness_scale=scale)
         return solved["inv"].d1_mm, solved["inv"].d2_mm
 
     with numerical(f"{fidelity} defect correction", ArithmeticError):
@@ -389,6 +405,11 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
         f"{_num(s.bend_radius_mm, '.4g')} mm, elongation {s.elongation_mm:.4g} mm, tip "
         f"({s.tip_mm[0]:.4g}, {s.tip_mm[1]:.4g}) mm, target residual {inv.residual:.1e}",
     ]
+    annotate_stiffness(result, lines, cal, material, silicone, solved=True)
+    scale = stiffness_scale(act.lattice, mat, fidelity)
+    annotate_actuation(result, lines, lambda r, si: run_model(
+        act, pressures, silicone=si, resin=r, stiffness_scale=scale), mat, sil, cal, material,
+        silicone, pressures)
     emit(result, as_json, lines)
 
 
@@ -402,20 +423,27 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
               "steps, if --pressure-kpa is not given).")
 @actuator_options
 @model_options
+@calibration_option
 @reports_bad_input(OPTION_OF)
 def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm,
              angle_deg, layers, length_mm, material, E_mpa, poisson, fidelity,
-             as_json) -> int | None:
+             as_json, calibration_file) -> int | None:
     """Forward model: the lattice stiffness; with --pressure-kpa, bending and elongation.
 
     Exit code 1 when a state is physically invalid (its warnings are printed).
     """
     d2_mm = d1_mm if d2_mm is None else d2_mm
-    mat = resolve_resin(material, E_mpa, poisson)
+    cal, mat, sil = calibrated(calibration_file, material,
+                               resolve_resin(material, E_mpa, poisson), silicone,
+                               E_mpa is not None)
+    # the model sees the strands the printer makes: the CAD ones plus the calibrated offset
+    d1_mm, d2_mm = (printed_mm(d, cal, material) for d in (d1_mm, d2_mm))
     if pressure_kpa is None and plot_path is None:
         geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm, d1_mm, d2_mm)
         result = stiffness_result(geo, mat, fidelity)
-        emit(result, as_json, stiffness_lines(result))
+        lines = stiffness_lines(result)
+        annotate_stiffness(result, lines, cal, material, silicone)
+        emit(result, as_json, lines)
         return
     from model.actuation import plot_shapes
     from model.actuation import simulate as run_model
@@ -426,7 +454,7 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
                            d1_mm, d2_mm)
     with numerical(f"stiffness by {fidelity}", ArithmeticError):
         scale = stiffness_scale(act.lattice, mat, fidelity)
-    res = run_model(act, pressures, silicone=silicone, resin=mat, stiffness_scale=scale)
+    res = run_model(act, pressures, silicone=sil, resin=mat, stiffness_scale=scale)
     result = {**stiffness_result(act.lattice, mat, fidelity), "actuator": actuator_dict(act),
               "silicone": SILICONES[silicone].name,
               "states": [state_dict(s) for s in res.states], "warnings": list(res.warnings)}
@@ -435,6 +463,10 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
             plot_shapes(res.states, act, plot_path)
         result["plot"] = plot_path
     lines = [*stiffness_lines(result), *state_lines(res.states)]
+    annotate_stiffness(result, lines, cal, material, silicone)
+    annotate_actuation(result, lines, lambda r, si: run_model(
+        act, pressures, silicone=si, resin=r, stiffness_scale=scale), mat, sil, cal, material,
+        silicone, pressures)
     if plot_path is not None:
         lines.append(f"wrote {plot_path}")
     emit(result, as_json, lines)
