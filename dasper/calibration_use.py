@@ -301,3 +301,33 @@ def annotate_actuation(result: dict[str, Any], lines: list[str],
     result["states_band"] = None if bands is None else [
         {"pressure_kPa": p, **b} for p, b in zip(pressures_kPa, bands, strict=True)]
     lines.extend(actuation_band_lines(pressures_kPa, bands, cal))
+
+
+def spec_calibration_path(value: str | None, spec_source: str) -> str | None:
+    """`[materials] calibration`: a relative path is relative to the spec file's folder (the
+    command line's --calibration is made absolute before it reaches the spec)."""
+    if value in (None, ""):
+        return None
+    from pathlib import Path
+
+    p = Path(value)
+    if p.is_absolute():
+        return str(p)
+    spec_file = Path(spec_source.split(" + ")[0])
+    return str(spec_file.parent / p) if spec_file.is_file() else str(p)
+
+
+def design_materials(spec: Any, resin: Material, silicone: Silicone
+                     ) -> tuple[Calibration | None, Material, Silicone]:
+    """The design's calibration (`[materials] calibration`) and the materials it sets."""
+    m = spec.values["materials"]
+    path = spec_calibration_path(m.get("calibration"), spec.source)
+    if path is None:
+        return None, resin, silicone
+    with user_parameters(prefix="[materials].calibration: "):
+        cal = read_calibration(path)
+    resin, silicone = calibrate_materials(
+        cal, m["resin"], resin, m["silicone"], silicone,
+        resin_overridden=m["resin_E_MPa"] is not None,
+        silicone_overridden=m["silicone_C1_kPa"] is not None)
+    return cal, resin, silicone

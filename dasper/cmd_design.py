@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from dasper.calibration_use import calibration_option, design_lines, design_section
 from dasper.errors import EXIT_CHECK_FAILED, EXIT_OK, writing
 from dasper.options import diameter_options, fidelity_option, output_option, tolerance_option
 from dasper.pipeline import exit_code, run_design
@@ -24,8 +25,9 @@ from dasper.spec import parse, parse_assignment, read, with_overrides
 @click.option("--name", default=None, help="Override the design name.")
 @click.option("--set", "assignments", multiple=True, metavar="SECTION.KEY=VALUE",
               help="Override any spec key (repeatable), e.g. --set actuator.L_mm=60.")
+@calibration_option
 def design(spec_file, output, force, quiet, d1_mm, d2_mm, tolerance_mm, fidelity, name,
-           assignments) -> int:
+           assignments, calibration_file) -> int:
     """Run solve -> lattice -> mold -> checks -> report and write outputs/<name>/.
 
     Overrides (--d1, --d2, --tolerance-mm, --fidelity, --name, --set) are merged into the spec
@@ -40,7 +42,10 @@ def design(spec_file, output, force, quiet, d1_mm, d2_mm, tolerance_mm, fidelity
     overrides = [parse_assignment(text) for text in assignments]
     overrides += [(key, value) for key, value in (
         ("target.d1_mm", d1_mm), ("target.d2_mm", d2_mm), ("printer.tolerance_mm", tolerance_mm),
-        ("simulation.fidelity", fidelity), ("name", name)) if value is not None]
+        ("simulation.fidelity", fidelity), ("name", name),
+        # a command-line path is the caller's, not relative to the spec file
+        ("materials.calibration", calibration_file and str(Path(calibration_file).absolute())))
+        if value is not None]
     if overrides:
         spec = with_overrides(spec, overrides)
     out_dir = Path(output) if output else Path("outputs") / spec.name
@@ -60,6 +65,8 @@ def design(spec_file, output, force, quiet, d1_mm, d2_mm, tolerance_mm, fidelity
                + (": " + ", ".join(f"{c['part']} {c['name']}" for c in failed) if failed else ""))
     for note in result.notes:
         click.echo(f"note: {note}")
+    for line in design_lines(design_section(result)):
+        click.echo(line)
     return EXIT_CHECK_FAILED if exit_code(result) else EXIT_OK
 
 

@@ -58,6 +58,7 @@ class Design:
     files: dict[str, int] = field(default_factory=dict)
     mold_summary: dict[str, Any] | None = None
     lattice_file: Path | None = None
+    calibration: Any = None  # model.calibration.Calibration, from [materials] calibration
 
 
 # ---------------------------------------------------------------------------------------------
@@ -116,7 +117,9 @@ def _lattice_geometry(spec: Spec, actuator: Actuator | None, d1: float, d2: floa
 
 def resolve(spec: Spec) -> Design:
     """Stage 'solve': materials, geometry and the strand diameters that meet the target."""
-    resin, silicone = _materials(spec)
+    from dasper.calibration_use import design_materials
+
+    calibration, resin, silicone = design_materials(spec, *_materials(spec))
     kind = target_kind(spec)
     t = spec.values["target"]
     parts = tuple(spec.values["output"]["parts"])
@@ -220,7 +223,8 @@ def resolve(spec: Spec) -> Design:
         notes += [f"stiffness: {w}" for w in stiff.warnings]
     return Design(spec=spec, resin=resin, silicone=silicone, actuator=actuator, lattice=lattice,
                   tolerance_mm=spec.get("printer", "tolerance_mm"), parts=parts,
-                  fidelity=fidelity, target=kind, solved=solved, notes=notes)
+                  fidelity=fidelity, target=kind, solved=solved, notes=notes,
+                  calibration=calibration)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -260,7 +264,12 @@ def stage_lattice(design: Design, out: Path) -> None:
             check_fits_actuator(design.lattice, design.actuator, end_rings)
     except ValueError as exc:
         raise DesignError(f"lattice: {exc}") from None
-    mesh = build_lattice(design.lattice, design.tolerance_mm, end_rings)
+    from dasper.calibration_use import cad_geometry
+
+    # the CAD strands: the solved (as-printed) ones less the calibration's diameter offset
+    mesh = build_lattice(cad_geometry(design.lattice, design.calibration,
+                                      design.spec.get("materials", "resin")),
+                         design.tolerance_mm, end_rings)
     design.lattice_mesh = mesh
     path = out / "internal_structure.stl"
     export_lattice(path, mesh, resin=design.resin.name)
@@ -421,6 +430,9 @@ def report_dict(design: Design) -> dict[str, Any]:
                                 "predicted_deviation_mm": m.predicted_deviation_mm}
     if design.mold_summary is not None:
         data["mold"] = {k: v for k, v in design.mold_summary.items() if k != "checks"}
+    from dasper.calibration_use import design_section
+
+    data["calibration"] = design_section(design)
     return _finite_json(data)
 
 

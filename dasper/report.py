@@ -327,6 +327,10 @@ def markdown(design: Any, data: dict[str, Any]) -> str:
                 f"{st['converged']} | {st['residual']:.1e} | {'; '.join(st['warnings']) or '-'} |")
         lines.append("")
     lines += ["## Stiffness", "", "![stiffness](stiffness.png)", ""]
+    if data.get("calibration"):
+        from dasper.calibration_use import design_markdown
+
+        lines += design_markdown(data["calibration"])
     if "parts.png" in data["files"]:
         lines += ["## Printed parts", "", "![parts](parts.png)", ""]
     if data.get("mold"):

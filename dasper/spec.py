@@ -190,6 +190,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
                         choices=tuple(sorted(SILICONES))),
         "silicone_C1_kPa": Key("float", None, "kPa", "Override the neo-Hookean C1.",
                                range="C1_kPa"),
+        "calibration": Key("str", None, "-", "A calibration file from dasper calibrate "
+                           "(relative to this spec): fitted resin modulus, diameter offset, C1 "
+                           "and the band every prediction carries (docs/calibration.md)."),
     },
     "printer": {
         "name": Key("str", "form3", "-", "Printer whose limits the checks use.",

@@ -349,3 +349,109 @@ def test_predictions_with_a_calibration_carry_band_and_source(tmp_path):
         lo, hi = band["bend_angle_deg"]
         assert lo < st.bend_angle_deg < hi
     assert len(lines) == 3 and "80 kPa" in lines[-1]
+
+
+FAST_DESIGN = ["--set", 'output.parts=["lattice"]', "--tolerance-mm", "0.2", "--quiet"]
+
+
+def test_design_with_and_without_a_calibration(tmp_path):
+    """The issue's `dasper design --calibration cal.toml`: the fitted modulus is the design's,
+    the report names the file, its date and samples, and every prediction has its band;
+    without one the report says uncalibrated and which test would calibrate."""
+    cal_path = tmp_path / "cal.toml"
+    assert run("calibrate", EXAMPLE, "-o", cal_path, "--model", "linear").exit_code == 0
+    cal = read_calibration(cal_path)
+    plain = run("design", "-o", tmp_path / "plain", *FAST_DESIGN)
+    assert plain.exit_code == 0, plain.output
+    calibrated = run("design", "-o", tmp_path / "cal", "--calibration", cal_path, *FAST_DESIGN)
+    assert calibrated.exit_code == 0, calibrated.output
+    p = json.loads((tmp_path / "plain" / "report.json").read_text())
+    c = json.loads((tmp_path / "cal" / "report.json").read_text())
+    assert not p["calibration"]["calibrated"]
+    assert "dasper coupon" in p["calibration"]["resin"]["uncalibrated"]
+    assert "cylinder" in p["calibration"]["silicone"]["uncalibrated"]
+    assert p["calibration"]["states_band"] is None
+    assert "uncalibrated" in (tmp_path / "plain" / "report.md").read_text()
+    # the calibrated design: E scaled, so the stiffness of the same strands scales with it
+    assert c["calibration"]["calibrated"] and c["calibration"]["file"] == str(cal_path)
+    assert c["calibration"]["date"] == cal.date
+    assert c["calibration"]["samples"] == ["table2-0.74mm", "table2-1.66mm"]
+    assert c["materials"]["resin"]["E_Pa"] == pytest.approx(cal.resin_scale * MAT.E_Pa)
+    k_plain, k_cal = p["solved"]["stiffness_N_per_m"], c["solved"]["stiffness_N_per_m"]
+    assert k_cal == pytest.approx(cal.resin_scale * k_plain, rel=1e-9)
+    band = c["calibration"]["stiffness_band"]
+    assert (band["low"], band["high"]) == pytest.approx((k_cal * (1 - cal.resin_band),
+                                                         k_cal * (1 + cal.resin_band)))
+    # every actuation state lies inside its band; a stiffer lattice bends more toward side 2
+    assert len(c["calibration"]["states_band"]) == len(c["states"])
+    for st, b in zip(c["states"], c["calibration"]["states_band"], strict=True):
+        assert b["pressure_kPa"] == st["pressure_kPa"]
+        lo, hi = b["bend_angle_deg"]
+        assert lo - 1e-9 <= st["bend_angle_deg"] <= hi + 1e-9
+    assert c["states"][-1]["bend_angle_deg"] > p["states"][-1]["bend_angle_deg"]
+    md = (tmp_path / "cal" / "report.md").read_text()
+    assert "## Calibration" in md and str(cal_path) in md and "band at 80 kPa" in md
+    assert str(cal_path) in calibrated.stdout and "band" in calibrated.stdout
+
+
+def test_spec_calibration_key_is_relative_to_the_spec(tmp_path):
+    folder = tmp_path / "lab"
+    folder.mkdir()
+    assert run("calibrate", EXAMPLE, "-o", folder / "cal.toml", "--model", "linear"
+               ).exit_code == 0
+    spec = write(folder / "spec.toml", """
+        name = "calibrated"
+        [materials]
+        calibration = "cal.toml"
+        [lattice]
+        layers = 3
+        [output]
+        parts = ["lattice"]
+        """)
+    res = run("design", spec, "-o", tmp_path / "out", "--tolerance-mm", "0.2", "--quiet")
+    assert res.exit_code == 0, res.output
+    data = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert data["calibration"]["calibrated"]
+    assert data["calibration"]["file"] == str(folder / "cal.toml")
+    # an explicit modulus and a calibration of the same resin: refused, nothing written
+    res = run("design", spec, "-o", tmp_path / "twice", "--set", "materials.resin_E_MPa=20",
+              "--quiet")
+    assert res.exit_code == 2 and "set twice" in res.stderr
+    assert not (tmp_path / "twice").exists()
+    bad = write(folder / "bad.toml", """
+        name = "bad"
+        [materials]
+        calibration = "missing.toml"
+        """)
+    res = run("design", bad, "-o", tmp_path / "bad", "--quiet")
+    assert res.exit_code == 2 and "[materials].calibration: calibration file not found" \
+        in res.stderr
+    assert not (tmp_path / "bad").exists()
+
+
+def test_solve_and_simulate_with_a_calibration(tmp_path):
+    cal_path = tmp_path / "cal.toml"
+    assert run("calibrate", EXAMPLE, "-o", cal_path, "--model", "linear").exit_code == 0
+    cal = read_calibration(cal_path)
+    plain = json.loads(run("solve", "--stiffness", "25", "--radius-mm", "5", "--layers", "10",
+                           "--json").stdout)
+    res = run("solve", "--stiffness", "25", "--radius-mm", "5", "--layers", "10", "--json",
+              "--calibration", cal_path)
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    # a stiffer resin needs a thinner strand for the same stiffness
+    assert out["d1_mm"] < plain["d1_mm"]
+    assert out["stiffness_N_per_m"] == pytest.approx(25.0, rel=1e-6)
+    assert out["calibration"]["file"] == str(cal_path)
+    b = out["stiffness_calibration_band"]
+    assert (b["low"], b["high"]) == pytest.approx((25 * (1 - cal.resin_band),
+                                                   25 * (1 + cal.resin_band)))
+    assert plain["stiffness_calibration_band"]["low"] is None
+    res = run("simulate", "--d1", "1.0", "--d2", "2.0", "--pressure-kpa", "40,80", "--json",
+              "--calibration", cal_path)
+    assert res.exit_code == 0, res.output
+    sim = json.loads(res.stdout)
+    for st, band in zip(sim["states"], sim["states_band"], strict=True):
+        assert band["bend_angle_deg"][0] < st["bend_angle_deg"] < band["bend_angle_deg"][1]
+    res = run("simulate", "--d1", "1.0", "--calibration", cal_path, "--E-mpa", "20")
+    assert res.exit_code == 2 and "set twice" in res.stderr
