@@ -81,10 +81,17 @@ def nominal_mm(d_as_printed_mm: float, cal: Calibration | None, resin_key: str) 
     return nominal_for_mm(d_as_printed_mm, cal) if applies(cal, resin_key) else d_as_printed_mm
 
 
-def calibration_section(cal: Calibration | None, resin_key: str, silicone_key: str
-                        ) -> dict[str, Any]:
+#: the stiffness model of solve, simulate and design (the closed form, model/stiffness.py)
+CLOSED_FORM = "linear closed form"
+
+
+def calibration_section(cal: Calibration | None, resin_key: str, silicone_key: str,
+                        prediction_model: str = CLOSED_FORM) -> dict[str, Any]:
     """What a report says about the calibration (JSON-ready): the file, its date and samples,
-    what it changed; or that the prediction is uncalibrated and which test calibrates it."""
+    what it changed; or that the prediction is uncalibrated and which test calibrates it.
+
+    A scale absorbs what its model leaves out, so a calibration fitted with another model than
+    the prediction's is said so (`model_note`)."""
     resin_cal = applies(cal, resin_key)
     sil_cal = cal is not None and cal.silicone == silicone_key and cal.C1_Pa is not None
     out: dict[str, Any] = {"calibrated": bool(resin_cal or sil_cal)}
@@ -105,6 +112,11 @@ def calibration_section(cal: Calibration | None, resin_key: str, silicone_key: s
                            "band": cal.silicone_band}
     else:
         out["silicone"] = {"silicone": silicone_key, "uncalibrated": SILICONE_TEST}
+    if resin_cal and cal.predictor and not cal.predictor.startswith(prediction_model):
+        out["model_note"] = (f"the scale was fitted with the {cal.predictor}; this prediction "
+                             f"uses the {prediction_model}: refit with dasper calibrate --model "
+                             f"{'linear' if prediction_model == CLOSED_FORM else 'frame'} to "
+                             "match them")
     if cal is not None and not (resin_cal or sil_cal):
         out["note"] = (f"{cal.source} calibrates {cal.resin or '-'} / {cal.silicone or '-'}, "
                        f"not {resin_key} / {silicone_key}: not applied")
@@ -133,8 +145,9 @@ def calibration_lines(section: dict[str, Any]) -> list[str]:
     else:
         band = "band not estimated" if s["band"] is None else f"band +-{s['band']:.1%}"
         lines.append(f"silicone {s['silicone']}: C1 {s['C1_kPa']:.4g} kPa, {band}")
-    if "note" in section:
-        lines.append(f"note: {section['note']}")
+    for key in ("note", "model_note"):
+        if key in section:
+            lines.append(f"note: {section[key]}")
     return lines
 
 

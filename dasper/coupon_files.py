@@ -289,6 +289,10 @@ def coupon_run_outputs(out_dir: str | Path | None, res: dict[str, Any], geometry
     res["protocol_stiffness_band"] = band.to_dict()
     res["calibration"] = None if cal is None else cal.label
     lines = [f"protocol stiffness {band.text()}"]
+    if cal is not None and cal.predictor and not cal.predictor.startswith("nonlinear frame"):
+        lines.append(f"note: the scale was fitted with the {cal.predictor}; this prediction "
+                     "uses the nonlinear frame: refit with dasper calibrate --model frame to "
+                     "match them")
     if out_dir is None:
         return lines, None
     protocol = Protocol(step_mm=step_mm, stroke_mm=stroke_mm, region=region)

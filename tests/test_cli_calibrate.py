@@ -455,3 +455,19 @@ def test_solve_and_simulate_with_a_calibration(tmp_path):
         assert band["bend_angle_deg"][0] < st["bend_angle_deg"] < band["bend_angle_deg"][1]
     res = run("simulate", "--d1", "1.0", "--calibration", cal_path, "--E-mpa", "20")
     assert res.exit_code == 2 and "set twice" in res.stderr
+
+
+def test_a_calibration_of_another_model_is_said_so():
+    from dasper import calibration_use as cu
+    from model.calibration import Calibration
+
+    base = {"source": "c.toml", "date": "d", "samples": "s", "sample_names": ("a",),
+            "resin": "flexible-resin", "resin_scale": 3.0, "E_nominal_Pa": MAT.E_Pa}
+    frame = Calibration(predictor="nonlinear frame (corotational)", **base)
+    linear = Calibration(predictor="linear closed form (Castigliano)", **base)
+    sec = cu.calibration_section(frame, "flexible-resin", "ecoflex-00-35")
+    assert "--model linear" in sec["model_note"]
+    assert any("--model linear" in line for line in cu.calibration_lines(sec))
+    assert "model_note" not in cu.calibration_section(linear, "flexible-resin", "ecoflex-00-35")
+    assert "model_note" not in cu.calibration_section(
+        frame, "flexible-resin", "ecoflex-00-35", prediction_model="nonlinear frame")
