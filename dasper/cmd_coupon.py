@@ -98,7 +98,8 @@ def coupon_result(curve, geo, mat, plate: str, rule: str, tol: float,
             else float(curve.tangent_N_per_m[i]),
             "max_strand_strain": float(curve.max_surface_strain[i]),
             "converged": bool(curve.converged[i]),
-            "residual": float(curve.residual[i]),
+            # a failed increment may end before any residual (a singular first tangent)
+            "residual": float(curve.residual[i]) if math.isfinite(curve.residual[i]) else None,
             "beyond_contact": bool(not math.isnan(contact) and stroke[i] > contact),
         })
     result: dict[str, Any] = {
@@ -151,6 +152,17 @@ def coupon_result(curve, geo, mat, plate: str, rule: str, tol: float,
     return result
 
 
+def _json_safe(value: Any) -> Any:
+    """Non-finite numbers (a diverged, flagged state) become null: JSON has no NaN."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    return value
+
+
 def result_lines(res: dict[str, Any]) -> list[str]:
     lat = res["lattice"]
     lines = [
@@ -167,8 +179,9 @@ def result_lines(res: dict[str, Any]) -> list[str]:
         tang = "" if r["tangent_N_per_m"] is None else f"{r['tangent_N_per_m']:.4g}"
         flag = "" if r["converged"] else "  NOT CONVERGED"
         flag += "  (beyond contact)" if r["beyond_contact"] else ""
+        res_txt = "" if r["residual"] is None else f"{r['residual']:.1e}"
         lines.append(f"{r['stroke_mm']:9.3g} {r['force_N']:10.4g} {slope:>10} {tang:>11} "
-                     f"{100 * r['max_strand_strain']:8.2f} {r['residual']:9.1e}{flag}")
+                     f"{100 * r['max_strand_strain']:8.2f} {res_txt:>9}{flag}")
     lines.append(f"strands straight at a stroke of {res['straight_strand_stroke_mm']:.1f} mm "
                  "(strand length minus lattice length)")
     lines.append(f"small-strain stiffness: {res['small_strain_stiffness_N_per_m']:.4g} N/m "
@@ -201,7 +214,19 @@ def result_lines(res: dict[str, Any]) -> list[str]:
 AT_STROKE_FIDELITIES = ("closed-form", "corrected", "frame")
 
 
+def check_at_stroke(stroke_mm: float, stiffness: float | None, fidelity: str) -> None:
+    """Refuse `solve --at-stroke-mm` input before any solve starts."""
+    if stiffness is None:
+        raise InputError("--at-stroke-mm goes with --stiffness (a symmetric coupon)")
+    if fidelity not in AT_STROKE_FIDELITIES:
+        raise InputError(f"--at-stroke-mm works with --fidelity {', '.join(AT_STROKE_FIDELITIES)}"
+                         f" (got {fidelity!r})")
+    if not (math.isfinite(stroke_mm) and stroke_mm > 0):
+        raise InputError(f"--at-stroke-mm must be a finite number > 0 mm (got {stroke_mm:g})")
+
+
 def diameter_at_stroke(geo, mat, fidelity: str, target_N_per_m: float, stroke_mm: float,
+                       quiet: bool = True,
                        elements_per_segment: int = DEFAULT_COUPON_ELEMENTS) -> dict[str, Any]:
     """The symmetric lattice whose stiffness at `stroke_mm` of the coupon pull is the target.
 
@@ -210,17 +235,13 @@ def diameter_at_stroke(geo, mat, fidelity: str, target_N_per_m: float, stroke_mm
     factor: K_S(d) = K_fidelity(d) * (F(S) / S) / K_0,frame(d), so the small-strain design basis
     (closed form, corrected, frame) keeps its meaning and only the large-stretch factor is the
     frame's. Solved for d by fixed-point steps d <- d (target / K_S(d))^(1/4) (K ~ d^4 at small
-    strain), from `geo`'s diameter, to 1e-4 relative.
+    strain), from `geo`'s diameter, to 1e-4 relative. Progress on stderr unless `quiet`.
     """
     import dataclasses
 
     from model.fidelity import estimate_stiffness
 
-    if fidelity not in AT_STROKE_FIDELITIES:
-        raise InputError(f"--at-stroke-mm works with --fidelity {', '.join(AT_STROKE_FIDELITIES)}"
-                         f" (got {fidelity!r})")
-    if not (math.isfinite(stroke_mm) and stroke_mm > 0):
-        raise InputError(f"--at-stroke-mm must be a finite number > 0 mm (got {stroke_mm:g})")
+    check_at_stroke(stroke_mm, target_N_per_m, fidelity)
     d = geo.d1_mm
     history = []
     for _ in range(12):
@@ -231,6 +252,9 @@ def diameter_at_stroke(geo, mat, fidelity: str, target_N_per_m: float, stroke_mm
         factor = curve.force_N[-1] / (stroke_mm * 1e-3) / curve.small_strain_stiffness_N_per_m
         k_at = k_small * factor
         history.append((d, k_at))
+        if not quiet:
+            click.echo(f"at-stroke design ({fidelity}): d {d:.5g} mm gives {k_at:.5g} N/m at "
+                       f"{stroke_mm:g} mm", err=True)
         if abs(k_at / target_N_per_m - 1.0) < 1e-4:
             return {"geometry": g, "stroke_mm": stroke_mm, "stiffness_at_stroke_N_per_m": k_at,
                     "small_strain_stiffness_N_per_m": k_small, "stiffening_factor": factor,
@@ -243,6 +267,17 @@ def diameter_at_stroke(geo, mat, fidelity: str, target_N_per_m: float, stroke_mm
         d *= (target_N_per_m / k_at) ** 0.25
     raise ArithmeticError(f"--at-stroke-mm: no diameter found in {len(history)} steps "
                           f"(last d {history[-1][0]:.4g} mm, K {history[-1][1]:.4g} N/m)")
+
+
+def at_stroke_lines(at: dict[str, Any]) -> list[str]:
+    """The report lines of `solve --at-stroke-mm`: both stiffnesses, labelled."""
+    lines = [f"stiffness at {at['stroke_mm']:g} mm of coupon pull: "
+             f"{at['stiffness_at_stroke_N_per_m']:.5g} N/m (secant, nonlinear frame x "
+             f"{at['stiffening_factor']:.4g} on the small-strain stiffness above); the "
+             f"small-strain target alone asks for d {at['small_strain_design_d_mm']:.4g} mm"]
+    if at["contact_stroke_mm"] is not None:
+        lines.append(f"warning: strands touch at {at['contact_stroke_mm']:.2f} mm of pull")
+    return lines
 
 
 def write_plot(res: dict[str, Any], plot_path: str) -> None:
@@ -374,6 +409,10 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
         raise InputError(f"--stroke-mm must be at most 5 x the lattice length "
                          f"{geo.layers * h:.3g} mm (got {stroke_mm:g})")
 
+    if plot_path:  # before the solve: a typo in the path must not cost the run
+        folder = os.path.dirname(os.path.abspath(plot_path))
+        if not os.path.isdir(folder):
+            raise InputError(f"--plot: the folder {folder} does not exist")
     show = not (as_json or quiet)
     t0 = time.perf_counter()
     last = [t0]
@@ -401,7 +440,7 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
     if plot_path:
         write_plot(res, plot_path)
     if as_json:
-        click.echo(json.dumps(res, indent=2))
+        click.echo(json.dumps(_json_safe(res), indent=2, allow_nan=False))
     else:
         for line in [*result_lines(res), *extra]:
             click.echo(line)
