@@ -401,8 +401,6 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
         layers = 10
     if layers is not None:
         check_range("layers", layers, "--layers")
-    if plot_path and not os.path.isdir(os.path.dirname(os.path.abspath(plot_path))):
-        raise InputError(f"--plot: folder {os.path.dirname(plot_path)!r} does not exist")
     geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm, d1_mm, d2_mm)
     h = layer_spacing_mm(geo.radius_mm, geo.alpha_deg)
     if stroke_mm > 5.0 * geo.layers * h:
