@@ -279,7 +279,7 @@ def state_lines(states) -> list[str]:
               "diameters are then found.")
 @click.option("--tip-mm", default=None, metavar="LATERAL,AXIAL",
               help="Bending target at --pressure-kpa: tip position (both diameters found).")
-@click.option("--at-stroke-mm", type=float, default=None,
+@click.option("--at-stroke-mm", type=Quantity("stroke_mm"), default=None,
               help="With --stiffness: the target is the coupon's secant stiffness at this "
               "pull (nonlinear frame, dasper coupon), not the small-strain stiffness.")
 @diameter_options(None, None,

@@ -107,6 +107,8 @@ RANGES: dict[str, Range] = {
                                  "target: from 0.1 kPa, where DAS-PER B bends 0.005 deg (`dasper "
                                  "simulate --d1 1.0 --d2 2.0 --pressure-kpa 0.1`)"),
     "fixed_side": Range(1, 2, "-", "side 1 (x > 0) or side 2 (x < 0)"),
+    "stroke_mm": Range(0, _HEIGHT_MM, "mm", "pull of a coupon test (the paper: 30 mm); the "
+                       "command also holds it to 5 x the lattice length", low_open=True),
 }
 
 
