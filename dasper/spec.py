@@ -109,6 +109,10 @@ RANGES: dict[str, Range] = {
     "fixed_side": Range(1, 2, "-", "side 1 (x > 0) or side 2 (x < 0)"),
     "stroke_mm": Range(0, _HEIGHT_MM, "mm", "pull of a coupon test (the paper: 30 mm); the "
                        "command also holds it to 5 x the lattice length", low_open=True),
+    "profile_tolerance_deg": Range(0.001, 90, "deg", "how near a profile's bend must come to "
+                                   "its target (docs/model.md sec. 6.1)"),
+    "profile_tolerance_mm": Range(0.001, _HEIGHT_MM, "mm", "how near a profile's elongation or "
+                                  "tip must come to its target"),
 }
 
 
@@ -116,7 +120,7 @@ RANGES: dict[str, Range] = {
 class Key:
     """One spec key: its type, default, unit, rule and meaning."""
 
-    kind: str  # "float", "int", "str", "bool", "floats" (list), "strs" (list)
+    kind: str  # "float", "int", "str", "bool", "floats" (list), "strs" (list), "raw" (a table)
     default: Any
     unit: str
     doc: str
@@ -128,6 +132,28 @@ class Key:
 #: The pressures of the actuation table and plot: the paper's 0..80 kPa test range in 10 kPa
 #: steps. The one default list (spec, design, report).
 DEFAULT_PRESSURES_KPA = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0)
+
+#: bending profiles (issue 15), each read whole by dasper.profile_design (docs/model.md sec. 6)
+PROFILE_KEYS: dict[str, Key] = {
+    "profile": Key("raw", None, "kPa, deg", "Profile over pressure: [[pressure_kPa, "
+                   "bend_angle_deg], ...] (a third entry: elongation_mm) or a list of tables "
+                   "(pressure_kPa, bend_angle_deg, elongation_mm, tip_mm, weight); one design "
+                   "fitted by least squares, fixed_side the stiffer."),
+    "zones": Key("raw", None, "mm, deg", "Profile along the length at pressure_kPa: "
+                 "[[target.zones]] tables from the base up (length_mm; bend_angle_deg or "
+                 "curvature_per_mm, > 0 toward side 1; optional elongation_mm, name); "
+                 "fixed_d_mm is the base diameter; the zones set [actuator].L_mm."),
+    "centreline_mm": Key("raw", None, "mm", "Profile along the length: the target centreline "
+                         "at pressure_kPa as [[x, z], ...] from the base, with "
+                         "zone_lengths_mm."),
+    "zone_lengths_mm": Key("floats", None, "mm", "With centreline_mm: each zone's undeformed "
+                           "length, from the base.", range="length_mm"),
+    "profile_tolerance_deg": Key("float", None, "deg", "Profiles: a bend within this of its "
+                                 "target is met (default 1).", range="profile_tolerance_deg"),
+    "profile_tolerance_mm": Key("float", None, "mm", "Profiles: an elongation or tip within "
+                                "this of its target is met (default 1).",
+                                range="profile_tolerance_mm"),
+}
 
 SCHEMA: dict[str, dict[str, Key]] = {
     "": {
@@ -158,6 +184,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
                           "stays fixed (1 or 2).", range="fixed_side"),
         "fixed_d_mm": Key("float", PAPER.d2_mm, "mm", "For a single bend target: the fixed "
                           "side's diameter.", range="d_mm"),
+        **PROFILE_KEYS,
     },
     "actuator": {
         "Ris_mm": Key("float", PAPER.Ris_mm, "mm", "Radius of the internal structure (lattice).",
@@ -256,6 +283,8 @@ def _number(value: Any, path: str, key: Key, integer: bool) -> float | int:
 
 
 def _check_value(value: Any, path: str, key: Key) -> Any:
+    if key.kind == "raw":  # a profile's table, checked whole by dasper.profile_design
+        return value
     if key.kind == "float":
         return _number(value, path, key, integer=False)
     if key.kind == "int":
@@ -339,7 +368,13 @@ def parse(data: Any, source: str = "<spec>") -> Spec:
         raise SpecError(f"name must be 1-64 letters, digits, '.', '_' or '-' starting with a "
                         f"letter or digit (got {values['']['name']!r})")
     spec = Spec(values, frozenset(given), source)
-    target_kind(spec)  # the target's keys must make one target
+    if target_kind(spec) == "profile":  # the target's keys must make one target
+        from dasper.profile_design import profile_target_of
+
+        try:
+            profile_target_of(spec)
+        except ValueError as exc:
+            raise SpecError(str(exc)) from None
     return spec
 
 
@@ -348,8 +383,16 @@ def _kind_of(key: str) -> str | None:
 
 
 def target_kind(spec: Spec) -> str:
-    """Which target the spec gives: 'diameters', 'stiffness', 'half-stiffness' or 'bending'."""
+    """Which target the spec gives: 'diameters', 'stiffness', 'half-stiffness', 'bending' or
+    'profile'."""
     given = {k for k in spec.values["target"] if spec.is_given("target", k)}
+    if given & {"profile", "zones", "centreline_mm"}:  # issue 15
+        from dasper.profile_design import TARGET_KEYS
+
+        other = sorted(given - set(PROFILE_KEYS) - set(TARGET_KEYS))
+        if other:
+            raise SpecError(f"[target].{other[0]} cannot be combined with a profile target")
+        return "profile"
     kinds = [kind for kind, keys in TARGET_KINDS.items() if set(keys) & given]
     if len(kinds) > 1:
         raise SpecError(f"[target] must give one target, not {' and '.join(kinds)}")
@@ -481,6 +524,26 @@ def markdown() -> str:
         "`elongation_mm` may join `bend_angle_deg`). With no target the design is DAS-PER A",
         f"(d1 {PAPER.d1_mm:g} mm, d2 {PAPER.d2_mm:g} mm); a diameter not given keeps DAS-PER A's "
         f"value (`d1_mm = 1.0` alone builds 1.0 / {PAPER.d2_mm:g}).",
+        "",
+        "## Bending profiles",
+        "",
+        "A profile target (issue 15; docs/model.md sec. 6) replaces the single bend:",
+        "- over pressure: `profile = [[20, 2.0], [80, 27.0]]` (pressure kPa, bend deg; a third",
+        "  entry is the elongation, mm) or a list of tables `[[target.profile]]` with",
+        "  `pressure_kPa`, `bend_angle_deg`, `elongation_mm`, `tip_mm`, `weight`. One design is",
+        "  fitted by least squares (1 per deg, 1 per mm, times `weight`); `fixed_side` is the",
+        "  stiffer; every point's residual is reported; a point further than",
+        "  `profile_tolerance_deg` / `_mm` (default 1) is refused with the nearest reachable",
+        "  curve (examples/profile-pressure.toml; on the CLI `dasper solve --profile 20:2,80:27`).",
+        "- along the length, at `pressure_kPa`: zones from the base up,",
+        "  `[[target.zones]]` with `length_mm`, `bend_angle_deg` (or `curvature_per_mm`; > 0",
+        "  toward side 1, < 0 toward side 2, 0 straight), optional `elongation_mm` and `name`;",
+        "  `fixed_d_mm` is the diameter straight zones keep (examples/hook.toml,",
+        "  examples/three-zone.toml). Or a target centreline `centreline_mm = [[x, z], ...]` with",
+        "  `zone_lengths_mm`. The zones set the body length (`[actuator].L_mm`, if given, must",
+        "  agree); each holds whole layers; the lattice is graded zone by zone.",
+        "Errors name the key, the zone or the point (`[target].zones[1]: unknown key ...`,",
+        "`distal: bend 60 deg at 80 kPa is out of reach: ...`), exit 2.",
         "",
         "Generated by `python -m dasper.spec` from the schema in `dasper/spec.py`.",
         "",
