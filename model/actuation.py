@@ -749,15 +749,19 @@ def _state_warnings(
     return w
 
 
+#: Warnings that caution rather than invalidate (ActuationState.valid): the radial-strain check
+#: of the paper's assumption 1.
+CAUTION_PREFIXES = ("radial strain",)
+
+
 def _validity(m: ActuationModel, P: NDArray, d: dict[str, NDArray]) -> NDArray:
-    """Vectorized: True where a state would carry no warning."""
+    """Vectorized: True where a state would carry no warning but a caution."""
     lo, hi = _law_range(m)
     return (
         d["converged"]
         & (np.minimum(d["side_stretch_1"], d["side_stretch_2"]) >= MIN_SIDE_STRETCH.value)
         & (d["max_strain"] <= m.silicone.elongation_at_break)
         & (d["resin_strain"] <= m.resin.elongation_at_break)
-        & (d["radial_strain"] <= MAX_RADIAL_STRAIN.value)
         & (d["min_law_stretch"] >= lo - 1e-9) & (d["max_law_stretch"] <= hi + 1e-9)
         & (P <= MAX_PRESSURE_KPA.value)
     )
@@ -794,7 +798,11 @@ class ActuationState:
 
     @property
     def valid(self) -> bool:
-        return not self.warnings
+        """No warning that makes the state physically invalid. A caution (the strands' radial
+        strain above its limit: the paper's assumption 1 checked) stays in `warnings` and in
+        every output, but it says the model is less sure there, not that the robot fails: the
+        paper's own robots run at 80 kPa with radial strain above the limit by this model."""
+        return not [w for w in self.warnings if not w.startswith(CAUTION_PREFIXES)]
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)

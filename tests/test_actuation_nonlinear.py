@@ -172,7 +172,9 @@ def test_radial_strain_warning_trips_and_stays_quiet():
     thin = simulate(act(0.6, 0.6), [80.0]).states[0]
     assert max(thin.radial_strain) > MAX_RADIAL_STRAIN.value
     assert any("radial strain" in w and "assumption 1" in w for w in thin.warnings)
-    assert not thin.valid
+    # a caution, not an invalid state: valid follows the other warnings alone
+    others = [w for w in thin.warnings if not w.startswith("radial strain")]
+    assert thin.valid == (not others)
     low = simulate(act(2.0, 2.0), [10.0]).states[0]
     assert max(low.radial_strain) < MAX_RADIAL_STRAIN.value and low.valid
 
