@@ -33,6 +33,8 @@ WEIGHT_PER_MM = 1.0
 #: points on the diameter path (or per axis of the diameter grid) the inverses bracket on
 PATH_POINTS = 17
 GRID_POINTS = 9
+#: bisection steps toward the nearest valid profile fit (2**-30 of the segment)
+BISECTIONS = 30
 
 
 class ProfileUnreachable(UnreachableTarget):
@@ -215,9 +217,11 @@ def fit_pressure_profile(
     side is `stiffer_side` (the bend is toward it). A coarse grid over the printable
     triangle d_soft <= d_stiff gives the start of a bounded trust-region solve.
 
+    The fit is always a physically valid design: when the least-squares optimum is invalid
+    (past a strain limit), the nearest valid design on the way to it is taken instead.
     Raises ProfileUnreachable when a residual exceeds its tolerance: the message names the
-    points out of reach, what printable designs reach at each of their pressures, and the
-    nearest reachable curve (the fit, kept in `.nearest`).
+    points out of reach, what valid printable designs reach at each of their pressures, and
+    the nearest valid reachable curve (the fit, kept in `.nearest`).
     """
     from scipy.optimize import least_squares
 
@@ -260,25 +264,47 @@ def fit_pressure_profile(
 
     sol = least_squares(resid, x0, bounds=([dmin, dmin], [dmax, dmax]), x_scale=0.1,
                         diff_step=1e-6, xtol=1e-12, ftol=1e-12, gtol=1e-12)
-    d1, d2 = pair(float(sol.x[0]), float(sol.x[1]))
-    states = forward.states(d1, d2, pressures)
+    x, invalid_note = sol.x, ""
+    states = forward.states(*pair(x[0], x[1]), pressures)
+    bad_states = [s for s in states if not s.valid]
+    if bad_states:
+        # The least squares does not see validity, so its optimum can lie past a strain
+        # limit. The nearest VALID curve is then looked for on the segment from the best
+        # valid grid design x0 to that optimum: bisection on validity gives the last valid
+        # point, kept if it fits better than x0 (validity may not be convex, so both ends
+        # are checked, never assumed).
+        s = bad_states[0]
+        invalid_note = (f"; the closer fit d1 {pair(x[0], x[1])[0]:.3g} mm, d2 "
+                        f"{pair(x[0], x[1])[1]:.3g} mm is physically invalid at "
+                        f"{s.pressure_kPa:g} kPa: {s.warnings[0]}")
+        lo_t, hi_t = 0.0, 1.0
+        for _ in range(BISECTIONS):
+            t = 0.5 * (lo_t + hi_t)
+            xt = x0 + t * (sol.x - x0)
+            if all(st.valid for st in forward.states(*pair(xt[0], xt[1]), pressures)):
+                lo_t = t
+            else:
+                hi_t = t
+        xb = x0 + lo_t * (sol.x - x0)
+        x = xb if float(np.sum(resid(xb) ** 2)) <= float(np.sum(resid(x0) ** 2)) else x0
+        states = forward.states(*pair(x[0], x[1]), pressures)
+        if not all(st.valid for st in states):
+            raise ArithmeticError("the nearest valid profile fit is not valid when evaluated "
+                                  "again (the model is not deterministic)")
+    d1, d2 = pair(float(x[0]), float(x[1]))
     pred = predicted(states)
     by_p = {s.pressure_kPa: s for s in states}
-    lo = np.where(valid_arr[:, None], values_arr, np.inf).min(axis=0)
-    hi = np.where(valid_arr[:, None], values_arr, -np.inf).max(axis=0)
+    # what valid designs reach at each point: the valid grid designs and the fit (itself
+    # valid), so the range never leaves out the nearest curve it is reported with
+    lo = np.minimum(np.where(valid_arr[:, None], values_arr, np.inf).min(axis=0), pred)
+    hi = np.maximum(np.where(valid_arr[:, None], values_arr, -np.inf).max(axis=0), pred)
     residuals = tuple(
         PointResidual(p.pressure_kPa, q, t, float(y), float(y - t), tol[q], (float(a), float(b)))
         for (p, q, t, _), y, a, b in zip(terms, pred, lo, hi, strict=True))
     fit = PressureProfileFit(d1, d2, pts, tuple(by_p[p.pressure_kPa] for p in pts), residuals,
                              float(np.sum(((pred - target) * weight) ** 2)))
-    bad_states = [s for s in states if not s.valid]
-    if bad_states:
-        s = bad_states[0]
-        raise ProfileUnreachable(
-            f"the best fit (d1 {d1:.3g} mm, d2 {d2:.3g} mm) is physically invalid at "
-            f"{s.pressure_kPa:g} kPa: {'; '.join(s.warnings)}", fit)
     if not fit.met:
-        raise ProfileUnreachable(_describe_miss(fit, dmin, dmax), fit)
+        raise ProfileUnreachable(_describe_miss(fit, dmin, dmax) + invalid_note, fit)
     return fit
 
 
@@ -441,20 +467,42 @@ def _path_diameters(t: float, base: float, dmin: float, dmax: float) -> tuple[fl
     return (stiff, soft) if t >= 0 else (soft, stiff)
 
 
+def _valid_path_values(state_at: Callable[[float], Any], ts: Sequence[float], sts: Sequence,
+                       value_of: Callable[[Any], float]) -> list[float]:
+    """The values of the valid states sampled at path parameters `ts`, and of the last valid
+    state at every valid/invalid change between samples (found by bisection): the reach ends
+    at a strain limit, which a coarse sampling would miss by up to a sample's step."""
+    vals = [value_of(s) for s in sts if s.valid]
+    for k in range(len(ts) - 1):
+        if sts[k].valid == sts[k + 1].valid:
+            continue
+        good, bad = (ts[k], ts[k + 1]) if sts[k].valid else (ts[k + 1], ts[k])
+        for _ in range(BISECTIONS):
+            mid = 0.5 * (good + bad)
+            if state_at(mid).valid:
+                good = mid
+            else:
+                bad = mid
+        vals.append(value_of(state_at(good)))
+    return vals
+
+
 def zone_reach_deg(forward: ForwardModel, pressure_kPa: float, length_mm: float,
                    base_diameter_mm: float, d_range_mm: tuple[float, float] | None = None
                    ) -> tuple[float, float]:
     """The signed bend (deg, > 0 toward side 1) a zone of `length_mm` reaches at a pressure
     along the zone inverse's diameter path: (most toward side 2, most toward side 1) over
-    its valid states; (nan, nan) if none is valid."""
+    its valid states, up to where a state turns invalid; (nan, nan) if none is valid."""
     act = forward.actuator
     dmin, dmax = d_range_mm or printable_diameter_range_mm(act.Ris_mm, act.lattice.alpha_deg)
-    vals = []
-    for t in np.linspace(-2.0, 2.0, 2 * PATH_POINTS - 1):
-        s = forward.states(*_path_diameters(t, base_diameter_mm, dmin, dmax), [pressure_kPa],
-                           length_mm)[0]
-        if s.valid:
-            vals.append(float(s.bend_angle_signed_deg))
+
+    def state_at(t: float) -> Any:
+        return forward.states(*_path_diameters(t, base_diameter_mm, dmin, dmax),
+                              [pressure_kPa], length_mm)[0]
+
+    ts = np.linspace(-2.0, 2.0, 2 * PATH_POINTS - 1)
+    vals = _valid_path_values(state_at, ts, [state_at(t) for t in ts],
+                              lambda s: float(s.bend_angle_signed_deg))
     return (min(vals), max(vals)) if vals else (math.nan, math.nan)
 
 
@@ -501,7 +549,8 @@ def _solve_zone(zone: Zone, name: str, length: float, forward: ForwardModel, P: 
                 f"{name}: {zone.describe()} at {P:g} kPa is reached only by a physically "
                 f"invalid state: {'; '.join(s.warnings)}")
         if root is None:
-            vals = [_zone_value(zone, s) for s, v in zip(sts, ok, strict=True) if v]
+            vals = _valid_path_values(lambda t: state(*_path_diameters(t, base, dmin, dmax)),
+                                      ts, sts, lambda s: _zone_value(zone, s))
             unit = "deg" if zone.bend_angle_deg is not None else "1/mm"
             what = "bend angle" if zone.bend_angle_deg is not None else "curvature"
             reach = (f"{what} {min(vals):.4g}..{max(vals):.4g} {unit} (> 0 toward side 1)"
@@ -524,8 +573,21 @@ def _solve_zone(zone: Zone, name: str, length: float, forward: ForwardModel, P: 
 
         sol = least_squares(resid, np.array([d1, d2]), bounds=([dmin, dmin], [dmax, dmax]),
                             x_scale=0.1, diff_step=1e-6, xtol=1e-12, ftol=1e-12, gtol=1e-12)
+        x0 = np.array([d1, d2])
         d1, d2 = float(sol.x[0]), float(sol.x[1])
         s = state(d1, d2)
+        if not s.valid and state(*x0).valid:
+            # the least squares does not see validity: the nearest valid design is the last
+            # valid one on the way from the start to its optimum (bisection)
+            good, bad = 0.0, 1.0
+            for _ in range(BISECTIONS):
+                mid = 0.5 * (good + bad)
+                if state(*(x0 + mid * (sol.x - x0))).valid:
+                    good = mid
+                else:
+                    bad = mid
+            d1, d2 = (float(v) for v in x0 + good * (sol.x - x0))
+            s = state(d1, d2)
         miss_b = abs(_zone_value(zone, s) - target) * scale
         miss_e = abs(float(s.elongation_mm) - zone.elongation_mm)
         if miss_b > tolerance_deg or miss_e > tolerance_mm:

@@ -23,6 +23,7 @@ from model.profile import (
     design_zones,
     fit_pressure_profile,
     zone_layout,
+    zone_reach_deg,
     zones_from_centreline,
 )
 from model.stiffness import UnreachableTarget
@@ -212,7 +213,8 @@ def test_a_centreline_off_the_reachable_shapes_shows_as_deviation():
 def test_an_unreachable_zone_is_refused_naming_it_and_its_reach():
     fwd = ForwardModel(Actuator(L_mm=80.0))
     P = working_pressure(fwd, 2.0, 1.0, 55.0)
-    too_far = round(2.0 * reach_deg(fwd, P, 55.0) + 1.0)
+    # twice the model's own reach along the zone inverse's diameter path
+    too_far = round(2.0 * zone_reach_deg(fwd, P, 55.0, 2.0)[1] + 1.0)
     with pytest.raises(ProfileUnreachable, match=rf"distal: bend {too_far:g} deg at {P:g} kPa is "
                        r"out of reach.*reaches bend angle -?[\d.]+\.\.[\d.]+ deg \(> 0 toward "
                        r"side 1\)"):

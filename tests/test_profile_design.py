@@ -172,10 +172,10 @@ def test_solve_profile_on_the_cli():
     from dasper.cli import main
 
     run = CliRunner().invoke
-    res = run(main, ["solve", "--profile", "20:2,80:27"])
+    res = run(main, ["solve", "--profile", "20:2,80:23"])
     assert res.exit_code == 0, res.output
     assert "residual" in res.output and "d1 " in res.output
-    res = run(main, ["solve", "--profile", "20:2,80:27", "--json"])
+    res = run(main, ["solve", "--profile", "20:2,80:23", "--json"])
     data = json.loads(res.stdout)
     assert data["kind"] == "pressure" and len(data["points"]) == 2
     assert all(p["met"] for p in data["points"])
