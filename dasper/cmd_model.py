@@ -289,7 +289,7 @@ def state_lines(states) -> list[str]:
               help="Bending target at --pressure-kpa: tip position (both diameters found).")
 @click.option("--profile", default=None, metavar="P:DEG[:ELONG],...",
               help="Profile over pressure: one design fitted by least squares to (pressure "
-              "kPa : bend deg toward side 2 [: elongation mm]) points, e.g. 20:2,80:27 "
+              "kPa : bend deg toward side 2 [: elongation mm]) points, e.g. 20:2,80:23 "
               "(docs/model.md sec. 9.1).")
 @click.option("--at-stroke-mm", type=Quantity("stroke_mm"), default=None,
               help="With --stiffness: the target is the coupon's secant stiffness at this "

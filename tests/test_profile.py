@@ -213,8 +213,17 @@ def test_a_centreline_off_the_reachable_shapes_shows_as_deviation():
 def test_an_unreachable_zone_is_refused_naming_it_and_its_reach():
     fwd = ForwardModel(Actuator(L_mm=80.0))
     P = working_pressure(fwd, 2.0, 1.0, 55.0)
+    # the reach is the model's, up to its strain limit: just under it is designed (a valid
+    # state), just over it refused (a coarse sampling of the path would say less than it is)
+    top = zone_reach_deg(fwd, P, 54.4, 2.0)[1]  # 54.4 mm: the distal zone's 17 whole layers
+    straight = Zone(25.0, bend_angle_deg=0.0, name="proximal")
+    near = design_zones([straight, Zone(55.0, bend_angle_deg=top - 0.5, name="distal")], P, fwd)
+    assert near.zones[1].state.valid
+    with pytest.raises(ProfileUnreachable, match=rf"distal: bend [\d.]+ deg at {P:g} kPa is (out "
+                       r"of reach|reached only by a physically invalid state)"):
+        design_zones([straight, Zone(55.0, bend_angle_deg=top + 0.5, name="distal")], P, fwd)
     # twice the model's own reach along the zone inverse's diameter path
-    too_far = round(2.0 * zone_reach_deg(fwd, P, 55.0, 2.0)[1] + 1.0)
+    too_far = round(2.0 * top + 1.0)
     with pytest.raises(ProfileUnreachable, match=rf"distal: bend {too_far:g} deg at {P:g} kPa is "
                        r"out of reach.*reaches bend angle -?[\d.]+\.\.[\d.]+ deg \(> 0 toward "
                        r"side 1\)"):
@@ -292,6 +301,31 @@ def test_an_unreachable_pressure_profile_names_the_points_and_the_nearest_curve(
     if top - small > 3.0 * TOLERANCE_DEG:
         with pytest.raises(ProfileUnreachable, match="reachable alone, not together"):
             fit_pressure_profile([ProfilePoint(lo, top), ProfilePoint(hi, small)], fwd)
+
+
+def test_an_unreachable_profile_is_answered_with_a_valid_nearest_curve():
+    # Targets past the thinnest design's bends: the least squares heads for it, and where
+    # that design is past a strain limit (the default law: thin strands at 80 kPa tear the
+    # resin) the nearest curve must still be a valid design, named point by point.
+    fwd = ForwardModel(Actuator())
+    thin = (0.6, 2.4)
+    bad = [P for P in (80.0, 100.0, 120.0) if not fwd.states(*thin, [P])[0].valid]
+    hi = bad[0] if bad else 120.0
+    lo_bend, hi_bend = (s.bend_angle_deg for s in fwd.states(*thin, [20.0, hi]))
+    pts = [ProfilePoint(20.0, round(1.5 * lo_bend + 2.0)), ProfilePoint(hi, round(1.1 * hi_bend))]
+    with pytest.raises(ProfileUnreachable) as err:
+        fit_pressure_profile(pts, fwd)
+    msg, near = str(err.value), err.value.nearest
+    assert f"bend angle {pts[0].bend_angle_deg:g} deg at 20 kPa is out of reach" in msg
+    assert "the nearest reachable curve" in msg and near is not None
+    assert all(s.valid for s in near.states)
+    again = fwd.states(near.d1_mm, near.d2_mm, [20.0, hi])
+    assert all(s.valid for s in again)
+    for r, s in zip(near.residuals, again, strict=True):  # the curve is the forward model's
+        assert r.predicted == pytest.approx(s.bend_angle_deg, abs=1e-9)
+        assert r.reachable[0] <= r.predicted <= r.reachable[1]
+    if bad:
+        assert f"is physically invalid at {hi:g} kPa" in msg
 
 
 def test_bad_profile_points_are_refused():
