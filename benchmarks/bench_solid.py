@@ -9,6 +9,8 @@ Writes results.json (one record per solve) and the PNGs into --out; prints the t
 from __future__ import annotations
 
 import argparse
+import functools
+import itertools
 import json
 import math
 import time
@@ -16,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from model.constants import RESINS
+from cad.lattice import refined_surface, solid_surface
+from model.constants import DEFAULT_TOLERANCE_MM, RESINS
 from model.correction import corrected_segment_compliance_m_per_N, joint_cores_meet
 from model.geometry import Actuator, LatticeGeometry
 from model.solid import (
@@ -69,8 +72,6 @@ def beam_check(out: list[dict]) -> None:
     cantilever, against beam theory with the polygon's own A and I."""
     import manifold3d as m3d
 
-    from model.solid import _refined_surface
-
     d, L = 1.0, 8.0
     G = MAT.G_Pa
     kap = 6 * (1 + MAT.poisson) / (7 + 6 * MAT.poisson)
@@ -88,7 +89,7 @@ def beam_check(out: list[dict]) -> None:
             k_ax = MAT.E_Pa * A / Lm
             k_b = 1 / (Lm**3 / (12 * MAT.E_Pa * I) + Lm / (kap * G * A))
             t0 = time.perf_counter()
-            v, f = _refined_surface(cyl, h)
+            v, f = refined_surface(cyl, h)
             nodes, tets = tet_mesh(v, f, h, label="cylinder")
             ax = axial_stiffness_of_tets(nodes, tets, MAT.E_Pa, MAT.poisson, order)
             be = axial_stiffness_of_tets(nodes, tets, MAT.E_Pa, MAT.poisson, order,
@@ -108,8 +109,10 @@ def convergence(out: list[dict], g: LatticeGeometry, fractions, orders, toleranc
     for tol in tolerances:
         for order in orders:
             for fr in fractions:
-                r = solid_stiffness_N_per_m(g, MAT, g.d1_mm / fr, order, tolerance_mm=tol)
-                print(f"P{order}    {r.mesh_size_mm:.3f}  {tol if tol else 0.025:.3f}  "
+                surface = functools.partial(solid_surface,
+                                            tolerance_mm=tol or DEFAULT_TOLERANCE_MM)
+                r = solid_stiffness_N_per_m(g, MAT, g.d1_mm / fr, order, surface=surface)
+                print(f"P{order}    {r.mesh_size_mm:.3f}  {tol or DEFAULT_TOLERANCE_MM:.3f}  "
                       f"{r.dofs:8d}  {r.stiffness_N_per_m:10.3f}  {r.runtime_s:6.1f}  "
                       f"{r.peak_memory_MB:6.0f}  {r.iterations}")
                 out.append(record(g, r, part="convergence", tolerance_mm=tol, fraction=fr))
@@ -122,7 +125,7 @@ def _solve_recorded(out: list[dict], g: LatticeGeometry, layers: int, fraction: 
     of where the reference fails is part of the result). Returns the SolidResult or None."""
     gn = LatticeGeometry(g.radius_mm, g.alpha_deg, layers, g.d1_mm, g.d2_mm)
     try:
-        r = solid_stiffness_N_per_m(gn, MAT, g.d1_mm / fraction, order)
+        r = solid_stiffness_N_per_m(gn, MAT, g.d1_mm / fraction, order, surface=solid_surface)
     except (ValueError, RuntimeError, ArithmeticError) as exc:
         out.append({"part": part, "R_mm": g.radius_mm, "alpha_deg": g.alpha_deg,
                     "layers": layers, "d_mm": g.d1_mm, "error": f"{type(exc).__name__}: {exc}"})
@@ -171,12 +174,12 @@ def interior_check(out: list[dict], layers=(6, 12), fraction: float = 2.0) -> No
         cs = []
         for n in layers:
             gn = LatticeGeometry(g.radius_mm, g.alpha_deg, n, g.d1_mm, g.d2_mm)
-            r = solid_stiffness_N_per_m(gn, MAT, g.d1_mm / fraction, 1)
+            r = solid_stiffness_N_per_m(gn, MAT, g.d1_mm / fraction, 1, surface=solid_surface)
             out.append(record(gn, r, part="interior-check"))
             cs.append(r.interior_segment_compliance_m_per_N())
             flush(out)
         print(f"  R {g.radius_mm:g} alpha {g.alpha_deg:g} d {g.d1_mm:g}: "
-              + ", ".join(f"n {n}: {c:.4g}" for n, c in zip(layers, cs))
+              + ", ".join(f"n {n}: {c:.4g}" for n, c in zip(layers, cs, strict=True))
               + f" m/N; n {layers[0]} / n {layers[-1]} = {cs[0] / cs[-1]:.3f}")
 
 
@@ -236,7 +239,7 @@ def _last_step(r: dict) -> tuple[float, float]:
     return 1 / k[1] - b * n[1], b
 
 
-def _interior_records(out: list[dict]) -> dict[tuple, dict]:
+def interior_records(out: list[dict]) -> dict[tuple, dict]:
     """The converged interior solve per design (R, alpha, d), the longest if several."""
     best: dict[tuple, dict] = {}
     for r in out:
@@ -247,7 +250,7 @@ def _interior_records(out: list[dict]) -> dict[tuple, dict]:
     return best
 
 
-def _reference(r_fit: dict | None, r_int: dict | None):
+def solid_reference(r_fit: dict | None, r_int: dict | None):
     """The solid's interior per-segment compliance and its whole-lattice compliance 1/K(n):
     from the interior solve where there is one (its middle gaps; other lengths by adding or
     removing interior layers), else from the last step of the short layer fits."""
@@ -259,9 +262,9 @@ def _reference(r_fit: dict | None, r_int: dict | None):
     return 4 * b, (lambda n: a + b * n), "last step"
 
 
-def _monotone(r: dict | None) -> bool:
+def stiffness_falls_with_layers(r: dict | None) -> bool:
     k = r["stiffness_N_per_m"] if r else []
-    return all(k1 < k0 for k0, k1 in zip(k, k[1:]))
+    return all(k1 < k0 for k0, k1 in itertools.pairwise(k))
 
 
 def validation_table(out: list[dict]) -> str:
@@ -272,7 +275,7 @@ def validation_table(out: list[dict]) -> str:
 
     fits = {(r["R_mm"], r["alpha_deg"], r["d_mm"]): r for r in out
             if r.get("part") == "fit-summary"}
-    ints = _interior_records(out)
+    ints = interior_records(out)
     cols = " | ".join(f"K err n {n}: closed, corr." for n in TABLE_LAYERS)
     lines = [
         "| R mm | alpha deg | d mm | joint fraction | K(n) N/m, n = | c_seg solid m/N (from) | "
@@ -287,12 +290,12 @@ def validation_table(out: list[dict]) -> str:
         r_fit, r_int = fits.get(key), ints.get(key)
         pts = {}
         if r_fit:
-            pts.update(zip(r_fit["layers"], r_fit["stiffness_N_per_m"]))
+            pts.update(zip(r_fit["layers"], r_fit["stiffness_N_per_m"], strict=True))
         if r_int:
             pts[r_int["layers"]] = r_int["stiffness_N_per_m"]
         ns = sorted(pts)
         ks = ", ".join(f"{pts[n]:.4g}" for n in ns) + " (" + ", ".join(map(str, ns)) + ")"
-        if not _monotone({"stiffness_N_per_m": [pts[n] for n in ns]}):
+        if not stiffness_falls_with_layers({"stiffness_N_per_m": [pts[n] for n in ns]}):
             # a longer lattice cannot be stiffer: the reference itself is wrong here
             untrusted.append(f"R {R:g} / alpha {alpha:g} / d {d:g}: K(n) = {ks} rises with "
                              "n, not used")
@@ -300,7 +303,7 @@ def validation_table(out: list[dict]) -> str:
         if r_int is None and (r_fit is None or len(r_fit["layers"]) < 2):
             continue
         g = LatticeGeometry(R, alpha, 10, d, d)
-        cs, compliance_at, source = _reference(r_fit, r_int)
+        cs, compliance_at, source = solid_reference(r_fit, r_int)
         c0 = float(segment_compliance_m_per_N(d, R, alpha, MAT.E_Pa, MAT.poisson))
         c1 = float(corrected_segment_compliance_m_per_N(d, R, alpha, MAT.E_Pa, MAT.poisson))
         e0, e1 = c0 / cs - 1, c1 / cs - 1
@@ -384,9 +387,9 @@ def plots(out: list[dict]) -> None:
         from model.fidelity import joint_fraction
 
         fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
-        ints = _interior_records(out)
+        ints = interior_records(out)
         for r in fits:
-            pts = dict(zip(r["layers"], r["stiffness_N_per_m"]))
+            pts = dict(zip(r["layers"], r["stiffness_N_per_m"], strict=True))
             ri = ints.get((r["R_mm"], r["alpha_deg"], r["d_mm"]))
             if ri:
                 pts[ri["layers"]] = ri["stiffness_N_per_m"]
@@ -401,9 +404,9 @@ def plots(out: list[dict]) -> None:
                                  ("segment_compliance_corrected", "corrected", "s")):
             xs, ys = [], []
             for r in fits:
-                if not _monotone(r):
+                if not stiffness_falls_with_layers(r):
                     continue
-                cs, _, _ = _reference(r, ints.get((r["R_mm"], r["alpha_deg"], r["d_mm"])))
+                cs, _, _ = solid_reference(r, ints.get((r["R_mm"], r["alpha_deg"], r["d_mm"])))
                 g = LatticeGeometry(r["R_mm"], r["alpha_deg"], 10, r["d_mm"], r["d_mm"])
                 xs.append(joint_fraction(g))
                 ys.append(r[key] / cs)

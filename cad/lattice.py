@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import manifold3d
 import numpy as np
-import trimesh
 
 from cad.tessellation import TubeTessellation, revolve_sides, straddle_scale, tube_tessellation
 from model.constants import (
@@ -24,6 +24,9 @@ from model.constants import (
     PrinterLimits,
 )
 from model.geometry import Actuator, LatticeGeometry
+
+if TYPE_CHECKING:  # trimesh costs ~0.5 s to import and only the mesh checks need it
+    import trimesh
 
 QUARTER = 0.5 * math.pi
 
@@ -338,6 +341,8 @@ class LatticeMesh:
         return float(self.vertices[:, 2].min()), float(self.vertices[:, 2].max())
 
     def to_trimesh(self) -> trimesh.Trimesh:
+        import trimesh
+
         return trimesh.Trimesh(self.vertices, self.faces, process=False)
 
     def metadata(self) -> dict[str, str]:
@@ -531,6 +536,38 @@ def build_lattice(
         )
     return LatticeMesh(body, verts, faces, geometry, t, end_rings, g_exp, strands, tess, rings,
                        ring_sides)
+
+
+# ---------------------------------------------------------------------------------------------
+# The surface the solid finite elements mesh (model.solid takes it as arrays)
+
+
+def refined_surface(manifold: manifold3d.Manifold,
+                    mesh_size_mm: float) -> tuple[np.ndarray, np.ndarray]:
+    """A manifold's triangles with every edge split to at most mesh_size_mm (flat splits: the
+    geometry is unchanged), so TetGen's quality refinement leaves no long surface edge.
+
+    Returns vertices (nv, 3) float mm and faces (nf, 3) int64, outward-wound.
+    """
+    if not mesh_size_mm > 0:
+        raise ValueError(f"mesh_size_mm must be > 0 (got {mesh_size_mm!r})")
+    mesh = manifold.refine_to_length(mesh_size_mm).to_mesh64()
+    return (np.asarray(mesh.vert_properties, dtype=float)[:, :3],
+            np.asarray(mesh.tri_verts, dtype=np.int64))
+
+
+def solid_surface(geometry: LatticeGeometry, mesh_size_mm: float,
+                  tolerance_mm: float = DEFAULT_TOLERANCE_MM,
+                  end_rings: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The printed lattice's closed surface (end rings included), split to mesh_size_mm: what
+    `model.solid.solid_stiffness_N_per_m` meshes (its `surface` argument).
+
+    refuse_unprintable is off: the reference must reach the whole design space of issue 7
+    (d up to 2.5 mm), beyond the printable range the CAD checks guard.
+    """
+    lattice = build_lattice(geometry, tolerance_mm, end_rings=end_rings,
+                            refuse_unprintable=False)
+    return refined_surface(lattice.manifold, mesh_size_mm)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -9,6 +9,7 @@ from typing import Any
 
 import click
 
+from cad.lattice import solid_surface
 from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input
 from model.constants import DEFAULT_SILICONE, PAPER, RESINS, SILICONES
 from model.fidelity import (
@@ -147,7 +148,7 @@ def stiffness_lines(res: dict[str, Any]) -> list[str]:
 
 def stiffness_result(geo: LatticeGeometry, mat,
                      fidelity: str = DEFAULT_FIDELITY) -> dict[str, Any]:
-    ks = estimate_stiffness(geo, mat, fidelity)
+    ks = estimate_stiffness(geo, mat, fidelity, surface=solid_surface)
     closed = lattice_stiffness(geo.d1_mm, geo.d2_mm, geo.radius_mm, geo.alpha_deg, geo.layers,
                                mat)
     return {
@@ -335,7 +336,7 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
 
     fixed = defect_correction(closed_inverse,
                               lambda d1, d2: dataclasses.replace(geo, d1_mm=d1, d2_mm=d2),
-                              mat, fidelity)
+                              mat, fidelity, surface=solid_surface)
     geo = dataclasses.replace(geo, d1_mm=fixed.d1_mm, d2_mm=fixed.d2_mm)
     result = stiffness_result(geo, mat, fidelity)
     if fidelity != "closed-form":
@@ -387,7 +388,7 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
 
     defect_correction(closed_inverse,
                       lambda d1, d2: dataclasses.replace(act, d1_mm=d1, d2_mm=d2).lattice,
-                      mat, fidelity)
+                      mat, fidelity, surface=solid_surface)
     inv = solved["inv"]
     act = dataclasses.replace(act, d1_mm=inv.d1_mm, d2_mm=inv.d2_mm)
     result = {**stiffness_result(act.lattice, mat, fidelity), **inv.to_dict(),
@@ -432,7 +433,7 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
     pressures = parse_pressures(pressure_kpa or "20,40,60,70,80")
     act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
                            d1_mm, d2_mm)
-    scale = stiffness_scale(act.lattice, mat, fidelity)
+    scale = stiffness_scale(act.lattice, mat, fidelity, surface=solid_surface)
     res = run_model(act, pressures, silicone=silicone, resin=mat, stiffness_scale=scale)
     result = {**stiffness_result(act.lattice, mat, fidelity), "actuator": actuator_dict(act),
               "silicone": SILICONES[silicone].name,

@@ -21,6 +21,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from cad.lattice import solid_surface
 from dasper.spec import Spec, SpecError, target_kind
 from model.constants import FORM3, RESINS, SILICONES, Material, Silicone
 from model.fidelity import (
@@ -153,7 +154,8 @@ def resolve(spec: Spec) -> Design:
                 return (float(diameter_for_stiffness_mm(k1 / scale[0], *args, q=2)),
                         float(diameter_for_stiffness_mm(k2 / scale[1], *args, q=2)))
 
-            fixed = defect_correction(closed_inverse, lattice_of, resin, fidelity)
+            fixed = defect_correction(closed_inverse, lattice_of, resin, fidelity,
+                                      surface=solid_surface)
             d1, d2 = fixed.d1_mm, fixed.d2_mm
         else:
             from model.actuation import inverse_design
@@ -174,7 +176,7 @@ def resolve(spec: Spec) -> Design:
                     stiffer_side=fixed_side, stiffness_scale=scale, **fixed_d_arg)
                 return found["inv"].d1_mm, found["inv"].d2_mm
 
-            defect_correction(closed_inverse, lattice_of, resin, fidelity)
+            defect_correction(closed_inverse, lattice_of, resin, fidelity, surface=solid_surface)
             d1, d2 = found["inv"].d1_mm, found["inv"].d2_mm
             solved["inverse"] = found["inv"].to_dict()
     except UnreachableTarget as exc:
@@ -186,7 +188,7 @@ def resolve(spec: Spec) -> Design:
     actuator = None if lattice_only else _actuator(spec, d1, d2)
     lattice = _lattice_geometry(spec, actuator, d1, d2)
     try:
-        stiff = estimate_stiffness(lattice, resin, fidelity)
+        stiff = estimate_stiffness(lattice, resin, fidelity, surface=solid_surface)
     except (ArithmeticError, RuntimeError, ValueError) as exc:
         raise DesignError(f"[simulation].fidelity {fidelity}: {exc}") from None
     closed = lattice_stiffness(d1, d2, lattice.radius_mm, lattice.alpha_deg, lattice.layers,

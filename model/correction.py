@@ -42,7 +42,7 @@ def rigid_joint_half_length_mm(
     return r2 / np.sin(2.0 * np.radians(np.asarray(alpha_deg, dtype=float)))
 
 
-def _segment_compliance_one(
+def segment_compliance_with_cores(
     d: float, R: float, alpha: float, E: float, nu: float, s_rigid: float,
     bulge: float, bulge_half: float, terms: tuple[str, ...],
 ) -> float:
@@ -128,9 +128,9 @@ def corrected_segment_compliance_m_per_N(
         if 2 * max(s_r, s_l) >= length:
             out[idx] = math.nan
             continue
-        c_r = _segment_compliance_one(d * MM, R * MM, alpha, E, nu, s_r * MM, bulge, bh * MM,
+        c_r = segment_compliance_with_cores(d * MM, R * MM, alpha, E, nu, s_r * MM, bulge, bh * MM,
                                       TERMS[terms])
-        c_l = _segment_compliance_one(d * MM, R * MM, alpha, E, nu, s_l * MM, 0.0, bh * MM,
+        c_l = segment_compliance_with_cores(d * MM, R * MM, alpha, E, nu, s_l * MM, 0.0, bh * MM,
                                       TERMS[terms])
         out[idx] = 4.0 / (2.0 / c_r + 2.0 / c_l)
     return out

@@ -5,7 +5,8 @@ Four methods (docs/speed-accuracy.md places each on a runtime/error chart):
 - "corrected": the same with rigid joint cores, derived from the geometry (model/correction.py);
 - "frame": beam finite elements of the whole lattice with clamped ends (model/frame.py), ~30 ms;
 - "solid": tetrahedral finite elements of the printed part (model/solid.py, the `fem` extra),
-  tens of seconds.
+  tens of seconds; the caller passes the part's surface (`surface=`, a
+  `model.solid.SurfaceBuilder` such as `cad.lattice.solid_surface`): model builds no geometry.
 The closed form is the default ("model no more than a scene needs"); `closed_form_warnings`
 names the designs where its error against the solid reference is not within the stated bound,
 and the finer methods are offered there. Higher-fidelity stiffnesses enter the inverse problems
@@ -19,10 +20,14 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from model.constants import Limit, Material
 from model.geometry import LatticeGeometry
 from model.stiffness import lattice_stiffness, resolve_material
+
+if TYPE_CHECKING:  # model.solid loads nothing heavy either, but only the solid path needs it
+    from model.solid import SurfaceBuilder
 
 FIDELITIES = ("closed-form", "corrected", "frame", "solid")
 #: The design basis unless asked otherwise: the paper's model class, until prints say otherwise
@@ -163,17 +168,23 @@ class StiffnessEstimate:
 
 
 def estimate_stiffness(geometry: LatticeGeometry, material: Material | str = "flexible-resin",
-                       fidelity: str = DEFAULT_FIDELITY) -> StiffnessEstimate:
+                       fidelity: str = DEFAULT_FIDELITY, *,
+                       surface: SurfaceBuilder | None = None) -> StiffnessEstimate:
     """Whole and half stiffness of a lattice by the chosen method (cached: a solid estimate
-    takes minutes, and the defect correction and the report ask for the same design again)."""
+    takes minutes, and the defect correction and the report ask for the same design again).
+
+    `surface` builds the printed part's surface for the "solid" method (required there,
+    unused by the others): see model.solid.SurfaceBuilder.
+    """
     if fidelity not in FIDELITIES:
         raise ValueError(f"fidelity must be one of {', '.join(FIDELITIES)} (got {fidelity!r})")
-    return _estimate_cached(geometry, resolve_material(material), fidelity)
+    return _estimate_cached(geometry, resolve_material(material), fidelity,
+                            surface if fidelity == "solid" else None)
 
 
 @functools.lru_cache(maxsize=256)
-def _estimate_cached(geometry: LatticeGeometry, material: Material,
-                     fidelity: str) -> StiffnessEstimate:
+def _estimate_cached(geometry: LatticeGeometry, material: Material, fidelity: str,
+                     surface: SurfaceBuilder | None = None) -> StiffnessEstimate:
     """Whole and half stiffness of a lattice by the chosen method.
 
     Halves: the closed form treats them as independent; the frame model reports the share of
@@ -219,7 +230,11 @@ def _estimate_cached(geometry: LatticeGeometry, material: Material,
                                  tuple(res.half_stiffness_N_per_m), time.perf_counter() - t0,
                                  (), f"frame FE, {res.elements} Timoshenko elements, clamped "
                                  f"ends, residual {res.residual:.1e}")
-    k, detail = _solid_stiffness(g, mat)
+    if surface is None:
+        # a caller's bug, not bad input: the layer above model must hand the surface in
+        raise TypeError("fidelity 'solid' needs surface=, the printed part's surface builder "
+                        "(e.g. cad.lattice.solid_surface): model builds no geometry")
+    k, detail = solid_stiffness(g, mat, surface)
     k1, k2 = closed.half_stiffness_N_per_m
     share = k1 / (k1 + k2)
     return StiffnessEstimate(fidelity, k, (k * share, k * (1 - share)),
@@ -242,18 +257,23 @@ SOLID_LENGTHS = (SOLID_MAX_WHOLE_LAYERS, SOLID_MAX_WHOLE_LAYERS + 1, SOLID_MAX_W
                  SOLID_MAX_WHOLE_LAYERS + 2)
 
 
-def _solid_stiffness(g: LatticeGeometry, mat: Material) -> tuple[float, str]:
+def solid_stiffness(g: LatticeGeometry, mat: Material,
+                    surface: SurfaceBuilder) -> tuple[float, str]:
+    """Whole-lattice stiffness by the solid FE (N/m) and how it was found: the whole lattice
+    up to SOLID_MAX_WHOLE_LAYERS, else a shorter one (SOLID_LENGTHS in turn) with its middle
+    layer gaps repeated."""
     from model.solid import SolidMeshError, solid_stiffness_N_per_m
 
     if g.layers <= SOLID_MAX_WHOLE_LAYERS:
-        res = solid_stiffness_N_per_m(g, mat, check=True, layer_compliances=False)
+        res = solid_stiffness_N_per_m(g, mat, check=True, layer_compliances=False,
+                                      surface=surface)
         return res.stiffness_N_per_m, (f"solid FE, {res.dofs} unknowns, P{res.order}, residual "
                                        f"{res.residual:.1e}, {res.mesher}, {res.runtime_s:.0f} s")
     failures = []
     for n0 in (n for n in SOLID_LENGTHS if n < g.layers):
         short = LatticeGeometry(g.radius_mm, g.alpha_deg, n0, g.d1_mm, g.d2_mm)
         try:
-            res = solid_stiffness_N_per_m(short, mat, check=True)
+            res = solid_stiffness_N_per_m(short, mat, check=True, surface=surface)
         except SolidMeshError as exc:
             failures.append(f"{n0} layers: {exc}")
             continue
@@ -268,13 +288,14 @@ def _solid_stiffness(g: LatticeGeometry, mat: Material) -> tuple[float, str]:
     raise SolidMeshError("no length of the lattice meshed: " + "; ".join(failures))
 
 
-def stiffness_scale(geometry: LatticeGeometry, material: Material | str,
-                    fidelity: str) -> tuple[float, float]:
+def stiffness_scale(geometry: LatticeGeometry, material: Material | str, fidelity: str, *,
+                    surface: SurfaceBuilder | None = None) -> tuple[float, float]:
     """Per-side ratio (fine / closed form) of the half stiffnesses: the defect correction the
-    actuation model and the inverse problems apply to the closed form."""
+    actuation model and the inverse problems apply to the closed form (`surface`: as in
+    estimate_stiffness)."""
     if fidelity == "closed-form":
         return (1.0, 1.0)
-    fine = estimate_stiffness(geometry, material, fidelity)
+    fine = estimate_stiffness(geometry, material, fidelity, surface=surface)
     g = geometry
     closed = lattice_stiffness(g.d1_mm, g.d2_mm, g.radius_mm, g.alpha_deg, g.layers, material)
     return tuple(f / c for f, c in zip(fine.half_stiffness_N_per_m,
@@ -299,6 +320,8 @@ def defect_correction(
     fidelity: str,
     rtol: float = 1e-4,
     max_iterations: int = 12,
+    *,
+    surface: SurfaceBuilder | None = None,
 ) -> CorrectedSolve:
     """Solve an inverse problem with a finer stiffness method at closed-form cost per step.
 
@@ -307,6 +330,7 @@ def defect_correction(
     until the diameters move by less than `rtol`. The fine/closed ratio varies slowly with d
     (docs/speed-accuracy.md), so two or three fine evaluations suffice; no convergence within
     `max_iterations` raises ArithmeticError rather than returning an unconverged design.
+    `surface`: the part's surface builder, needed by the "solid" method (estimate_stiffness).
     """
     scale = (1.0, 1.0)
     x = solve(scale)
@@ -314,7 +338,7 @@ def defect_correction(
         return CorrectedSolve(x[0], x[1], scale, 0, 0.0)
 
     def fixed_point_map(d: tuple[float, float]) -> tuple[tuple[float, float], tuple[float, float]]:
-        sc = stiffness_scale(lattice_of(*d), material, fidelity)
+        sc = stiffness_scale(lattice_of(*d), material, fidelity, surface=surface)
         return solve(sc), sc
 
     # x* = F(x*), F(x) = closed-form inverse with the fine/closed ratio measured at x. Plain

@@ -1,9 +1,10 @@
 """Solid finite-element reference for the lattice's axial stiffness (docs/solid.md).
 
-Linear-elastic tetrahedra (P1 or P2, scikit-fem) on a TetGen mesh of the printed solid (the
-surface `cad.lattice` writes, end rings included), loaded as on the paper's test bench: the
-z = z_min face clamped, the z = z_max face moved by a rigid plate (one axial displacement, no
-lateral motion). Needs the optional extra ``fem``; every heavy import is inside a function, so
+Linear-elastic tetrahedra (P1 or P2, scikit-fem) on a TetGen mesh of the printed solid, loaded
+as on the paper's test bench: the z = z_min face clamped, the z = z_max face moved by a rigid
+plate (one axial displacement, no lateral motion). The solid's surface comes in as arrays from
+the caller (a `SurfaceBuilder`, e.g. `cad.lattice.solid_surface`): model knows no geometry
+library. Needs the optional extra ``fem``; every heavy import is inside a function, so
 ``import model`` works without it.
 """
 
@@ -15,7 +16,7 @@ import os
 import tempfile
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,6 +25,11 @@ from numpy.typing import ArrayLike, NDArray
 from model.constants import Material
 from model.geometry import LatticeGeometry
 from model.stiffness import lattice_stiffness_N_per_m, resolve_material
+
+#: Builds a lattice's closed, outward-wound surface with no edge longer than the mesh size:
+#: (geometry, mesh_size_mm) -> (vertices (nv, 3) float mm, faces (nf, 3) int). The layer above
+#: model supplies it (cad.lattice.solid_surface), so model imports no geometry library.
+SurfaceBuilder = Callable[[LatticeGeometry, float], tuple[NDArray, NDArray]]
 
 #: regular-tetrahedron volume per cubed edge, 1 / (6 sqrt 2): turns a target edge length into
 #: TetGen's maximum-volume constraint
@@ -546,13 +552,6 @@ def axial_stiffness_of_tets(
     }
 
 
-def _refined_surface(manifold, mesh_size_mm: float) -> tuple[NDArray, NDArray]:
-    """Split the surface's edges to the target length (flat splits: the geometry is unchanged)."""
-    mesh = manifold.refine_to_length(mesh_size_mm).to_mesh64()
-    return (np.asarray(mesh.vert_properties, dtype=float)[:, :3],
-            np.asarray(mesh.tri_verts, dtype=np.int64))
-
-
 def solid_stiffness_of_surface(
     vertices: ArrayLike,
     faces: ArrayLike,
@@ -617,16 +616,6 @@ def default_mesh_size_mm(geometry: LatticeGeometry, order: int = 2) -> float:
     return d / (2.0 if order == 2 else 4.0)
 
 
-def _lattice_manifold(geometry: LatticeGeometry, tolerance_mm: float | None, end_rings: bool):
-    from cad.lattice import build_lattice  # lazy: model imports no geometry library at load
-
-    kwargs = {} if tolerance_mm is None else {"tolerance_mm": tolerance_mm}
-    # refuse_unprintable off: the reference must reach the whole design space of issue 7
-    # (d up to 2.5 mm), beyond the printable range the CAD checks guard
-    return build_lattice(geometry, end_rings=end_rings, refuse_unprintable=False,
-                         **kwargs).manifold
-
-
 def _describe(geometry: LatticeGeometry) -> str:
     g = geometry
     return (
@@ -640,13 +629,13 @@ def solid_stiffness_N_per_m(
     material: Material | str = "flexible-resin",
     mesh_size_mm: float | None = None,
     order: int = 2,
-    tolerance_mm: float | None = None,
-    end_rings: bool = True,
+    *,
+    surface: SurfaceBuilder,
     rtol: float = 1e-8,
     check: bool = False,
     layer_compliances: bool = True,
 ) -> SolidResult:
-    """Solid FE axial stiffness of the printed lattice (cad.lattice's solid, end rings included).
+    """Solid FE axial stiffness of the printed lattice (the surface `surface` builds for it).
 
     Parameters
     ----------
@@ -654,8 +643,9 @@ def solid_stiffness_N_per_m(
     material : Material or resin name
     mesh_size_mm : float, mm, optional   target tet edge; default `default_mesh_size_mm`
     order : 1 or 2                       P1 or P2 tetrahedra (P1 locks in bending: docs/solid.md)
-    tolerance_mm : float, mm, optional   chordal tolerance of the CAD surface (cad's default)
-    end_rings : bool                     build the end rings (the printed part has them)
+    surface : SurfaceBuilder             the lattice's closed surface split to the mesh size
+                                         (cad.lattice.solid_surface: end rings included; bind
+                                         its tolerance_mm or end_rings with functools.partial)
     rtol : float                         relative residual tolerance of the CG solve
     check : bool                         raise SolidSolveError instead of returning converged=False
     layer_compliances : bool             also partition the strain energy by layer gap: a second
@@ -670,8 +660,7 @@ def solid_stiffness_N_per_m(
     if not h > 0:
         raise ValueError(f"mesh_size_mm must be > 0 (got {mesh_size_mm!r})")
     start = time.perf_counter()
-    man = _lattice_manifold(geometry, tolerance_mm, end_rings)
-    v, f = _refined_surface(man, h)
+    v, f = surface(geometry, h)
     t_cad = time.perf_counter() - start
     # the joint planes z = k h bound the layer gaps; the collars' outer halves lie outside
     planes = geometry.layer_spacing_mm * np.arange(geometry.layers + 1) if layer_compliances else ()
@@ -704,8 +693,9 @@ def solid_study(
     material: Material | str = "flexible-resin",
     mesh_sizes_mm: Sequence[float] | None = None,
     orders: Sequence[int] = (1, 2),
-    tolerance_mm: float | None = None,
     include_closed_form: bool = True,
+    *,
+    surface: SurfaceBuilder,
 ) -> list[StudyPoint]:
     """Run the solid FE at each (order, mesh size) and the closed form: chart points.
 
@@ -721,7 +711,7 @@ def solid_study(
         points.append(StudyPoint("closed form", time.perf_counter() - t0, k))
     for order in orders:
         for h in sizes:
-            r = solid_stiffness_N_per_m(geometry, material, h, order, tolerance_mm)
+            r = solid_stiffness_N_per_m(geometry, material, h, order, surface=surface)
             points.append(
                 StudyPoint(
                     f"solid P{order} h={h:.3f}mm",

@@ -80,24 +80,28 @@ def test_solid_fidelity_solves_six_layers_and_repeats_the_middle_gaps(monkeypatc
     series with the middle gaps' compliance. The FE is replaced by a record here (its own
     checks live in test_solid.py), so this checks the bookkeeping exactly."""
     import model.solid as solid
-    from model.fidelity import SOLID_MAX_WHOLE_LAYERS, _solid_stiffness
+    from model.fidelity import SOLID_MAX_WHOLE_LAYERS, solid_stiffness
     from model.stiffness import resolve_material
 
     asked = []
     gaps = (1e-3, 3e-3, 4e-3, 4e-3, 3e-3, 1e-3)  # m/N per gap, ends stiffened by the collars
 
+    def surface(g, h):  # the caller's surface builder reaches the solve unchanged
+        raise AssertionError("the fake solve builds no surface")
+
     def fake(g, material, *a, **k):
+        assert k["surface"] is surface
         asked.append(g.layers)
         return solid.SolidResult(1 / sum(gaps), 1000, 1.0, 1.0, True, 1e-9, 1e-9, 2, 0.5, 1,
                                  1, "direct", 0, layer_compliance_m_per_N=gaps[:g.layers])
 
     monkeypatch.setattr(solid, "solid_stiffness_N_per_m", fake)
     mat = resolve_material("flexible-resin")
-    k, detail = _solid_stiffness(LatticeGeometry(5.0, 15.0, 10, 1.11, 1.11), mat)
+    k, detail = solid_stiffness(LatticeGeometry(5.0, 15.0, 10, 1.11, 1.11), mat, surface)
     assert asked == [SOLID_MAX_WHOLE_LAYERS] == [6]
     assert k == pytest.approx(1 / (sum(gaps) + 4 * 4e-3))
     assert "repeated to n 10" in detail
-    k_short, _ = _solid_stiffness(LatticeGeometry(5.0, 15.0, 4, 1.11, 1.11), mat)
+    k_short, _ = solid_stiffness(LatticeGeometry(5.0, 15.0, 4, 1.11, 1.11), mat, surface)
     assert asked[-1] == 4 and k_short == pytest.approx(1 / sum(gaps))
 
 
@@ -119,20 +123,26 @@ def test_corrected_error_ranges_are_the_solid_records():
     (benchmarks/results/results.json), band by band: the text cannot drift from the data."""
     import json
 
-    from benchmarks.bench_solid import MAT, _interior_records, _monotone, _reference, summarize
+    from benchmarks.bench_solid import (
+        MAT,
+        interior_records,
+        solid_reference,
+        stiffness_falls_with_layers,
+        summarize,
+    )
     from benchmarks.speed_accuracy import RECORDS
     from model.correction import corrected_segment_compliance_m_per_N
     from model.fidelity import CORRECTED_ERROR_RANGES, corrected_band
 
     out = json.loads(RECORDS.read_text())
     summarize(out)
-    interior = _interior_records(out)
+    interior = interior_records(out)
     errors = {band: [] for band in CORRECTED_ERROR_RANGES}
     for r in out:
-        if r.get("part") != "fit-summary" or not _monotone(r):
+        if r.get("part") != "fit-summary" or not stiffness_falls_with_layers(r):
             continue
         R, alpha, d = r["R_mm"], r["alpha_deg"], r["d_mm"]
-        c_solid, _, _ = _reference(r, interior.get((R, alpha, d)))
+        c_solid, _, _ = solid_reference(r, interior.get((R, alpha, d)))
         c_corr = float(corrected_segment_compliance_m_per_N(d, R, alpha, MAT.E_Pa, MAT.poisson))
         errors[corrected_band(LatticeGeometry(R, alpha, 10, d, d))].append(c_corr / c_solid - 1)
     for band, (lo, hi) in CORRECTED_ERROR_RANGES.items():
@@ -143,7 +153,8 @@ def test_solid_fidelity_tries_the_next_length_when_one_does_not_mesh(monkeypatch
     """TetGen fails on some lattice lengths and not the next (DAS-PER A: 6 layers); the solid
     estimate moves on to 7, then 5, then 8, and says which length it used."""
     import model.solid as solid
-    from model.fidelity import _solid_stiffness
+    from cad.lattice import solid_surface
+    from model.fidelity import solid_stiffness
     from model.stiffness import resolve_material
 
     asked = []
@@ -158,14 +169,14 @@ def test_solid_fidelity_tries_the_next_length_when_one_does_not_mesh(monkeypatch
 
     monkeypatch.setattr(solid, "solid_stiffness_N_per_m", fake)
     mat = resolve_material("flexible-resin")
-    k, detail = _solid_stiffness(LatticeGeometry(7.5, 15.0, 16, 1.5, 2.0), mat)
+    k, detail = solid_stiffness(LatticeGeometry(7.5, 15.0, 16, 1.5, 2.0), mat, solid_surface)
     assert asked == [6, 7, 5]
     assert k == pytest.approx(1 / (2e-3 + 14 * 4e-3)) and "at 5 layers" in detail
     asked.clear()
     monkeypatch.setattr(solid, "solid_stiffness_N_per_m",
                         lambda g, *a, **k: (_ for _ in ()).throw(solid.SolidMeshError("x")))
     with pytest.raises(solid.SolidMeshError, match="no length of the lattice meshed"):
-        _solid_stiffness(LatticeGeometry(7.5, 15.0, 16, 1.5, 2.0), mat)
+        solid_stiffness(LatticeGeometry(7.5, 15.0, 16, 1.5, 2.0), mat, solid_surface)
 
 
 def test_corrected_error_on_unequal_halves_is_the_solid_records():

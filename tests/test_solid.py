@@ -11,12 +11,13 @@ import math
 import numpy as np
 import pytest
 
+from cad.lattice import refined_surface, solid_surface
 from model.constants import RESINS
 from model.correction import (
-    _segment_compliance_one,
     corrected_segment_compliance_m_per_N,
     joint_cores_meet,
     rigid_joint_half_length_mm,
+    segment_compliance_with_cores,
 )
 from model.geometry import LatticeGeometry
 from model.stiffness import lattice_stiffness_N_per_m, segment_compliance_m_per_N
@@ -33,7 +34,7 @@ def test_correction_without_rigid_zone_is_the_closed_form(terms, d, R, a):
     from model.stiffness import TERMS
 
     c0 = float(segment_compliance_m_per_N(d, R, a, MAT.E_Pa, MAT.poisson, terms))
-    c = _segment_compliance_one(d * 1e-3, R * 1e-3, math.radians(a), MAT.E_Pa, MAT.poisson,
+    c = segment_compliance_with_cores(d * 1e-3, R * 1e-3, math.radians(a), MAT.E_Pa, MAT.poisson,
                                 0.0, 0.0, 1.0, TERMS[terms])
     assert c == pytest.approx(c0, rel=1e-12)
 
@@ -89,7 +90,7 @@ def _polygon_strand(solid, d, L, h):
     import manifold3d as m3d
 
     sides = max(8, math.ceil(math.pi * d / h))
-    v, f = solid._refined_surface(m3d.Manifold.cylinder(L, d / 2, d / 2, sides), h)
+    v, f = refined_surface(m3d.Manifold.cylinder(L, d / 2, d / 2, sides), h)
     r = d / 2 * 1e-3
     area = 0.5 * sides * r**2 * math.sin(2 * math.pi / sides)
     th = 2 * math.pi / sides
@@ -152,7 +153,8 @@ def coarse_solid():
     """One coarse solve shared by the tests below (it is the suite's most expensive step)."""
     solid = _fem()
     g = LatticeGeometry(radius_mm=3.0, alpha_deg=30.0, layers=2, d1_mm=0.8, d2_mm=0.8)
-    return g, solid.solid_stiffness_N_per_m(g, mesh_size_mm=0.4, order=2, check=True)
+    return g, solid.solid_stiffness_N_per_m(g, mesh_size_mm=0.4, order=2, check=True,
+                                         surface=solid_surface)
 
 
 def test_coarse_lattice_solid_against_closed_forms(coarse_solid):
@@ -255,7 +257,7 @@ def test_shallow_crossing_is_meshed_by_the_surface_keeping_retry():
     (already split) surface meshes it, and says so."""
     solid = _fem()
     g = LatticeGeometry(radius_mm=10.0, alpha_deg=8.0, layers=2, d1_mm=0.8, d2_mm=0.8)
-    v, f = solid._refined_surface(solid._lattice_manifold(g, None, True), 0.4)
+    v, f = solid_surface(g, 0.4)
     report: dict = {}
     nodes, tets = solid.tet_mesh(v, f, 0.4, label="shallow", report=report)
     assert report["mesher"] == "tetgen -pqY (retry)"
