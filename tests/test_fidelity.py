@@ -196,3 +196,58 @@ def test_corrected_error_on_unequal_halves_is_the_solid_records():
     das_per_a = LatticeGeometry(7.5, 14.86, 16, 1.5, 2.0)
     assert "unequal halves" in corrected_form_warnings(das_per_a)[0]
     assert not any("unequal" in w for w in corrected_form_warnings(TABLE_II))
+
+
+@pytest.fixture
+def solid_recording(monkeypatch):
+    """The solid FE replaced by 1.2 x the closed form (uniform layer gaps), recording the
+    surface builder each call was handed; the estimate cache emptied before and after."""
+    import model.fidelity as fidelity
+    import model.solid as solid
+    from model.stiffness import lattice_stiffness_N_per_m
+
+    surfaces: list = []
+
+    def fake(g, material, *a, **k):
+        surfaces.append(k["surface"])
+        K = 1.2 * sum(lattice_stiffness_N_per_m(d, g.radius_mm, g.alpha_deg, g.layers, material,
+                                                q=2) for d in (g.d1_mm, g.d2_mm))
+        gaps = (1 / (K * g.layers),) * g.layers
+        return solid.SolidResult(K, 1000, 1.0, 1.0, True, 1e-9, 1e-9, 2, 0.5, 1, 1, "direct", 0,
+                                 layer_compliance_m_per_N=gaps)
+
+    monkeypatch.setattr(solid, "solid_stiffness_N_per_m", fake)
+    fidelity._estimate_cached.cache_clear()
+    yield surfaces
+    fidelity._estimate_cached.cache_clear()
+
+
+def test_dasper_hands_the_cad_surface_to_the_solid_fidelity(solid_recording):
+    """model builds no geometry: `--fidelity solid` works because dasper passes cad's surface
+    builder, in the CLI commands and in the design pipeline alike."""
+    from cad.lattice import solid_surface
+    from dasper.pipeline import resolve
+    from dasper.spec import parse
+
+    surfaces = solid_recording
+    res = CliRunner().invoke(main, ["simulate", "--d1", "1.0", "--radius-mm", "5", "--layers",
+                                    "4", "--fidelity", "solid", "--json"])
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["stiffness_method"] == "solid"
+    assert surfaces and all(s is solid_surface for s in surfaces)
+    surfaces.clear()
+    res = CliRunner().invoke(main, ["solve", "--stiffness", "25", "--radius-mm", "5",
+                                    "--layers", "4", "--fidelity", "solid", "--json"])
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["stiffness_N_per_m"] == pytest.approx(25, rel=1e-3)
+    assert surfaces and all(s is solid_surface for s in surfaces)
+    surfaces.clear()
+    design = resolve(parse({"target": {"stiffness_N_per_m": 25.0},
+                            "simulation": {"fidelity": "solid"}}))
+    assert design.fidelity == "solid"
+    assert surfaces and all(s is solid_surface for s in surfaces)
+
+
+def test_solid_fidelity_without_a_surface_is_a_callers_bug():
+    with pytest.raises(TypeError, match="needs surface="):
+        estimate_stiffness(TABLE_II, fidelity="solid")
