@@ -267,7 +267,8 @@ def end_rings_for(geometry: LatticeGeometry) -> tuple[EndRing, EndRing]:
             f"larger angle"
         )
     R = geometry.radius_mm
-    return tuple(EndRing(R - 0.5 * w, R + 0.5 * w, t, z) for z in (0.0, geometry.length_mm))
+    return (EndRing(R - 0.5 * w, R + 0.5 * w, t, 0.0),
+            EndRing(R - 0.5 * w, R + 0.5 * w, t, geometry.length_mm))
 
 
 def _full_ring_height_mm(geometry: LatticeGeometry) -> float:

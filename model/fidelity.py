@@ -226,8 +226,9 @@ def _estimate_cached(geometry: LatticeGeometry, material: Material, fidelity: st
             raise FrameSolveError(
                 f"frame solve flagged unreliable (residual {res.residual:.1e}, condition "
                 f"{res.condition_estimate:.1e})")
-        return StiffnessEstimate(fidelity, res.stiffness_N_per_m,
-                                 tuple(res.half_stiffness_N_per_m), time.perf_counter() - t0,
+        h1, h2 = res.half_stiffness_N_per_m
+        return StiffnessEstimate(fidelity, res.stiffness_N_per_m, (h1, h2),
+                                 time.perf_counter() - t0,
                                  (), f"frame FE, {res.elements} Timoshenko elements, clamped "
                                  f"ends, residual {res.residual:.1e}")
     if surface is None:
@@ -298,8 +299,8 @@ def stiffness_scale(geometry: LatticeGeometry, material: Material | str, fidelit
     fine = estimate_stiffness(geometry, material, fidelity, surface=surface)
     g = geometry
     closed = lattice_stiffness(g.d1_mm, g.d2_mm, g.radius_mm, g.alpha_deg, g.layers, material)
-    return tuple(f / c for f, c in zip(fine.half_stiffness_N_per_m,
-                                       closed.half_stiffness_N_per_m, strict=True))
+    (f1, f2), (c1, c2) = fine.half_stiffness_N_per_m, closed.half_stiffness_N_per_m
+    return (f1 / c1, f2 / c2)
 
 
 
@@ -353,7 +354,7 @@ def defect_correction(
         if change < rtol:
             return CorrectedSolve(y[0], y[1], scale, it, change)
         nxt = list(y)
-        if prev_x is not None:
+        if prev_x is not None and prev_h is not None:
             for i in (0, 1):
                 dh = h[i] - prev_h[i]
                 if dh != 0 and x[i] != prev_x[i]:

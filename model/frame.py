@@ -174,20 +174,22 @@ def element_stiffness_global(
     ne = L.size
     K = np.zeros((ne, 12, 12))
 
-    def put(i: int, j: int, v: NDArray) -> None:
+    # (row, column, value) of the upper triangle; the matrix is symmetric
+    entries = (
+        (0, 0, ka), (6, 6, ka), (0, 6, -ka),
+        (3, 3, kt), (9, 9, kt), (3, 9, -kt),
+        # bending in the local x-y plane: v (1, 7) with theta_z (5, 11)
+        (1, 1, k12), (7, 7, k12), (1, 7, -k12),
+        (1, 5, k6), (1, 11, k6), (7, 5, -k6), (7, 11, -k6),
+        (5, 5, k4), (11, 11, k4), (5, 11, k2),
+        # bending in the local x-z plane: w (2, 8) with theta_y (4, 10); opposite coupling sign
+        (2, 2, k12), (8, 8, k12), (2, 8, -k12),
+        (2, 4, -k6), (2, 10, -k6), (8, 4, k6), (8, 10, k6),
+        (4, 4, k4), (10, 10, k4), (4, 10, k2),
+    )
+    for i, j, v in entries:
         K[:, i, j] = v
         K[:, j, i] = v
-
-    put(0, 0, ka), put(6, 6, ka), put(0, 6, -ka)
-    put(3, 3, kt), put(9, 9, kt), put(3, 9, -kt)
-    # bending in the local x-y plane: v (1, 7) with theta_z (5, 11)
-    put(1, 1, k12), put(7, 7, k12), put(1, 7, -k12)
-    put(1, 5, k6), put(1, 11, k6), put(7, 5, -k6), put(7, 11, -k6)
-    put(5, 5, k4), put(11, 11, k4), put(5, 11, k2)
-    # bending in the local x-z plane: w (2, 8) with theta_y (4, 10); opposite coupling sign
-    put(2, 2, k12), put(8, 8, k12), put(2, 8, -k12)
-    put(2, 4, -k6), put(2, 10, -k6), put(8, 4, k6), put(8, 10, k6)
-    put(4, 4, k4), put(10, 10, k4), put(4, 10, k2)
 
     # K_global = T^T K_local T with T = blockdiag(lam x 4), done 3x3 block by block.
     Kb = K.reshape(ne, 4, 3, 4, 3)
@@ -309,10 +311,10 @@ def _solve(
 
 
 def _converged(residual: float, cond: float) -> bool:
-    ok = residual < MAX_RESIDUAL and math.isfinite(residual)
+    ok = bool(residual < MAX_RESIDUAL and math.isfinite(residual))
     if not math.isnan(cond):
-        ok = ok and cond * np.finfo(float).eps < MAX_ERROR_BOUND
-    return bool(ok)
+        ok = ok and bool(cond * np.finfo(float).eps < MAX_ERROR_BOUND)
+    return ok
 
 
 def _terms_options(terms: str) -> tuple[float, bool]:
@@ -477,8 +479,8 @@ def lattice_mesh(
     hand = np.array([s[0] for s in STRAND_SET], dtype=float)
     phase = np.array([s[1] for s in STRAND_SET])
     # segments indexed (gap k, strand s) -> 4 k + s
-    gk, st = np.meshgrid(np.arange(n), np.arange(4), indexing="ij")
-    gk, st = gk.ravel(), st.ravel()
+    gap_grid, strand_grid = np.meshgrid(np.arange(n), np.arange(4), indexing="ij")
+    gk, st = gap_grid.ravel(), strand_grid.ravel()
     ns = gk.size
 
     def joint_of(layer: NDArray, phi: NDArray) -> NDArray:

@@ -227,7 +227,7 @@ def section_force_moment_quadrature(
     a = np.asarray(stretch_centre, dtype=float)[..., None]
     b = np.asarray(theta_per_mm, dtype=float)[..., None]
     u, w = gauss_chebyshev_rule(order)
-    F = M = 0.0
+    F = M = np.zeros(())  # 0-d: the disks' sums broadcast onto it
     for r, s in zip(section.radii_mm, section.signs, strict=True):
         x = r * u
         sn = nominal_stress_MPa(a - b * x, C1_MPa)
@@ -250,7 +250,7 @@ def quadrature_error_table(
     orders: tuple[int, ...] = (2, 4, 6, 8, 12, 16, 24, 32, 48),
     repeats: int = 200,
     max_eccentricity: float = 0.9,
-) -> list[dict[str, float]]:
+) -> list[dict[str, float | str]]:
     """Measured error and cost of the section integrals: quadrature order vs the closed form.
 
     Returns one dict per method: ``method`` ("closed" or "gauss"), ``order`` (0 for closed),
@@ -275,8 +275,9 @@ def quadrature_error_table(
             samples.append(time.perf_counter() - t0)
         return float(np.median(samples)) / len(cases) * 1e6
 
-    rows = [{"method": "closed", "order": 0, "max_rel_error": 0.0,
-             "time_us": timed(lambda: section_force_moment(lc, th, section, C1))}]
+    rows: list[dict[str, float | str]] = [
+        {"method": "closed", "order": 0, "max_rel_error": 0.0,
+         "time_us": timed(lambda: section_force_moment(lc, th, section, C1))}]
     for n in orders:
         F, M = section_force_moment_quadrature(lc, th, section, C1, n)
         err = (np.abs(F - ref.force_N) + np.abs(M - ref.moment_Nmm) / section.outer_mm) / scale

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TypeAlias
 
 import manifold3d
 import numpy as np
@@ -26,7 +27,7 @@ from model.constants import (
 )
 from model.geometry import Actuator
 
-M = manifold3d.Manifold
+M: TypeAlias = manifold3d.Manifold
 
 #: names of the printed parts, in the order they are written and laid on the plate
 PRINTED = ("mold_half_1", "mold_half_2", "center_pin")
