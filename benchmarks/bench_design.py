@@ -1,22 +1,103 @@
-"""`dasper design` end to end for DAS-PER A, split by stage as the report records it.
+"""`dasper design` and `dasper solve` as a user runs them, against a bare interpreter, in one run.
 
-    python -m benchmarks.bench_design [--repeats 5]
+    python -m benchmarks.bench_design [--repeats 5] [--json]
 
-Prints the median time of each stage over the repeats (in-process, as report.json's
-`timings_s` records them) and the wall time of the whole command in a fresh process
-(imports included), side by side in one run. Aim: under 3 s wall on this machine.
+Three commands run in fresh processes, interleaved so that they share the machine's load:
+the baseline `python -c "import numpy, manifold3d"` (the least any command of this package
+costs), `dasper design` on the default spec (DAS-PER A) and `dasper solve --stiffness 25`.
+For each: wall time (min and median over the repeats), peak resident memory (the child's
+ru_maxrss), and the ratio to the baseline of the same round (median over rounds). Then the
+import-time breakdown of each command by top-level package (`python -X importtime`, one run:
+self time summed per package) and the in-process time of each design stage as report.json's
+`timings_s` records it (median over the repeats).
+
+Goals (issue 12, quiet machine): design 1.5 s wall (stretch 1.0 s), solve 0.3 s, peak memory
+under 300 MiB. The verdict reads the minimum over the repeats, the run least disturbed by other
+work; on a shared machine the ratios say how much of a slow figure is load.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+BASELINE = ("baseline", [sys.executable, "-c", "import numpy, manifold3d"])
+CLI = [sys.executable, "-c", "from dasper.cli import main; main()"]
+#: (name, wall goal s): the commands measured besides the baseline
+GOALS_S = {"design": 1.5, "solve": 0.3}
+STRETCH_DESIGN_S = 1.0
+MEMORY_GOAL_MIB = 300.0
+
+
+def command(name: str, tmp: Path, i: int) -> list[str]:
+    if name == "design":
+        return [*CLI, "design", "-o", str(tmp / f"design{i}"), "--quiet"]
+    if name == "solve":
+        return [*CLI, "solve", "--stiffness", "25"]
+    raise ValueError(f"unknown command {name!r}")
+
+
+def run_measured(argv: list[str]) -> tuple[float, float]:
+    """Wall time (s) and peak resident memory (MiB) of one child process."""
+    with tempfile.TemporaryFile() as err:
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=err)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - t0
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        if proc.returncode not in (0, 1):  # 1: done, a printability check failed
+            err.seek(0)
+            raise RuntimeError(f"{' '.join(argv[3:])} exited {proc.returncode}: "
+                               f"{err.read().decode(errors='replace')[-500:]}")
+    return wall, usage.ru_maxrss / 1024.0  # Linux: KiB
+
+
+def side_by_side(repeats: int) -> dict[str, dict[str, float]]:
+    walls: dict[str, list[float]] = {}
+    mems: dict[str, list[float]] = {}
+    ratios: dict[str, list[float]] = {}
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        for i in range(repeats):
+            base_wall, base_mem = run_measured(BASELINE[1])
+            walls.setdefault("baseline", []).append(base_wall)
+            mems.setdefault("baseline", []).append(base_mem)
+            for name in GOALS_S:
+                wall, mem = run_measured(command(name, tmp, i))
+                walls.setdefault(name, []).append(wall)
+                mems.setdefault(name, []).append(mem)
+                ratios.setdefault(name, []).append(wall / base_wall)
+    out = {}
+    for name, w in walls.items():
+        out[name] = {"wall_min_s": min(w), "wall_median_s": statistics.median(w),
+                     "peak_rss_max_MiB": max(mems[name])}
+        if name in ratios:
+            out[name]["wall_ratio_median"] = statistics.median(ratios[name])
+            out[name]["rss_ratio"] = max(mems[name]) / max(mems["baseline"])
+    return out
+
+
+def import_breakdown(argv: list[str]) -> dict[str, float]:
+    """Self import time (s) per top-level package, one run of `python -X importtime`."""
+    res = subprocess.run([argv[0], "-X", "importtime", *argv[1:]], capture_output=True,
+                         text=True, check=False)
+    per_package: dict[str, float] = {}
+    for line in res.stderr.splitlines():
+        if not line.startswith("import time:"):
+            continue
+        self_us, _cumulative_us, name = line[len("import time:"):].split("|")
+        if not self_us.strip().isdigit():  # the header line
+            continue
+        top = name.strip().split(".")[0]
+        per_package[top] = per_package.get(top, 0.0) + int(self_us) / 1e6
+    return dict(sorted(per_package.items(), key=lambda kv: -kv[1]))
 
 
 def in_process(repeats: int) -> dict[str, float]:
@@ -37,35 +118,64 @@ def in_process(repeats: int) -> dict[str, float]:
     return out
 
 
-def fresh_process(repeats: int) -> float:
-    walls = []
-    for i in range(repeats):
-        with tempfile.TemporaryDirectory() as tmp:
-            t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-c", "from dasper.cli import main; main()",
-                            "design", "-o", str(Path(tmp) / f"a{i}"), "--quiet"],
-                           check=True, capture_output=True)
-            walls.append(time.perf_counter() - t0)
-    return statistics.median(walls)
+def verdicts(runs: dict[str, dict[str, float]]) -> list[str]:
+    lines = []
+    for name, goal in GOALS_S.items():
+        t = runs[name]["wall_min_s"]
+        extra = ""
+        if name == "design":
+            met = "met" if t <= STRETCH_DESIGN_S else "not met"
+            extra = f"; stretch {STRETCH_DESIGN_S:g} s {met}"
+        lines.append(f"{name}: {t:.3f} s (min) against {goal:g} s: "
+                     f"{'met' if t <= goal else 'NOT met'}{extra}")
+    worst = max(r["peak_rss_max_MiB"] for r in runs.values())
+    lines.append(f"peak memory: {worst:.0f} MiB against {MEMORY_GOAL_MIB:g} MiB: "
+                 f"{'met' if worst < MEMORY_GOAL_MIB else 'NOT met'}")
+    return lines
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--top", type=int, default=12, help="packages listed per import breakdown")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    runs = side_by_side(args.repeats)
+    with tempfile.TemporaryDirectory() as d:
+        imports = {name: import_breakdown(command(name, Path(d), 0)) for name in GOALS_S}
     stages = in_process(args.repeats)
-    wall = fresh_process(args.repeats)
     if args.json:
-        print(json.dumps({"stages_s": stages, "wall_s": wall}, indent=2))
+        print(json.dumps({"runs": runs, "imports_s": imports, "stages_s": stages,
+                          "verdicts": verdicts(runs)}, indent=2))
         return
-    print(f"dasper design (DAS-PER A, default tolerance), median of {args.repeats}:")
-    print("| stage | seconds |")
+    print(f"fresh processes, interleaved, {args.repeats} rounds (ratio: to the baseline of the "
+          "same round, median):")
+    print("| command | wall min s | wall median s | ratio to baseline | peak RSS MiB | RSS ratio |")
+    print("|---|---|---|---|---|---|")
+    for name, r in runs.items():
+        ratio = f"{r['wall_ratio_median']:.2f}" if "wall_ratio_median" in r else "1"
+        rss = f"{r['rss_ratio']:.2f}" if "rss_ratio" in r else "1"
+        label = {"baseline": 'python -c "import numpy, manifold3d"', "design": "dasper design",
+                 "solve": "dasper solve --stiffness 25"}[name]
+        print(f"| {label} | {r['wall_min_s']:.3f} | {r['wall_median_s']:.3f} | {ratio} | "
+              f"{r['peak_rss_max_MiB']:.0f} | {rss} |")
+    for name, per in imports.items():
+        total = sum(per.values())
+        top = list(per.items())[: args.top]
+        print(f"\nimports of `dasper {name}` (python -X importtime, one run, self time by "
+              f"package): {total:.3f} s in all")
+        print("| package | s |")
+        print("|---|---|")
+        for pkg, t in top:
+            print(f"| {pkg} | {t:.3f} |")
+    print(f"\n`dasper design` stages in process, median of {args.repeats}:")
+    print("| stage | s |")
     print("|---|---|")
     for k, v in stages.items():
         print(f"| {k} | {v:.3f} |")
-    print(f"| wall, fresh process (imports included) | {wall:.3f} |")
-    print(f"aim: wall under 3 s -> {'met' if wall < 3.0 else 'NOT met'}")
+    print()
+    for line in verdicts(runs):
+        print(line)
 
 
 if __name__ == "__main__":
