@@ -68,7 +68,7 @@ def plot(r, d, p, path) -> None:
     show = [j for j, P in enumerate(p) if P in (10.0, 40.0, 80.0)] or [1, len(p) // 2, -1]
     fig = Figure(figsize=(11, 7))
     FigureCanvasAgg(fig)
-    ext = [d[0], d[-1], d[0], d[-1]]
+    ext = (float(d[0]), float(d[-1]), float(d[0]), float(d[-1]))
     status_cmap = ListedColormap(["#c0392b", "#f39c12", "#27ae60"])
     for col, j in enumerate(show):
         ax = fig.add_subplot(2, len(show), col + 1)

@@ -6,6 +6,7 @@ Run from the repository root:  python -m benchmarks.bench_lattice
 
 from __future__ import annotations
 
+import functools
 import sys
 import tempfile
 from pathlib import Path
@@ -39,10 +40,10 @@ def tolerance_sweep(
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for tol in tolerances_mm:
-            t_build, lm = median_time(lambda t=tol: build_lattice(geometry, tolerance_mm=t),
-                                       repeat)
+            t_build, lm = median_time(
+                functools.partial(build_lattice, geometry, tolerance_mm=tol), repeat)
             path = Path(tmp) / "l.stl"
-            t_export, _ = median_time(lambda lm=lm, path=path: export_lattice(path, lm), repeat)
+            t_export, _ = median_time(functools.partial(export_lattice, path, lm), repeat)
             dev = measure_deviation(lm, samples=deviation_samples)
             rows.append({
                 "tolerance_mm": tol, "triangles": lm.triangles, "build_s": t_build,
@@ -63,9 +64,9 @@ def layer_sweep(layers=(5, 10, 20, 50, 100, 200), repeat: int = 3) -> list[dict]
         for n in layers:
             g = LatticeGeometry(7.5, 15.0, n, 1.5, 2.0)
             t_build, lm = median_time(
-                lambda g=g: build_lattice(g, refuse_unprintable=False), repeat)
+                functools.partial(build_lattice, g, refuse_unprintable=False), repeat)
             path = Path(tmp) / "l.stl"
-            t_export, _ = median_time(lambda lm=lm, path=path: export_lattice(path, lm), repeat)
+            t_export, _ = median_time(functools.partial(export_lattice, path, lm), repeat)
             rows.append({"layers": n, "triangles": lm.triangles, "build_s": t_build,
                          "export_s": t_export, "stl_bytes": path.stat().st_size})
     return rows

@@ -258,6 +258,8 @@ def solid_reference(r_fit: dict | None, r_int: dict | None):
         cs = r_int["interior_segment_compliance_m_per_N"]
         n0, k0 = r_int["layers"], r_int["stiffness_N_per_m"]
         return cs, (lambda n: 1 / k0 + (n - n0) * cs / 4), f"gaps of n {n0}"
+    if r_fit is None:
+        raise ValueError("no interior solve and no layer fit to read the reference from")
     a, b = _last_step(r_fit)
     return 4 * b, (lambda n: a + b * n), "last step"
 
@@ -282,13 +284,14 @@ def validation_table(out: list[dict]) -> str:
         f"closed | err | corrected | err | {cols} |",
         "|" + "---|" * (10 + len(TABLE_LAYERS)),
     ]
-    seg = {"closed": [], "corrected": []}
-    whole = {n: {"closed": [], "corrected": []} for n in TABLE_LAYERS}
+    seg: dict[str, list[float]] = {"closed": [], "corrected": []}
+    whole: dict[int, dict[str, list[float]]] = {n: {"closed": [], "corrected": []}
+                                                for n in TABLE_LAYERS}
     untrusted = []
     for key in sorted(set(fits) | set(ints)):
         R, alpha, d = key
         r_fit, r_int = fits.get(key), ints.get(key)
-        pts = {}
+        pts: dict[int, float] = {}
         if r_fit:
             pts.update(zip(r_fit["layers"], r_fit["stiffness_N_per_m"], strict=True))
         if r_int:
@@ -389,12 +392,12 @@ def plots(out: list[dict]) -> None:
         fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
         ints = interior_records(out)
         for r in fits:
-            pts = dict(zip(r["layers"], r["stiffness_N_per_m"], strict=True))
+            k_of_n = dict(zip(r["layers"], r["stiffness_N_per_m"], strict=True))
             ri = ints.get((r["R_mm"], r["alpha_deg"], r["d_mm"]))
             if ri:
-                pts[ri["layers"]] = ri["stiffness_N_per_m"]
-            n = np.array(sorted(pts))
-            ax.plot(n, [1e3 / pts[k] for k in n], "o-", lw=0.8, ms=3)
+                k_of_n[ri["layers"]] = ri["stiffness_N_per_m"]
+            n = np.array(sorted(k_of_n))
+            ax.plot(n, [1e3 / k_of_n[k] for k in n], "o-", lw=0.8, ms=3)
         ax.set_xlabel("layers n")
         ax.set_ylabel("1/K (mm/N)")
         ax.set_yscale("log")

@@ -54,7 +54,7 @@ def time_frame(
 
     def run() -> float:
         res = lattice_frame(
-            c["d_mm"], c["d_mm"], c["radius_mm"], c["alpha_deg"], c["layers"],
+            c["d_mm"], c["d_mm"], c["radius_mm"], c["alpha_deg"], int(c["layers"]),
             elements_per_segment=elements_per_segment,
         )
         if not res.converged:
@@ -252,6 +252,8 @@ def joint_profile(
         raise ArithmeticError(f"frame solve unreliable: {res}")
     c_layer = float(segment_compliance_m_per_N(d_mm, radius_mm, alpha_deg, mat.E_Pa,
                                                mat.poisson)) / 4 * 1e3  # mm/N
+    if res.joint_translation_mm_per_N is None or res.joint_rotation_rad_per_N is None:
+        raise ArithmeticError("the frame solve returned no joint motions")
     k = np.arange(layers + 1)
     phi = k * math.pi / 2
     t = res.joint_translation_mm_per_N[:, 0, :]
