@@ -5,6 +5,7 @@ Lambert shading, drawn with matplotlib's PolyCollection (Agg). Enough to see wha
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -72,7 +73,9 @@ def render_meshes_png(
     fig = Figure(figsize=(7.0, 6.0))
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
-    ax.add_collection(PolyCollection(all_polys[order], facecolors=np.concatenate(colours)[order],
+    # matplotlib takes an (N, 3, 2) array as verts; its stubs only admit a Sequence
+    verts: Any = all_polys[order]
+    ax.add_collection(PolyCollection(verts, facecolors=np.concatenate(colours)[order],
                                      edgecolors="none", antialiased=False))
     xy = all_polys.reshape(-1, 2)
     pad = 0.03 * np.ptp(xy, axis=0).max()
