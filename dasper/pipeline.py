@@ -8,19 +8,15 @@ into place only when everything has succeeded (a failure leaves no partial folde
 from __future__ import annotations
 
 import dataclasses
-import json
-import math
-import platform
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 from cad.lattice import solid_surface
+from dasper.design_record import Design
 from dasper.spec import Spec, SpecError, target_kind
-from model.constants import FORM3, RESINS, SILICONES, Material, Silicone
+from model.constants import RESINS, SILICONES, Material, Silicone
 from model.fidelity import (
     closed_form_warnings,
     defect_correction,
@@ -33,31 +29,6 @@ from model.stiffness import UnreachableTarget, diameter_for_stiffness_mm, lattic
 
 class DesignError(ValueError):
     """Bad input or an unreachable target found while running a design (exit code 2)."""
-
-
-@dataclass
-class Design:
-    """The resolved inputs of one design and everything the stages add to it."""
-
-    spec: Spec
-    resin: Material
-    silicone: Silicone
-    actuator: Actuator | None  # None for a lattice-only design
-    lattice: LatticeGeometry
-    tolerance_mm: float
-    parts: tuple[str, ...]
-    fidelity: str
-    target: str
-    solved: dict[str, Any] = field(default_factory=dict)
-    actuation: Any = None
-    lattice_mesh: Any = None
-    mold: Any = None
-    checks: list[dict[str, Any]] = field(default_factory=list)
-    notes: list[str] = field(default_factory=list)
-    timings_s: dict[str, float] = field(default_factory=dict)
-    files: dict[str, int] = field(default_factory=dict)
-    mold_summary: dict[str, Any] | None = None
-    lattice_file: Path | None = None
 
 
 # ---------------------------------------------------------------------------------------------
@@ -313,27 +284,6 @@ def _check_dict(c: Any) -> dict[str, Any]:
 STAGES = ("solve", "simulate", "lattice", "mold", "checks", "report")
 
 
-def versions() -> dict[str, str]:
-    out = {"python": platform.python_version()}
-    for pkg in ("dasper", "numpy", "scipy", "manifold3d", "trimesh", "click", "matplotlib"):
-        try:
-            out[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            out[pkg] = "not installed"
-    return out
-
-
-def _finite_json(value: Any) -> Any:
-    """JSON cannot hold inf/nan: write them as null (and say so in the key's doc)."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _finite_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite_json(v) for v in value]
-    return value
-
-
 def run_design(spec: Spec, out_dir: Path, force: bool = False,
                progress: Callable[[str], None] | None = None) -> Design:
     """Run every stage and move the finished folder to `out_dir`; return the design."""
@@ -384,40 +334,3 @@ def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
 def exit_code(design: Design) -> int:
     """0: done; 1: done, but a printability check failed (the report says which)."""
     return 1 if any(c.get("status") == "fail" for c in design.checks) else 0
-
-
-def report_dict(design: Design) -> dict[str, Any]:
-    """Everything report.json holds: inputs, solved values, checks, timings, versions."""
-    act = dataclasses.asdict(design.actuator) if design.actuator is not None else None
-    states = ([s.to_dict() for s in design.actuation.states]
-              if design.actuation is not None else [])
-    data = {
-        "name": design.spec.name,
-        "spec_source": design.spec.source,
-        "inputs": {(k or "top"): v for k, v in design.spec.values.items()},
-        "inputs_given": sorted(design.spec.given),
-        "materials": {"resin": dataclasses.asdict(design.resin),
-                      "silicone": dataclasses.asdict(design.silicone)},
-        "printer": {"name": FORM3.name, "tolerance_mm": design.tolerance_mm},
-        "actuator": act,
-        "lattice": dataclasses.asdict(design.lattice),
-        "solved": design.solved,
-        "states": states,
-        "checks": design.checks,
-        "notes": design.notes,
-        "timings_s": design.timings_s,
-        "versions": versions(),
-    }
-    if design.lattice_mesh is not None:
-        m = design.lattice_mesh
-        data["lattice_mesh"] = {"triangles": m.triangles, "volume_mm3": m.volume_mm3,
-                                "resin_volume_mL": m.volume_mm3 / 1000.0,
-                                "genus": m.expected_genus,
-                                "predicted_deviation_mm": m.predicted_deviation_mm}
-    if design.mold_summary is not None:
-        data["mold"] = {k: v for k, v in design.mold_summary.items() if k != "checks"}
-    return _finite_json(data)
-
-
-def write_json(path: Path, data: dict[str, Any]) -> None:
-    path.write_text(json.dumps(data, indent=2, allow_nan=False, default=str) + "\n")

@@ -9,11 +9,12 @@ from typing import Any
 import numpy as np
 
 from cad.exchange import PrintPart, pack_plate, plate_file_name, threemf_bytes, write_file_atomic
+from dasper.design_record import Design, report_dict, write_json
 from model.geometry import printable_diameter_range_mm
 from model.stiffness import lattice_stiffness_N_per_m
 
 
-def plot_stiffness(design: Any, path: Path) -> None:
+def plot_stiffness(design: Design, path: Path) -> None:
     """Stiffness against strand diameter at the design's lattice geometry, the design marked."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -65,7 +66,7 @@ LATTICE_ORIENTATION = ("upright as modelled: axis vertical, proximal collar (the
                        "down, raised on supports")
 
 
-def printed_parts(design: Any) -> list[PrintPart]:
+def printed_parts(design: Design) -> list[PrintPart]:
     """Every printed part of the design with its resin and print orientation."""
     parts = []
     if design.lattice_mesh is not None:
@@ -79,7 +80,7 @@ def printed_parts(design: Any) -> list[PrintPart]:
     return parts
 
 
-def _meshes_for_picture(design: Any) -> list[tuple[np.ndarray, np.ndarray, str, str]]:
+def _meshes_for_picture(design: Design) -> list[tuple[np.ndarray, np.ndarray, str, str]]:
     """The printed parts in their print orientation; the lattice coarsely tessellated: a
     picture needs no 25 um facets."""
     from cad.lattice import build_lattice
@@ -98,7 +99,7 @@ def _meshes_for_picture(design: Any) -> list[tuple[np.ndarray, np.ndarray, str, 
     return meshes
 
 
-def write_plates(design: Any, work: Path) -> list[dict[str, Any]]:
+def write_plates(design: Design, work: Path) -> list[dict[str, Any]]:
     """One 3MF build plate per resin (a Form 3 prints one resin per job), each named for its
     resin; a plate whose parts do not fit is not written (a note says so)."""
     by_resin: dict[str, list[PrintPart]] = {}
@@ -126,12 +127,12 @@ def write_plates(design: Any, work: Path) -> list[dict[str, Any]]:
     return plates
 
 
-def write_report(design: Any, work: Path) -> dict[str, Any]:
+def write_report(design: Design, work: Path) -> dict[str, Any]:
     """Pictures, plates, report.md and report.json into `work`; returns the report's data (the
     caller writes it again with the report stage's own time, `write_report_files`)."""
     from dasper.render import render_meshes_png
 
-    if design.actuation is not None:
+    if design.actuation is not None and design.actuator is not None:
         from model.actuation import plot_shapes
 
         plot_shapes(design.actuation.states, design.actuator, str(work / "actuation.png"))
@@ -140,7 +141,6 @@ def write_report(design: Any, work: Path) -> dict[str, Any]:
     if meshes:
         render_meshes_png(meshes, str(work / "parts.png"),
                           title=f"{design.spec.name}: printed parts (print orientation)")
-    from dasper.pipeline import report_dict
 
     plates = write_plates(design, work)
     files = {p.name for p in work.iterdir()} | {"report.md", "report.json"}
@@ -152,14 +152,13 @@ def write_report(design: Any, work: Path) -> dict[str, Any]:
     return data
 
 
-def write_report_files(design: Any, work: Path, data: dict[str, Any]) -> None:
-    from dasper.pipeline import write_json
+def write_report_files(design: Design, work: Path, data: dict[str, Any]) -> None:
 
     write_file_atomic(work / "report.md", markdown(design, data).encode())
     write_json(work / "report.json", data)
 
 
-def _file_resins(design: Any, plates: list[dict[str, Any]]) -> dict[str, str]:
+def _file_resins(design: Design, plates: list[dict[str, Any]]) -> dict[str, str]:
     """The resin each print file is printed in."""
     out = {}
     if design.lattice_file is not None:
@@ -228,7 +227,7 @@ def _check_value(data: dict[str, Any], name: str) -> Any:
                  if c.get("part") == "internal_structure" and c.get("name") == name), None)
 
 
-def _printing(design: Any, data: dict[str, Any]) -> list[str]:
+def _printing(design: Design, data: dict[str, Any]) -> list[str]:
     """What the user does in the slicer (PreForm), plate by plate."""
     lines = ["## Printing", "",
              "A Form 3 prints one resin per job: one plate file per resin. Open each in "
@@ -282,7 +281,7 @@ def design_overhang_limit_deg() -> float:
     return FORM3.overhang_min_angle_deg.value
 
 
-def markdown(design: Any, data: dict[str, Any]) -> str:
+def markdown(design: Design, data: dict[str, Any]) -> str:
     s = data["solved"]
     g = design.lattice
     lines = [f"# DAS-PER design `{design.spec.name}`", "",

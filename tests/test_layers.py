@@ -56,6 +56,64 @@ def layer_violations(source: str, module: str) -> list[str]:
             if name.split(".")[0] in banned]
 
 
+def import_graph(sources: dict[str, str]) -> dict[str, set[str]]:
+    """module -> the modules of `sources` it imports (at any depth; `from pkg import mod`
+    counts as importing pkg.mod)."""
+    graph: dict[str, set[str]] = {}
+    for module, source in sources.items():
+        deps = set()
+        package = module.split(".")
+        for node in ast.walk(ast.parse(source)):
+            names: list[str] = []
+            if isinstance(node, ast.Import):
+                names = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    parent = package[: len(package) - node.level]
+                    base = ".".join([*parent, node.module] if node.module else parent)
+                else:
+                    base = node.module or ""
+                names = [base, *(f"{base}.{alias.name}" for alias in node.names)]
+            deps |= {n for n in names if n in sources and n != module}
+        graph[module] = deps
+    return graph
+
+
+def import_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Every strongly connected group of more than one module (Tarjan), sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    groups: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            group = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                group.append(w)
+                if w == v:
+                    break
+            if len(group) > 1:
+                groups.append(sorted(group))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return sorted(groups)
+
+
 def _modules(package: str) -> list[tuple[str, Path]]:
     out = []
     for path in sorted((ROOT / package).rglob("*.py")):
@@ -116,3 +174,24 @@ def test_pending_heavy_imports(module):
 
 def test_the_import_check_trips_on_a_heavy_module():
     assert _heavy_loaded_by(["click"]) == ["click"]
+
+
+def test_the_cycle_check_trips_on_two_modules_importing_each_other():
+    sources = {"dasper.pipeline": "def f():\n    from dasper.report import write_report\n",
+               "dasper.report": "def g():\n    from dasper import pipeline\n",
+               "dasper.design_record": "import dasper.spec\n", "dasper.spec": ""}
+    graph = import_graph(sources)
+    assert graph["dasper.report"] == {"dasper.pipeline"}
+    assert import_cycles(graph) == [["dasper.pipeline", "dasper.report"]]
+    sources["dasper.report"] = "from dasper.design_record import Design\n"
+    assert import_cycles(import_graph(sources)) == []
+
+
+def test_no_module_imports_one_that_imports_it_back():
+    """Layers point down inside a package too: no import cycle among the project's modules
+    (the design record lives in dasper.design_record so pipeline and report need not)."""
+    sources = {name: path.read_text() for pkg in ("model", "cad", "molds", "dasper")
+               for name, path in _modules(pkg)}
+    graph = import_graph(sources)
+    assert "dasper.design_record" in graph["dasper.report"]
+    assert import_cycles(graph) == []

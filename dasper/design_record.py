@@ -1,0 +1,110 @@
+"""The record of one design: its resolved inputs, what each stage adds, and report.json's form.
+
+The pipeline fills a `Design` stage by stage; the report reads it. Both import it from here,
+so neither imports the other.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import platform
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from dasper.spec import Spec
+from model.constants import FORM3, Material, Silicone
+from model.geometry import Actuator, LatticeGeometry
+
+if TYPE_CHECKING:  # the stages' results; their modules load only where a stage runs
+    from cad.lattice import LatticeMesh
+    from model.actuation import ActuationResult
+    from molds.mold import MoldParts
+
+
+@dataclass
+class Design:
+    """The resolved inputs of one design and everything the stages add to it."""
+
+    spec: Spec
+    resin: Material
+    silicone: Silicone
+    actuator: Actuator | None  # None for a lattice-only design
+    lattice: LatticeGeometry
+    tolerance_mm: float
+    parts: tuple[str, ...]
+    fidelity: str
+    target: str
+    solved: dict[str, Any] = field(default_factory=dict)
+    actuation: ActuationResult | None = None
+    lattice_mesh: LatticeMesh | None = None
+    mold: MoldParts | None = None
+    checks: list[dict[str, Any]] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    timings_s: dict[str, float] = field(default_factory=dict)
+    files: dict[str, int] = field(default_factory=dict)
+    mold_summary: dict[str, Any] | None = None
+    lattice_file: Path | None = None
+
+
+def versions() -> dict[str, str]:
+    """Python's and each dependency's version, for the report."""
+    from importlib import metadata  # ~40 ms (email, calendar): only the report needs it
+
+    out = {"python": platform.python_version()}
+    for pkg in ("dasper", "numpy", "scipy", "manifold3d", "trimesh", "click", "matplotlib"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def _finite_json(value: Any) -> Any:
+    """JSON cannot hold inf/nan: write them as null (and say so in the key's doc)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite_json(v) for v in value]
+    return value
+
+
+def report_dict(design: Design) -> dict[str, Any]:
+    """Everything report.json holds: inputs, solved values, checks, timings, versions."""
+    act = dataclasses.asdict(design.actuator) if design.actuator is not None else None
+    states = ([s.to_dict() for s in design.actuation.states]
+              if design.actuation is not None else [])
+    data = {
+        "name": design.spec.name,
+        "spec_source": design.spec.source,
+        "inputs": {(k or "top"): v for k, v in design.spec.values.items()},
+        "inputs_given": sorted(design.spec.given),
+        "materials": {"resin": dataclasses.asdict(design.resin),
+                      "silicone": dataclasses.asdict(design.silicone)},
+        "printer": {"name": FORM3.name, "tolerance_mm": design.tolerance_mm},
+        "actuator": act,
+        "lattice": dataclasses.asdict(design.lattice),
+        "solved": design.solved,
+        "states": states,
+        "checks": design.checks,
+        "notes": design.notes,
+        "timings_s": design.timings_s,
+        "versions": versions(),
+    }
+    if design.lattice_mesh is not None:
+        m = design.lattice_mesh
+        data["lattice_mesh"] = {"triangles": m.triangles, "volume_mm3": m.volume_mm3,
+                                "resin_volume_mL": m.volume_mm3 / 1000.0,
+                                "genus": m.expected_genus,
+                                "predicted_deviation_mm": m.predicted_deviation_mm}
+    if design.mold_summary is not None:
+        data["mold"] = {k: v for k, v in design.mold_summary.items() if k != "checks"}
+    return _finite_json(data)
+
+
+def write_json(path: Path, data: dict[str, Any]) -> None:
+    path.write_text(json.dumps(data, indent=2, allow_nan=False, default=str) + "\n")
