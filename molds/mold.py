@@ -490,6 +490,8 @@ def stl_round_trip(m: M) -> trimesh.Trimesh:
     mesh = to_trimesh(m)
     data = stl_bytes(mesh.vertices, mesh.faces)
     loaded = trimesh.load(trimesh.util.wrap_as_stream(data), file_type="stl", process=False)
+    if not isinstance(loaded, trimesh.Trimesh):  # an STL holds one mesh; a scene is a bug
+        raise TypeError(f"the STL read back as a {type(loaded).__name__}, not one mesh")
     loaded.merge_vertices(digits_vertex=None)
     return loaded
 
