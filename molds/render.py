@@ -5,13 +5,13 @@ with the lattice and the silicone inside, drawn from manifold cross-sections (ma
 from __future__ import annotations
 
 import io
+from typing import TYPE_CHECKING
 
 import manifold3d
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.patches import Patch, PathPatch
-from matplotlib.path import Path
+
+if TYPE_CHECKING:  # matplotlib loads only when a picture is drawn (`import molds` stays light)
+    from matplotlib.patches import PathPatch
 
 #: fill colours of the section, by layer drawn bottom to top
 COLOURS = {
@@ -38,6 +38,9 @@ def section_xz(m: manifold3d.Manifold) -> list[np.ndarray]:
 
 
 def _patch(contours: list[np.ndarray], **kw) -> PathPatch | None:
+    from matplotlib.patches import PathPatch
+    from matplotlib.path import Path
+
     if not contours:
         return None
     verts, codes = [], []
@@ -49,6 +52,10 @@ def _patch(contours: list[np.ndarray], **kw) -> PathPatch | None:
 
 def section_png(parts, title: str | None = None) -> bytes:
     """PNG bytes of the half section of the assembled mold (a molds.mold.MoldParts)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Patch
+
     layers = {
         "mold_half_1": parts.parts["mold_half_1"],
         "mold_half_2": parts.parts["mold_half_2"],

@@ -24,11 +24,6 @@ FORBIDDEN = {
 }
 #: what `import model, cad, molds` must not load
 HEAVY = ("click", "matplotlib", "dasper")
-#: modules that still load one of HEAVY at import, with who removes it. Each is an expected
-#: failure (strict: once fixed, the entry must go).
-PENDING: dict[str, str] = {
-    "molds.render": "matplotlib.use('Agg') at import (issue 12, files out: print-files)",
-}
 
 
 def imported_modules(source: str, module: str) -> list[tuple[int, str]]:
@@ -158,18 +153,9 @@ def _heavy_loaded_by(modules: list[str]) -> list[str]:
 
 
 def test_importing_the_libraries_loads_no_cli_plotting_or_dasper():
-    modules = [name for pkg in ("model", "cad", "molds") for name, _ in _modules(pkg)
-               if name not in PENDING]
+    modules = [name for pkg in ("model", "cad", "molds") for name, _ in _modules(pkg)]
     assert "model.solid" in modules and "cad.lattice" in modules and "molds.mold" in modules
     assert _heavy_loaded_by(modules) == []
-
-
-@pytest.mark.parametrize("module", sorted(PENDING))
-def test_pending_heavy_imports(module):
-    """Known offenders, one by one: xfail until fixed, then this fails and the entry goes."""
-    if _heavy_loaded_by([module]):
-        pytest.xfail(PENDING[module])
-    pytest.fail(f"{module} no longer loads {'/'.join(HEAVY)} at import: remove it from PENDING")
 
 
 def test_the_import_check_trips_on_a_heavy_module():
