@@ -20,6 +20,7 @@ from model.geometry import Actuator, LatticeGeometry
 
 if TYPE_CHECKING:  # the stages' results; their modules load only where a stage runs
     from cad.lattice import LatticeMesh
+    from dasper.profile_design import BodyActuation, ProfileSolution
     from model.actuation import ActuationResult
     from molds.mold import MoldParts
 
@@ -38,7 +39,7 @@ class Design:
     fidelity: str
     target: str
     solved: dict[str, Any] = field(default_factory=dict)
-    actuation: ActuationResult | None = None
+    actuation: ActuationResult | BodyActuation | None = None  # BodyActuation: zones
     lattice_mesh: LatticeMesh | None = None
     mold: MoldParts | None = None
     checks: list[dict[str, Any]] = field(default_factory=list)
@@ -47,6 +48,7 @@ class Design:
     files: dict[str, int] = field(default_factory=dict)
     mold_summary: dict[str, Any] | None = None
     lattice_file: Path | None = None
+    profile: ProfileSolution | None = None  # of a profile target ([target] profile)
 
 
 def versions() -> dict[str, str]:

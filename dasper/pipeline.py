@@ -105,8 +105,17 @@ def resolve(spec: Spec) -> Design:
     def lattice_of(d1: float, d2: float) -> LatticeGeometry:
         return _lattice_geometry(spec, None if lattice_only else _actuator(spec, d1, d2), d1, d2)
 
+    profile = None
     try:
-        if kind == "diameters":
+        if kind == "profile":  # issue 15: a bend over pressure or a shape along the length
+            from dasper.profile_design import resolve_spec_profile
+
+            with numerical("[target] profile", ArithmeticError):
+                profile = resolve_spec_profile(spec, _actuator(spec, PAPER.d1_mm, PAPER.d2_mm),
+                                               silicone, resin, DesignError)
+            d1, d2 = profile.actuator.d1_mm, profile.actuator.d2_mm
+            solved["profile"] = profile.summary()
+        elif kind == "diameters":
             # a diameter not given keeps DAS-PER A's (docs/spec.md "Target")
             d1 = t["d1_mm"] if t["d1_mm"] is not None else PAPER.d1_mm
             d2 = t["d2_mm"] if t["d2_mm"] is not None else PAPER.d2_mm
@@ -161,6 +170,8 @@ def resolve(spec: Spec) -> Design:
     except UnreachableTarget as exc:
         raise DesignError(f"[target]: {exc}") from None
     actuator = None if lattice_only else _actuator(spec, d1, d2)
+    if profile is not None:
+        actuator = profile.actuator  # the zones set the length
     lattice = _lattice_geometry(spec, actuator, d1, d2)
     # the frame and solid methods' failures are numerical (their own types, and the solid's
     # ArithmeticError when no interior is usable); the model's limits, not the input's
@@ -194,7 +205,7 @@ def resolve(spec: Spec) -> Design:
         notes += [f"stiffness: {w}" for w in stiff.warnings]
     return Design(spec=spec, resin=resin, silicone=silicone, actuator=actuator, lattice=lattice,
                   tolerance_mm=spec.get("printer", "tolerance_mm"), parts=parts,
-                  fidelity=fidelity, target=kind, solved=solved, notes=notes)
+                  fidelity=fidelity, target=kind, solved=solved, notes=notes, profile=profile)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -208,6 +219,13 @@ def stage_simulate(design: Design) -> None:
         return
     from model.actuation import simulate
 
+    if design.profile is not None and design.profile.length is not None:
+        from dasper.profile_design import body_actuation
+
+        design.actuation = body_actuation(design.profile,
+                                          design.spec.get("simulation", "pressures_kPa"))
+        design.notes += [f"actuation: {w}" for w in design.actuation.warnings]
+        return
     result = simulate(design.actuator, design.spec.get("simulation", "pressures_kPa"),
                       design.silicone, design.resin,
                       stiffness_scale=tuple(design.solved["stiffness_scale"]))
@@ -234,7 +252,15 @@ def stage_lattice(design: Design, out: Path) -> None:
             check_fits_actuator(design.lattice, design.actuator, end_rings)
     except ValueError as exc:
         raise DesignError(f"lattice: {exc}") from None
-    mesh = build_lattice(design.lattice, design.tolerance_mm, end_rings)
+    if design.profile is not None:  # a graded lattice for zones, None otherwise
+        from dasper.profile_design import build_profile_lattice
+
+        try:
+            mesh = build_profile_lattice(design.profile, design.tolerance_mm, end_rings)
+        except ValueError as exc:
+            raise DesignError(f"lattice: {exc}") from None
+    if design.profile is None or mesh is None:
+        mesh = build_lattice(design.lattice, design.tolerance_mm, end_rings)
     design.lattice_mesh = mesh
     path = out / "internal_structure.stl"
     export_lattice(path, mesh, resin=design.resin.name)
