@@ -232,6 +232,18 @@ class ProfileSolution:
     fit: PressureProfileFit | None = None
     length: LengthProfile | None = None
 
+    def length_profile(self) -> LengthProfile:
+        """The zones' solution (a profile along the length)."""
+        if self.length is None:  # solve_profile sets the fit or the zones, never neither
+            raise ValueError("a profile over pressure has no zones")
+        return self.length
+
+    def pressure_fit(self) -> PressureProfileFit:
+        """The fit over pressure (a profile over pressure)."""
+        if self.fit is None:
+            raise ValueError("a profile along the length has no fit over pressure")
+        return self.fit
+
     @property
     def actuator(self) -> Actuator:
         """The whole body; for zones its d1, d2 are each side's largest (what the lattice's
@@ -239,7 +251,7 @@ class ProfileSolution:
         if self.fit is not None:
             return dataclasses.replace(self.forward.actuator, d1_mm=self.fit.d1_mm,
                                        d2_mm=self.fit.d2_mm)
-        return self.length.actuator
+        return self.length_profile().actuator
 
     def graded(self):
         """The graded lattice of the zones (None for a profile over pressure)."""
@@ -260,7 +272,7 @@ class ProfileSolution:
         if self.fit is not None:
             out.update(self.fit.to_dict(), stiffer_side=t.stiffer_side)
         else:
-            out.update(self.length.to_dict(), base_diameter_mm=t.base_diameter_mm,
+            out.update(self.length_profile().to_dict(), base_diameter_mm=t.base_diameter_mm,
                        target_from="centreline_mm" if t.centreline else "zones")
         return out
 
@@ -278,7 +290,7 @@ class ProfileSolution:
                              f"{r.predicted:.4g} | {r.residual:+.3g} | "
                              f"{'yes' if r.met else 'no'} |")
             return lines
-        lp = self.length
+        lp = self.length_profile()
         dev = lp.deviation()
         lines = [f"Profile along the length at {lp.pressure_kPa:g} kPa: {len(lp.zones)} zones "
                  f"on one lattice (alpha used {lp.layout.alpha_used_deg:.4g} deg, layers "
@@ -304,6 +316,8 @@ def solve_profile(target: ProfileTarget, actuator: Actuator, silicone: Silicone 
     (sum of the zones); `length_given` says the spec also set L_mm, which must then agree."""
     if target.kind == "zones":
         L = target.length_mm
+        if L is None:  # the spec reader refuses a zones target without zones
+            raise ValueError("[target].zones: no zones to set the length")
         if length_given and abs(actuator.L_mm - L) > 1e-9 * L:
             raise ValueError(f"[actuator].L_mm {actuator.L_mm:g} differs from the zones' total "
                              f"length {L:g} mm: leave L_mm out or make them agree")
@@ -319,6 +333,8 @@ def solve_profile(target: ProfileTarget, actuator: Actuator, silicone: Silicone 
         fit = fit_pressure_profile(target.points, fwd, target.stiffer_side,
                                    target.tolerance_deg, target.tolerance_mm)
         return ProfileSolution(target, fwd, fit=fit)
+    if target.pressure_kPa is None:  # the spec reader asks a length profile for its pressure
+        raise ValueError("[target].pressure_kPa: a profile along the length needs its pressure")
     if target.centreline is not None:
         length = design_centreline(target.centreline, [z.length_mm for z in target.zones],
                                    target.pressure_kPa, fwd, target.base_diameter_mm, progress)
@@ -347,7 +363,7 @@ def plot_pressure_profile(fit: PressureProfileFit, forward: ForwardModel, path: 
     fitted design's predicted curve."""
     top = max([p.pressure_kPa for p in fit.points] + list(pressures_kPa) + [10.0])
     grid = np.linspace(0.0, min(top, MAX_PRESSURE_KPA.value), 41)
-    states = fit.curve(forward, grid)
+    states = fit.curve(forward, [float(p) for p in grid])
     with_elong = any(p.elongation_mm is not None for p in fit.points)
     fig = _figure((9.0 if with_elong else 6.0, 4.5))
     axes = [fig.add_subplot(1, 2 if with_elong else 1, k + 1) for k in range(2 if with_elong
@@ -427,7 +443,7 @@ def write_pictures(solution: ProfileSolution, out: Path,
         plot_pressure_profile(solution.fit, solution.forward, out / name, pressures_kPa)
     else:
         name = "centreline.png"
-        plot_centreline(solution.length, out / name, pressures_kPa)
+        plot_centreline(solution.length_profile(), out / name, pressures_kPa)
     return [name]
 
 
@@ -441,11 +457,12 @@ def solve_profile_option(text: str, actuator: Actuator, silicone: Silicone | str
     target = ProfileTarget("pressure", points=parse_profile_option(text),
                            stiffer_side=stiffer_side)
     sol = solve_profile(target, actuator, silicone, resin)
+    fit = sol.pressure_fit()
     if plot_path is not None:
-        plot_pressure_profile(sol.fit, sol.forward, Path(plot_path))
-    lines = [f"d1 {sol.fit.d1_mm:.4g} mm, d2 {sol.fit.d2_mm:.4g} mm (profile over pressure, "
+        plot_pressure_profile(fit, sol.forward, Path(plot_path))
+    lines = [f"d1 {fit.d1_mm:.4g} mm, d2 {fit.d2_mm:.4g} mm (profile over pressure, "
              f"least squares: {WEIGHT_PER_DEG:g} per deg, {WEIGHT_PER_MM:g} per mm)"]
-    for r in sol.fit.residuals:
+    for r in fit.residuals:
         u = "deg" if r.quantity.endswith("_deg") else "mm"
         lines.append(f"  {r.pressure_kPa:g} kPa: {r.quantity} target {r.target:.4g}, predicted "
                      f"{r.predicted:.4g}, residual {r.residual:+.3g} {u}")
@@ -533,7 +550,7 @@ class BodyActuation:
 
 def body_actuation(solution: ProfileSolution, pressures_kPa: Sequence[float]) -> BodyActuation:
     """The zones' bodies chained at each pressure (a profile along the length only)."""
-    states = tuple(solution.length.body_states([float(p) for p in pressures_kPa]))
+    states = tuple(solution.length_profile().body_states([float(p) for p in pressures_kPa]))
     notes = tuple(dict.fromkeys(f"{s.pressure_kPa:g} kPa: {w}" for s in states
                                 for w in s.warnings))
     return BodyActuation(states, notes)

@@ -339,7 +339,10 @@ class Zone:
     @property
     def signed(self) -> float:
         """The bend target's value, angle or curvature."""
-        return self.bend_angle_deg if self.bend_angle_deg is not None else self.curvature_per_mm
+        value = self.bend_angle_deg if self.bend_angle_deg is not None else self.curvature_per_mm
+        if value is None:  # the checks on construction ask for exactly one of the two
+            raise ValueError("a zone needs a bend angle or a curvature")
+        return value
 
     def describe(self) -> str:
         b = (f"bend {self.bend_angle_deg:g} deg" if self.bend_angle_deg is not None else
@@ -516,11 +519,12 @@ def _solve_zone(zone: Zone, name: str, length: float, forward: ForwardModel, P: 
     if zone.elongation_mm is not None:
         scale = 1.0 if zone.bend_angle_deg is not None else length  # curvature -> angle-like
         w_b = WEIGHT_PER_DEG * scale
+        elongation_mm = zone.elongation_mm
 
         def resid(x: NDArray) -> NDArray:
             s = state(x[0], x[1])
             return np.array([(_zone_value(zone, s) - target) * w_b,
-                             (float(s.elongation_mm) - zone.elongation_mm) * WEIGHT_PER_MM])
+                             (float(s.elongation_mm) - elongation_mm) * WEIGHT_PER_MM])
 
         sol = least_squares(resid, np.array([d1, d2]), bounds=([dmin, dmin], [dmax, dmax]),
                             x_scale=0.1, diff_step=1e-6, xtol=1e-12, ftol=1e-12, gtol=1e-12)
@@ -598,7 +602,7 @@ class LengthProfile:
             if z.zone.bend_angle_deg is not None:
                 b = math.radians(z.zone.bend_angle_deg) / L
             else:
-                b = z.zone.curvature_per_mm * a
+                b = z.zone.signed * a  # the curvature: no bend angle given
             stretch.append(a)
             theta.append(b)
         return chain_arcs(stretch, theta, [z.length_mm for z in self.zones]).points_mm
@@ -741,7 +745,7 @@ def _distance_to_polyline(points: NDArray, line: NDArray) -> NDArray:
 
 def zones_from_centreline(points_mm: Sequence[Sequence[float]],
                           lengths_mm: Sequence[float],
-                          split_mm: Sequence[float] | None = None) -> list[Zone]:
+                          split_mm: Sequence[float] | NDArray | None = None) -> list[Zone]:
     """Zones (bend angle and elongation) for a target centreline given as (x, z) points at the
     working pressure, from the base (0, 0) pointing along +z.
 
