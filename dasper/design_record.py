@@ -22,6 +22,7 @@ if TYPE_CHECKING:  # the stages' results; their modules load only where a stage 
     from cad.lattice import LatticeMesh
     from dasper.profile_design import BodyActuation, ProfileSolution
     from model.actuation import ActuationResult
+    from model.calibration import Calibration
     from molds.mold import MoldParts
 
 
@@ -48,6 +49,7 @@ class Design:
     files: dict[str, int] = field(default_factory=dict)
     mold_summary: dict[str, Any] | None = None
     lattice_file: Path | None = None
+    calibration: Calibration | None = None  # from [materials] calibration
     profile: ProfileSolution | None = None  # of a profile target ([target] profile)
 
 
@@ -105,6 +107,9 @@ def report_dict(design: Design) -> dict[str, Any]:
                                 "predicted_deviation_mm": m.predicted_deviation_mm}
     if design.mold_summary is not None:
         data["mold"] = {k: v for k, v in design.mold_summary.items() if k != "checks"}
+    from dasper.calibration_use import design_section
+
+    data["calibration"] = design_section(design)
     return _finite_json(data)
 
 

@@ -88,7 +88,9 @@ def _lattice_geometry(spec: Spec, actuator: Actuator | None, d1: float, d2: floa
 
 def resolve(spec: Spec) -> Design:
     """Stage 'solve': materials, geometry and the strand diameters that meet the target."""
-    resin, silicone = _materials(spec)
+    from dasper.calibration_use import design_materials
+
+    calibration, resin, silicone = design_materials(spec, *_materials(spec))
     kind = target_kind(spec)
     t = spec.values["target"]
     parts = tuple(spec.values["output"]["parts"])
@@ -154,7 +156,8 @@ def resolve(spec: Spec) -> Design:
                         t["pressure_kPa"], bend_angle_deg=t["bend_angle_deg"],
                         bend_radius_mm=t["bend_radius_mm"], elongation_mm=t["elongation_mm"],
                         tip_mm=t["tip_mm"], actuator=act0, silicone=silicone, resin=resin,
-                        stiffer_side=fixed_side, stiffness_scale=scale, **fixed_d_arg)
+                        stiffer_side=fixed_side, stiffness_scale=scale,
+                        lattice_law=spec.get("simulation", "lattice_law"), **fixed_d_arg)
                 except UnreachableTarget:
                     raise
                 except ValueError as exc:  # its checks of the targets and fixed diameter
@@ -205,7 +208,8 @@ def resolve(spec: Spec) -> Design:
         notes += [f"stiffness: {w}" for w in stiff.warnings]
     return Design(spec=spec, resin=resin, silicone=silicone, actuator=actuator, lattice=lattice,
                   tolerance_mm=spec.get("printer", "tolerance_mm"), parts=parts,
-                  fidelity=fidelity, target=kind, solved=solved, notes=notes, profile=profile)
+                  fidelity=fidelity, target=kind, solved=solved, notes=notes, profile=profile,
+                  calibration=calibration)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -228,7 +232,8 @@ def stage_simulate(design: Design) -> None:
         return
     result = simulate(design.actuator, design.spec.get("simulation", "pressures_kPa"),
                       design.silicone, design.resin,
-                      stiffness_scale=tuple(design.solved["stiffness_scale"]))
+                      stiffness_scale=tuple(design.solved["stiffness_scale"]),
+                      lattice_law=design.spec.get("simulation", "lattice_law"))
     design.actuation = result
     for w in result.warnings:
         design.notes.append(f"actuation: {w}")
@@ -260,7 +265,12 @@ def stage_lattice(design: Design, out: Path) -> None:
         except ValueError as exc:
             raise DesignError(f"lattice: {exc}") from None
     if design.profile is None or mesh is None:
-        mesh = build_lattice(design.lattice, design.tolerance_mm, end_rings)
+        from dasper.calibration_use import cad_geometry
+
+        # the CAD strands: the solved (as-printed) ones less the calibration's diameter offset
+        mesh = build_lattice(cad_geometry(design.lattice, design.calibration,
+                                          design.spec.get("materials", "resin")),
+                             design.tolerance_mm, end_rings)
     design.lattice_mesh = mesh
     path = out / "internal_structure.stl"
     export_lattice(path, mesh, resin=design.resin.name)

@@ -1,15 +1,19 @@
 """Bending and elongation of the DAS-PER under pressure (paper Sec. III-B/C), a pressure sweep by
 continuation, the inverse design of strand diameters from bending targets, and shape plots.
 
-Units inside: mm, N, MPa (N/mm^2); interfaces: mm, kPa gauge, deg. docs/model.md (sec. 4)
-derives every equation and ties it to the paper's assumptions 1-5.
+By default each half lattice follows the nonlinear frame's reduced law (model/reduced_law.py)
+at its own local stretch, and the strands carry the pressure's hoop load (model/strands.py);
+the paper's model (linear springs, no strand load) stays available. Units inside: mm, N, MPa
+(N/mm^2); interfaces: mm, kPa gauge, deg. docs/model.md sec. 4 derives the paper's model,
+sec. 6-8 the strand load and the default; the benchmark-only solvers are in
+benchmarks/naive_actuation.py.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -22,7 +26,6 @@ from model.constants import (
     DEFAULT_SILICONE,
     MAX_PRESSURE_KPA,
     MIN_SIDE_STRETCH,
-    STRANDS,
     Material,
     Silicone,
 )
@@ -38,6 +41,10 @@ from model.stiffness import (
     lattice_stiffness_N_per_m,
     resolve_material,
     segment_compliance_m_per_N,
+)
+from model.strands import (
+    MAX_RADIAL_STRAIN,
+    strand_area_mm2,
 )
 
 #: the paper's test pressures, 0..80 kPa gauge in 10 kPa steps (Sec. IV-A-2)
@@ -55,6 +62,23 @@ MAX_NEWTON = 40
 NEAR_RESIDUAL = 1e-2
 #: at most this many halvings of a continuation step that failed to converge
 MAX_HALVINGS = 12
+
+#: how a half lattice's flexure carries force: "reduced" (the nonlinear frame's embedded law,
+#: model/reduced_law.py, the default: the linear spring is outside its range at working
+#: stretch, docs/model.md sec. 8) or "linear" (the small-strain Castigliano spring, the paper's)
+LATTICE_LAWS = ("reduced", "linear")
+DEFAULT_LATTICE_LAW = "reduced"
+#: the pressure's load on the strands (docs/model.md sec. 6): "full" (hoop tension, its axial
+#: pull and the strands' stretch), "inextensible" (tension and pull, no stretch) or "none"
+#: (the paper's model). Not a user option: "full" is the physics; the others exist to measure
+#: what each effect contributes (benchmarks/effect_contributions.py).
+STRAND_MODELS = ("full", "inextensible", "none")
+#: Gauss-Legendre nodes over each half's arc when the half's law is not linear; the bend angle
+#: of DAS-PER A and B at 80 kPa moves by < 1e-6 relative from 16 to 64 nodes (tested)
+ARC_NODES = 16
+_ARC_PHI, _ARC_W = np.polynomial.legendre.leggauss(ARC_NODES)
+_ARC_COS = np.cos(0.5 * math.pi * _ARC_PHI)
+_ARC_W = 0.5 * _ARC_W  # mean over the arc
 
 
 # ---------------------------------------------------------------------------------------------
@@ -83,6 +107,38 @@ class ActuationModel:
     L_mm: float
     cap_area_mm2: float  # pi ri^2
     axial_stiffness_N: NDArray  # 8 C1 A + K1 L + K2 L, the force per unit stretch at rest
+    d1_mm: NDArray | None = None
+    d2_mm: NDArray | None = None
+    ri_mm: float = 4.5
+    alpha_deg: float = 15.0  # the lattice's angle as built (alpha_used)
+    E_MPa: float = 10.05
+    lattice_law: str = "linear"
+    strand_model: str = "none"
+    law1: Any = None  # model.reduced_law.HalfLaw of side 1 (flat designs), or None (linear)
+    law2: Any = None
+
+    @functools.cached_property
+    def arc_EA_N(self) -> NDArray:
+        """E A of the strands at every arc node of both halves, (designs, 2 ARC_NODES)."""
+        n = ARC_NODES
+        ea1 = self.E_MPa * strand_area_mm2(np.ravel(self.d1_mm))[:, None]
+        ea2 = self.E_MPa * strand_area_mm2(np.ravel(self.d2_mm))[:, None]
+        return np.concatenate([np.repeat(ea1, n, 1), np.repeat(ea2, n, 1)], axis=1)
+
+    @functools.cached_property
+    def laws(self):
+        """Both halves' laws as one (2 designs) law: side 1's rows, then side 2's."""
+        if self.law1 is None:
+            return None
+        return type(self.law1)(self.law1.nodes,
+                               np.concatenate([self.law1.value, self.law2.value]),
+                               np.concatenate([self.law1.slope, self.law2.slope]),
+                               np.concatenate([self.law1.strain, self.law2.strain]))
+
+    @property
+    def closed_form(self) -> bool:
+        """The paper's model: linear springs, no strand load; its balance has a closed form."""
+        return self.lattice_law == "linear" and self.strand_model == "none"
 
     @classmethod
     def of(
@@ -93,12 +149,22 @@ class ActuationModel:
         silicone: Silicone | str = DEFAULT_SILICONE,
         resin: Material | str = DEFAULT_RESIN,
         stiffness_scale: tuple[float, float] = (1.0, 1.0),
+        lattice_law: str = DEFAULT_LATTICE_LAW,
+        strand_model: str = "full",
     ) -> ActuationModel:
         """Build for `actuator` (default: the paper's DAS-PER A), designs d1, d2 (broadcast).
 
-        `stiffness_scale` multiplies the closed-form half stiffnesses: the defect correction
-        that carries a finer method's stiffness (model/fidelity.py) into the balance.
+        `stiffness_scale` multiplies the half lattices' force (closed-form spring or reduced
+        law): the defect correction that carries a finer method's stiffness
+        (model/fidelity.py) into the balance. `lattice_law` in LATTICE_LAWS, `strand_model`
+        in STRAND_MODELS.
         """
+        if lattice_law not in LATTICE_LAWS:
+            raise ValueError(f"lattice_law must be one of {list(LATTICE_LAWS)} "
+                             f"(got {lattice_law!r})")
+        if strand_model not in STRAND_MODELS:
+            raise ValueError(f"strand_model must be one of {list(STRAND_MODELS)} "
+                             f"(got {strand_model!r})")
         act = actuator if actuator is not None else Actuator()
         d1 = np.asarray(act.d1_mm if d1_mm is None else d1_mm, dtype=float)
         d2 = np.asarray(act.d2_mm if d2_mm is None else d2_mm, dtype=float)
@@ -124,6 +190,12 @@ class ActuationModel:
             raise ValueError(f"stiffness_scale must be two numbers > 0 (got {stiffness_scale!r})")
         k1L = s1 * K1 * 1e-3 * act.L_mm  # N/m -> N/mm, times L: N per unit stretch
         k2L = s2 * K2 * 1e-3 * act.L_mm
+        law1 = law2 = None
+        if lattice_law == "reduced":
+            from model.reduced_law import half_law
+
+            law1, law2 = (half_law("embedded", d, lat.radius_mm, lat.alpha_deg,
+                                   mat.E_Pa * 1e-6, s) for d, s in ((d1, s1), (d2, s2)))
         return cls(
             actuator=act,
             section=section,
@@ -139,6 +211,9 @@ class ActuationModel:
             L_mm=act.L_mm,
             cap_area_mm2=math.pi * act.ri_mm**2,
             axial_stiffness_N=8.0 * C1 * section.area_mm2 + k1L + k2L,
+            d1_mm=d1, d2_mm=d2, ri_mm=act.ri_mm, alpha_deg=lat.alpha_deg,
+            E_MPa=mat.E_Pa * 1e-6, lattice_law=lattice_law, strand_model=strand_model,
+            law1=law1, law2=law2,
         )
 
 
@@ -162,26 +237,181 @@ def _resin_gain(
 # the balance, its Jacobian and its potential
 
 
-def _balance(m: ActuationModel, a: NDArray, b: NDArray, P_MPa: NDArray):
+#: passes of the fixed point radius -> tension -> strand stretch -> radius; the strands' fit
+#: to their helix is then within 1e-4 relative for 0.6 mm strands at 120 kPa (tested)
+STRAND_FIXED_POINT = 4
+
+def _strand_core(strand_model: str, lam: NDArray, P_kPa: NDArray, EA_N: NDArray, ri: float,
+                 R: float, alpha_deg: float, with_slope: bool = False) -> dict[str, NDArray]:
+    """Tension, stretch, held radius and axial pull of the strands (arrays broadcast), and
+    d(pull)/d(lambda) if asked. docs/model.md sec. 6.
+
+    With u = tan(alpha') = lambda tan(alpha) / lambda_theta the hoop balance reads
+    T = c lambda t sqrt(1 + u^2), c = pi p ri R / 2, t = tan(alpha), and the pull
+    2 T sin(alpha') = 2 c (lambda t)^2 / lambda_theta. The FREE kinematics
+    lambda_theta^2 cos^2(alpha) = (1 + T / EA)^2 - lambda^2 sin^2(alpha) close the loop,
+    solved by STRAND_FIXED_POINT passes from lambda_theta = 1; the slope is the implicit
+    derivative at the result.
+    """
+    al = math.radians(alpha_deg)
+    t, s2, c2 = math.tan(al), math.sin(al) ** 2, math.cos(al) ** 2
+    c = math.pi * P_kPa * 1e-3 * ri * R / 2.0
+    lt = lam * t
+    zero = np.zeros(np.broadcast(lam, P_kPa, EA_N).shape)
+    c1 = math.pi * 1e-3 * ri * R / 2.0  # c per kPa
+    if strand_model == "none":
+        out = {"T": zero, "eps": zero, "hoop": 1.0 + zero, "pull": zero}
+        if with_slope:
+            out["dpull"] = out["dpull_dP"] = zero
+        return out
+    if strand_model == "inextensible":
+        T = c * lt * np.sqrt(1.0 + lt * lt) + zero
+        out = {"T": T, "eps": zero, "hoop": 1.0 + zero, "pull": 2.0 * c * lt * lt + zero}
+        if with_slope:
+            out["dpull"] = 4.0 * c * lt * t + zero
+            out["dpull_dP"] = 2.0 * c1 * lt * lt + zero
+        return out
+    hoop = 1.0 + zero
+    for _ in range(STRAND_FIXED_POINT):
+        q = np.sqrt(1.0 + (lt / hoop) ** 2)
+        T = c * lt * q
+        e1 = 1.0 + T / EA_N
+        hoop = np.maximum(np.sqrt(np.maximum(e1 * e1 - lam * lam * s2, 0.0) / c2), 0.5)
+    q = np.sqrt(1.0 + (lt / hoop) ** 2)
+    T = c * lt * q
+    out = {"T": T, "eps": T / EA_N, "hoop": hoop, "pull": 2.0 * c * lt * lt / hoop}
+    if with_slope:
+        e1 = 1.0 + T / EA_N
+        T_lam = c * t * (q + (lt / hoop) ** 2 / q)
+        T_h = -c * lt * (lt * lt / hoop**3) / q
+        F_h = 2.0 * hoop * c2 - 2.0 * e1 * T_h / EA_N
+        F_l = -2.0 * e1 * T_lam / EA_N + 2.0 * lam * s2
+        dh = -F_l / F_h
+        out["dpull"] = 2.0 * c * t * t * (2.0 * lam / hoop - lam * lam * dh / hoop**2)
+        # d/dP: T is proportional to P at a fixed radius, so P dF/dP = -2 e1 T / EA
+        P_dh = 2.0 * e1 * (T / EA_N) / F_h
+        out["dpull_dP"] = 2.0 * c1 * lt * lt / hoop * (1.0 - P_dh / hoop)
+    return out
+
+
+def _EA(m: ActuationModel, side: int, ndim: int) -> NDArray:
+    d = (m.d1_mm if side == 1 else m.d2_mm).ravel()
+    return (m.E_MPa * strand_area_mm2(d)).reshape((-1,) + (1,) * (ndim - 1))
+
+
+def _strand_state(m: ActuationModel, side: int, lam: NDArray, P: NDArray) -> dict[str, NDArray]:
+    """The strands of half `side` at local axial stretch `lam` under the pressure P (kPa)."""
+    return _strand_core(m.strand_model, lam, P, _EA(m, side, lam.ndim), m.ri_mm, m.Ris_mm,
+                        m.alpha_deg, with_slope=True)
+
+
+def half_terms(m: ActuationModel, side: int, lam: NDArray, P_kPa: NDArray) -> dict[str, NDArray]:
+    """Axial force of half `side` (1 or 2) per its local stretch `lam` (flat designs first,
+    then any axes), with the strands' state there (docs/model.md sec. 6 and 8).
+
+    The half pulls on the cap with its flexure law at lambda plus the strands' axial pull,
+    the axial component of their hoop tension on the radius they hold:
+
+    .. math:: g(\\lambda) = F_{flex}(\\lambda) + \\pi p r_i R \\lambda^2 \tan^2\alpha /
+              \\lambda_\theta
+
+    The thinner the strands, the more the tension stretches them, the larger the radius they
+    hold and the less they pull: the thin side lengthens more, the robot bends toward the
+    stiffer side. Returns ``g`` (N, as if the whole half were at lam), ``dg`` (d g / d lam),
+    ``mu`` (the flexure's stretch), ``tension_N``, ``strand_strain`` (tension only),
+    ``radial_strain`` (lambda_theta - 1), ``flex_strain`` (the strands' bending surface
+    strain), ``flex_N`` and ``pull_N``.
+    """
+    lam = np.asarray(lam, dtype=float)
+    P = np.asarray(P_kPa, dtype=float).reshape((-1,) + (1,) * (lam.ndim - 1))
+    st = _strand_state(m, side, lam, P)
+    dpull = st["dpull"]
+    law = m.law1 if side == 1 else m.law2
+    shape = (-1,) + (1,) * (lam.ndim - 1)
+    if law is None:
+        kL = (m.k1L_N if side == 1 else m.k2L_N).ravel().reshape(shape)
+        Ff, dFf = kL * (lam - 1.0), kL + np.zeros(lam.shape)
+        gain = (m.resin_gain1 if side == 1 else m.resin_gain2).ravel().reshape(shape)
+        flex_strain = gain * np.abs(lam - 1.0)
+    else:
+        Ff, dFf = law.force(lam)
+        flex_strain = law.surface_strain(lam)
+    return {"g": Ff + st["pull"], "dg": dFf + dpull, "mu": lam, "tension_N": st["T"],
+            "strand_strain": st["eps"], "radial_strain": st["hoop"] - 1.0,
+            "flex_strain": flex_strain, "flex_N": Ff, "pull_N": st["pull"]}
+
+
+def _arc_x(m: ActuationModel, side: int) -> NDArray:
+    """x of the arc nodes of half `side` (side 1 at x > 0)."""
+    return (1.0 if side == 1 else -1.0) * m.Ris_mm * _ARC_COS
+
+
+def lattice_force_moment(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray,
+                         with_dP: bool = False):
+    """F, M of both halves on the cap and their derivatives in (lambda_c, theta), by Gauss
+    quadrature over each half's arc (flat designs). Returns F, M, dFa, dFb, dMa, dMb.
+
+    The lean path of `half_terms` (the same g and dg, tested equal): both halves' arc nodes in
+    one array, since the solver calls this some fifty times per pressure sweep.
+    """
+    x = m.Ris_mm * _ARC_COS
+    x2 = np.concatenate([x, -x])  # side 1's nodes, then side 2's
+    lam = a[:, None] - b[:, None] * x2
+    P = np.asarray(P_kPa, dtype=float)[:, None]
+    n = ARC_NODES
+    st = _strand_core(m.strand_model, lam, P, m.arc_EA_N, m.ri_mm, m.Ris_mm, m.alpha_deg, True)
+    if m.law1 is None:
+        kL = np.concatenate([np.broadcast_to(m.k1L_N.ravel()[:, None], (a.size, n)),
+                             np.broadcast_to(m.k2L_N.ravel()[:, None], (a.size, n))], axis=1)
+        Ff, dFf = kL * (lam - 1.0), kL
+    else:
+        F, dF = m.laws.force(np.concatenate([lam[:, :n], lam[:, n:]]))
+        Ff = np.concatenate([F[:a.size], F[a.size:]], axis=1)
+        dFf = np.concatenate([dF[:a.size], dF[a.size:]], axis=1)
+    g = Ff + st["pull"]
+    dg = dFf + st["dpull"]
+    # side 2's nodes mirror side 1's (x -> -x): sums and differences of the halves keep the
+    # symmetric robot's moment exactly zero
+    gs, gd = g[:, :n] + g[:, n:], g[:, :n] - g[:, n:]
+    dgs, dgd = dg[:, :n] + dg[:, n:], dg[:, :n] - dg[:, n:]
+    wx = _ARC_W * x
+    out = (gs @ _ARC_W, gd @ wx, dgs @ _ARC_W, -(dgd @ wx), dgd @ wx, -(dgs @ (wx * x)))
+    if with_dP:  # d(F, M)/dP (N per kPa) for the continuation's predictor
+        q = st["dpull_dP"]
+        out = (*out, (q[:, :n] + q[:, n:]) @ _ARC_W, (q[:, :n] - q[:, n:]) @ wx)
+    return out
+
+
+def _balance(m: ActuationModel, a: NDArray, b: NDArray, P_MPa: NDArray, with_dP: bool = False):
     """Force and moment residuals on the cap, their Jacobian in (lambda_c, theta), the scale.
 
-    R_F = F_s + F_1 + F_2 - P pi ri^2, R_M = M_s + M_1 + M_2 with
-    F_i = K_i L (lambda_c - 1 - theta x_i), M_i = K_i L [(lambda_c - 1) x_i - theta Ris^2 / 2].
+    R_F = F_s + F_1 + F_2 - P pi ri^2, R_M = M_s + M_1 + M_2. With the paper's model
+    (`closed_form`) F_i = K_i L (lambda_c - 1 - theta x_i),
+    M_i = K_i L [(lambda_c - 1) x_i - theta Ris^2 / 2]; otherwise `lattice_force_moment`.
     """
     s = section_force_moment(a, b, m.section, m.C1_MPa)
+    Fp = P_MPa * m.cap_area_mm2
+    scale = Fp + m.axial_stiffness_N
+    if not m.closed_form:
+        F, M, Fa, Fb, Ma, Mb, *dP = lattice_force_moment(
+            m, np.atleast_1d(a), np.atleast_1d(b), np.atleast_1d(P_MPa / KPA_TO_MPA), with_dP)
+        RF = s.force_N + F - Fp
+        RM = s.moment_Nmm + M
+        out = (RF, RM, s.dF_da + Fa, s.dF_db + Fb, s.dM_da + Ma, s.dM_db + Mb, scale)
+        if with_dP:  # d(R_F, R_M)/dP, per kPa
+            out = (*out, dP[0] - KPA_TO_MPA * m.cap_area_mm2, dP[1])
+        return out
     ksum = m.k1L_N + m.k2L_N
     kdif = m.k1L_N - m.k2L_N
     x1 = m.lever_mm
     half_R2 = 0.5 * m.Ris_mm**2
     e = a - 1.0
-    Fp = P_MPa * m.cap_area_mm2
     RF = s.force_N + ksum * e - kdif * x1 * b - Fp
     RM = s.moment_Nmm + kdif * x1 * e - ksum * half_R2 * b
     J11 = s.dF_da + ksum
     J12 = s.dF_db - kdif * x1
     J21 = s.dM_da + kdif * x1
     J22 = s.dM_db - ksum * half_R2
-    scale = Fp + m.axial_stiffness_N
     return RF, RM, J11, J12, J21, J22, scale
 
 
@@ -224,11 +454,12 @@ def _newton(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray, tol: floa
     res = np.full(a.shape, np.inf)
     polished = np.zeros(a.shape, dtype=bool)
     for _ in range(MAX_NEWTON):
-        RF, RM, J11, J12, J21, J22, scale = _balance(m, a, b, P)
+        RF, RM, J11, J12, J21, J22, scale, *dRdP = _balance(m, a, b, P, not m.closed_form)
         res = np.where(_in_domain(m, a, b), _relative_residual(RF, RM, scale, ro), np.inf)
-        # one more step after reaching tol: quadratic convergence takes it to round-off
+        # one more step after reaching tol: quadratic convergence takes it to round-off (the
+        # paper's model; the strand-loaded one stops at tol, its evaluation costs 4x more)
         met = res < tol
-        active = ~met | ~polished
+        active = ~met | (~polished if m.closed_form else False)
         polished = polished | met
         if not active.any():
             break
@@ -241,7 +472,7 @@ def _newton(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray, tol: floa
         # predictor lands there) the full Newton step is taken, only kept inside the domain.
         t = np.ones(a.shape)
         need = active & (res > NEAR_RESIDUAL)
-        if need.any():
+        if need.any() and m.closed_form:
             pi0 = potential_N(m, a, b, P_kPa)
             slope = RF * da - RM * db  # gradient . step, < 0 for the Newton direction
             for _ in range(30):
@@ -250,6 +481,22 @@ def _newton(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray, tol: floa
                     ok = _in_domain(m, at, bt) & (
                         potential_N(m, at, bt, P_kPa) <= pi0 + 1e-4 * t * slope
                     )
+                bad = need & ~ok
+                if not bad.any():
+                    break
+                t = np.where(bad, 0.5 * t, t)
+        elif need.any():
+            # no potential for the strand-loaded halves: backtrack on the residual's square,
+            # for which the Newton step is a descent direction (slope -2 merit)
+            merit0 = res * res
+            for _ in range(30):
+                at, bt = a + t * da, b + t * db
+                with np.errstate(invalid="ignore"):
+                    inside = _in_domain(m, at, bt)
+                    RFt, RMt, *_j, sc = _balance(m, np.where(inside, at, a),
+                                                 np.where(inside, bt, b), P)
+                    rt = _relative_residual(RFt, RMt, sc, ro)
+                    ok = inside & (rt * rt <= (1.0 - 2e-4 * t) * merit0)
                 bad = need & ~ok
                 if not bad.any():
                     break
@@ -264,18 +511,25 @@ def _newton(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray, tol: floa
         a = a + t * da
         b = b + t * db
         iters = iters + active
-    return a, b, res, iters, (J11, J12, J21, J22)
+    # the residuals ride along: the strand-loaded predictor differences them in P
+    # d(R_F, R_M)/dP ride along: the strand-loaded predictor needs them
+    return a, b, res, iters, (J11, J12, J21, J22, *dRdP)
 
 
 def _tangent(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray, dP_kPa: NDArray,
              J=None):
-    """Predictor: d(a, b)/dP dP from J d(a, b) = (pi ri^2 dP, 0)."""
+    """Predictor: d(a, b)/dP dP from J d(a, b) = -dR/dP dP; dR/dP = (-pi ri^2, 0) for the
+    paper's model, analytic through the strands' pull when they carry the pressure too."""
     if J is None:
         J = _balance(m, a, b, P_kPa * KPA_TO_MPA)[2:6]
-    J11, J12, J21, J22 = J
+    J11, J12, J21, J22 = J[:4]
     det = J11 * J22 - J12 * J21
-    dF = dP_kPa * KPA_TO_MPA * m.cap_area_mm2
-    return J22 * dF / det, -J21 * dF / det
+    if m.closed_form:
+        dF = dP_kPa * KPA_TO_MPA * m.cap_area_mm2
+        return J22 * dF / det, -J21 * dF / det
+    dRF, dRM = J[4:6] if len(J) == 6 else _balance(m, a, b, P_kPa * KPA_TO_MPA, True)[7:9]
+    gF, gM = -dRF * dP_kPa, -dRM * dP_kPa
+    return (gF * J22 - gM * J12) / det, (gM * J11 - gF * J21) / det
 
 
 def _advance(m: ActuationModel, a, b, P0, P1, depth=0, J=None):
@@ -304,11 +558,19 @@ def _advance(m: ActuationModel, a, b, P0, P1, depth=0, J=None):
     return an, bn, res, it, Jn
 
 
-_DESIGN_FIELDS = ("k1L_N", "k2L_N", "resin_gain1", "resin_gain2", "axial_stiffness_N")
+_DESIGN_FIELDS = ("k1L_N", "k2L_N", "resin_gain1", "resin_gain2", "axial_stiffness_N",
+                  "d1_mm", "d2_mm")
 
 
 def _take(m: ActuationModel, idx: NDArray) -> ActuationModel:
-    return dataclasses.replace(m, **{k: getattr(m, k)[idx] for k in _DESIGN_FIELDS})
+    """The designs `idx` of a flat model (the laws are flat already)."""
+    laws = {}
+    for k in ("law1", "law2"):
+        law = getattr(m, k)
+        if law is not None:
+            laws[k] = dataclasses.replace(law, value=law.value[idx], slope=law.slope[idx],
+                                          strain=law.strain[idx])
+    return dataclasses.replace(m, **{k: getattr(m, k)[idx] for k in _DESIGN_FIELDS}, **laws)
 
 
 def _check_pressures(pressures_kPa: ArrayLike) -> NDArray:
@@ -388,23 +650,77 @@ def _shape_quantities(a: NDArray, b: NDArray, L: float) -> dict[str, NDArray]:
     }
 
 
-def _strains(m: ActuationModel, a: NDArray, b: NDArray) -> dict[str, NDArray]:
+def _strains(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray | float = 0.0
+             ) -> dict[str, NDArray]:
+    """Silicone and strand strains, the strands' state and the lattice's share of the load.
+
+    a, b: (n_pressures, *designs) or (*designs,) with P_kPa of the leading axis (or one).
+    """
     ro = m.section.outer_mm
     lam1, lam2 = a - b * ro, a + b * ro  # the outer surface on side 1 (x = +ro) and side 2
-    # lattice of side 1 spans x in [0, Ris]: its stretch is extreme at x = 0 or x = Ris
-    e1 = np.maximum(np.abs(a - 1.0), np.abs(a - b * m.Ris_mm - 1.0))
-    e2 = np.maximum(np.abs(a - 1.0), np.abs(a + b * m.Ris_mm - 1.0))
-    return {
+    a = np.asarray(a, float)
+    dshape = np.shape(m.k1L_N)
+    nd = int(np.prod(dshape)) if dshape else 1
+    A = a.reshape(-1, nd)
+    B = np.asarray(b, float).reshape(-1, nd)
+    P = np.broadcast_to(np.asarray(P_kPa, float).reshape(-1, 1), A.shape)
+    out = {k: np.zeros(A.shape) for k in (
+        "resin_strain", "lattice_force_N", "lattice_share", "min_law_stretch",
+        "max_law_stretch")}
+    for k in ("strand_tension_N", "strand_strain", "radial_strain"):
+        out[k + "_1"] = np.zeros(A.shape)
+        out[k + "_2"] = np.zeros(A.shape)
+    flat = dataclasses.replace(
+        m, **{k: np.atleast_1d(np.ravel(getattr(m, k))) for k in _DESIGN_FIELDS})
+    out["min_law_stretch"][:] = np.inf
+    out["max_law_stretch"][:] = -np.inf
+    # every (pressure, design) pair as one design of a tiled model: one evaluation for all
+    tiled = _take(flat, np.tile(np.arange(nd), A.shape[0]))
+    Af, Bf, Pf = A.ravel(), B.ravel(), P.ravel()
+    F = 0.0
+    for side in (1, 2):
+        # the arc nodes and both ends of the arc (x = 0 and x = +-Ris) where |lambda - 1|
+        # of a linear field is largest
+        x = np.concatenate([_arc_x(m, side), [0.0, (1 if side == 1 else -1) * m.Ris_mm]])
+        lam = Af[:, None] - Bf[:, None] * x
+        t = half_terms(tiled, side, lam, Pf)
+        F = F + t["g"][:, :ARC_NODES] @ _ARC_W
+        total = t["strand_strain"] + t["flex_strain"]
+        out["resin_strain"] = np.maximum(out["resin_strain"], total.max(1).reshape(A.shape))
+        out[f"strand_tension_N_{side}"] = t["tension_N"].max(1).reshape(A.shape)
+        out[f"strand_strain_{side}"] = t["strand_strain"].max(1).reshape(A.shape)
+        out[f"radial_strain_{side}"] = np.maximum(t["radial_strain"].max(1), 0.0).reshape(
+            A.shape)
+        out["min_law_stretch"] = np.minimum(out["min_law_stretch"], t["mu"].min(1).reshape(
+            A.shape))
+        out["max_law_stretch"] = np.maximum(out["max_law_stretch"], t["mu"].max(1).reshape(
+            A.shape))
+    out["lattice_force_N"] = F.reshape(A.shape)
+    Fp = P * KPA_TO_MPA * m.cap_area_mm2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out["lattice_share"] = np.where(Fp > 0, out["lattice_force_N"] / np.where(Fp > 0, Fp, 1.0),
+                                        0.0)
+    shape = np.shape(a)
+    res = {k: v.reshape(shape) for k, v in out.items()}
+    res.update({
         "side_stretch_1": lam1,
         "side_stretch_2": lam2,
         "max_strain": np.maximum(np.abs(lam1 - 1.0), np.abs(lam2 - 1.0)),
-        "resin_strain": np.maximum(m.resin_gain1 * e1, m.resin_gain2 * e2),
-    }
+        "radial_strain": np.maximum(res["radial_strain_1"], res["radial_strain_2"]),
+    })
+    return res
+
+
+def _law_range(m: ActuationModel) -> tuple[float, float]:
+    if m.law1 is None:
+        return (-math.inf, math.inf)
+    return (m.law1.lo, m.law1.hi)
 
 
 def _state_warnings(
     m: ActuationModel, pressure_kPa: float, converged: bool, residual: float,
     lam1: float, lam2: float, max_strain: float, resin_strain: float,
+    radial: float = 0.0, law_stretch: tuple[float, float] = (1.0, 1.0),
 ) -> list[str]:
     w: list[str] = []
     if not converged:
@@ -417,8 +733,16 @@ def _state_warnings(
         w.append(f"silicone strain {max_strain:.3g} is past its elongation at break "
                  f"{m.silicone.elongation_at_break:g}")
     if resin_strain > m.resin.elongation_at_break:
-        w.append(f"resin strain {resin_strain:.3g} (strand surface estimate) is past its "
+        w.append(f"resin strain {resin_strain:.3g} (strand tension + bending) is past its "
                  f"elongation at break {m.resin.elongation_at_break:g}")
+    if radial > MAX_RADIAL_STRAIN.value:
+        w.append(f"radial strain {radial:.3g} of the strands is above "
+                 f"{MAX_RADIAL_STRAIN.value:g}: the hoop tension stretches them so far that "
+                 "they bulge between the joints (the paper's assumption 1 fails)")
+    lo, hi = _law_range(m)
+    if law_stretch[0] < lo - 1e-9 or law_stretch[1] > hi + 1e-9:
+        w.append(f"a half's flexure stretch {law_stretch[0]:.3g}..{law_stretch[1]:.3g} leaves "
+                 f"the reduced law's range {lo:g}..{hi:g} (extrapolated linearly)")
     if pressure_kPa > MAX_PRESSURE_KPA.value:
         w.append(f"pressure {pressure_kPa:g} kPa is above the model's stated limit "
                  f"{MAX_PRESSURE_KPA.value:g} kPa")
@@ -427,11 +751,14 @@ def _state_warnings(
 
 def _validity(m: ActuationModel, P: NDArray, d: dict[str, NDArray]) -> NDArray:
     """Vectorized: True where a state would carry no warning."""
+    lo, hi = _law_range(m)
     return (
         d["converged"]
         & (np.minimum(d["side_stretch_1"], d["side_stretch_2"]) >= MIN_SIDE_STRETCH.value)
         & (d["max_strain"] <= m.silicone.elongation_at_break)
         & (d["resin_strain"] <= m.resin.elongation_at_break)
+        & (d["radial_strain"] <= MAX_RADIAL_STRAIN.value)
+        & (d["min_law_stretch"] >= lo - 1e-9) & (d["max_law_stretch"] <= hi + 1e-9)
         & (P <= MAX_PRESSURE_KPA.value)
     )
 
@@ -455,11 +782,15 @@ class ActuationState:
     tip_x_mm: float  # signed lateral tip position, side 1 = +x
     side_stretch: tuple[float, float]  # lambda at x = +ro (side 1) and x = -ro (side 2)
     max_strain: float  # largest |lambda - 1| of the silicone
-    resin_strain: float  # estimated largest strand surface strain
+    resin_strain: float  # largest strand strain: hoop tension + flexure bending (estimate)
     converged: bool
     residual: float
     iterations: int
     warnings: tuple[str, ...] = ()
+    lattice_share: float = 0.0  # the lattice's share of the cap's axial load P pi ri^2
+    strand_tension_N: tuple[float, float] = (0.0, 0.0)  # hoop tension of a strand, per side
+    strand_strain: tuple[float, float] = (0.0, 0.0)  # its stretch under that tension
+    radial_strain: tuple[float, float] = (0.0, 0.0)  # the strands' bulge, per side (A1 check)
 
     @property
     def valid(self) -> bool:
@@ -471,6 +802,8 @@ class ActuationState:
         d["side_stretch"] = list(self.side_stretch)
         d["warnings"] = list(self.warnings)
         d["pressure_kPa"] = self.pressure_kPa
+        for k in ("strand_tension_N", "strand_strain", "radial_strain"):
+            d[k] = list(getattr(self, k))
         return d
 
 
@@ -484,6 +817,8 @@ class ActuationResult:
     layers: int
     alpha_used_deg: float
     warnings: tuple[str, ...] = field(default=())
+    lattice_law: str = DEFAULT_LATTICE_LAW
+    strand_model: str = "full"
 
     @property
     def converged(self) -> bool:
@@ -493,7 +828,7 @@ class ActuationResult:
 def _states_from(m: ActuationModel, p: NDArray, sol: dict[str, NDArray]) -> list[ActuationState]:
     a, b = sol["stretch_centre"], sol["theta_per_mm"]
     shp = _shape_quantities(a, b, m.L_mm)
-    st = _strains(m, a, b)
+    st = _strains(m, a, b, p)
     states = []
     for j, P in enumerate(p):
         signed = float(shp["bend_angle_signed_deg"][j])
@@ -502,6 +837,10 @@ def _states_from(m: ActuationModel, p: NDArray, sol: dict[str, NDArray]) -> list
         res = float(sol["residual"][j])
         lam1, lam2 = float(st["side_stretch_1"][j]), float(st["side_stretch_2"][j])
         radius = float(shp["bend_radius_mm"][j])
+
+        def pair(key: str, j: int = j) -> tuple[float, float]:
+            return (float(st[key + "_1"][j]), float(st[key + "_2"][j]))
+
         states.append(ActuationState(
             pressure_kPa=float(P),
             stretch_centre=float(a[j]),
@@ -518,9 +857,14 @@ def _states_from(m: ActuationModel, p: NDArray, sol: dict[str, NDArray]) -> list
             converged=conv,
             residual=res,
             iterations=int(sol["iterations"][j]),
-            warnings=tuple(_state_warnings(m, float(P), conv, res, lam1, lam2,
-                                           float(st["max_strain"][j]),
-                                           float(st["resin_strain"][j]))),
+            warnings=tuple(_state_warnings(
+                m, float(P), conv, res, lam1, lam2, float(st["max_strain"][j]),
+                float(st["resin_strain"][j]), float(st["radial_strain"][j]),
+                (float(st["min_law_stretch"][j]), float(st["max_law_stretch"][j])))),
+            lattice_share=float(st["lattice_share"][j]),
+            strand_tension_N=pair("strand_tension_N"),
+            strand_strain=pair("strand_strain"),
+            radial_strain=pair("radial_strain"),
         ))
     return states
 
@@ -531,6 +875,8 @@ def simulate(
     silicone: Silicone | str = DEFAULT_SILICONE,
     resin: Material | str = DEFAULT_RESIN,
     stiffness_scale: tuple[float, float] = (1.0, 1.0),
+    lattice_law: str = DEFAULT_LATTICE_LAW,
+    strand_model: str = "full",
 ) -> ActuationResult:
     """Bend and elongation of one design at each pressure (default: DAS-PER A at 0..80 kPa).
 
@@ -539,6 +885,8 @@ def simulate(
     actuator : Actuator        geometry and strand diameters (mm); default the paper's A
     pressures_kPa : (n,) float, kPa gauge, >= 0, any order
     silicone, resin : material table keys or objects
+    lattice_law : "reduced" (default, the nonlinear frame's embedded law) or "linear"
+    strand_model : "full" (default), "inextensible" or "none" (see STRAND_MODELS)
 
     Returns
     -------
@@ -547,7 +895,8 @@ def simulate(
     """
     act = actuator if actuator is not None else Actuator()
     p = _check_pressures(pressures_kPa)
-    m = ActuationModel.of(act, silicone=silicone, resin=resin, stiffness_scale=stiffness_scale)
+    m = ActuationModel.of(act, silicone=silicone, resin=resin, stiffness_scale=stiffness_scale,
+                          lattice_law=lattice_law, strand_model=strand_model)
     sol = solve_equilibrium(m, p)
     states = _states_from(m, p, sol)
     lat = act.lattice
@@ -561,6 +910,8 @@ def simulate(
         layers=lat.layers,
         alpha_used_deg=lat.alpha_deg,
         warnings=notes,
+        lattice_law=lattice_law,
+        strand_model=strand_model,
     )
 
 
@@ -572,6 +923,8 @@ def sweep(
     silicone: Silicone | str = DEFAULT_SILICONE,
     resin: Material | str = DEFAULT_RESIN,
     stiffness_scale: tuple[float, float] = (1.0, 1.0),
+    lattice_law: str = DEFAULT_LATTICE_LAW,
+    strand_model: str = "full",
 ) -> dict[str, NDArray]:
     """The model vectorized over designs: every quantity as an array (n_pressures, *designs).
 
@@ -581,390 +934,16 @@ def sweep(
     (side_stretch_1/2, max_strain, resin_strain), ``valid`` (no warning), ``pressure_kPa``.
     """
     p = _check_pressures(pressures_kPa)
-    m = ActuationModel.of(actuator, d1_mm, d2_mm, silicone, resin, stiffness_scale)
+    m = ActuationModel.of(actuator, d1_mm, d2_mm, silicone, resin, stiffness_scale,
+                          lattice_law, strand_model)
     sol = solve_equilibrium(m, p)
     out = dict(sol)
     out.update(_shape_quantities(sol["stretch_centre"], sol["theta_per_mm"], m.L_mm))
-    out.update(_strains(m, sol["stretch_centre"], sol["theta_per_mm"]))
+    out.update(_strains(m, sol["stretch_centre"], sol["theta_per_mm"], p))
     Pb = p.reshape((-1,) + (1,) * m.k1L_N.ndim)
     out["valid"] = _validity(m, Pb, out)
     out["pressure_kPa"] = p
     return out
-
-
-# ---------------------------------------------------------------------------------------------
-# the naive alternative: fsolve on (bend radius, bend angle) from a fixed start
-
-
-def solve_naive(
-    m: ActuationModel, pressure_kPa: float, start: tuple[float, float] = (100.0, 0.5),
-    index: int | None = None,
-) -> dict[str, float]:
-    """The textbook route, for comparison only: scipy.optimize.fsolve on (R_b mm, psi rad).
-
-    lambda_c = R_b psi / L and theta = psi / L: singular at psi = 0 (straight, R_b infinite),
-    and started from a fixed guess rather than continued. Returns stretch_centre,
-    theta_per_mm, residual (same measure as ours), converged (fsolve's flag and residual <
-    RESIDUAL_TOL ... relaxed to 1e-8, since fsolve's own tolerance is 1.5e-8 in x).
-    """
-    from scipy.optimize import fsolve
-
-    sub = m if index is None else _take(m, np.array([index]))
-    P = np.array([pressure_kPa * KPA_TO_MPA])
-    ro, L = sub.section.outer_mm, sub.L_mm
-
-    def f(x):
-        a = np.array([x[0] * x[1] / L])
-        b = np.array([x[1] / L])
-        RF, RM, *_rest, scale = _balance(sub, a, b, P)
-        return [float(RF[0] / scale[0]), float(RM[0] / (scale[0] * ro))]
-
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("ignore")
-        x, _info, ier, _msg = fsolve(f, start, full_output=True)
-        a, b = x[0] * x[1] / L, x[1] / L
-        r = np.abs(f(x))
-    res = float(np.max(r)) if np.all(np.isfinite(r)) and a > abs(b) * ro else math.inf
-    return {"stretch_centre": float(a), "theta_per_mm": float(b), "residual": res,
-            "converged": bool(ier == 1 and res < 1e-8)}
-
-
-# ---------------------------------------------------------------------------------------------
-# inverse design
-
-
-class _Forward:
-    """Forward evaluations at one pressure, warm-started from the nearest solved design."""
-
-    def __init__(self, actuator: Actuator, pressure_kPa: float, silicone, resin,
-                 stiffness_scale: tuple[float, float] = (1.0, 1.0)):
-        self.act, self.P, self.silicone, self.resin = actuator, pressure_kPa, silicone, resin
-        self.scale = stiffness_scale
-        self._seed: tuple[NDArray, NDArray, NDArray, NDArray] | None = None
-
-    def grid(self, d1: NDArray, d2: NDArray) -> dict[str, NDArray]:
-        out = sweep(d1, d2, [self.P], self.act, self.silicone, self.resin, self.scale)
-        out = {k: (v[0] if k != "pressure_kPa" else v) for k, v in out.items()}
-        self._seed = (np.ravel(np.broadcast_to(d1, out["stretch_centre"].shape)),
-                      np.ravel(np.broadcast_to(d2, out["stretch_centre"].shape)),
-                      out["stretch_centre"].ravel(), out["theta_per_mm"].ravel())
-        return out
-
-    def at(self, d1: float, d2: float) -> dict[str, float]:
-        m = ActuationModel.of(self.act, np.array([d1]), np.array([d2]), self.silicone,
-                              self.resin, self.scale)
-        a0, b0 = np.ones(1), np.zeros(1)
-        if self._seed is not None:
-            s1, s2, sa, sb = self._seed
-            k = int(np.argmin((s1 - d1) ** 2 + (s2 - d2) ** 2))
-            a0, b0 = sa[k:k + 1], sb[k:k + 1]
-        a, b, res, _, _ = _newton(m, a0, b0, np.array([self.P]))
-        if not res[0] < RESIDUAL_TOL:  # the warm start is always safe, but be sure
-            sol = solve_equilibrium(m, [self.P])
-            a, b, res = sol["stretch_centre"][0], sol["theta_per_mm"][0], sol["residual"][0]
-        out = {"stretch_centre": a, "theta_per_mm": b, "residual": res,
-               "converged": res < RESIDUAL_TOL}
-        out.update(_shape_quantities(a, b, m.L_mm))
-        out.update(_strains(m, a, b))
-        out["valid"] = _validity(m, np.array([self.P]), out)
-        return {k: (float(v[0]) if np.ndim(v) else float(v)) for k, v in out.items()}
-
-
-@dataclass(frozen=True)
-class InverseResult:
-    """Strand diameters that reach the targets, and what they achieve."""
-
-    d1_mm: float
-    d2_mm: float
-    pressure_kPa: float
-    targets: dict[str, Any]
-    state: ActuationState
-    residual: float  # largest relative mismatch of an achieved value to its target
-
-    def to_dict(self) -> dict[str, Any]:
-        s = self.state
-        return {
-            "d1_mm": self.d1_mm, "d2_mm": self.d2_mm, "pressure_kPa": self.pressure_kPa,
-            "targets": dict(self.targets),
-            "bend_angle_deg": s.bend_angle_deg, "bend_radius_mm": s.bend_radius_mm,
-            "elongation_mm": s.elongation_mm, "tip_mm": list(s.tip_mm),
-            "residual": self.residual, "model_residual": s.residual,
-            "converged": s.converged, "warnings": list(s.warnings),
-        }
-
-
-def _positive(name: str, v: float | None, allow_zero: bool = False) -> None:
-    if v is None:
-        return
-    ok = math.isfinite(v) and (v >= 0 if allow_zero else v > 0)
-    if not ok:
-        raise ValueError(f"{name} must be a finite number {'>=' if allow_zero else '>'} 0 "
-                         f"(got {v:g})")
-
-
-def _fmt_range(lo: float, hi: float, unit: str) -> str:
-    return f"{lo:.3g}..{hi:.3g} {unit}"
-
-
-def inverse_design(
-    pressure_kPa: float,
-    *,
-    bend_angle_deg: float | None = None,
-    bend_radius_mm: float | None = None,
-    elongation_mm: float | None = None,
-    tip_mm: Sequence[float] | None = None,
-    d1_mm: float | None = None,
-    d2_mm: float | None = None,
-    actuator: Actuator | None = None,
-    stiffer_side: int = 2,
-    silicone: Silicone | str = DEFAULT_SILICONE,
-    resin: Material | str = DEFAULT_RESIN,
-    d_min_mm: float = STRANDS.min_diameter_mm.value,
-    d_max_mm: float = STRANDS.max_diameter_mm.value,
-    rtol: float = 1e-9,
-    stiffness_scale: tuple[float, float] = (1.0, 1.0),
-) -> InverseResult:
-    """Strand diameters (d1, d2) in d_min..d_max that reach bending targets at `pressure_kPa`.
-
-    - bend_angle_deg or bend_radius_mm alone: one diameter is fixed (d2 by default, or the one
-      given, at the actuator's value when neither is given) and the other is found. The branch
-      where the free side is the softer one (bending toward the fixed side) is tried first.
-    - bend_angle_deg or bend_radius_mm with elongation_mm, or tip_mm = (lateral, axial): both
-      diameters are found, with `stiffer_side` (default 2, as the paper's d1 < d2) the stiffer.
-
-    Raises UnreachableTarget (a ValueError) naming what printable diameters reach at this
-    pressure when no valid state meets the targets, ValueError for inconsistent input.
-    """
-    from model.stiffness import UnreachableTarget
-
-    act = actuator if actuator is not None else Actuator()
-    P = float(_check_pressures(pressure_kPa)[0])
-    if P <= 0:
-        raise ValueError(f"pressure_kPa must be > 0 for a bending target (got {P:g})")
-    if P > MAX_PRESSURE_KPA.value:
-        raise ValueError(f"pressure_kPa must be <= the model's limit {MAX_PRESSURE_KPA.value:g} "
-                         f"kPa (got {P:g})")
-    _positive("bend_angle_deg", bend_angle_deg)
-    _positive("bend_radius_mm", bend_radius_mm)
-    _positive("elongation_mm", elongation_mm)
-    if stiffer_side not in (1, 2):
-        raise ValueError(f"stiffer_side must be 1 or 2 (got {stiffer_side!r})")
-    if not 0 < d_min_mm < d_max_mm:
-        raise ValueError(f"d_min_mm must be in (0, d_max_mm) (got {d_min_mm:g}, {d_max_mm:g})")
-    shape_targets = [t for t in (bend_angle_deg, bend_radius_mm, tip_mm) if t is not None]
-    if len(shape_targets) != 1:
-        raise ValueError("give exactly one of bend_angle_deg, bend_radius_mm, tip_mm")
-    if tip_mm is not None:
-        if elongation_mm is not None:
-            raise ValueError("elongation_mm cannot be combined with tip_mm (the tip fixes it)")
-        tip = tuple(float(v) for v in tip_mm)
-        if len(tip) != 2 or not all(math.isfinite(v) for v in tip) or tip[0] < 0 or tip[1] <= 0:
-            raise ValueError(f"tip_mm must be (lateral >= 0, axial > 0) mm (got {tip_mm!r})")
-    for name, d in (("d1_mm", d1_mm), ("d2_mm", d2_mm)):
-        if d is not None and not (math.isfinite(d) and d_min_mm <= d <= d_max_mm):
-            raise ValueError(f"{name} must be a printable diameter in {d_min_mm:g}..{d_max_mm:g}"
-                             f" mm (got {d:g})")
-    two_d = tip_mm is not None or elongation_mm is not None
-    if d1_mm is not None and d2_mm is not None:
-        raise ValueError("d1_mm and d2_mm are both fixed: nothing to solve (give at most one)")
-    if two_d and (d1_mm is not None or d2_mm is not None):
-        raise ValueError("two targets need both diameters free: do not fix d1_mm or d2_mm")
-
-    fwd = _Forward(act, P, silicone, resin, stiffness_scale)
-    targets: dict[str, Any] = {}
-    if bend_angle_deg is not None:
-        targets["bend_angle_deg"] = bend_angle_deg
-    if bend_radius_mm is not None:
-        targets["bend_radius_mm"] = bend_radius_mm
-    if elongation_mm is not None:
-        targets["elongation_mm"] = elongation_mm
-    if tip_mm is not None:
-        targets["tip_mm"] = list(tip)
-
-    if not two_d:
-        d1, d2 = _inverse_1d(fwd, bend_angle_deg, bend_radius_mm, d1_mm, d2_mm, act,
-                             d_min_mm, d_max_mm, rtol, UnreachableTarget)
-    else:
-        d1, d2 = _inverse_2d(fwd, targets, stiffer_side, d_min_mm, d_max_mm, rtol,
-                             UnreachableTarget)
-    result = simulate(dataclasses.replace(act, d1_mm=d1, d2_mm=d2), [P], silicone, resin,
-                      stiffness_scale)
-    state = result.states[0]
-    mism = []
-    for k, v in targets.items():
-        if k == "tip_mm":
-            scale = max(abs(v[0]), abs(v[1]))
-            mism.append(max(abs(state.tip_mm[0] - v[0]), abs(state.tip_mm[1] - v[1])) / scale)
-        else:
-            got = getattr(state, k)
-            mism.append(abs(got - v) / abs(v))
-    if not state.valid:
-        raise UnreachableTarget(
-            f"{_describe(targets, P)} is reached only by a physically invalid state "
-            f"(d1 {d1:.4g} mm, d2 {d2:.4g} mm): {'; '.join(state.warnings)}"
-        )
-    return InverseResult(d1, d2, P, targets, state, float(max(mism)))
-
-
-def _describe(targets: dict[str, Any], P: float) -> str:
-    parts = []
-    for k, v in targets.items():
-        if k == "tip_mm":
-            parts.append(f"tip ({v[0]:g}, {v[1]:g}) mm")
-        else:
-            parts.append(f"{k.replace('_deg', '').replace('_mm', '').replace('_', ' ')} "
-                         f"{v:g} {'deg' if k.endswith('_deg') else 'mm'}")
-    return f"{' and '.join(parts)} at {P:g} kPa"
-
-
-#: grid of the free diameter(s) the inverse brackets its roots on
-GRID_1D = 49
-GRID_2D = 25
-
-
-def _inverse_1d(fwd, angle, radius, d1_fixed, d2_fixed, act, dmin, dmax, rtol, Unreachable):
-    """One free diameter: bracket on a grid, then Brent on the bend angle or the curvature."""
-    from scipy.optimize import brentq
-
-    free = 2 if d1_fixed is not None else 1  # d2 is fixed unless d1 is given
-    fixed_value = (d2_fixed if d2_fixed is not None else act.d2_mm) if free == 1 else d1_fixed
-    if not dmin <= fixed_value <= dmax:
-        raise ValueError(f"d{3 - free}_mm must be a printable diameter in {dmin:g}..{dmax:g} mm "
-                         f"(got {fixed_value:g})")
-    grid = np.linspace(dmin, dmax, GRID_1D)
-    grid = np.unique(np.concatenate([grid, [fixed_value]]))
-    pair = (grid, np.full_like(grid, fixed_value)) if free == 1 else (
-        np.full_like(grid, fixed_value), grid)
-    g = fwd.grid(*pair)
-
-    if angle is not None:
-        def value(o):  # deg
-            return o["bend_angle_deg"]
-        target = angle
-    else:
-        def value(o):  # centreline curvature 1/mm, regular through straight
-            return np.abs(o["theta_per_mm"]) / o["stretch_centre"]
-        target = 1.0 / radius
-    vals = value(g)
-    valid = g["valid"]
-
-    def at(d):
-        o = fwd.at(*((d, fixed_value) if free == 1 else (fixed_value, d)))
-        return value(o) - target
-
-    # branch order: free side softer first (free < fixed), then stiffer
-    branches = [grid <= fixed_value, grid >= fixed_value]
-    for mask in branches:
-        idx = np.nonzero(mask & valid)[0]
-        f = vals[idx] - target
-        # a grid point on the target within round-off (e.g. the printable bound) is the answer
-        hit = np.nonzero(np.abs(f) <= 1e-10 * abs(target))[0]
-        if hit.size:
-            d = float(grid[idx[hit[0]]])
-            return (d, fixed_value) if free == 1 else (fixed_value, d)
-        for k in range(len(idx) - 1):
-            if idx[k + 1] != idx[k] + 1:
-                continue
-            if f[k] * f[k + 1] < 0:
-                d = brentq(at, grid[idx[k]], grid[idx[k + 1]], xtol=1e-12, rtol=rtol * 1e-3)
-                return (float(d), fixed_value) if free == 1 else (fixed_value, float(d))
-    fixed_name = f"d{3 - free}"
-    if valid.any():
-        lo, hi = float(vals[valid].min()), float(vals[valid].max())
-        if angle is not None:
-            reach = _fmt_range(lo, hi, "deg")
-        else:
-            rmin = 1.0 / hi if hi > 0 else math.inf
-            rmax = 1.0 / lo if lo > 0 else math.inf
-            reach = "bend radius " + (f"{rmin:.3g} mm..straight" if not math.isfinite(rmax)
-                                      else _fmt_range(rmin, rmax, "mm"))
-    else:
-        reach = "no valid state"
-    what = (f"bend angle {angle:g} deg" if angle is not None else f"bend radius {radius:g} mm")
-    raise Unreachable(
-        f"{what} at {fwd.P:g} kPa is out of reach: with {fixed_name} {fixed_value:g} mm fixed, "
-        f"printable d{free} {dmin:g}..{dmax:g} mm reach {reach}"
-    )
-
-
-def _inverse_2d(fwd, targets, stiffer_side, dmin, dmax, rtol, Unreachable):
-    """Both diameters: nearest grid point, then bounded least squares in (d_soft, d_stiff)."""
-    from scipy.optimize import least_squares
-
-    g1 = np.linspace(dmin, dmax, GRID_2D)
-    soft, stiff = np.meshgrid(g1, g1, indexing="ij")
-    keep = soft <= stiff
-    soft, stiff = soft[keep], stiff[keep]
-
-    def pair(s, t):
-        return (s, t) if stiffer_side == 2 else (t, s)
-
-    g = fwd.grid(*pair(soft, stiff))
-
-    def outputs(o) -> NDArray:
-        vals = []
-        for k in targets:
-            if k == "bend_angle_deg":
-                vals.append(np.asarray(o["bend_angle_deg"]))
-            elif k == "bend_radius_mm":
-                # curvature keeps the straight designs finite
-                vals.append(np.asarray(np.abs(o["theta_per_mm"]) / o["stretch_centre"]))
-            elif k == "elongation_mm":
-                vals.append(np.asarray(o["elongation_mm"]))
-            else:
-                vals.append(np.asarray(np.abs(o["tip_x_mm"])))
-                vals.append(np.asarray(o["tip_z_mm"]))
-        return np.stack(vals, axis=-1)
-
-    tvec = []
-    for k, v in targets.items():
-        if k == "bend_radius_mm":
-            tvec.append(1.0 / v)
-        elif k == "tip_mm":
-            tvec.extend(v)
-        else:
-            tvec.append(v)
-    tvec = np.array(tvec)
-    G = outputs(g)
-    span = np.ptp(G[g["valid"]], axis=0) if g["valid"].any() else np.ones(len(tvec))
-    span = np.where(span > 0, span, 1.0)
-    dist = np.where(g["valid"], np.linalg.norm((G - tvec) / span, axis=-1), np.inf)
-    k0 = int(np.argmin(dist))
-
-    def resid(x):
-        o = fwd.at(*pair(x[0], x[1]))
-        return (outputs({k: np.array(v) for k, v in o.items()}) - tvec) / span
-
-    x0 = np.array([soft[k0], stiff[k0]])
-    sol = least_squares(resid, x0, bounds=([dmin, dmin], [dmax, dmax]), x_scale=0.1,
-                        xtol=1e-14, ftol=1e-14, gtol=1e-14, diff_step=1e-7)
-    mism = np.abs(sol.fun) * span / np.maximum(np.abs(tvec), 1e-12)
-    if np.all(np.isfinite(mism)) and mism.max() < 1e3 * rtol:
-        s, t = float(sol.x[0]), float(sol.x[1])
-        return pair(s, t)
-    # say what is reachable, per target, over the valid printable designs
-    names = []
-    for k in targets:
-        if k == "tip_mm":
-            names += [("tip lateral", "mm"), ("tip axial", "mm")]
-        elif k == "bend_radius_mm":
-            names.append(("curvature", "1/mm"))
-        else:
-            names.append((k.replace("_deg", "").replace("_mm", "").replace("_", " "),
-                          "deg" if k.endswith("_deg") else "mm"))
-    if g["valid"].any():
-        Gv = G[g["valid"]]
-        ranges = ", ".join(f"{n} {_fmt_range(Gv[:, i].min(), Gv[:, i].max(), u)}"
-                           for i, (n, u) in enumerate(names))
-    else:
-        ranges = "no valid state"
-    near = resid(sol.x) * span + tvec
-    nearest = ", ".join(f"{n} {near[i]:.3g} {u}" for i, (n, u) in enumerate(names))
-    raise Unreachable(
-        f"{_describe(targets, fwd.P)} is out of reach: printable diameters {dmin:g}..{dmax:g} mm"
-        f" reach {ranges} (not every combination); the nearest is {nearest} at "
-        f"d1 {pair(*sol.x)[0]:.3g} mm, d2 {pair(*sol.x)[1]:.3g} mm"
-    )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1036,50 +1015,15 @@ def _colormap(n: int) -> list:
     return [cm(0.15 + 0.7 * i / max(n - 1, 1)) for i in range(n)]
 
 
-# ---------------------------------------------------------------------------------------------
-# where methods fail
+# the inverse design lives in model/inverse.py (issue 12: one module per job); its public names
+# stay importable from here, where the CLI and the pipeline import them (lazily: model.inverse
+# imports this module)
+_INVERSE_NAMES = ("inverse_design", "InverseResult", "GRID_1D", "GRID_2D")
 
 
-def convergence_map(
-    d1_mm: ArrayLike,
-    d2_mm: ArrayLike,
-    pressures_kPa: ArrayLike,
-    actuator: Actuator | None = None,
-    naive: bool = True,
-    naive_start: tuple[float, float] = (100.0, 0.5),
-) -> dict[str, NDArray]:
-    """Convergence and residual of our solver and of the naive one over a (d1, d2, P) grid.
+def __getattr__(name: str) -> Any:
+    if name in _INVERSE_NAMES:
+        from model import inverse
 
-    Returns arrays of shape (n_pressures, n_d1, n_d2): ``ours_converged``, ``ours_residual``,
-    ``ours_iterations``, ``valid`` (our state carries no warning), and with `naive`:
-    ``naive_converged`` (fsolve's flag and residual < 1e-8), ``naive_residual``,
-    ``naive_agrees`` (converged to our state: |d lambda_c| < 1e-6 and |d theta| L < 1e-6 rad).
-    """
-    d1 = np.asarray(d1_mm, dtype=float)
-    d2 = np.asarray(d2_mm, dtype=float)
-    p = _check_pressures(pressures_kPa)
-    D1, D2 = np.meshgrid(d1, d2, indexing="ij")
-    out = sweep(D1, D2, p, actuator)
-    res = {
-        "d1_mm": d1, "d2_mm": d2, "pressure_kPa": p,
-        "ours_converged": out["converged"], "ours_residual": out["residual"],
-        "ours_iterations": out["iterations"], "valid": out["valid"],
-    }
-    if naive:
-        m = ActuationModel.of(actuator, D1.ravel(), D2.ravel())
-        nc = np.zeros(out["converged"].shape, dtype=bool)
-        nr = np.full(out["converged"].shape, np.inf)
-        agree = np.zeros(out["converged"].shape, dtype=bool)
-        L = m.L_mm
-        for j, P in enumerate(p):
-            for k in range(D1.size):
-                i1, i2 = np.unravel_index(k, D1.shape)
-                s = solve_naive(m, float(P), naive_start, index=k)
-                nc[j, i1, i2] = s["converged"]
-                nr[j, i1, i2] = s["residual"]
-                agree[j, i1, i2] = s["converged"] and (
-                    abs(s["stretch_centre"] - out["stretch_centre"][j, i1, i2]) < 1e-6
-                    and abs(s["theta_per_mm"] - out["theta_per_mm"][j, i1, i2]) * L < 1e-6
-                )
-        res.update(naive_converged=nc, naive_residual=nr, naive_agrees=agree)
-    return res
+        return getattr(inverse, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

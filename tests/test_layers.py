@@ -28,6 +28,9 @@ KNOWN_CYCLES = [
     # cmd_coupon reuses cmd_model's resolve_geometry/resolve_resin while cmd_model uses the
     # coupon's stroke checks: resolve_resin belongs beside lattice_geometry in dasper/options.py
     ["dasper.cmd_coupon", "dasper.cmd_model"],
+    # model.actuation re-exports the inverse lazily for its old callers while model.inverse
+    # builds on the forward model: callers should import model.inverse themselves
+    ["model.actuation", "model.inverse"],
 ]
 #: what `import model, cad, molds` must not load
 HEAVY = ("click", "matplotlib", "dasper")
