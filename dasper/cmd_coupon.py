@@ -17,7 +17,6 @@ import click
 import numpy as np
 
 from dasper.cmd_model import resolve_geometry, resolve_resin
-from dasper.coupon_files import coupon_calibration, coupon_run_outputs
 from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input, user_parameters
 from dasper.options import Quantity
 from model.constants import DEFAULT_RESIN, RESINS
@@ -401,6 +400,9 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
     if poisson is not None and not (math.isfinite(poisson) and 0 <= poisson < 0.5):
         raise InputError(f"--poisson must be in [0, 0.5) (got {poisson:g})")
     mat = resolve_resin(material, E_mpa, poisson)
+    # the print files pull in cad.checks (trimesh): imported only when a coupon runs
+    from dasper.coupon_files import coupon_calibration, coupon_run_outputs
+
     cal, mat, printed = coupon_calibration(calibration_file, material, mat, E_mpa, out_dir,
                                            force)
     if layers is None and length_mm is None:
