@@ -9,6 +9,7 @@ from typing import Any
 
 import click
 
+from cad.lattice import solid_surface
 from dasper.calibration_use import (
     annotate_actuation,
     annotate_stiffness,
@@ -144,7 +145,7 @@ def stiffness_lines(res: dict[str, Any]) -> list[str]:
 def stiffness_result(geo: LatticeGeometry, mat,
                      fidelity: str = DEFAULT_FIDELITY) -> dict[str, Any]:
     with numerical(f"stiffness by {fidelity}", ArithmeticError):
-        ks = estimate_stiffness(geo, mat, fidelity)
+        ks = estimate_stiffness(geo, mat, fidelity, surface=solid_surface)
     closed = lattice_stiffness(geo.d1_mm, geo.d2_mm, geo.radius_mm, geo.alpha_deg, geo.layers,
                                mat)
     return {
@@ -367,7 +368,7 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
     with numerical(f"{fidelity} defect correction", ArithmeticError):
         fixed = defect_correction(closed_inverse,
                                   lambda d1, d2: dataclasses.replace(geo, d1_mm=d1, d2_mm=d2),
-                                  mat, fidelity)
+                                  mat, fidelity, surface=solid_surface)
     geo = dataclasses.replace(geo, d1_mm=fixed.d1_mm, d2_mm=fixed.d2_mm)
     at_stroke = None
     if at_stroke_mm is not None:  # K is the secant at that stroke (dasper/cmd_coupon.py)
@@ -442,7 +443,7 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
     with numerical(f"{fidelity} defect correction", ArithmeticError):
         defect_correction(closed_inverse,
                           lambda d1, d2: dataclasses.replace(act, d1_mm=d1, d2_mm=d2).lattice,
-                          mat, fidelity)
+                          mat, fidelity, surface=solid_surface)
     inv = solved["inv"]
     act = dataclasses.replace(act, d1_mm=inv.d1_mm, d2_mm=inv.d2_mm)
     result = {**stiffness_result(act.lattice, mat, fidelity), **inv.to_dict(),
@@ -455,7 +456,7 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
         f"({s.tip_mm[0]:.4g}, {s.tip_mm[1]:.4g}) mm, target residual {inv.residual:.1e}",
     ]
     annotate_stiffness(result, lines, cal, material, silicone, solved=True)
-    scale = stiffness_scale(act.lattice, mat, fidelity)
+    scale = stiffness_scale(act.lattice, mat, fidelity, surface=solid_surface)
     annotate_actuation(result, lines, lambda r, si: run_model(
         act, pressures, silicone=si, resin=r, stiffness_scale=scale), mat, sil, cal, material,
         silicone, pressures)
@@ -493,7 +494,7 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
         lines = stiffness_lines(result)
         annotate_stiffness(result, lines, cal, material, silicone)
         emit(result, as_json, lines)
-        return
+        return None
     from model.actuation import plot_shapes
     from model.actuation import simulate as run_model
 
@@ -502,7 +503,7 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
     act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
                            d1_mm, d2_mm)
     with numerical(f"stiffness by {fidelity}", ArithmeticError):
-        scale = stiffness_scale(act.lattice, mat, fidelity)
+        scale = stiffness_scale(act.lattice, mat, fidelity, surface=solid_surface)
     res = run_model(act, pressures, silicone=sil, resin=mat, stiffness_scale=scale,
                     lattice_law=lattice_law)
     result = {**stiffness_result(act.lattice, mat, fidelity), "actuator": actuator_dict(act),

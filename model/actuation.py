@@ -595,9 +595,9 @@ def solve_equilibrium(m: ActuationModel, pressures_kPa: ArrayLike) -> dict[str, 
     p = _check_pressures(pressures_kPa)
     shape = m.k1L_N.shape
     # the solver works on flat design arrays; the results take the design shape again
-    flat = dataclasses.replace(
-        m, **{k: np.atleast_1d(getattr(m, k)).ravel() for k in _DESIGN_FIELDS}
-    )
+    flat_fields: dict[str, Any] = {k: np.atleast_1d(getattr(m, k)).ravel()
+                                   for k in _DESIGN_FIELDS}
+    flat = dataclasses.replace(m, **flat_fields)
     n = flat.k1L_N.shape
     a = np.ones(n)
     b = np.zeros(n)

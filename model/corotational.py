@@ -183,6 +183,11 @@ def _ts_inverse(theta: NDArray) -> NDArray:
 # the model
 
 
+def _no_values() -> NDArray:
+    """Default of a per-element or per-increment array the solver always fills in: empty."""
+    return np.empty(0)
+
+
 @dataclass(frozen=True)
 class FrameModel:
     """A frame of straight circular beams in its stress-free reference configuration.
@@ -693,9 +698,9 @@ class FrameState:
     rotations: NDArray = field(repr=False)
     reaction: float = math.nan
     tangent: float = math.nan
-    axial_force_N: NDArray = field(default=None, repr=False)
-    axial_strain: NDArray = field(default=None, repr=False)
-    surface_strain: NDArray = field(default=None, repr=False)
+    axial_force_N: NDArray = field(default_factory=_no_values, repr=False)
+    axial_strain: NDArray = field(default_factory=_no_values, repr=False)
+    surface_strain: NDArray = field(default_factory=_no_values, repr=False)
     max_local_rotation_rad: float = math.nan
 
 
@@ -1025,8 +1030,8 @@ class CouponCurve:
     completed: bool
     message: str
     path: Path = field(repr=False)
-    stroke_all_mm: NDArray = field(default=None, repr=False)
-    surface_strain_all: NDArray = field(default=None, repr=False)
+    stroke_all_mm: NDArray = field(default_factory=_no_values, repr=False)
+    surface_strain_all: NDArray = field(default_factory=_no_values, repr=False)
 
     def stroke_at_strain_mm(self, strain: float) -> float:
         """First stroke (interpolated between increments) where the largest fibre strain

@@ -11,6 +11,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TypeAlias
 
 import manifold3d
 import numpy as np
@@ -39,7 +40,7 @@ from model.constants import (
 )
 from model.geometry import Actuator
 
-M = manifold3d.Manifold
+M: TypeAlias = manifold3d.Manifold
 
 #: names of the printed parts, in the order they are written and laid on the plate
 PRINTED = ("mold_half_1", "mold_half_2", "center_pin")
@@ -489,6 +490,8 @@ def stl_round_trip(m: M) -> trimesh.Trimesh:
     mesh = to_trimesh(m)
     data = stl_bytes(mesh.vertices, mesh.faces)
     loaded = trimesh.load(trimesh.util.wrap_as_stream(data), file_type="stl", process=False)
+    if not isinstance(loaded, trimesh.Trimesh):  # an STL holds one mesh; a scene is a bug
+        raise TypeError(f"the STL read back as a {type(loaded).__name__}, not one mesh")
     loaded.merge_vertices(digits_vertex=None)
     return loaded
 
