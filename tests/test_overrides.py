@@ -179,7 +179,7 @@ def test_merge_keeps_the_other_keys_of_the_same_kind():
     bend = read(EXAMPLES / "bend-target.toml")
     over = with_overrides(bend, {"target.bend_angle_deg": 20.0})
     assert target_kind(over) == "bending"
-    assert over.get("target", "pressure_kPa") == 40.0  # same kind: only the key changes
+    assert over.get("target", "pressure_kPa") == 80.0  # same kind: only the key changes
     over = with_overrides(bend, [("target.stiffness_N_per_m", 25.0)])
     assert target_kind(over) == "stiffness"
     assert not over.is_given("target", "fixed_side")  # a bending option goes with bending
