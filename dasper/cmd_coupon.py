@@ -17,6 +17,7 @@ import click
 import numpy as np
 
 from dasper.cmd_model import resolve_geometry, resolve_resin
+from dasper.design_record import _finite_json  # a diverged, flagged state's NaN -> null
 from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input, user_parameters
 from dasper.options import Quantity
 from model.constants import DEFAULT_RESIN, RESINS
@@ -149,17 +150,6 @@ def coupon_result(curve, geo, mat, plate: str, rule: str, tol: float,
         "min_gap_mm": float(np.min(curve.contact_gap_mm)),
     }
     return result
-
-
-def _json_safe(value: Any) -> Any:
-    """Non-finite numbers (a diverged, flagged state) become null: JSON has no NaN."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_safe(v) for v in value]
-    return value
 
 
 def result_lines(res: dict[str, Any]) -> list[str]:
@@ -444,7 +434,7 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
     if plot_path:
         write_plot(res, plot_path)
     if as_json:
-        click.echo(json.dumps(_json_safe(res), indent=2, allow_nan=False))
+        click.echo(json.dumps(_finite_json(res), indent=2, allow_nan=False))
     else:
         for line in [*result_lines(res), *extra]:
             click.echo(line)
