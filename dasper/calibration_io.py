@@ -205,6 +205,26 @@ def _table(lines: list[str], header: str, values: dict[str, Any]) -> None:
             lines.append(f"{k} = {_toml_value(v)}")
 
 
+def resin_fit_fields(resin: ResinFit) -> dict[str, Any]:
+    """The resin fit's numbers, in the order the calibration file and `--json` both list them."""
+    return {
+        "resin": resin.resin, "predictor": resin.predictor,
+        "E_nominal_MPa": resin.E_nominal_Pa / 1e6, "scale": resin.scale,
+        "E_effective_MPa": resin.E_effective_Pa / 1e6,
+        "diameter_offset_mm": resin.diameter_offset_mm,
+        "diameter_offset_fitted": resin.offset_fitted,
+        "diameter_offset_std_mm": resin.offset_std_mm, "band": resin.band,
+        "d_range_mm": list(resin.d_range_mm)}
+
+
+def silicone_fit_fields(silicone: SiliconeFit) -> dict[str, Any]:
+    """The silicone fit's numbers, in the order the calibration file and `--json` both list them."""
+    return {
+        "silicone": silicone.silicone, "C1_nominal_kPa": silicone.C1_nominal_Pa / 1e3,
+        "C1_kPa": silicone.C1_Pa / 1e3, "r_squared": silicone.r_squared,
+        "band": silicone.band}
+
+
 def calibration_toml(samples_path: Path, resin: ResinFit | None, silicone: SiliconeFit | None,
                      command: str, date: str | None = None) -> str:
     """The calibration file's text (TOML; `None` entries are left out)."""
@@ -218,21 +238,12 @@ def calibration_toml(samples_path: Path, resin: ResinFit | None, silicone: Silic
         "format": CALIBRATION_FORMAT, "date": date, "samples_file": str(samples_path),
         "samples_sha256": digest, "samples": names})
     if resin is not None:
-        _table(lines, "[resin]", {
-            "resin": resin.resin, "predictor": resin.predictor,
-            "E_nominal_MPa": resin.E_nominal_Pa / 1e6, "scale": resin.scale,
-            "E_effective_MPa": resin.E_effective_Pa / 1e6,
-            "diameter_offset_mm": resin.diameter_offset_mm,
-            "diameter_offset_fitted": resin.offset_fitted,
-            "diameter_offset_std_mm": resin.offset_std_mm, "band": resin.band,
-            "d_range_mm": list(resin.d_range_mm), "warnings": list(resin.warnings)})
+        _table(lines, "[resin]", {**resin_fit_fields(resin), "warnings": list(resin.warnings)})
         for c in resin.coupons:
             _table(lines, "[[resin.coupon]]", c.to_dict())
     if silicone is not None:
-        _table(lines, "[silicone]", {
-            "silicone": silicone.silicone, "C1_nominal_kPa": silicone.C1_nominal_Pa / 1e3,
-            "C1_kPa": silicone.C1_Pa / 1e3, "r_squared": silicone.r_squared,
-            "band": silicone.band, "warnings": list(silicone.warnings)})
+        _table(lines, "[silicone]", {**silicone_fit_fields(silicone),
+                                     "warnings": list(silicone.warnings)})
         for c in silicone.cylinders:
             _table(lines, "[[silicone.cylinder]]", c.to_dict())
     return "\n".join(lines) + "\n"

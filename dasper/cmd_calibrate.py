@@ -11,7 +11,12 @@ from typing import Any
 import click
 
 from cad.exchange import write_file_atomic
-from dasper.calibration_io import calibration_toml, read_samples
+from dasper.calibration_io import (
+    calibration_toml,
+    read_samples,
+    resin_fit_fields,
+    silicone_fit_fields,
+)
 from dasper.errors import InputError, numerical, one_line, reports_bad_input, writing
 from model.calibration import (
     DEFAULT_PREDICTOR,
@@ -81,21 +86,13 @@ def silicone_lines(fit: SiliconeFit) -> list[str]:
 def fit_dict(resin: ResinFit | None, silicone: SiliconeFit | None) -> dict[str, Any]:
     out: dict[str, Any] = {}
     if resin is not None:
-        out["resin"] = {
-            "resin": resin.resin, "predictor": resin.predictor,
-            "E_nominal_MPa": resin.E_nominal_Pa / 1e6, "scale": resin.scale,
-            "E_effective_MPa": resin.E_effective_Pa / 1e6,
-            "diameter_offset_mm": resin.diameter_offset_mm,
-            "diameter_offset_fitted": resin.offset_fitted,
-            "diameter_offset_std_mm": resin.offset_std_mm, "band": resin.band,
-            "d_range_mm": list(resin.d_range_mm),
-            "coupons": [c.to_dict() for c in resin.coupons], "warnings": list(resin.warnings)}
+        out["resin"] = {**resin_fit_fields(resin),
+                        "coupons": [c.to_dict() for c in resin.coupons],
+                        "warnings": list(resin.warnings)}
     if silicone is not None:
-        out["silicone"] = {
-            "silicone": silicone.silicone, "C1_nominal_kPa": silicone.C1_nominal_Pa / 1e3,
-            "C1_kPa": silicone.C1_Pa / 1e3, "r_squared": silicone.r_squared,
-            "band": silicone.band, "cylinders": [c.to_dict() for c in silicone.cylinders],
-            "warnings": list(silicone.warnings)}
+        out["silicone"] = {**silicone_fit_fields(silicone),
+                           "cylinders": [c.to_dict() for c in silicone.cylinders],
+                           "warnings": list(silicone.warnings)}
     return out
 
 
