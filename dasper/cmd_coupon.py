@@ -20,6 +20,7 @@ from dasper.cmd_model import resolve_geometry, resolve_resin
 from dasper.design_record import _finite_json  # a diverged, flagged state's NaN -> null
 from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input, user_parameters
 from dasper.options import Quantity
+from model.calibration import LINEAR_REGION_TOLERANCE, linear_run_length
 from model.constants import DEFAULT_RESIN, RESINS
 from model.corotational import (
     COUPON_PLATES,
@@ -45,7 +46,7 @@ OPTION_OF = {
 
 #: default tolerance of --linear-region auto: the slope of every increment in the region stays
 #: within this fraction of the region's mean slope
-DEFAULT_LINEARITY_TOL = 0.10
+DEFAULT_LINEARITY_TOL = LINEAR_REGION_TOLERANCE.value  # 0.10, the model's rule
 
 
 def linear_region(slopes: list[float], rule: str, tol: float) -> tuple[int, str]:
@@ -71,13 +72,7 @@ def linear_region(slopes: list[float], rule: str, tol: float) -> tuple[int, str]
         return k, f"the first {k} increment(s), as asked"
     if rule != "auto":
         raise InputError(f"--linear-region must be auto, all or first-N (got {rule!r})")
-    k = 1
-    for j in range(2, n + 1):
-        s = np.asarray(slopes[:j])
-        if np.all(np.abs(s - s.mean()) <= tol * abs(s.mean())):
-            k = j
-        else:
-            break
+    k = linear_run_length(slopes, tol)
     return k, (f"auto: the longest run from the start whose increment slopes stay within "
                f"{100 * tol:g} % of their mean")
 

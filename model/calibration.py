@@ -114,6 +114,21 @@ class Region:
     slopes_N_per_m: tuple[float, ...]
 
 
+def linear_run_length(slopes_N_per_m: ArrayLike,
+                      tolerance: float = LINEAR_REGION_TOLERANCE.value) -> int:
+    """Rule "auto": how many increments, from the first, make the longest run in which every
+    increment's slope lies within `tolerance` of the run's mean slope (at least 1)."""
+    slopes = np.asarray(slopes_N_per_m, dtype=float)
+    k = 1
+    for j in range(2, slopes.size + 1):
+        run = slopes[:j]
+        if np.all(np.abs(run - run.mean()) <= tolerance * abs(run.mean())):
+            k = j
+        else:
+            break
+    return k
+
+
 def linear_region(elongation_mm: ArrayLike, force_N: ArrayLike, region: str = "auto"
                   ) -> Region:
     """The average gradient of a curve's linear region, and which increments that is.
@@ -142,14 +157,7 @@ def linear_region(elongation_mm: ArrayLike, force_N: ArrayLike, region: str = "a
     if region == "all":
         k = m
     elif region == "auto":
-        tol = LINEAR_REGION_TOLERANCE.value
-        k = 1
-        for j in range(2, m + 1):
-            run = slopes[:j]
-            if np.all(np.abs(run - run.mean()) <= tol * abs(run.mean())):
-                k = j
-            else:
-                break
+        k = linear_run_length(slopes)
     else:
         k = int(region.split("-")[1])
         if k > m:
