@@ -16,13 +16,12 @@ load, the largest radial strain (the paper's assumption 1), valid (no warning).
 
 from __future__ import annotations
 
-import argparse
-import json
 import pathlib
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
+from benchmarks.pressure_table import rows_unless_json
 from model.actuation import simulate
 from model.geometry import Actuator
 
@@ -58,15 +57,11 @@ def rows(pressure_kPa: float) -> list[dict]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--pressure-kpa", type=float, default=80.0)
-    ap.add_argument("--json", action="store_true")
-    args = ap.parse_args()
-    r = rows(args.pressure_kpa)
-    if args.json:
-        print(json.dumps(r, indent=2))
+    got = rows_unless_json(__doc__, rows)
+    if got is None:
         return
-    print(f"effects at {args.pressure_kpa:g} kPa (bend > 0 toward side 1, the thinner strands)")
+    pressure_kPa, r = got
+    print(f"effects at {pressure_kPa:g} kPa (bend > 0 toward side 1, the thinner strands)")
     print("| robot | model | bend deg | tip lat mm | elong mm | lat/elong | radius mm | "
           "lattice share | radial strain | valid |")
     print("|---|---|---|---|---|---|---|---|---|---|")

@@ -18,8 +18,6 @@ they hold, and its radial strain.
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import pathlib
 import sys
@@ -28,6 +26,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 import numpy as np
 
+from benchmarks.pressure_table import rows_unless_json
 from model.actuation import ActuationModel, half_terms
 from model.corotational import Boundary, FrameModel, solve_path
 from model.frame import lattice_mesh
@@ -94,15 +93,11 @@ def rows(P_kPa: float) -> list[dict]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--pressure-kpa", type=float, default=80.0)
-    ap.add_argument("--json", action="store_true")
-    args = ap.parse_args()
-    r = rows(args.pressure_kpa)
-    if args.json:
-        print(json.dumps(r, indent=2))
+    got = rows_unless_json(__doc__, rows)
+    if got is None:
         return
-    print(f"half-lattice force under {args.pressure_kpa:g} kPa: model vs frame with the hoop load")
+    pressure_kPa, r = got
+    print(f"half-lattice force under {pressure_kPa:g} kPa: model vs frame with the hoop load")
     print("| d mm | stretch | model N (flex + pull) | frame, free joints N | model/frame | "
           "frame, held joints N | model radial | frame free radial | frame held bulge |")
     print("|---|---|---|---|---|---|---|---|---|")
