@@ -282,6 +282,23 @@ class _ElementState:
     elongation_m: NDArray  # (ne,)
 
 
+def _corotated_frame(x1: NDArray, x2: NDArray, R1: NDArray, R2: NDArray
+                     ) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray, NDArray]:
+    """The corotated frame of _element_state: chord length l_n, the triads' second axes q1, q2,
+    their mean q, Rr = [e1 e2 e3] (columns) and Rr^T."""
+    dx = x2 - x1
+    ln = np.sqrt(np.sum(dx * dx, axis=-1))
+    e1 = dx / ln[..., None]
+    q1, q2 = R1[..., :, 1], R2[..., :, 1]
+    q = 0.5 * (q1 + q2)
+    e3 = np.cross(e1, q)
+    e3 /= np.sqrt(np.sum(e3 * e3, axis=-1))[..., None]
+    e2 = np.cross(e3, e1)
+    Rr = np.stack([e1, e2, e3], axis=-1)
+    RrT = np.swapaxes(Rr, -1, -2)
+    return ln, q1, q2, q, Rr, RrT
+
+
 def _element_state(
     x1: NDArray, x2: NDArray, R1: NDArray, R2: NDArray, L0: NDArray, k_nat: NDArray,
 ) -> _ElementState:
@@ -299,16 +316,8 @@ def _element_state(
     with eta = q.e1 / q.e2 and eta_ij = q_i.e_j / q.e2; f = B^T K_nat d is built from these
     rows directly (no 7 x 12 matrix).
     """
-    dx = x2 - x1
-    ln = np.sqrt(np.sum(dx * dx, axis=-1))
-    e1 = dx / ln[..., None]
-    q1, q2 = R1[..., :, 1], R2[..., :, 1]
-    q = 0.5 * (q1 + q2)
-    e3 = np.cross(e1, q)
-    e3 /= np.sqrt(np.sum(e3 * e3, axis=-1))[..., None]
-    e2 = np.cross(e3, e1)
-    Rr = np.stack([e1, e2, e3], axis=-1)
-    RrT = np.swapaxes(Rr, -1, -2)
+    ln, q1, q2, q, Rr, RrT = _corotated_frame(x1, x2, R1, R2)
+    e1, e2 = Rr[..., :, 0], Rr[..., :, 1]
     th1 = _log_small(RrT @ R1)
     th2 = _log_small(RrT @ R2)
     u = ln - L0
@@ -465,16 +474,7 @@ def _element_tangent_local(
     _element_state; checked against central differences of the analytic internal force
     (tests/test_corotational.py).
     """
-    dx = x2 - x1
-    ln = np.sqrt(np.sum(dx * dx, axis=-1))
-    e1 = dx / ln[..., None]
-    q1, q2 = R1[..., :, 1], R2[..., :, 1]
-    q = 0.5 * (q1 + q2)
-    e3 = np.cross(e1, q)
-    e3 /= np.sqrt(np.sum(e3 * e3, axis=-1))[..., None]
-    e2 = np.cross(e3, e1)
-    Rr = np.stack([e1, e2, e3], axis=-1)
-    RrT = np.swapaxes(Rr, -1, -2)
+    ln, q1, q2, q, Rr, RrT = _corotated_frame(x1, x2, R1, R2)
     th = (_log_small(RrT @ R1), _log_small(RrT @ R2))
     dnat = np.concatenate([(ln - L0)[..., None], th[0], th[1]], axis=-1)
     fl = (k_nat @ dnat[..., None])[..., 0]
