@@ -289,6 +289,31 @@ def end_planes_mm(geometry: LatticeGeometry, rings: tuple[EndRing, ...]) -> tupl
     return 0.0, geometry.length_mm
 
 
+def _ring_sides(ring: EndRing, strand_parts: list[manifold3d.Manifold], tol: float) -> int:
+    """Sides of the collars: within `tol`, and enough that the straddled polygon's faces
+    enclose the tessellated strands' radial reach. With few sides (coarse tolerance, thin
+    strands) an edge midpoint of the outer face sits up to tol inside the exact radius, and an
+    end joint's bulge could poke through it (measured 0.008 mm at d 1, R 7, alpha 12, tol 0.1):
+    the collar would no longer be the part's face in the mold seat, and the seat gap would
+    shrink below its clearance."""
+    r_min, r_max = math.inf, 0.0
+    for p in strand_parts:
+        v = np.asarray(p.to_mesh64().vert_properties, dtype=np.float64)[:, :3]
+        r = np.hypot(v[:, 0], v[:, 1])
+        r_min, r_max = min(r_min, float(r.min())), max(r_max, float(r.max()))
+    sides = revolve_sides(ring.outer_radius_mm, tol)
+    if r_max >= ring.outer_radius_mm or r_min <= ring.inner_radius_mm:
+        return sides  # strands wider than the collar: no polygon can enclose them
+    while sides < 4096:
+        k = straddle_scale(sides)
+        # outer face: edge midpoints at k r cos(pi/N); inner face: vertices at k r
+        if (k * ring.outer_radius_mm * math.cos(math.pi / sides) > r_max
+                and k * ring.inner_radius_mm < r_min):
+            break
+        sides += 1
+    return sides
+
+
 def _ring_manifold(ring: EndRing, sides: int) -> manifold3d.Manifold:
     k = straddle_scale(sides)
     cs = manifold3d.CrossSection.square((k * (ring.outer_radius_mm - ring.inner_radius_mm),
@@ -510,7 +535,7 @@ def build_lattice(
     ring_sides = 0
     if end_rings:
         rings = end_rings_for(geometry)
-        ring_sides = revolve_sides(rings[0].outer_radius_mm, t)
+        ring_sides = _ring_sides(rings[0], parts, t)
         parts.extend(_ring_manifold(r, ring_sides) for r in rings)
     for p in parts:
         if p.status() != manifold3d.Error.NoError:

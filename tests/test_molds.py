@@ -7,7 +7,7 @@ import manifold3d
 import numpy as np
 import pytest
 import trimesh
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from cad.lattice import build_lattice
@@ -195,6 +195,9 @@ WORST_CASE = ("worst-case cover inside (pin tilt + lattice seat)",
 @settings(max_examples=4, deadline=None)
 @given(d1=st.floats(0.6, 2.0), d2=st.floats(0.6, 2.0), R=st.floats(6.5, 8.5),
        alpha=st.floats(12.0, 30.0), L=st.floats(30.0, 80.0))
+# 14-sided collars at tol 0.1: an end joint poked 0.008 mm through the outer face's edge
+# midpoint, and "collar seat gap roof_outer" read 0.140 mm against 0.15 +- 0.0024
+@example(d1=1.0, d2=1.0, R=7.0, alpha=12.0, L=30.0)
 def test_no_check_fails_on_an_accepted_design(d1, d2, R, alpha, L):
     """Issue 11: a design the lattice and the mold accept fails no check, except the
     worst-case cover, which fails exactly when its stack-up (recomputed here from the layout)
