@@ -358,17 +358,12 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
         d1_mm = d2_mm = d_mm
     elif d1_mm is None or d2_mm is None:
         raise InputError("give the strand diameter: --d D, or --d1 D1 --d2 D2")
-    for name, v in (("--stroke-mm", stroke_mm), ("--step-mm", step_mm)):
-        if not (math.isfinite(v) and v > 0):
-            raise InputError(f"{name} must be a finite number > 0 mm (got {v:g})")
     if step_mm > stroke_mm:
         raise InputError(f"--step-mm must not exceed --stroke-mm (got {step_mm:g} > "
                          f"{stroke_mm:g})")
     if stroke_mm / step_mm > 200:
         raise InputError(f"--stroke-mm / --step-mm must be at most 200 increments "
                          f"(got {stroke_mm / step_mm:.0f})")
-    if not (math.isfinite(linearity_tol) and 0 < linearity_tol < 1):
-        raise InputError(f"--linearity-tol must be in (0, 1) (got {linearity_tol:g})")
     if linear_region != "auto" and linear_region != "all" and not re.fullmatch(
             r"first-\d+", linear_region):
         raise InputError(f"--linear-region must be auto, all or first-N (got {linear_region!r})")
@@ -377,13 +372,6 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
     if m and not 1 <= int(m.group(1)) <= n_increments:
         raise InputError(f"--linear-region: first-N needs 1 <= N <= {n_increments} increments "
                          f"(got {linear_region!r})")
-    if layers is not None and length_mm is not None:
-        raise InputError("give --layers or --length-mm, not both")
-    # checked here too: the shared resolver's checks are moving into the options (trust-cli)
-    if E_mpa is not None and not (math.isfinite(E_mpa) and E_mpa > 0):
-        raise InputError(f"--E-mpa must be a finite number > 0 (got {E_mpa:g})")
-    if poisson is not None and not (math.isfinite(poisson) and 0 <= poisson < 0.5):
-        raise InputError(f"--poisson must be in [0, 0.5) (got {poisson:g})")
     mat = resolve_resin(material, E_mpa, poisson)
     # the print files pull in cad.checks (trimesh): imported only when a coupon runs
     from dasper.coupon_files import coupon_calibration, coupon_run_outputs
