@@ -30,10 +30,10 @@ from benchmarks.naive_actuation import solve_naive
 from model.actuation import (
     PAPER_PRESSURES_KPA,
     ActuationModel,
-    inverse_design,
     simulate,
 )
 from model.geometry import Actuator
+from model.inverse import inverse_design
 from model.silicone import quadrature_error_table
 
 

@@ -12,13 +12,11 @@ import warnings
 import numpy as np
 from numpy.typing import ArrayLike
 
-from model.actuation import (
+from model.actuation import ActuationModel, sweep
+from model.balance import balance
+from model.equilibrium import (
     RESIDUAL_TOL,  # noqa: F401  (the tolerance the map's "converged" refers to)
-    ActuationModel,
-    _balance,
-    _check_pressures,
-    _take,
-    sweep,
+    check_pressures,
 )
 from model.geometry import Actuator
 from model.silicone import KPA_TO_MPA
@@ -40,14 +38,14 @@ def solve_naive(
     """
     from scipy.optimize import fsolve
 
-    sub = m if index is None else _take(m, np.array([index]))
+    sub = m if index is None else m.take(np.array([index]))
     P = np.array([pressure_kPa * KPA_TO_MPA])
     ro, L = sub.section.outer_mm, sub.L_mm
 
     def f(x):
         a = np.array([x[0] * x[1] / L])
         b = np.array([x[1] / L])
-        RF, RM, *_rest, scale = _balance(sub, a, b, P)
+        RF, RM, *_rest, scale = balance(sub, a, b, P)
         return [float(RF[0] / scale[0]), float(RM[0] / (scale[0] * ro))]
 
     with warnings.catch_warnings(), np.errstate(all="ignore"):
@@ -83,7 +81,7 @@ def convergence_map(
     """
     d1 = np.asarray(d1_mm, dtype=float)
     d2 = np.asarray(d2_mm, dtype=float)
-    p = _check_pressures(pressures_kPa)
+    p = check_pressures(pressures_kPa)
     D1, D2 = np.meshgrid(d1, d2, indexing="ij")
     kw = dict(model or {})
     out = sweep(D1, D2, p, actuator, **kw)

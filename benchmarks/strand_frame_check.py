@@ -31,7 +31,7 @@ from model.actuation import ActuationModel, half_terms
 from model.corotational import Boundary, FrameModel, solve_path
 from model.frame import lattice_mesh
 from model.geometry import Actuator
-from model.reduced_law import _gap_force_N
+from model.reduced_law import gap_force_N
 
 LAYERS, ELEMENTS = 6, 8
 STRETCH = (1.2, 1.5, 2.0)
@@ -67,7 +67,7 @@ def frame_with_pressure(d_mm: float, lam: float, P_kPa: float, held: bool) -> di
     segs = np.flatnonzero(mesh.segment_gap == gap)
     nodes = np.unique(mesh.elements[np.isin(mesh.segment, segs)].ravel())
     r = np.hypot(st.positions_m[nodes, 0], st.positions_m[nodes, 1]) / 1e-3 / R - 1
-    return {"force_N": 0.5 * _gap_force_N(mesh, model, st, gap),
+    return {"force_N": 0.5 * gap_force_N(mesh, model, st, gap),
             "radial_strain_max": float(r.max()), "converged": bool(st.converged)}
 
 

@@ -16,10 +16,10 @@ import numpy as np
 from cad.lattice import (
     QUARTER,
     LatticeMesh,
-    _strands,
     build_lattice,
     check_fits_actuator,
     check_printable,
+    lattice_strands,
 )
 from model.constants import DEFAULT_TOLERANCE_MM, FORM3, Limit
 from model.geometry import Actuator, LatticeGeometry
@@ -95,7 +95,7 @@ def transitions(graded: GradedLattice, end_rings: bool = True) -> list[dict]:
     """Each zone boundary: its height, the length of the taper along the strand (mm and in
     layers), its steepest wall |dr/ds| (smoothstep: 1.5 dr / length), and the smallest
     difference of the crossing tubes' radii at its joints, mm."""
-    strands = _strands(graded.geometry, end_rings, graded.layer_diameters_mm())
+    strands = lattice_strands(graded.geometry, end_rings, graded.layer_diameters_mm())
     gaps = {j["layer"]: j["gap_mm"] for j in joint_gaps(graded, strands)}
     out = []
     h = graded.geometry.layer_spacing_mm
@@ -113,7 +113,7 @@ def joint_gaps(graded: GradedLattice, strands: list | None = None) -> list[dict]
     """At every joint (layer plane k, where a right- and a left-handed strand cross), the
     difference of the two tubes' radii there, mm; the smallest per layer plane."""
     if strands is None:
-        strands = _strands(graded.geometry, True, graded.layer_diameters_mm())
+        strands = lattice_strands(graded.geometry, True, graded.layer_diameters_mm())
     right = [s for s in strands if s.chi > 0]
     left = [s for s in strands if s.chi < 0]
     out = []

@@ -149,8 +149,8 @@ class Strand:
         return T, U, V
 
 
-def _strands(geometry: LatticeGeometry, end_rings: bool,
-             layer_diameters_mm: np.ndarray | None = None) -> list[Strand]:
+def lattice_strands(geometry: LatticeGeometry, end_rings: bool,
+                    layer_diameters_mm: np.ndarray | None = None) -> list[Strand]:
     """The four strands; `layer_diameters_mm` (n, 2), if given, sets (d1, d2) layer by layer
     (a graded lattice, cad/graded.py) in place of the geometry's one pair."""
     n = geometry.layers
@@ -402,7 +402,7 @@ class LatticeMesh:
 
 def part_extent_mm(geometry: LatticeGeometry, end_rings: bool = True) -> dict[str, float]:
     """Bounds of the printed part before building it: radial and axial extremes, mm."""
-    strands = _strands(geometry, end_rings)
+    strands = lattice_strands(geometry, end_rings)
     rbulge = max(s.max_radius_mm() for s in strands)
     R = geometry.radius_mm
     inner, outer = R - rbulge, R + rbulge
@@ -520,7 +520,7 @@ def build_lattice(
     if actuator is not None:
         check_fits_actuator(geometry, actuator, end_rings)
 
-    strands = _strands(geometry, end_rings, layer_diameters_mm)
+    strands = lattice_strands(geometry, end_rings, layer_diameters_mm)
     parts, tess = [], []
     for k, s in enumerate(strands):
         tt = tube_tessellation(geometry.radius_mm, geometry.alpha_deg, s.max_radius_mm(), t,

@@ -17,7 +17,7 @@ import click
 import numpy as np
 
 from dasper.cmd_model import resolve_geometry, resolve_resin
-from dasper.design_record import _finite_json  # a diverged, flagged state's NaN -> null
+from dasper.design_record import finite_json  # a diverged, flagged state's NaN -> null
 from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input, user_parameters
 from dasper.options import Quantity
 from model.calibration import LINEAR_REGION_TOLERANCE, linear_run_length
@@ -417,7 +417,7 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
     if plot_path:
         write_plot(res, plot_path)
     if as_json:
-        click.echo(json.dumps(_finite_json(res), indent=2, allow_nan=False))
+        click.echo(json.dumps(finite_json(res), indent=2, allow_nan=False))
     else:
         for line in [*result_lines(res), *extra]:
             click.echo(line)

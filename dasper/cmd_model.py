@@ -409,8 +409,8 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
                   pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg, layers,
                   length_mm, material, E_mpa, poisson, fidelity, as_json,
                   lattice_law=DEFAULT_LATTICE_LAW, calibration_file=None) -> None:
-    from model.actuation import inverse_design
     from model.actuation import simulate as run_model
+    from model.inverse import inverse_design
 
     pressures = parse_pressures(pressure_kpa)
     if len(pressures) != 1:
@@ -495,7 +495,7 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
         annotate_stiffness(result, lines, cal, material, silicone)
         emit(result, as_json, lines)
         return None
-    from model.actuation import plot_shapes
+    from dasper.render import plot_shapes
     from model.actuation import simulate as run_model
 
     pressures = (parse_pressures(pressure_kpa) if pressure_kpa is not None

@@ -66,14 +66,14 @@ def versions() -> dict[str, str]:
     return out
 
 
-def _finite_json(value: Any) -> Any:
+def finite_json(value: Any) -> Any:
     """JSON cannot hold inf/nan: write them as null (and say so in the key's doc)."""
     if isinstance(value, float) and not math.isfinite(value):
         return None
     if isinstance(value, dict):
-        return {k: _finite_json(v) for k, v in value.items()}
+        return {k: finite_json(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_finite_json(v) for v in value]
+        return [finite_json(v) for v in value]
     return value
 
 
@@ -110,7 +110,7 @@ def report_dict(design: Design) -> dict[str, Any]:
     from dasper.calibration_use import design_section
 
     data["calibration"] = design_section(design)
-    return _finite_json(data)
+    return finite_json(data)
 
 
 def write_json(path: Path, data: dict[str, Any]) -> None:

@@ -140,7 +140,7 @@ def resolve(spec: Spec) -> Design:
                                           surface=solid_surface)
             d1, d2 = fixed.d1_mm, fixed.d2_mm
         else:
-            from model.actuation import inverse_design
+            from model.inverse import inverse_design
 
             fixed_side, fixed_d = t["fixed_side"], t["fixed_d_mm"]
             act0 = _actuator(spec, fixed_d, fixed_d)

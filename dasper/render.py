@@ -5,9 +5,13 @@ Lambert shading, drawn with matplotlib's PolyCollection (Agg). Enough to see wha
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from model.geometry import Actuator
+    from model.states import ActuationState
 
 
 def _view_basis(elevation_deg: float, azimuth_deg: float) -> np.ndarray:
@@ -89,3 +93,52 @@ def render_meshes_png(
     # fixed margins: tight_layout measures every text extent, a third of the plot's time
     fig.subplots_adjust(left=0.02, right=0.98, bottom=0.02, top=0.94)
     fig.savefig(path, dpi=130)
+
+
+# ---------------------------------------------------------------------------------------------
+# the actuator's predicted shapes (moved from model/actuation.py: pictures live here)
+
+
+def plot_shapes(states: Sequence[ActuationState], actuator: Actuator, path: str) -> None:
+    """Draw the predicted shapes at the given states in the bending plane, to scale, with the
+    undeformed robot (centreline and the side lines at +-ro), into a PNG at `path`."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from model.states import centreline_and_sides
+
+    fig = Figure(figsize=(8.0, 6.5))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    L, ro = actuator.L_mm, actuator.ro_mm
+    ax.plot([-ro, -ro, ro, ro], [0, L, L, 0], color="0.45", lw=2.5, alpha=0.5,
+            label="undeformed", zorder=0)
+    ax.plot([0, 0], [0, L], color="0.45", lw=1.0, ls=":", zorder=0)
+    cmap = _colormap(len(states))
+    for i, st in enumerate(states):
+        (cx, cz), (sx1, sz1), (sx2, sz2) = centreline_and_sides(st, actuator)
+        c = cmap[i]
+        label = (f"{st.pressure_kPa:g} kPa: {st.bend_angle_deg:.1f} deg, "
+                 f"+{st.elongation_mm:.1f} mm" + ("" if st.valid else " (invalid)"))
+        ax.plot(sx1, sz1, color=c, lw=1.4, label=label)
+        ax.plot(sx2, sz2, color=c, lw=1.4)
+        ax.plot(cx, cz, color=c, lw=0.8, ls="--")
+        ax.plot([sx1[-1], sx2[-1]], [sz1[-1], sz2[-1]], color=c, lw=1.4)  # the distal cap
+    ax.plot([-1.5 * ro, 1.5 * ro], [0, 0], color="k", lw=2)  # the base
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm), side 1 at x > 0")
+    ax.set_ylabel("z (mm)")
+    a = actuator
+    ax.set_title(f"DAS-PER d1 {a.d1_mm:g} mm, d2 {a.d2_mm:g} mm (model)", fontsize=10)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+    ax.grid(True, lw=0.3)
+    # fixed margins (the legend sits right of the axes): tight_layout measures every text
+    fig.subplots_adjust(left=0.1, right=0.6, bottom=0.08, top=0.95)
+    fig.savefig(path, dpi=150)
+
+
+def _colormap(n: int) -> list[tuple[float, float, float, float]]:
+    from matplotlib import colormaps
+
+    cm = colormaps["viridis"]
+    return [cm(0.15 + 0.7 * i / max(n - 1, 1)) for i in range(n)]

@@ -138,7 +138,7 @@ def write_report(design: Design, work: Path) -> dict[str, Any]:
         profile_pictures(design, work)  # for zones also actuation.png, the graded body
     if (design.actuation is not None and design.actuator is not None
             and not (design.profile and design.profile.length)):
-        from model.actuation import plot_shapes
+        from dasper.render import plot_shapes
 
         plot_shapes(design.actuation.states, design.actuator, str(work / "actuation.png"))
     plot_stiffness(design, work / "stiffness.png")

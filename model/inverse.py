@@ -14,20 +14,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from model.actuation import (
-    DEFAULT_LATTICE_LAW,
-    RESIDUAL_TOL,
-    ActuationModel,
-    ActuationState,
-    _check_pressures,
-    _newton,
-    _shape_quantities,
-    _strains,
-    _validity,
-    simulate,
-    solve_equilibrium,
-    sweep,
-)
+from model.actuation import simulate, sweep
+from model.balance import DEFAULT_LATTICE_LAW, ActuationModel
 from model.constants import (
     DEFAULT_RESIN,
     DEFAULT_SILICONE,
@@ -36,7 +24,9 @@ from model.constants import (
     Material,
     Silicone,
 )
+from model.equilibrium import RESIDUAL_TOL, check_pressures, newton, solve_equilibrium
 from model.geometry import Actuator
+from model.states import ActuationState, shape_quantities, strains, validity
 
 
 class _Forward:
@@ -52,8 +42,8 @@ class _Forward:
         self._seed: tuple[NDArray, NDArray, NDArray, NDArray] | None = None
 
     def grid(self, d1: NDArray, d2: NDArray) -> dict[str, NDArray]:
-        out = sweep(d1, d2, [self.P], self.act, self.silicone, self.resin, self.scale,
-                    self.law, self.strands)
+        out = sweep(d1, d2, [self.P], self.act, silicone=self.silicone, resin=self.resin,
+                    stiffness_scale=self.scale, lattice_law=self.law, strand_model=self.strands)
         out = {k: (v[0] if k != "pressure_kPa" else v) for k, v in out.items()}
         self._seed = (np.ravel(np.broadcast_to(d1, out["stretch_centre"].shape)),
                       np.ravel(np.broadcast_to(d2, out["stretch_centre"].shape)),
@@ -68,15 +58,15 @@ class _Forward:
             s1, s2, sa, sb = self._seed
             k = int(np.argmin((s1 - d1) ** 2 + (s2 - d2) ** 2))
             a0, b0 = sa[k:k + 1], sb[k:k + 1]
-        a, b, res, _, _ = _newton(m, a0, b0, np.array([self.P]))
+        a, b, res, _, _ = newton(m, a0, b0, np.array([self.P]))
         if not res[0] < RESIDUAL_TOL:  # the warm start is always safe, but be sure
             sol = solve_equilibrium(m, [self.P])
             a, b, res = sol["stretch_centre"][0], sol["theta_per_mm"][0], sol["residual"][0]
         out = {"stretch_centre": a, "theta_per_mm": b, "residual": res,
                "converged": res < RESIDUAL_TOL}
-        out.update(_shape_quantities(a, b, m.L_mm))
-        out.update(_strains(m, a, b, self.P))
-        out["valid"] = _validity(m, np.array([self.P]), out)
+        out.update(shape_quantities(a, b, m.L_mm))
+        out.update(strains(m, a, b, self.P))
+        out["valid"] = validity(m, np.array([self.P]), out)
         return {k: (float(v[0]) if np.ndim(v) else float(v)) for k, v in out.items()}
 
 
@@ -150,7 +140,7 @@ def inverse_design(
     from model.stiffness import UnreachableTarget
 
     act = actuator if actuator is not None else Actuator()
-    P = float(_check_pressures(pressure_kPa)[0])
+    P = float(check_pressures(pressure_kPa)[0])
     if P <= 0:
         raise ValueError(f"pressure_kPa must be > 0 for a bending target (got {P:g})")
     if P > MAX_PRESSURE_KPA.value:

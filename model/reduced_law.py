@@ -88,7 +88,7 @@ def embedded_boundary(mesh, hoop_free: bool = False):
     )
 
 
-def _gap_force_N(mesh, model, state, gap: int) -> float:
+def gap_force_N(mesh, model, state, gap: int) -> float:
     """Axial force through one layer gap: the z forces of its segments' first elements."""
     from model.corotational import element_forces
 
@@ -145,7 +145,7 @@ def frame_curve(
                           max_increment=0.05 * per_unit, with_tangent=False)
         for i, st in zip(order, path.states[1:], strict=True):
             if case == "embedded":
-                F = _gap_force_N(mesh, model, st, EMBEDDED_LAYERS // 2)
+                F = gap_force_N(mesh, model, st, EMBEDDED_LAYERS // 2)
             else:
                 F = sign * st.reaction
             f[i] = 0.5 * F / scale

@@ -10,8 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from model import actuation
-from model.actuation import centreline_and_sides, inverse_design, simulate
+from model.actuation import simulate
 from model.geometry import Actuator
+from model.inverse import inverse_design
 from model.profile import (
     TOLERANCE_DEG,
     ForwardModel,
@@ -26,6 +27,7 @@ from model.profile import (
     zone_reach_deg,
     zones_from_centreline,
 )
+from model.states import centreline_and_sides
 from model.stiffness import UnreachableTarget
 
 FEW = settings(max_examples=4, deadline=None)

@@ -21,7 +21,7 @@ from cad.graded import (
     joint_gaps,
     transitions,
 )
-from cad.lattice import QUARTER, _strands, build_lattice, expected_genus
+from cad.lattice import QUARTER, build_lattice, expected_genus, lattice_strands
 from model.geometry import LatticeGeometry
 
 R, ALPHA = 7.5, 15.0
@@ -100,7 +100,7 @@ def test_a_transition_spans_less_than_one_layer():
     (t,) = transitions(graded)
     assert 0 < t["layers"] < 1.0 and t["z_mm"] == pytest.approx(2 * graded.geometry.
                                                                layer_spacing_mm)
-    for s in _strands(graded.geometry, True, graded.layer_diameters_mm()):
+    for s in lattice_strands(graded.geometry, True, graded.layer_diameters_mm()):
         u_b = 2 * QUARTER
         before, after = s.side_radii[1], s.side_radii[2]
         edge = np.array([u_b - s.taper_u - 1e-9, u_b + s.taper_u + 1e-9])

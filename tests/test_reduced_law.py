@@ -81,7 +81,7 @@ def test_the_held_hoop_does_not_change_the_symmetric_path():
     for free in (False, True):
         p = solve_path(model, RL.embedded_boundary(mesh, hoop_free=free), [0.3],
                        first_increment=0.02, max_increment=0.05, with_tangent=False)
-        got.append(RL._gap_force_N(mesh, model, p.states[-1], 2))
+        got.append(RL.gap_force_N(mesh, model, p.states[-1], 2))
     assert got[0] == pytest.approx(got[1], rel=1e-6)
 
 
