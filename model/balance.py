@@ -52,8 +52,8 @@ STRAND_MODELS = ("full", "inextensible", "none")
 #: of DAS-PER A and B at 80 kPa moves by < 1e-6 relative from 16 to 64 nodes (tested)
 ARC_NODES = 16
 _ARC_PHI, _ARC_GAUSS_W = np.polynomial.legendre.leggauss(ARC_NODES)
-_ARC_COS = np.cos(0.5 * math.pi * _ARC_PHI)
-#: the quadrature weights of the mean over a half's arc
+#: the nodes' x / Ris on side 1's arc, and the weights of the mean over the arc
+ARC_COS = np.cos(0.5 * math.pi * _ARC_PHI)
 ARC_WEIGHTS = 0.5 * _ARC_GAUSS_W
 
 
@@ -349,7 +349,13 @@ def half_terms(m: ActuationModel, side: int, lam: NDArray, P_kPa: NDArray) -> di
 
 def arc_x(m: ActuationModel, side: int) -> NDArray:
     """x of the arc nodes of half `side` (side 1 at x > 0)."""
-    return (1.0 if side == 1 else -1.0) * m.Ris_mm * _ARC_COS
+    return (1.0 if side == 1 else -1.0) * m.Ris_mm * ARC_COS
+
+
+def arc_mean(values: NDArray) -> NDArray:
+    """The mean over a half's arc of `values` (designs, nodes), by the arc quadrature; columns
+    past the arc nodes (other points of the half) are left out."""
+    return values[:, :ARC_NODES] @ ARC_WEIGHTS
 
 
 def lattice_force_moment(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray,
@@ -360,7 +366,7 @@ def lattice_force_moment(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArr
     The lean path of `half_terms` (the same g and dg, tested equal): both halves' arc nodes in
     one array, since the solver calls this some fifty times per pressure sweep.
     """
-    x = m.Ris_mm * _ARC_COS
+    x = m.Ris_mm * ARC_COS
     x2 = np.concatenate([x, -x])  # side 1's nodes, then side 2's
     lam = a[:, None] - b[:, None] * x2
     P = np.asarray(P_kPa, dtype=float)[:, None]

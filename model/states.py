@@ -15,10 +15,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from model.balance import (
-    ARC_NODES,
-    ARC_WEIGHTS,
     DEFAULT_LATTICE_LAW,
     ActuationModel,
+    arc_mean,
     arc_x,
     half_terms,
 )
@@ -82,7 +81,7 @@ def strains(m: ActuationModel, a: NDArray, b: NDArray, P_kPa: NDArray | float = 
         x = np.concatenate([arc_x(m, side), [0.0, (1 if side == 1 else -1) * m.Ris_mm]])
         lam = Af[:, None] - Bf[:, None] * x
         t = half_terms(tiled, side, lam, Pf)
-        F = F + t["g"][:, :ARC_NODES] @ ARC_WEIGHTS
+        F = F + arc_mean(t["g"])
         total = t["strand_strain"] + t["flex_strain"]
         out["resin_strain"] = np.maximum(out["resin_strain"], total.max(1).reshape(A.shape))
         out[f"strand_tension_N_{side}"] = t["tension_N"].max(1).reshape(A.shape)

@@ -6,37 +6,25 @@ import math
 
 import numpy as np
 import pytest
+from actuation_cases import DMAX, DMIN, act, diam
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from benchmarks.naive_actuation import convergence_map
-from model.actuation import (
-    PAPER_PRESSURES_KPA,
-    RESIDUAL_TOL,
-    ActuationModel,
-    centreline_and_sides,
-    inverse_design,
-    plot_shapes,
-    simulate,
-    solve_equilibrium,
-    sweep,
-)
-from model.constants import PAPER, RESINS, SILICONES, STRANDS
-from model.geometry import Actuator
+from dasper.render import plot_shapes
+from model.actuation import PAPER_PRESSURES_KPA, ActuationModel, simulate, sweep
+from model.constants import PAPER, RESINS, SILICONES
+from model.equilibrium import RESIDUAL_TOL, newton, solve_equilibrium
+from model.inverse import inverse_design
 from model.silicone import section_force_moment_quadrature
+from model.states import centreline_and_sides
 from model.stiffness import UnreachableTarget, lattice_stiffness_N_per_m
 
-DMIN, DMAX = STRANDS.min_diameter_mm.value, STRANDS.max_diameter_mm.value
-diam = st.floats(DMIN, DMAX)
 pressure = st.floats(5.0, 80.0)
 FEW = settings(max_examples=15, deadline=None)
 #: the paper's model: linear springs, no strand load (its closed-form properties are tested here;
 #: tests/test_actuation_nonlinear.py tests the default)
 PAPER_MODEL = {"lattice_law": "linear", "strand_model": "none"}
-
-
-def act(d1, d2):
-    return Actuator(d1_mm=d1, d2_mm=d2)
 
 
 def test_zero_pressure_is_the_straight_unstretched_robot():
@@ -121,9 +109,8 @@ def test_pressure_order_and_vectorized_sweep_agree_with_single_runs():
 
 def test_newton_converges_without_continuation_from_the_unloaded_state():
     # the potential is convex, so the damped Newton converges from any start: one jump 0 -> 120
-    import model.actuation as A
     m = ActuationModel.of(act(0.6, 2.4), **PAPER_MODEL)
-    a, b, res, _it, _J = A._newton(m, np.ones(1), np.zeros(1), np.array([120.0]))
+    a, b, res, _it, _J = newton(m, np.ones(1), np.zeros(1), np.array([120.0]))
     ref = solve_equilibrium(m, [120.0])
     assert res[0] < RESIDUAL_TOL
     assert a[0] == pytest.approx(ref["stretch_centre"][0], rel=1e-10)

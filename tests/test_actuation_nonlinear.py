@@ -6,30 +6,19 @@ import math
 
 import numpy as np
 import pytest
+from actuation_cases import act, diam
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import model.actuation as A
-from model.actuation import (
-    RESIDUAL_TOL,
-    ActuationModel,
-    half_terms,
-    lattice_force_moment,
-    simulate,
-    sweep,
-)
-from model.constants import STRANDS
+import model.balance as B
+from model.actuation import ActuationModel, simulate, sweep
+from model.balance import balance, half_terms, lattice_force_moment
+from model.equilibrium import RESIDUAL_TOL
 from model.geometry import Actuator
 from model.silicone import section_force_moment_quadrature
 from model.strands import MAX_RADIAL_STRAIN, strand_tension_N
 
-DMIN, DMAX = STRANDS.min_diameter_mm.value, STRANDS.max_diameter_mm.value
-diam = st.floats(DMIN, DMAX)
 FEW = settings(max_examples=10, deadline=None)
-
-
-def act(d1, d2):
-    return Actuator(d1_mm=d1, d2_mm=d2)
 
 
 def test_default_is_the_reduced_law_with_loaded_strands():
@@ -97,11 +86,11 @@ def test_equilibrium_holds_with_independent_quadratures(d1, d2, p):
 def test_jacobian_matches_finite_differences():
     m = ActuationModel.of(act(1.0, 2.0))
     a, b, P = np.array([1.3]), np.array([1.5e-3]), np.array([60.0 * 1e-3])
-    _RF, _RM, J11, J12, J21, J22, _ = A._balance(m, a, b, P)
+    _RF, _RM, J11, J12, J21, J22, _ = balance(m, a, b, P)
     h = 1e-7
     for i, (da, db) in enumerate(((h, 0.0), (0.0, h))):
-        p = A._balance(m, a + da, b + db, P)
-        q = A._balance(m, a - da, b - db, P)
+        p = balance(m, a + da, b + db, P)
+        q = balance(m, a - da, b - db, P)
         dRF = (p[0] - q[0]) / (2 * h)
         dRM = (p[1] - q[1]) / (2 * h)
         assert float((J11, J12)[i][0]) == pytest.approx(float(dRF[0]), rel=1e-5)
@@ -111,9 +100,9 @@ def test_jacobian_matches_finite_differences():
 def test_arc_nodes_are_enough(monkeypatch):
     base = simulate(act(1.0, 2.0), [80.0]).states[0]
     phi, w = np.polynomial.legendre.leggauss(64)
-    monkeypatch.setattr(A, "ARC_NODES", 64)
-    monkeypatch.setattr(A, "_ARC_COS", np.cos(0.5 * math.pi * phi))
-    monkeypatch.setattr(A, "_ARC_W", 0.5 * w)
+    monkeypatch.setattr(B, "ARC_NODES", 64)
+    monkeypatch.setattr(B, "ARC_COS", np.cos(0.5 * math.pi * phi))
+    monkeypatch.setattr(B, "ARC_WEIGHTS", 0.5 * w)
     fine = simulate(act(1.0, 2.0), [80.0]).states[0]
     assert base.bend_angle_signed_deg == pytest.approx(fine.bend_angle_signed_deg, rel=1e-6)
     assert base.elongation_mm == pytest.approx(fine.elongation_mm, rel=1e-7)
@@ -218,7 +207,7 @@ def test_bad_law_names_raise():
 def test_inverse_searches_only_what_the_law_covers():
     # R 6 mm at alpha 10 deg: the law's table ends at d 1.57 mm (fill 0.97), below the
     # printable 2.4 mm; the inverse searches up to there instead of refusing the grid
-    from model.actuation import inverse_design
+    from model.inverse import inverse_design
 
     a = Actuator(Ris_mm=6.0, alpha_deg=10.0, d1_mm=1.0, d2_mm=1.5)
     s = simulate(dataclasses_replace(a, d1_mm=1.2), [40.0]).states[0]
