@@ -3,7 +3,8 @@
 model/ is the physics and imports nothing from cad/, molds/ or dasper/; cad/ (the geometry
 library) nothing from molds/ or dasper/; molds/ nothing from dasper/. Checked on the source
 with `ast`, so an import inside a function counts as much as one at the top. And importing
-the three libraries loads no CLI (click), no plotting (matplotlib) and no dasper.
+the three libraries loads no CLI (click), no plotting (matplotlib) and no dasper; no module
+imports a private (leading-underscore) name from another top-level package.
 """
 
 from __future__ import annotations
@@ -28,30 +29,35 @@ KNOWN_CYCLES = [
     # cmd_coupon reuses cmd_model's resolve_geometry/resolve_resin while cmd_model uses the
     # coupon's stroke checks: resolve_resin belongs beside lattice_geometry in dasper/options.py
     ["dasper.cmd_coupon", "dasper.cmd_model"],
-    # model.actuation re-exports the inverse lazily for its old callers while model.inverse
-    # builds on the forward model: callers should import model.inverse themselves
-    ["model.actuation", "model.inverse"],
 ]
 #: what `import model, cad, molds` must not load
 HEAVY = ("click", "matplotlib", "dasper")
+#: the project's top-level packages: a private name of one is not for the others
+PROJECT = ("model", "cad", "molds", "dasper", "benchmarks", "tests")
 
 
-def imported_modules(source: str, module: str) -> list[tuple[int, str]]:
-    """(line, absolute module name) of every import in `source`, at any depth, relative
-    imports resolved against `module` (the dotted name of the file holding it)."""
-    found = []
+def imports(source: str, module: str) -> list[tuple[int, str, tuple[str, ...]]]:
+    """(line, absolute module name, the names taken from it) of every import in `source`, at
+    any depth, relative imports resolved against `module` (the dotted name of the file holding
+    it); the names are empty for a plain `import a.b`."""
+    found: list[tuple[int, str, tuple[str, ...]]] = []
     package = module.split(".")
     for node in ast.walk(ast.parse(source)):
         if isinstance(node, ast.Import):
-            found += [(node.lineno, alias.name) for alias in node.names]
+            found += [(node.lineno, alias.name, ()) for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
             if node.level:
                 base = package[: len(package) - node.level]
                 name = ".".join([*base, node.module] if node.module else base)
             else:
                 name = node.module or ""
-            found.append((node.lineno, name))
+            found.append((node.lineno, name, tuple(alias.name for alias in node.names)))
     return found
+
+
+def imported_modules(source: str, module: str) -> list[tuple[int, str]]:
+    """(line, absolute module name) of every import in `source` (see `imports`)."""
+    return [(line, name) for line, name, _ in imports(source, module)]
 
 
 def layer_violations(source: str, module: str) -> list[str]:
@@ -66,22 +72,19 @@ def import_graph(sources: dict[str, str]) -> dict[str, set[str]]:
     counts as importing pkg.mod)."""
     graph: dict[str, set[str]] = {}
     for module, source in sources.items():
-        deps = set()
-        package = module.split(".")
-        for node in ast.walk(ast.parse(source)):
-            names: list[str] = []
-            if isinstance(node, ast.Import):
-                names = [alias.name for alias in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                if node.level:
-                    parent = package[: len(package) - node.level]
-                    base = ".".join([*parent, node.module] if node.module else parent)
-                else:
-                    base = node.module or ""
-                names = [base, *(f"{base}.{alias.name}" for alias in node.names)]
-            deps |= {n for n in names if n in sources and n != module}
-        graph[module] = deps
+        names = {n for _, base, taken in imports(source, module)
+                 for n in (base, *(f"{base}.{t}" for t in taken))}
+        graph[module] = {n for n in names if n in sources and n != module}
     return graph
+
+
+def private_imports(source: str, module: str) -> list[str]:
+    """Leading-underscore names `source` (of `module`) imports from a module of another of the
+    project's top-level packages: a helper another package needs wants a public name."""
+    top = module.split(".")[0]
+    return [f"{module}:{line} imports {name}.{t}" for line, name, taken in imports(source, module)
+            if name.split(".")[0] in PROJECT and name.split(".")[0] != top
+            for t in taken if t.startswith("_") and not t.startswith("__")]
 
 
 def import_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
@@ -192,3 +195,25 @@ def test_no_module_imports_one_that_imports_it_back():
     assert "dasper.design_record" in graph["dasper.report"]
     assert import_cycles(graph) == KNOWN_CYCLES, (
         "an import cycle appeared, or a known one is gone (then remove it from KNOWN_CYCLES)")
+
+
+def test_the_private_import_check_trips_on_another_packages_private_name():
+    src = ("from model.actuation import simulate, _balance\n"
+           "def f():\n"
+           "    from cad.lattice import QUARTER, _strands\n"
+           "    from benchmarks.naive_actuation import solve_naive\n"
+           "    from .timing import _median\n"
+           "    from model import __version__\n")
+    assert private_imports(src, "benchmarks.bench_actuation") == [
+        "benchmarks.bench_actuation:1 imports model.actuation._balance",
+        "benchmarks.bench_actuation:3 imports cad.lattice._strands"]
+    # inside one package a private helper may be shared; a third-party one is not ours to judge
+    assert private_imports("from model.reduced_law import _table\n", "model.balance") == []
+    assert private_imports("from numpy._typing import NDArray\n", "model.balance") == []
+
+
+def test_no_module_imports_a_private_name_of_another_package():
+    modules = [m for pkg in PROJECT for m in _modules(pkg)]
+    assert "tests.test_layers" in dict(modules) and "benchmarks.naive_actuation" in dict(modules)
+    bad = [v for name, path in modules for v in private_imports(path.read_text(), name)]
+    assert not bad, "\n".join(bad)
