@@ -18,6 +18,7 @@ from model.balance import (
     LATTICE_LAWS,
     STRAND_MODELS,
     ActuationModel,
+    LawOptions,
     ModelOptions,
 )
 from model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, Material, Silicone
@@ -56,8 +57,7 @@ def simulate(
     silicone: Silicone | str = DEFAULT_SILICONE,
     resin: Material | str = DEFAULT_RESIN,
     stiffness_scale: tuple[float, float] = (1.0, 1.0),
-    lattice_law: str = DEFAULT_LATTICE_LAW,
-    strand_model: str = "full",
+    **laws: Unpack[LawOptions],
 ) -> ActuationResult:
     """Bend and elongation of one design at each pressure (default: DAS-PER A at 0..80 kPa).
 
@@ -66,6 +66,7 @@ def simulate(
     actuator : Actuator        geometry and strand diameters (mm); default the paper's A
     pressures_kPa : (n,) float, kPa gauge, >= 0, any order
     silicone, resin : material table keys or objects
+    stiffness_scale : (2,) float, a factor on each half lattice's force (model/fidelity.py)
     lattice_law : "reduced" (default, the nonlinear frame's embedded law) or "linear"
     strand_model : "full" (default), "inextensible" or "none" (see STRAND_MODELS)
 
@@ -77,7 +78,7 @@ def simulate(
     act = actuator if actuator is not None else Actuator()
     p = check_pressures(pressures_kPa)
     m = ActuationModel.of(act, silicone=silicone, resin=resin, stiffness_scale=stiffness_scale,
-                          lattice_law=lattice_law, strand_model=strand_model)
+                          **laws)
     sol = solve_equilibrium(m, p)
     states = states_from(m, p, sol)
     lat = act.lattice
@@ -91,8 +92,8 @@ def simulate(
         layers=lat.layers,
         alpha_used_deg=lat.alpha_deg,
         warnings=notes,
-        lattice_law=lattice_law,
-        strand_model=strand_model,
+        lattice_law=m.lattice_law,
+        strand_model=m.strand_model,
     )
 
 

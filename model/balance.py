@@ -61,15 +61,21 @@ ARC_WEIGHTS = 0.5 * _ARC_GAUSS_W
 # the model's constants for one geometry and a batch of designs
 
 
-class ModelOptions(TypedDict, total=False):
-    """The keywords of `ActuationModel.of` besides the geometry and the designs, for the
+class LawOptions(TypedDict, total=False):
+    """How the halves carry load, keywords of `ActuationModel.of` for the functions that pass
+    them on (`model.actuation.simulate`); the defaults are `of`'s."""
+
+    lattice_law: str
+    strand_model: str
+
+
+class ModelOptions(LawOptions, total=False):
+    """Every keyword of `ActuationModel.of` besides the geometry and the designs, for the
     functions that pass them on (`model.actuation.sweep`); the defaults are `of`'s."""
 
     silicone: Silicone | str
     resin: Material | str
     stiffness_scale: tuple[float, float]
-    lattice_law: str
-    strand_model: str
 
 
 

@@ -74,10 +74,10 @@ class _Forward:
 class InverseResult:
     """Strand diameters that reach the targets, and what they achieve."""
 
-    d1_mm: float
-    d2_mm: float
-    pressure_kPa: float
+    pressure_kPa: float  # the question: these targets at this pressure
     targets: dict[str, Any]
+    d1_mm: float  # the answer, and the state it reaches
+    d2_mm: float
     state: ActuationState
     residual: float  # largest relative mismatch of an achieved value to its target
 
@@ -207,7 +207,7 @@ def inverse_design(
         d1, d2 = _inverse_2d(fwd, targets, stiffer_side, d_min_mm, d_max_mm, rtol,
                              UnreachableTarget)
     result = simulate(dataclasses.replace(act, d1_mm=d1, d2_mm=d2), [P], silicone, resin,
-                      stiffness_scale, lattice_law, strand_model)
+                      stiffness_scale, lattice_law=lattice_law, strand_model=strand_model)
     state = result.states[0]
     mism = []
     for k, v in targets.items():
@@ -222,7 +222,8 @@ def inverse_design(
             f"{_describe(targets, P)} is reached only by a physically invalid state "
             f"(d1 {d1:.4g} mm, d2 {d2:.4g} mm): {'; '.join(state.warnings)}"
         )
-    return InverseResult(d1, d2, P, targets, state, float(max(mism)))
+    return InverseResult(pressure_kPa=P, targets=targets, d1_mm=d1, d2_mm=d2, state=state,
+                         residual=float(max(mism)))
 
 
 def _describe(targets: dict[str, Any], P: float) -> str:

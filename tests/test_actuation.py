@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from benchmarks.naive_actuation import convergence_map
 from dasper.render import plot_shapes
-from model.actuation import PAPER_PRESSURES_KPA, ActuationModel, simulate, sweep
+from model.actuation import PAPER_PRESSURES_KPA, ActuationModel, simulate
 from model.constants import PAPER, RESINS, SILICONES
 from model.equilibrium import RESIDUAL_TOL, newton, solve_equilibrium
 from model.inverse import inverse_design
@@ -38,7 +38,7 @@ def test_zero_pressure_is_the_straight_unstretched_robot():
 @FEW
 @given(d=diam, p=pressure)
 def test_equal_diameters_do_not_bend_exactly(d, p):
-    s = simulate(act(d, d), [p]).states[0]
+    s = simulate(act(d, d), [p], **PAPER_MODEL).states[0]
     assert s.theta_per_mm == 0.0 and s.bend_angle_deg == 0.0 and s.bend_radius_mm is None
     assert s.tip_mm[0] == 0.0 and s.elongation_mm > 0 and s.converged
 
@@ -89,22 +89,13 @@ def test_equilibrium_holds_with_an_independent_quadrature(d1, d2, p):
     assert abs(float(M)) < 1e-10 * Fp * a.ro_mm
 
 
-def test_pressure_order_and_vectorized_sweep_agree_with_single_runs():
+def test_pressure_order_does_not_change_a_state():
+    # (the vectorized sweep against single runs: tests/test_actuation_nonlinear.py)
     p = [80.0, 0.0, 35.0, 35.0]
     r = simulate(act(1.2, 2.1), p)
     assert [s.pressure_kPa for s in r.states] == p
     ref = simulate(act(1.2, 2.1), [35.0]).states[0]
     assert r.states[2].bend_angle_deg == pytest.approx(ref.bend_angle_deg, rel=1e-10)
-    d1 = np.array([[0.7, 1.2], [2.0, 2.4]])
-    d2 = np.array([[2.0, 2.1], [0.9, 2.4]])
-    out = sweep(d1, d2, [20.0, 80.0])
-    assert out["bend_angle_deg"].shape == (2, 2, 2)
-    for i in range(2):
-        for j in range(2):
-            s = simulate(act(d1[i, j], d2[i, j]), [80.0]).states[0]
-            assert out["bend_angle_signed_deg"][1, i, j] == pytest.approx(
-                s.bend_angle_signed_deg, rel=1e-9, abs=1e-12)
-            assert out["elongation_mm"][1, i, j] == pytest.approx(s.elongation_mm, rel=1e-10)
 
 
 def test_newton_converges_without_continuation_from_the_unloaded_state():

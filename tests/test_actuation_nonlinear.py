@@ -185,14 +185,16 @@ def test_law_range_warning_trips():
 
 
 def test_sweep_matches_simulate_on_the_default():
-    d1 = np.array([[0.8, 1.2], [2.0, 2.4]])
+    d1 = np.array([[0.7, 1.2], [2.0, 2.4]])
     d2 = np.array([[2.0, 2.1], [0.9, 2.4]])
     out = sweep(d1, d2, [20.0, 80.0])
+    assert out["bend_angle_deg"].shape == (2, 2, 2)
     for i in range(2):
         for j in range(2):
             s = simulate(act(d1[i, j], d2[i, j]), [80.0]).states[0]
             assert out["bend_angle_signed_deg"][1, i, j] == pytest.approx(
                 s.bend_angle_signed_deg, rel=1e-8, abs=1e-10)
+            assert out["elongation_mm"][1, i, j] == pytest.approx(s.elongation_mm, rel=1e-10)
             assert out["lattice_share"][1, i, j] == pytest.approx(s.lattice_share, rel=1e-9)
     assert out["converged"].all() and out["residual"].max() < RESIDUAL_TOL
 
