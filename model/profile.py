@@ -763,7 +763,7 @@ def chain_arcs(stretch: Sequence[float], theta_per_mm: Sequence[float],
     .. math:: x = x_0 + \\rho (\\cos\\varphi_0 - \\cos\\varphi), \\quad
               z = z_0 + \\rho (\\sin\\varphi - \\sin\\varphi_0), \\quad \\rho = \\lambda / \\theta
 
-    which for one zone is `model.actuation.centreline_and_sides`'s centreline.
+    which for one zone is `model.states.centreline_and_sides`'s centreline.
     """
     pts = [np.zeros((1, 2))]
     ends, heads = [], []
