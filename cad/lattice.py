@@ -560,19 +560,43 @@ def build_lattice(
             f"lattice genus {body.genus()} differs from the {g_exp} its loops imply "
             f"(layers {geometry.layers}, end_rings {end_rings})"
         )
-    mesh = body.to_mesh64()
-    verts = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
-    faces = np.asarray(mesh.tri_verts, dtype=np.int64)
-    # an STL stores float32 and readers merge equal positions: two distinct vertices there
-    # would become a non-manifold edge after the round trip (fabrication.md)
-    n_unique = np.unique(verts.astype(np.float32), axis=0).shape[0]
-    if n_unique != verts.shape[0]:
-        raise LatticeBuildError(
-            f"{verts.shape[0] - n_unique} vertices coincide in float32: the STL would not be "
-            f"manifold after a round trip"
-        )
+    body, verts, faces = _float32_distinct(body)
     return LatticeMesh(body, verts, faces, geometry, t, end_rings, g_exp, strands, tess, rings,
                        ring_sides)
+
+
+#: edges shorter than this are collapsed when two vertices would coincide in float32: 1e-5 mm
+#: is 1/2500 of the Form 3's 25 um XY resolution, so the printed part cannot differ
+FLOAT32_MERGE_MM = 1e-5
+
+
+def _float32_distinct(body: manifold3d.Manifold
+                      ) -> tuple[manifold3d.Manifold, np.ndarray, np.ndarray]:
+    """The body's vertices (float64 mm) and faces, with no two vertices equal in float32.
+
+    An STL stores float32 and readers merge equal positions: two distinct vertices there
+    become a non-manifold edge after the round trip (fabrication.md). The union leaves such a
+    pair now and then where strands cross (d 1.25/1.75, 4 layers: 2 vertices 1e-7 mm apart);
+    manifold's simplify collapses the edge between them and keeps the body manifold, moving
+    no surface by more than FLOAT32_MERGE_MM. Only a body that needs it pays for it.
+    """
+    for attempt in range(2):
+        mesh = body.to_mesh64()
+        verts = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
+        faces = np.asarray(mesh.tri_verts, dtype=np.int64)
+        n_unique = np.unique(verts.astype(np.float32), axis=0).shape[0]
+        if n_unique == verts.shape[0]:
+            return body, verts, faces
+        if attempt == 0:
+            genus = body.genus()
+            # as_original: simplify keeps the seams between the union's input meshes, and
+            # the short edge lies on such a seam (measured: no collapse up to 1e-3 mm without)
+            body = body.as_original().simplify(FLOAT32_MERGE_MM)
+            if body.status() != manifold3d.Error.NoError or body.genus() != genus:
+                break
+    raise LatticeBuildError(
+        f"{verts.shape[0] - n_unique} vertices coincide in float32 and merging them within "
+        f"{FLOAT32_MERGE_MM:g} mm failed: the STL would not be manifold after a round trip")
 
 
 # ---------------------------------------------------------------------------------------------

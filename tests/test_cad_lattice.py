@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from cad.export import export_lattice, load_mesh
 from cad.lattice import (
     LATTICE_SHAPE,
+    LatticeBuildError,
     build_lattice,
     check_fits_actuator,
     check_printable,
@@ -259,3 +260,28 @@ def test_export_refuses_unknown_suffix(tmp_path):
     with pytest.raises(ValueError, match=r"stl or \.3mf"):
         export_lattice(tmp_path / "part.obj", lm)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_vertices_that_coincide_in_float32_are_merged_within_the_limit(tmp_path):
+    """d1 1.25 / d2 1.75 on 4 layers: the union leaves two vertices 1.4e-7 mm apart, one
+    float32 position. The build collapses that edge (cad.lattice.FLOAT32_MERGE_MM) and the
+    written STL reads back watertight, with as many distinct vertices as the mesh has."""
+    geometry = LatticeGeometry(layers=4, d1_mm=1.25, d2_mm=1.75)
+    lat = build_lattice(geometry)
+    v32 = lat.vertices.astype(np.float32)
+    assert len(np.unique(v32, axis=0)) == len(v32)
+    assert lat.manifold.genus() == expected_genus(4, True)
+    path = tmp_path / "x.stl"
+    export_lattice(path, lat)
+    back = trimesh.load(str(path), force="mesh")
+    assert back.is_watertight and len(back.vertices) == len(lat.vertices)
+
+
+def test_a_merge_that_cannot_separate_the_vertices_is_refused(monkeypatch):
+    """If collapsing the short edge does not help, the build still refuses the lattice
+    (LatticeBuildError, exit 3) rather than write an STL that would not be manifold."""
+    import manifold3d
+
+    monkeypatch.setattr(manifold3d.Manifold, "simplify", lambda self, tol=0: self)
+    with pytest.raises(LatticeBuildError, match="coincide in float32"):
+        build_lattice(LatticeGeometry(layers=4, d1_mm=1.25, d2_mm=1.75))

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import trimesh
 from click.testing import CliRunner
-from hypothesis import HealthCheck, event, given, reject, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from dasper.cli import main
@@ -29,22 +29,10 @@ def run(*args):
     return CliRunner().invoke(main, [str(a) for a in args])
 
 
-# A defect of the mesh writer found by the property test below (cad/, not this test's subject):
-# some lattices have vertices that coincide in float32 and the build refuses them (exit 3).
-# test_known_float32_coincidence pins one; the property tests set such cases aside (not
-# passing them) until it is fixed.
-KNOWN_DEFECT = "vertices coincide in float32"
-
-
-def set_aside_known_defect(res) -> None:
-    if res.exit_code == 3 and KNOWN_DEFECT in res.stderr:
-        event("set aside: the known float32 coincidence (exit 3)")
-        reject()
-
-
-@pytest.mark.xfail(strict=True, reason="cad: a d1 1.25 / d2 1.75, 4-layer lattice has vertices "
-                   "that coincide in float32; exit 3 until the mesh writer handles it")
-def test_known_float32_coincidence(tmp_path):
+def test_the_float32_coincidence_case_builds(tmp_path):
+    """Found by the property tests below: d1 1.25 / d2 1.75 on 4 layers left two vertices
+    1.4e-7 mm apart (one float32 position) and the build exited 3. It builds now; the written
+    STL is measured in tests/test_cad_lattice.py."""
     res = run("lattice", "--d1", 1.25, "--d2", 1.75, "--layers", 4, "-o", tmp_path / "x.stl")
     assert res.exit_code == 0, res.output
 
@@ -225,7 +213,6 @@ def test_every_override_combination_builds_what_was_asked(base, d1_flag, d2_flag
     args += ["--set", f"target.d1_mm={d1_set}"] if d1_set is not None else []
     args += ["--set", f"target.d2_mm={d2_set}"] if d2_set is not None else []
     res = run(*args, "-o", root / "out", *QUICK, "--set", "lattice.radius_mm=7.5")
-    set_aside_known_defect(res)
     clash = any(f is not None and s is not None and f != s
                 for f, s in ((d1_flag, d1_set), (d2_flag, d2_set)))
     if clash:
@@ -282,7 +269,6 @@ def test_fuzz_design_exit_codes_and_what_is_built(spec, d1, d2, sets, tmp_path_f
     for pair in sets:
         args += ["--set", pair]
     res = run(*args)
-    set_aside_known_defect(res)
     event(f"exit {res.exit_code}")  # --hypothesis-show-statistics: how often each code came
     assert res.exit_code in (0, 1, 2, 74, 130), (args, res.output)
     assert "internal error" not in res.output and "Traceback" not in res.output, args
