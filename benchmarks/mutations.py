@@ -55,7 +55,8 @@ MUTATIONS = [
              "    for (section, key), value in merged.items():\n", OVERRIDE_T),
     Mutation("a swallowed Ctrl-C is not raised again inside a stage", "dasper/errors.py",
              "        if _Interrupt.armed:\n            _thread.interrupt_main()",
-             "        if False:\n            _thread.interrupt_main()", EXIT_T),
+             "        if False:\n            _thread.interrupt_main()",
+             ("tests/test_interrupt.py",)),
     Mutation("every ValueError is bad input again", "dasper/errors.py",
              "            except Exception as exc:\n                kind = classify(exc)",
              "            except ValueError as exc:\n                raise InputError(str(exc))"

@@ -1,0 +1,49 @@
+"""Ctrl-C inside a stage whose library swallows the KeyboardInterrupt (trimesh wraps any
+BaseException of its optional imports): dasper.errors raises it again every REPEAT_S until it
+gets out, so the stage stops at once instead of running to its end."""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+
+import pytest
+
+from dasper.errors import _Interrupt, interrupt_handler, interruptible
+
+#: how long the swallowing "library" would run if nobody raised the interrupt again: far past
+#: REPEAT_S (0.25 s) so a loaded machine cannot blur the two outcomes
+LIBRARY_RUN_S = 20.0
+
+
+def swallowing_library(stop: threading.Event) -> int:
+    """Work that catches the first KeyboardInterrupt and carries on, as a careless library
+    does; returns how many it swallowed."""
+    swallowed = 0
+    deadline = time.monotonic() + LIBRARY_RUN_S
+    while time.monotonic() < deadline and not stop.is_set():
+        try:
+            time.sleep(0.01)
+        except KeyboardInterrupt:
+            swallowed += 1
+            if swallowed > 1:
+                raise
+    return swallowed
+
+
+def test_a_swallowed_ctrl_c_is_raised_again_within_the_stage():
+    stop = threading.Event()
+    threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT)).start()
+    t0 = time.monotonic()
+    try:
+        with interrupt_handler(), pytest.raises(KeyboardInterrupt):
+            with interruptible():
+                swallowing_library(stop)
+    finally:
+        stop.set()
+    elapsed_s = time.monotonic() - t0
+    # the first interrupt was swallowed, the repeat got out: well before the library's end
+    assert elapsed_s < LIBRARY_RUN_S / 2, elapsed_s
+    assert _Interrupt.armed == 0
