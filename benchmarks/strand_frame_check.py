@@ -27,7 +27,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 import numpy as np
 
 from benchmarks.pressure_table import rows_unless_json
-from model.actuation import ActuationModel, half_terms
+from model.balance import ActuationModel, half_terms
 from model.corotational import Boundary, FrameModel, solve_path
 from model.frame import lattice_mesh
 from model.geometry import Actuator
