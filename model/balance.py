@@ -58,7 +58,7 @@ ARC_WEIGHTS = 0.5 * _ARC_GAUSS_W
 
 
 # ---------------------------------------------------------------------------------------------
-# the model's constants for one geometry and a batch of designs
+# the keywords that choose the model, for the functions that pass them on to ActuationModel.of
 
 
 class LawOptions(TypedDict, total=False):
@@ -76,6 +76,10 @@ class ModelOptions(LawOptions, total=False):
     silicone: Silicone | str
     resin: Material | str
     stiffness_scale: tuple[float, float]
+
+
+# ---------------------------------------------------------------------------------------------
+# the model's constants for one geometry and a batch of designs
 
 
 

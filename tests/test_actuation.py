@@ -89,6 +89,19 @@ def test_equilibrium_holds_with_an_independent_quadrature(d1, d2, p):
     assert abs(float(M)) < 1e-10 * Fp * a.ro_mm
 
 
+def test_the_public_entry_keeps_its_names_and_imports_no_inverse():
+    import model.actuation
+    import model.balance
+    import model.states
+
+    for name in model.actuation.__all__:
+        assert hasattr(model.actuation, name), name
+    assert model.actuation.ActuationState is model.states.ActuationState
+    assert model.actuation.ActuationModel is model.balance.ActuationModel
+    # the inverse builds on the forward model, not the other way round (tests/test_layers.py)
+    assert not hasattr(model.actuation, "inverse_design")
+
+
 def test_pressure_order_does_not_change_a_state():
     # (the vectorized sweep against single runs: tests/test_actuation_nonlinear.py)
     p = [80.0, 0.0, 35.0, 35.0]

@@ -223,3 +223,22 @@ def dataclasses_replace(obj, **kw):
     import dataclasses
 
     return dataclasses.replace(obj, **kw)
+
+
+def test_take_is_the_model_of_the_designs_taken():
+    # the solver's halving and the naive benchmark pick designs out of a batch: the pick must
+    # be the model of those designs, reduced laws included
+    d1, d2 = np.array([0.7, 1.2, 2.0]), np.array([2.0, 0.9, 1.5])
+    idx = np.array([2, 0])
+    sub = ActuationModel.of(None, d1, d2).take(idx)
+    ref = ActuationModel.of(None, d1[idx], d2[idx])
+    for k in ("k1L_N", "k2L_N", "resin_gain1", "resin_gain2", "axial_stiffness_N", "d1_mm",
+              "d2_mm"):
+        np.testing.assert_array_equal(getattr(sub, k), getattr(ref, k), err_msg=k)
+    for side in ("law1", "law2"):
+        for k in ("value", "slope", "strain"):
+            np.testing.assert_array_equal(getattr(getattr(sub, side), k),
+                                          getattr(getattr(ref, side), k), err_msg=side + k)
+    with pytest.raises(AssertionError):  # the check sees a wrong pick
+        np.testing.assert_array_equal(ActuationModel.of(None, d1, d2).take(idx[::-1]).k1L_N,
+                                      ref.k1L_N)
