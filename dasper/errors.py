@@ -195,10 +195,16 @@ class _Interrupt:
 
 
 def _repeat_interrupt() -> None:
-    while True:
-        time.sleep(_Interrupt.REPEAT_S)
-        if _Interrupt.armed:
-            _thread.interrupt_main()  # runs _on_sigint in the main thread
+    # only while the interrupt is pending: the handler clears it when the command ends, and a
+    # process that runs more than one command (a test runner, a script) must not get
+    # interrupts meant for an earlier one
+    try:
+        while _Interrupt.requested:
+            time.sleep(_Interrupt.REPEAT_S)
+            if _Interrupt.armed and _Interrupt.requested:
+                _thread.interrupt_main()  # runs _on_sigint in the main thread
+    finally:
+        _Interrupt.repeater = None
 
 
 def _on_sigint(signum: int, frame: Any) -> None:
@@ -240,6 +246,7 @@ def interrupt_handler() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
+        _Interrupt.requested = False  # handled: stops the repeater
 
 
 class OneLineGroup(click.Group):

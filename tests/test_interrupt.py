@@ -47,3 +47,23 @@ def test_a_swallowed_ctrl_c_is_raised_again_within_the_stage():
     # the first interrupt was swallowed, the repeat got out: well before the library's end
     assert elapsed_s < LIBRARY_RUN_S / 2, elapsed_s
     assert _Interrupt.armed == 0
+
+
+def test_the_repeater_stops_when_the_command_ends():
+    """After the interrupted command the repeater must not go on interrupting the next one
+    in the same process (CliRunner tests, scripts): it stops once the interrupt is handled."""
+    stop = threading.Event()
+    threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT)).start()
+    try:
+        with interrupt_handler(), pytest.raises(KeyboardInterrupt):
+            with interruptible():
+                swallowing_library(stop)
+    finally:
+        stop.set()
+    deadline = time.monotonic() + 10 * _Interrupt.REPEAT_S
+    while _Interrupt.repeater is not None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert _Interrupt.repeater is None
+    # a later stage runs undisturbed
+    with interrupt_handler(), interruptible():
+        time.sleep(3 * _Interrupt.REPEAT_S)
