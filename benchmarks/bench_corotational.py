@@ -151,11 +151,11 @@ def sweep(count: int = 24, seed: int = 11) -> None:
     n 4..15, d1 and d2 anywhere in the printable range) pulled to twice their length or 30 mm,
     in six steps, default mesh. Prints each design and the count of failures, cut-backs,
     contacts and strains past the resin's elongation at break."""
-    from model.constants import RESINS
+    from model.constants import DEFAULT_RESIN, RESINS
     from model.geometry import printable_diameter_range_mm
 
     rng = np.random.default_rng(seed)
-    limit = RESINS["flexible-resin"].elongation_at_break
+    limit = RESINS[DEFAULT_RESIN].elongation_at_break
     fails = cutbacks = contacts = broken = 0
     for _ in range(count):
         R, a, n = rng.uniform(3, 10), rng.uniform(10, 45), int(rng.integers(4, 16))

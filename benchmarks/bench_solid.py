@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from cad.lattice import refined_surface, solid_surface
-from model.constants import DEFAULT_TOLERANCE_MM, RESINS
+from model.constants import DEFAULT_RESIN, DEFAULT_TOLERANCE_MM, RESINS
 from model.correction import corrected_segment_compliance_m_per_N, joint_cores_meet
 from model.geometry import Actuator, LatticeGeometry
 from model.solid import (
@@ -31,7 +31,7 @@ from model.solid import (
 )
 from model.stiffness import segment_compliance_m_per_N
 
-MAT = RESINS["flexible-resin"]
+MAT = RESINS[DEFAULT_RESIN]
 TABLE_II = [LatticeGeometry(5.0, 15.0, 10, d, d) for d in (0.74, 1.11, 1.66)]
 # a spread over the design space (d 0.6..2.5, R 3..10, alpha 7..45), each with an open slit;
 # the corner R 10 / alpha 5 / d 0.5 is kept to record the CAD's refusal (no room for a collar)

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.timing import best_time
-from model.constants import RESINS
+from model.constants import DEFAULT_RESIN, RESINS
 from model.frame import (
     DEFAULT_ELEMENTS_PER_SEGMENT,
     lattice_frame,
@@ -188,7 +188,7 @@ def convergence(
     elements: tuple[int, ...] = (2, 4, 8, 16, 32, 64),
 ) -> str:
     """Markdown table: one segment, frame / closed form - 1 against elements, and N^2 x error."""
-    mat = RESINS["flexible-resin"]
+    mat = RESINS[DEFAULT_RESIN]
     head = "| alpha deg | R mm | d mm | " + " | ".join(f"N={n}" for n in elements)
     head += " | N^2 err at N=64 | rate 32->64 |\n|" + "---|" * (3 + len(elements) + 2)
     rows = [head]
@@ -211,7 +211,7 @@ def conditioning(
     diameters: tuple[float, ...] = (1.0, 0.1, 0.03, 0.01, 0.003, 0.001),
 ) -> str:
     """Markdown table: where the frame solve's reliability flag trips as strands get thin."""
-    mat = RESINS["flexible-resin"]
+    mat = RESINS[DEFAULT_RESIN]
     head = (
         "| model | terms | d mm | cond est. | residual | converged | error vs closed form |\n"
         "|---|---|---|---|---|---|---|"
@@ -246,7 +246,7 @@ def joint_profile(
     stretch of each gap against the closed form's per-layer compliance c_seg / 4, and the
     joint rotation. Shows where the closed form's interior-joint conditions hold.
     """
-    mat = RESINS["flexible-resin"]
+    mat = RESINS[DEFAULT_RESIN]
     res = lattice_frame(d_mm, d_mm, radius_mm, alpha_deg, layers)
     if not res.converged:
         raise ArithmeticError(f"frame solve unreliable: {res}")

@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 from model import corotational as cr
+from model.constants import DEFAULT_RESIN
 from model.frame import lattice_mesh
 from model.stiffness import MM, resolve_material
 
@@ -93,7 +94,7 @@ def ours(mesh, material, strokes_mm: list[float]) -> np.ndarray:
 
 def crosscheck(d1_mm: float, d2_mm: float, radius_mm: float, alpha_deg: float, layers: int,
                stroke_mm: float, step_mm: float, elements_per_segment: int = 8,
-               material: str = "flexible-resin") -> dict:
+               material: str = DEFAULT_RESIN) -> dict:
     mesh = lattice_mesh(d1_mm, d2_mm, radius_mm, alpha_deg, layers, elements_per_segment)
     strokes = [step_mm * (i + 1) for i in range(round(stroke_mm / step_mm))]
     t0 = time.perf_counter()

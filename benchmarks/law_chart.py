@@ -19,6 +19,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 import numpy as np
 
+from model.constants import DEFAULT_RESIN
 from model.geometry import Actuator
 from model.reduced_law import fill_fraction, frame_curve, half_law
 from model.stiffness import lattice_stiffness_N_per_m, resolve_material
@@ -30,7 +31,7 @@ DIAMETERS_MM = (1.0, 1.5, 2.0)
 def curves() -> list[dict]:
     act = Actuator()
     lat = act.lattice
-    mat = resolve_material("flexible-resin")
+    mat = resolve_material(DEFAULT_RESIN)
     lam = np.array(STRETCH)
     out = []
     for d in DIAMETERS_MM:

@@ -15,7 +15,7 @@ import sys
 import numpy as np
 
 from model.castigliano_quadrature import segment_compliance_quadrature_m_per_N
-from model.constants import RESINS
+from model.constants import DEFAULT_RESIN, RESINS
 from model.fidelity import defect_correction, estimate_stiffness
 from model.geometry import LatticeGeometry, layer_spacing_mm, printable_diameter_range_mm
 from model.stiffness import (
@@ -48,7 +48,7 @@ def rows() -> list[dict]:
 
 
 def boundary_rows() -> list[tuple[str, list[float]]]:
-    resin = RESINS["flexible-resin"]
+    resin = RESINS[DEFAULT_RESIN]
     out = []
     for bc in ("guided", "clamped", "pinned", "pinned-guided"):
         ks = []
@@ -84,7 +84,7 @@ def main() -> None:
     print("|---|---|---|---|---|")
     for bc, ks in boundary_rows():
         print(f"| {bc} | {ks[0]:.3f} | {ks[1]:.3f} | {ks[2]:.3f} | {25.0 / ks[1]:.2f} |")
-    resin = RESINS["flexible-resin"]
+    resin = RESINS[DEFAULT_RESIN]
     c = segment_compliance_quadrature_m_per_N(1.11, R_MM, ALPHA_DEG, resin.E_Pa, resin.poisson,
                                               "guided", span_rad=3.141592653589793 / 4)
     print(f"| guided, integrated over phi 0..pi/4 only | | {4.0 / (LAYERS * c):.3f} | | "
@@ -144,7 +144,7 @@ def print_coupon() -> None:
 
 def energy_split_rows() -> list[tuple[str, dict[str, float]]]:
     """Share of each energy term in the segment compliance, paper points and design corners."""
-    resin = RESINS["flexible-resin"]
+    resin = RESINS[DEFAULT_RESIN]
     cases = [(f"Table II d {dm}", dm, R_MM, ALPHA_DEG) for _, dm in TABLE_II]
     cases += [("DAS-PER side d 1.5, R 7.5", 1.5, 7.5, 15.0), ("d 2.0, R 7.5", 2.0, 7.5, 15.0),
               ("corner d 0.5, R 10, alpha 5", 0.5, 10.0, 5.0),
@@ -161,7 +161,7 @@ def energy_split_rows() -> list[tuple[str, dict[str, float]]]:
 def poisson_rows() -> list[tuple[float, float]]:
     import dataclasses
 
-    resin = RESINS["flexible-resin"]
+    resin = RESINS[DEFAULT_RESIN]
     return [(nu, float(lattice_stiffness_N_per_m(1.11, R_MM, ALPHA_DEG, LAYERS,
                                                    dataclasses.replace(resin, poisson=nu))))
             for nu in (0.40, 0.45, 0.49)]

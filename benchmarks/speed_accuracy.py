@@ -24,13 +24,13 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.timing import best_time
-from model.constants import RESINS
+from model.constants import DEFAULT_RESIN, RESINS
 from model.fidelity import estimate_stiffness_uncached
 from model.frame import lattice_frame
 from model.geometry import LatticeGeometry
 
 RECORDS = Path(__file__).parent / "results" / "results.json"
-MAT = RESINS["flexible-resin"]
+MAT = RESINS[DEFAULT_RESIN]
 FRAME_ELEMENTS = (2, 4, 8, 16, 32)
 
 

@@ -24,6 +24,7 @@ from model.constants import (
     MAX_LAYERS,
     MAX_PRESSURE_KPA,
     PAPER,
+    PAPER_PRESSURES_KPA,
     RESINS,
     SILICONES,
 )
@@ -132,7 +133,7 @@ class Key:
 
 #: The pressures of the actuation table and plot: the paper's 0..80 kPa test range in 10 kPa
 #: steps. The one default list (spec, design, report).
-DEFAULT_PRESSURES_KPA = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0)
+DEFAULT_PRESSURES_KPA = PAPER_PRESSURES_KPA
 
 #: bending profiles (issue 15), each read whole by dasper.profile_design (docs/model.md sec. 6)
 PROFILE_KEYS: dict[str, Key] = {

@@ -26,6 +26,7 @@ from model.constants import (
     DEFAULT_SILICONE,
     MAX_PRESSURE_KPA,
     MIN_SIDE_STRETCH,
+    PAPER_PRESSURES_KPA,
     Material,
     Silicone,
 )
@@ -46,9 +47,6 @@ from model.strands import (
     MAX_RADIAL_STRAIN,
     strand_area_mm2,
 )
-
-#: the paper's test pressures, 0..80 kPa gauge in 10 kPa steps (Sec. IV-A-2)
-PAPER_PRESSURES_KPA = tuple(float(p) for p in range(0, 81, 10))
 
 #: Newton stops when the relative residual (see `ActuationState.residual`) is below this;
 #: a state is `converged` only if it is; double precision reaches ~1e-15 on this problem.

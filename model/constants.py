@@ -9,7 +9,11 @@ project decision, argued in docs/.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TypeVar
+
+_T = TypeVar("_T")
 
 
 @dataclass(frozen=True)
@@ -167,6 +171,16 @@ DEFAULT_RESIN = "flexible-resin"
 DEFAULT_SILICONE = "ecoflex-00-35"
 
 
+def by_name(table: Mapping[str, _T], name: object, what: str) -> _T:
+    """``table[name]``, or a ValueError that names `what`, the choices and the value given.
+
+    The one lookup of a key in RESINS, SILICONES and the like, so every such error reads alike.
+    """
+    if not isinstance(name, str) or name not in table:
+        raise ValueError(f"{what} must be one of {', '.join(sorted(table))} (got {name!r})")
+    return table[name]
+
+
 @dataclass(frozen=True)
 class ActuatorDefaults:
     """The paper's actuator geometry (Sec. IV-A-2): the one set of defaults everywhere."""
@@ -188,6 +202,10 @@ PAPER = ActuatorDefaults()
 # Pressure range the model is stated for: the paper tested 0..80 kPa gauge; beyond 120 kPa the
 # silicone strains in our designs pass the range the C1 fit was made on.
 MAX_PRESSURE_KPA = Limit(120.0, "kPa", "[choice] 1.5 x the paper's 80 kPa test range")
+
+#: the paper's test pressures, 0..80 kPa gauge in 10 kPa steps (Sec. IV-A-2): the one default
+#: list of the actuation table and plot (model, spec, design, report)
+PAPER_PRESSURES_KPA = tuple(float(p) for p in range(0, 81, 10))
 
 # Below this axial stretch on the inner (compressed) side of the bend, the silicone and lattice
 # would buckle rather than shorten uniformly: the constant-curvature model no longer holds.

@@ -49,7 +49,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
-from model.constants import Material
+from model.constants import DEFAULT_RESIN, Material
 from model.frame import LatticeMesh, element_stiffness_global, lattice_mesh
 from model.stiffness import MM, resolve_material
 
@@ -263,7 +263,7 @@ class FrameModel:
         return 6 * len(self.nodes_m)
 
     @classmethod
-    def from_mesh(cls, mesh: LatticeMesh, material: Material | str = "flexible-resin",
+    def from_mesh(cls, mesh: LatticeMesh, material: Material | str = DEFAULT_RESIN,
                   shear_flexible: bool = True) -> FrameModel:
         mat = resolve_material(material)
         return cls(mesh.nodes, mesh.elements, mesh.diameter_m, mat.E_Pa, mat.poisson,
@@ -1065,7 +1065,7 @@ def coupon_test(
     layers: int,
     stroke_mm: float = 30.0,
     step_mm: float = 5.0,
-    material: Material | str = "flexible-resin",
+    material: Material | str = DEFAULT_RESIN,
     elements_per_segment: int = DEFAULT_COUPON_ELEMENTS,
     plate: str = "clamped",
     max_increment_mm: float | None = None,

@@ -22,7 +22,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from model.constants import Limit, Material
+from model.constants import DEFAULT_RESIN, Limit, Material
 from model.geometry import LatticeGeometry
 from model.stiffness import lattice_stiffness, resolve_material
 
@@ -167,7 +167,7 @@ class StiffnessEstimate:
     detail: str = ""
 
 
-def estimate_stiffness(geometry: LatticeGeometry, material: Material | str = "flexible-resin",
+def estimate_stiffness(geometry: LatticeGeometry, material: Material | str = DEFAULT_RESIN,
                        fidelity: str = DEFAULT_FIDELITY, *,
                        surface: SurfaceBuilder | None = None) -> StiffnessEstimate:
     """Whole and half stiffness of a lattice by the chosen method (cached: a solid estimate

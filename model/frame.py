@@ -20,7 +20,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
-from model.constants import Material
+from model.constants import DEFAULT_RESIN, Material
 from model.stiffness import MM, TERMS, resolve_material, shear_coefficient
 
 #: Elements per quarter-turn segment by default. docs/model.md (sec. 2) measures the chord error of
@@ -521,7 +521,7 @@ def lattice_frame(
     radius_mm: float,
     alpha_deg: float,
     layers: int,
-    material: Material | str = "flexible-resin",
+    material: Material | str = DEFAULT_RESIN,
     elements_per_segment: int = DEFAULT_ELEMENTS_PER_SEGMENT,
     terms: str = "full",
     plate: str = "clamped",
@@ -618,7 +618,7 @@ def lattice_stiffness_frame_N_per_m(
     radius_mm: float,
     alpha_deg: float,
     layers: int,
-    material: Material | str = "flexible-resin",
+    material: Material | str = DEFAULT_RESIN,
     elements_per_segment: int = DEFAULT_ELEMENTS_PER_SEGMENT,
     terms: str = "full",
     plate: str = "clamped",

@@ -21,6 +21,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from model.constants import DEFAULT_RESIN
+
 DATA_PATH = Path(__file__).with_name("data") / "reduced_law.json"
 
 #: stretch nodes of the table: the issue's 0.8..2.2 in steps of 0.05
@@ -100,7 +102,7 @@ def _gap_force_N(mesh, model, state, gap: int) -> float:
 
 def frame_curve(
     case: str, alpha_deg: float, fill: float, stretches: ArrayLike, R_mm: float = 7.5,
-    material="flexible-resin", elements: int = ELEMENTS_PER_SEGMENT,
+    material=DEFAULT_RESIN, elements: int = ELEMENTS_PER_SEGMENT,
 ) -> dict[str, NDArray]:
     """Half-lattice force of the nonlinear frame at `stretches` (any order, 0.8..2.2).
 

@@ -13,20 +13,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from model.constants import DEFAULT_SILICONE, SILICONES, Silicone
+from model.constants import DEFAULT_SILICONE, SILICONES, Silicone, by_name
 from model.geometry import Actuator
 
 KPA_TO_MPA = 1e-3  # MPa per kPa: the model's stress unit is N/mm^2
 
 
 def resolve_silicone(silicone: Silicone | str = DEFAULT_SILICONE) -> Silicone:
-    if isinstance(silicone, Silicone):
-        return silicone
-    if silicone not in SILICONES:
-        raise ValueError(
-            f"silicone must be one of {', '.join(sorted(SILICONES))} (got {silicone!r})"
-        )
-    return SILICONES[silicone]
+    """`silicone` itself, or the silicone of model.constants.SILICONES it names."""
+    return silicone if isinstance(silicone, Silicone) else by_name(SILICONES, silicone, "silicone")
 
 
 def cauchy_stress_MPa(stretch: ArrayLike, C1_MPa: float) -> NDArray:

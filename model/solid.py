@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from model.constants import Material
+from model.constants import DEFAULT_RESIN, Material
 from model.geometry import LatticeGeometry
 from model.stiffness import lattice_stiffness_N_per_m, resolve_material
 
@@ -555,7 +555,7 @@ def axial_stiffness_of_tets(
 def solid_stiffness_of_surface(
     vertices: ArrayLike,
     faces: ArrayLike,
-    material: Material | str = "flexible-resin",
+    material: Material | str = DEFAULT_RESIN,
     mesh_size_mm: float = 0.3,
     order: int = 2,
     rtol: float = 1e-8,
@@ -626,7 +626,7 @@ def _describe(geometry: LatticeGeometry) -> str:
 
 def solid_stiffness_N_per_m(
     geometry: LatticeGeometry,
-    material: Material | str = "flexible-resin",
+    material: Material | str = DEFAULT_RESIN,
     mesh_size_mm: float | None = None,
     order: int = 2,
     *,
@@ -690,7 +690,7 @@ class StudyPoint:
 
 def solid_study(
     geometry: LatticeGeometry,
-    material: Material | str = "flexible-resin",
+    material: Material | str = DEFAULT_RESIN,
     mesh_sizes_mm: Sequence[float] | None = None,
     orders: Sequence[int] = (1, 2),
     include_closed_form: bool = True,

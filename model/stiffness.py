@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from model.constants import RESINS, Material
+from model.constants import DEFAULT_RESIN, RESINS, Material, by_name
 from model.geometry import layer_spacing_mm, printable_diameter_range_mm
 
 MM = 1e-3  # metres per millimetre: the model works in SI, interfaces in mm
@@ -118,7 +118,7 @@ def lattice_stiffness_N_per_m(
     radius_mm: ArrayLike,
     alpha_deg: ArrayLike,
     layers: ArrayLike,
-    material: Material | str = "flexible-resin",
+    material: Material | str = DEFAULT_RESIN,
     q: int = 4,
     terms: str = "full",
 ) -> NDArray:
@@ -133,13 +133,8 @@ def lattice_stiffness_N_per_m(
 
 
 def resolve_material(material: Material | str) -> Material:
-    if isinstance(material, Material):
-        return material
-    if material not in RESINS:
-        raise ValueError(
-            f"material must be one of {', '.join(sorted(RESINS))} (got {material!r})"
-        )
-    return RESINS[material]
+    """`material` itself, or the resin of model.constants.RESINS it names."""
+    return material if isinstance(material, Material) else by_name(RESINS, material, "material")
 
 
 @dataclass(frozen=True)
@@ -158,7 +153,7 @@ def lattice_stiffness(
     radius_mm: float,
     alpha_deg: float,
     layers: int,
-    material: Material | str = "flexible-resin",
+    material: Material | str = DEFAULT_RESIN,
     terms: str = "full",
 ) -> LatticeStiffness:
     """Each half as q = 2; the whole is their sum (for d1 = d2 this equals q = 4)."""
@@ -178,7 +173,7 @@ def diameter_for_stiffness_mm(
     radius_mm: float,
     alpha_deg: float,
     layers: int,
-    material: Material | str = "flexible-resin",
+    material: Material | str = DEFAULT_RESIN,
     q: int = 4,
     terms: str = "full",
     d_min_mm: float | None = None,
