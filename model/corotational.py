@@ -167,16 +167,24 @@ def _ts_inverse(theta: NDArray) -> NDArray:
     .. math:: T_s^{-1} = I - \\tfrac12 S(\\theta) + \\eta S(\\theta)^2, \\quad
               \\eta = \\frac{2 \\sin t - t (1 + \\cos t)}{2 t^2 \\sin t}
     """
-    t2 = np.einsum("...i,...i->...", theta, theta)
+    eta = _eta(np.einsum("...i,...i->...", theta, theta))
+    S = _skew(theta)
+    return np.eye(3) - 0.5 * S + eta[..., None, None] * (S @ S)
+
+
+def _eta(t2: NDArray) -> NDArray:
+    """eta of T_s^-1 (see _ts_inverse) from t^2 = |theta|^2; its series below t = 1e-3.
+
+    The callers form t^2 each their own way (einsum, sum of squares), as they always have:
+    the two can differ in the last bit, and the solver's results are kept bit for bit.
+    """
     t = np.sqrt(t2)
     small = t < 1e-3
     ts = np.where(small, 1.0, t)
-    eta = np.where(
+    return np.where(
         small, 1.0 / 12.0 + t2 / 720.0,
         (2.0 * np.sin(ts) - ts * (1.0 + np.cos(ts))) / (2.0 * ts**2 * np.sin(ts)),
     )
-    S = _skew(theta)
-    return np.eye(3) - 0.5 * S + eta[..., None, None] * (S @ S)
 
 
 # --------------------------------------------------------------------------------------------
@@ -377,14 +385,7 @@ def _log_small(R: NDArray) -> NDArray:
 
 def _ts_inverse_transpose_apply(theta: NDArray, m: NDArray) -> NDArray:
     """T_s^-T(theta) m = m + theta x m / 2 + eta theta x (theta x m), see _ts_inverse."""
-    t2 = np.sum(theta * theta, axis=-1)
-    t = np.sqrt(t2)
-    small = t < 1e-3
-    ts = np.where(small, 1.0, t)
-    eta = np.where(
-        small, 1.0 / 12.0 + t2 / 720.0,
-        (2.0 * np.sin(ts) - ts * (1.0 + np.cos(ts))) / (2.0 * ts**2 * np.sin(ts)),
-    )
+    eta = _eta(np.sum(theta * theta, axis=-1))
     c = np.cross(theta, m)
     return m + 0.5 * c + eta[..., None] * np.cross(theta, c)
 
