@@ -24,7 +24,7 @@ import numpy as np
 from benchmarks.timing import best_time
 from model import corotational as cr
 from model.frame import lattice_frame
-from model.geometry import lattice_for_length
+from model.geometry import LatticeGeometry, lattice_for_length
 
 #: the paper's Table II coupons (R 5, alpha 15, n 10) and DAS-PER A's lattice (L 50)
 CASES = {
@@ -57,9 +57,10 @@ def cost(repeat: int) -> None:
             runs.append(_cpu_and_wall(lambda d1=d1, d2=d2, R=R, a=a, n=n: cr.coupon_test(
                 d1, d2, R, a, n)))
         cpu, wall, curve = min(runs, key=lambda r: r[1])
-        t_lin, _ = best_time(lambda d1=d1, d2=d2, R=R, a=a, n=n: lattice_frame(
-            d1, d2, R, a, n, elements_per_segment=cr.DEFAULT_COUPON_ELEMENTS,
-            estimate_condition=False), repeat)
+        geo = LatticeGeometry(R, a, n, d1, d2)
+        t_lin, _ = best_time(lambda geo=geo: lattice_frame(
+            geo, elements_per_segment=cr.DEFAULT_COUPON_ELEMENTS, estimate_condition=False),
+            repeat)
         p = curve.path
         print(f"| {name} | {curve.elements} | {wall:.2f} ({cpu:.2f}) | {p.increments} | "
               f"{p.newton_iterations} | {t_lin:.4f} | {wall / t_lin:.0f} |")

@@ -51,15 +51,11 @@ def time_frame(
 ) -> tuple[float, float]:
     """Seconds for one whole-lattice frame solve (with its condition estimate), and its K."""
     c = CASE
+    geo = LatticeGeometry(c["radius_mm"], c["alpha_deg"], int(c["layers"]), c["d_mm"], c["d_mm"])
 
     def run() -> float:
-        res = lattice_frame(
-            c["d_mm"], c["d_mm"], c["radius_mm"], c["alpha_deg"], int(c["layers"]),
-            elements_per_segment=elements_per_segment,
-        )
-        if not res.converged:
-            raise ArithmeticError(f"frame benchmark solve did not converge: {res}")
-        return res.stiffness_N_per_m
+        return lattice_frame(geo, elements_per_segment=elements_per_segment).checked() \
+            .stiffness_N_per_m
 
     return best_time(run, repeat)
 
@@ -108,12 +104,8 @@ def speed_report() -> str:
 
 def _frame_pair(geo: LatticeGeometry, n_el: int, plate: str = "clamped") -> tuple[Any, float]:
     """Frame result at n_el and the Richardson-extrapolated stiffness from n_el and 2 n_el."""
-    args = (geo.d1_mm, geo.d2_mm, geo.radius_mm, geo.alpha_deg, geo.layers)
-    coarse = lattice_frame(*args, elements_per_segment=n_el, plate=plate)
-    fine = lattice_frame(*args, elements_per_segment=2 * n_el, plate=plate)
-    for r in (coarse, fine):
-        if not r.converged:
-            raise ArithmeticError(f"frame solve unreliable for {geo}: {r}")
+    coarse = lattice_frame(geo, elements_per_segment=n_el, plate=plate).checked()
+    fine = lattice_frame(geo, elements_per_segment=2 * n_el, plate=plate).checked()
     return fine, richardson_stiffness(coarse.stiffness_N_per_m, fine.stiffness_N_per_m)
 
 
@@ -227,7 +219,7 @@ def conditioning(
                 f"{seg.compliance_m_per_N / ref - 1:+.3e} |"
             )
         for d in diameters:
-            lat = lattice_frame(d, d, 5.0, 15.0, 20, terms=terms)
+            lat = lattice_frame(LatticeGeometry(5.0, 15.0, 20, d, d), terms=terms)
             ref = float(lattice_stiffness_N_per_m(d, 5.0, 15.0, 20, terms=terms))
             rows.append(
                 f"| lattice R 5 alpha 15 n 20 N 16 | {terms} | {d:g} | "
@@ -247,9 +239,7 @@ def joint_profile(
     joint rotation. Shows where the closed form's interior-joint conditions hold.
     """
     mat = RESINS[DEFAULT_RESIN]
-    res = lattice_frame(d_mm, d_mm, radius_mm, alpha_deg, layers)
-    if not res.converged:
-        raise ArithmeticError(f"frame solve unreliable: {res}")
+    res = lattice_frame(LatticeGeometry(radius_mm, alpha_deg, layers, d_mm, d_mm)).checked()
     c_layer = float(segment_compliance_m_per_N(d_mm, radius_mm, alpha_deg, mat.E_Pa,
                                                mat.poisson)) / 4 * 1e3  # mm/N
     if res.joint_translation_mm_per_N is None or res.joint_rotation_rad_per_N is None:

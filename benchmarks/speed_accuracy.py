@@ -75,7 +75,7 @@ def stiffness_points(records: list[dict], quick: bool = False) -> list[dict]:
             add(fid, t, est.stiffness_N_per_m)
         for ne in FRAME_ELEMENTS:
             t, res = best_time(lambda ne=ne, g=g: lattice_frame(
-                g.d1_mm, g.d2_mm, g.radius_mm, g.alpha_deg, g.layers, MAT,
+                g, MAT,
                 elements_per_segment=ne, estimate_condition=False), 1 if quick else 3)
             add(f"frame N={ne}", t, res.stiffness_N_per_m)
         for r in records:

@@ -219,13 +219,9 @@ def _estimate_cached(geometry: LatticeGeometry, material: Material, fidelity: st
                                  tuple(corrected_form_warnings(g)),
                                  "closed form with rigid joint cores r / sin(2 alpha)")
     if fidelity == "frame":
-        from model.frame import FrameSolveError, lattice_frame
+        from model.frame import lattice_frame
 
-        res = lattice_frame(g.d1_mm, g.d2_mm, g.radius_mm, g.alpha_deg, g.layers, mat)
-        if not res.converged:
-            raise FrameSolveError(
-                f"frame solve flagged unreliable (residual {res.residual:.1e}, condition "
-                f"{res.condition_estimate:.1e})")
+        res = lattice_frame(g, mat).checked()
         h1, h2 = res.half_stiffness_N_per_m
         return StiffnessEstimate(fidelity, res.stiffness_N_per_m, (h1, h2),
                                  time.perf_counter() - t0,

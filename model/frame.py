@@ -21,6 +21,7 @@ import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
 from model.constants import DEFAULT_RESIN, Material
+from model.geometry import LatticeGeometry
 from model.stiffness import MM, TERMS, resolve_material, shear_coefficient
 
 #: Elements per quarter-turn segment by default. docs/model.md (sec. 2) measures the chord error of
@@ -105,6 +106,15 @@ class FrameResult:
     load_eccentricity_mm: float = math.nan
     joint_translation_mm_per_N: NDArray | None = field(default=None, repr=False, compare=False)
     joint_rotation_rad_per_N: NDArray | None = field(default=None, repr=False, compare=False)
+
+    def checked(self) -> FrameResult:
+        """This result, or FrameSolveError if the solve is flagged unreliable (`converged`)."""
+        if not self.converged:
+            raise FrameSolveError(
+                f"frame solve unreliable: residual {self.residual:.1e}, condition estimate "
+                f"{self.condition_estimate:.1e} ({self.dofs} unknowns)"
+            )
+        return self
 
 
 # --------------------------------------------------------------------------------------------
@@ -335,6 +345,10 @@ def _check_geometry(radius_mm: float, alpha_deg: float, elements: int, *d_mm: fl
         raise ValueError(f"radius_mm must exceed d/2 = {max(d_mm) / 2:g} (got {radius_mm:g})")
     if not 0.0 < alpha_deg < 90.0:
         raise ValueError(f"alpha_deg must be in (0, 90) (got {alpha_deg:g})")
+    _check_elements(elements)
+
+
+def _check_elements(elements: int) -> None:
     if isinstance(elements, bool) or int(elements) != elements or elements < 1:
         raise ValueError(f"elements_per_segment must be a whole number >= 1 (got {elements!r})")
 
@@ -392,28 +406,6 @@ def segment_frame(
         dofs=sol.dofs,
         elements=int(elements),
     )
-
-
-def segment_compliance_frame_m_per_N(
-    d_mm: float,
-    radius_mm: float,
-    alpha_deg: float,
-    E_Pa: float,
-    poisson: float,
-    elements: int = DEFAULT_ELEMENTS_PER_SEGMENT,
-    terms: str = "full",
-) -> float:
-    """Delta / P (m/N) of one segment by frame FE; raises FrameSolveError if unreliable.
-
-    See `segment_frame` for the boundary conditions and the diagnostics.
-    """
-    res = segment_frame(d_mm, radius_mm, alpha_deg, E_Pa, poisson, elements, terms)
-    if not res.converged:
-        raise FrameSolveError(
-            f"segment frame solve unreliable: residual {res.residual:.1e}, condition estimate "
-            f"{res.condition_estimate:.1e} (d {d_mm:g} mm, R {radius_mm:g} mm)"
-        )
-    return res.compliance_m_per_N
 
 
 # --------------------------------------------------------------------------------------------
@@ -516,11 +508,7 @@ def lattice_mesh(
 
 
 def lattice_frame(
-    d1_mm: float,
-    d2_mm: float,
-    radius_mm: float,
-    alpha_deg: float,
-    layers: int,
+    geometry: LatticeGeometry,
     material: Material | str = DEFAULT_RESIN,
     elements_per_segment: int = DEFAULT_ELEMENTS_PER_SEGMENT,
     terms: str = "full",
@@ -538,10 +526,7 @@ def lattice_frame(
 
     Parameters
     ----------
-    d1_mm, d2_mm : float, mm     strand diameter of side 1 (x > 0) and side 2 (x < 0)
-    radius_mm : float, mm        lattice radius R
-    alpha_deg : float, deg       strand angle to the horizontal
-    layers : int                 n, the layer gaps (segments in series along the axis)
+    geometry : LatticeGeometry   d1 (side 1, x > 0), d2 (side 2, x < 0), R, alpha, n layer gaps
     material : Material or name  resin (E, Poisson ratio)
     elements_per_segment : int   chords per quarter-turn segment
     terms : "full" or "bending-torsion"  as model.stiffness; the latter stiffens EA by
@@ -552,20 +537,20 @@ def lattice_frame(
     -------
     FrameResult with stiffness, half split, load eccentricity, residual, condition estimate.
     """
-    _check_geometry(radius_mm, alpha_deg, elements_per_segment, d1_mm, d2_mm)
-    if isinstance(layers, bool) or int(layers) != layers or layers < 1:
-        raise ValueError(f"layers must be a whole number >= 1 (got {layers!r})")
+    g = geometry  # checked itself (LatticeGeometry)
+    _check_elements(elements_per_segment)
     if plate not in PLATES:
         raise ValueError(f"plate must be one of {sorted(PLATES)} (got {plate!r})")
     mat = resolve_material(material)
     axial_factor, shear = _terms_options(terms)
-    mesh = lattice_mesh(d1_mm, d2_mm, radius_mm, alpha_deg, layers, elements_per_segment)
+    mesh = lattice_mesh(g.d1_mm, g.d2_mm, g.radius_mm, g.alpha_deg, g.layers,
+                        elements_per_segment)
     el = mesh.elements
     ke = element_stiffness_global(
         mesh.nodes[el[:, 0]], mesh.nodes[el[:, 1]], mesh.diameter_m, mat.E_Pa, mat.poisson,
         axial_factor, shear,
     )
-    n = int(layers)
+    n = g.layers
     top = mesh.joints[n]
     z_top = mesh.nodes[top[0], 2]
     sol = _solve(
@@ -610,33 +595,6 @@ def lattice_frame(
         joint_translation_mm_per_N=joint_u[..., :3] / MM,
         joint_rotation_rad_per_N=joint_u[..., 3:],
     )
-
-
-def lattice_stiffness_frame_N_per_m(
-    d1_mm: float,
-    d2_mm: float,
-    radius_mm: float,
-    alpha_deg: float,
-    layers: int,
-    material: Material | str = DEFAULT_RESIN,
-    elements_per_segment: int = DEFAULT_ELEMENTS_PER_SEGMENT,
-    terms: str = "full",
-    plate: str = "clamped",
-) -> float:
-    """Whole-lattice axial stiffness (N/m) by frame FE; raises FrameSolveError if unreliable.
-
-    See `lattice_frame` for the boundary conditions and the half split.
-    """
-    res = lattice_frame(
-        d1_mm, d2_mm, radius_mm, alpha_deg, layers, material, elements_per_segment, terms, plate
-    )
-    if not res.converged:
-        raise FrameSolveError(
-            f"lattice frame solve unreliable: residual {res.residual:.1e}, condition estimate "
-            f"{res.condition_estimate:.1e} (d {d1_mm:g}/{d2_mm:g} mm, R {radius_mm:g} mm, "
-            f"n {layers})"
-        )
-    return res.stiffness_N_per_m
 
 
 def richardson_stiffness(k_coarse: float, k_fine: float, refinement: float = 2.0) -> float:

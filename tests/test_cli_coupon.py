@@ -12,6 +12,7 @@ import model.corotational as cr
 from dasper.cli import main
 from dasper.cmd_coupon import linear_region
 from model.frame import lattice_frame
+from model.geometry import LatticeGeometry
 
 FAST = ["--elements-per-segment", "4"]
 
@@ -37,8 +38,9 @@ def test_paper_coupons_follow_the_protocol(lattice: list[str]) -> None:
     slopes = [r["increment_slope_N_per_m"] for r in curve[1:]]
     assert slopes == pytest.approx(list(np.diff(force) / 5e-3))
     lat = out["lattice"]
-    linear = lattice_frame(lat["d1_mm"], lat["d2_mm"], lat["radius_mm"], lat["alpha_deg"],
-                           lat["layers"], elements_per_segment=4).stiffness_N_per_m
+    linear = lattice_frame(LatticeGeometry(lat["radius_mm"], lat["alpha_deg"], lat["layers"],
+                                           lat["d1_mm"], lat["d2_mm"]),
+                           elements_per_segment=4).stiffness_N_per_m
     assert out["small_strain_stiffness_N_per_m"] == pytest.approx(linear, rel=1e-6)
     # the curve stiffens, so the protocol's average sits between the start and the end
     assert linear < out["protocol_stiffness_N_per_m"] < slopes[-1]

@@ -14,6 +14,7 @@ from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
 
 from model import corotational as cr
 from model.frame import lattice_frame, lattice_mesh
+from model.geometry import LatticeGeometry
 
 
 def _assembled(model: cr.FrameModel, x: np.ndarray, Q: np.ndarray) -> np.ndarray:
@@ -43,7 +44,8 @@ def test_small_displacement_equals_linear_frame(d1: float, d2: float, plate: str
     mesh = lattice_mesh(d1, d2, 5.0, 15.0, n, 8)
     model = cr.FrameModel.from_mesh(mesh)
     path = cr.solve_path(model, cr.coupon_boundary(mesh, plate), [1e-6])
-    linear = lattice_frame(d1, d2, 5.0, 15.0, n, elements_per_segment=8, plate=plate)
+    linear = lattice_frame(LatticeGeometry(5.0, 15.0, n, d1, d2), elements_per_segment=8,
+                           plate=plate)
     secant = path.states[-1].reaction / 1e-6
     assert path.states[-1].converged
     assert secant == pytest.approx(linear.stiffness_N_per_m, rel=5e-3)
@@ -57,7 +59,7 @@ def test_small_displacement_field_equals_linear_frame() -> None:
     model = cr.FrameModel.from_mesh(mesh)
     stroke = 1e-6
     st = cr.solve_path(model, cr.coupon_boundary(mesh), [stroke]).states[-1]
-    linear = lattice_frame(1.5, 2.0, 5.0, 15.0, 4, elements_per_segment=8)
+    linear = lattice_frame(LatticeGeometry(5.0, 15.0, 4, 1.5, 2.0), elements_per_segment=8)
     u_mm_per_N = (st.positions_m - mesh.nodes)[mesh.joints] / 1e-3 / st.reaction
     scale = np.abs(linear.joint_translation_mm_per_N).max()
     assert np.abs(u_mm_per_N - linear.joint_translation_mm_per_N).max() < 5e-3 * scale
@@ -271,7 +273,8 @@ def test_coupon_stiffens_with_stroke_and_reports_every_state(coupon_111: cr.Coup
     assert np.all(np.diff(c.force_N) > 0)
     assert np.all(np.diff(c.tangent_N_per_m) > 0)  # the helix straightens: it stiffens
     assert c.small_strain_stiffness_N_per_m == pytest.approx(
-        lattice_frame(1.11, 1.11, 5.0, 15.0, 10, elements_per_segment=4).stiffness_N_per_m,
+        lattice_frame(LatticeGeometry(5.0, 15.0, 10, 1.11, 1.11),
+                      elements_per_segment=4).stiffness_N_per_m,
         rel=1e-6)
     assert np.all(np.diff(c.max_surface_strain) > 0)
 
@@ -385,7 +388,7 @@ def test_coupon_over_the_design_space(d1: float, d2: float, radius: float, alpha
     c = cr.coupon_test(d1, d2, radius, alpha, layers, stroke_mm=stroke, step_mm=stroke / 2,
                        elements_per_segment=4)
     assert c.completed and np.all(c.converged)
-    linear = lattice_frame(d1, d2, radius, alpha, layers, elements_per_segment=4)
+    linear = lattice_frame(LatticeGeometry(radius, alpha, layers, d1, d2), elements_per_segment=4)
     assert c.small_strain_stiffness_N_per_m == pytest.approx(linear.stiffness_N_per_m, rel=1e-5)
     assert np.all(np.diff(c.force_N) > 0)
     assert c.tangent_N_per_m[-1] > c.tangent_N_per_m[0]

@@ -15,11 +15,10 @@ from model.frame import (
     element_stiffness_global,
     lattice_frame,
     lattice_mesh,
-    lattice_stiffness_frame_N_per_m,
     richardson_stiffness,
-    segment_compliance_frame_m_per_N,
     segment_frame,
 )
+from model.geometry import LatticeGeometry
 from model.stiffness import (
     lattice_stiffness,
     lattice_stiffness_N_per_m,
@@ -29,6 +28,11 @@ from model.stiffness import (
 
 RESIN = RESINS["flexible-resin"]
 E, NU = RESIN.E_Pa, RESIN.poisson
+
+
+def lat(d1_mm, d2_mm, radius_mm, alpha_deg, layers):
+    """The lattice in the closed form's argument order (d1, d2, R, alpha, n)."""
+    return LatticeGeometry(radius_mm, alpha_deg, layers, d1_mm, d2_mm)
 
 
 # ---------------------------------------------------------------------------------- elements
@@ -82,7 +86,7 @@ GRID = [(a, R, d) for a in (5, 15, 25, 35, 45) for R in (3, 6.5, 10) for d in (0
 @pytest.mark.parametrize("terms", ["full", "bending-torsion"])
 def test_segment_matches_closed_form_within_1pct_on_grid(terms):
     err = [
-        segment_compliance_frame_m_per_N(d, R, a, E, NU, terms=terms)
+        segment_frame(d, R, a, E, NU, terms=terms).checked().compliance_m_per_N
         / float(segment_compliance_m_per_N(d, R, a, E, NU, terms))
         - 1
         for a, R, d in GRID
@@ -100,7 +104,7 @@ def test_segment_matches_closed_form_within_1pct_on_grid(terms):
     nu=st.floats(0.0, 0.49),
 )
 def test_segment_matches_closed_form_within_1pct_anywhere(alpha, R, d, nu):
-    frame = segment_compliance_frame_m_per_N(d, R, alpha, E, nu)
+    frame = segment_frame(d, R, alpha, E, nu).checked().compliance_m_per_N
     closed = float(segment_compliance_m_per_N(d, R, alpha, E, nu))
     assert frame == pytest.approx(closed, rel=0.01)
 
@@ -154,7 +158,8 @@ def test_mesh_joints_are_shared_and_segments_split_by_side():
 def test_symmetric_lattice_positive_and_compliance_linear_in_n():
     c_seg = float(segment_compliance_m_per_N(1.11, 5, 15, E, NU))
     comp = {
-        n: 1 / lattice_stiffness_frame_N_per_m(1.11, 1.11, 5, 15, n) for n in (5, 10, 20)
+        n: 1 / lattice_frame(lat(1.11, 1.11, 5, 15, n)).checked().stiffness_N_per_m
+        for n in (5, 10, 20)
     }
     assert all(c > 0 for c in comp.values())
     # each added layer adds the closed-form compliance of four segments in parallel: the
@@ -171,7 +176,7 @@ def test_interior_joints_do_what_the_closed_form_assumes():
     # far from the ends a joint does not rotate and each gap stretches by c_seg / 4 per newton;
     # the end disturbance decays layer by layer
     n = 12
-    res = lattice_frame(1.11, 1.11, 5, 15, n)
+    res = lattice_frame(lat(1.11, 1.11, 5, 15, n))
     rot = np.linalg.norm(res.joint_rotation_rad_per_N, axis=2).max(axis=1)
     assert rot[n // 2] < 1e-3 * rot[1]
     assert np.all(np.diff(rot[1 : n // 2 + 1]) < 0)
@@ -187,8 +192,8 @@ def test_interior_joints_do_what_the_closed_form_assumes():
 
 
 def test_mirror_d1_d2_gives_same_whole_and_swapped_halves():
-    a = lattice_frame(1.0, 2.0, 7.5, 15, 5)
-    b = lattice_frame(2.0, 1.0, 7.5, 15, 5)
+    a = lattice_frame(lat(1.0, 2.0, 7.5, 15, 5))
+    b = lattice_frame(lat(2.0, 1.0, 7.5, 15, 5))
     assert a.stiffness_N_per_m == pytest.approx(b.stiffness_N_per_m, rel=1e-9)
     assert a.half_stiffness_N_per_m == pytest.approx(b.half_stiffness_N_per_m[::-1], rel=1e-6)
     assert a.load_eccentricity_mm == pytest.approx(-b.load_eccentricity_mm, rel=1e-6)
@@ -199,7 +204,7 @@ def test_mirror_d1_d2_gives_same_whole_and_swapped_halves():
 
 def test_halves_track_the_closed_form_halves():
     geo = (1.5, 2.0, 7.5, 15, 16)
-    frame = lattice_frame(*geo)
+    frame = lattice_frame(lat(*geo))
     closed = lattice_stiffness(*geo)
     for f, c in zip(frame.half_stiffness_N_per_m, closed.half_stiffness_N_per_m, strict=True):
         assert f == pytest.approx(c, rel=0.03)
@@ -207,35 +212,35 @@ def test_halves_track_the_closed_form_halves():
 
 
 def test_symmetric_lattice_has_no_eccentricity_and_even_split():
-    res = lattice_frame(1.11, 1.11, 5, 15, 5)
+    res = lattice_frame(lat(1.11, 1.11, 5, 15, 5))
     assert abs(res.load_eccentricity_mm) < 1e-9
     assert res.half_split_range == pytest.approx((0.5, 0.5), abs=1e-9)
 
 
 def test_guided_plate_differs_only_when_the_lattice_can_shear():
     # symmetric: the two-fold symmetry about z forbids lateral plate motion, plates agree
-    sym = [lattice_frame(1.11, 1.11, 5, 15, 3, plate=p).stiffness_N_per_m
+    sym = [lattice_frame(lat(1.11, 1.11, 5, 15, 3), plate=p).stiffness_N_per_m
            for p in ("clamped", "guided")]
     assert sym[0] == pytest.approx(sym[1], rel=1e-9)
     # asymmetric with an odd layer count: the plate wants to slide, the guided one is softer
-    asym = [lattice_frame(1.0, 2.0, 5, 15, 3, plate=p).stiffness_N_per_m
+    asym = [lattice_frame(lat(1.0, 2.0, 5, 15, 3), plate=p).stiffness_N_per_m
             for p in ("clamped", "guided")]
     assert asym[1] < asym[0] * (1 - 1e-4)
 
 
 def test_stiffness_scales_nearly_as_d4():
-    k = [lattice_stiffness_frame_N_per_m(d, d, 5, 15, 5) for d in (0.8, 1.6)]
+    k = [lattice_frame(lat(d, d, 5, 15, 5)).checked().stiffness_N_per_m for d in (0.8, 1.6)]
     exponent = math.log(k[1] / k[0]) / math.log(2)
     closed = np.log(lattice_stiffness_N_per_m(np.array([1.6, 0.8]), 5, 15, 5))
     assert 3.6 < exponent < 4.0
     assert exponent == pytest.approx((closed[0] - closed[1]) / math.log(2), abs=0.02)
-    bt = [lattice_stiffness_frame_N_per_m(d, d, 5, 15, 5, terms="bending-torsion")
-          for d in (0.8, 1.6)]
+    bt = [lattice_frame(lat(d, d, 5, 15, 5), terms="bending-torsion").checked()
+          .stiffness_N_per_m for d in (0.8, 1.6)]
     assert math.log(bt[1] / bt[0]) / math.log(2) == pytest.approx(4.0, abs=1e-3)
 
 
 def test_lattice_converges_with_elements():
-    k = [lattice_frame(1.11, 1.11, 5, 15, 5, elements_per_segment=n).stiffness_N_per_m
+    k = [lattice_frame(lat(1.11, 1.11, 5, 15, 5), elements_per_segment=n).stiffness_N_per_m
          for n in (8, 16, 32)]
     assert k[0] > k[1] > k[2]  # chords are stiffer than the helix they replace
     assert (k[0] - k[1]) / (k[1] - k[2]) == pytest.approx(4.0, rel=0.05)
@@ -245,14 +250,15 @@ def test_lattice_converges_with_elements():
 
 
 def test_thin_strands_are_flagged_not_returned():
-    res = lattice_frame(1e-3, 1e-3, 5, 15, 20, terms="bending-torsion")
+    res = lattice_frame(lat(1e-3, 1e-3, 5, 15, 20), terms="bending-torsion")
     assert not res.converged
     with pytest.raises(FrameSolveError):
-        lattice_stiffness_frame_N_per_m(1e-3, 1e-3, 5, 15, 20, terms="bending-torsion")
+        lattice_frame(lat(1e-3, 1e-3, 5, 15, 20), terms="bending-torsion").checked()
     with pytest.raises(FrameSolveError):
-        segment_compliance_frame_m_per_N(1e-3, 10, 45, E, NU, terms="bending-torsion")
+        segment_frame(1e-3, 10, 45, E, NU, terms="bending-torsion").checked()
     # the printable range is far from it
-    assert lattice_frame(0.6, 0.6, 10, 45, 20, terms="bending-torsion").converged
+    fine = lattice_frame(lat(0.6, 0.6, 10, 45, 20), terms="bending-torsion")
+    assert fine.converged and fine.checked() is fine
 
 
 @pytest.mark.parametrize(
@@ -269,7 +275,8 @@ def test_thin_strands_are_flagged_not_returned():
     ],
 )
 def test_bad_input_names_the_parameter(kwargs, match):
-    args = {"d1_mm": 1.0, "d2_mm": 1.0, "radius_mm": 5.0, "alpha_deg": 15.0, "layers": 2}
-    args.update(kwargs)
+    geometry = {"d1_mm": 1.0, "d2_mm": 1.0, "radius_mm": 5.0, "alpha_deg": 15.0, "layers": 2}
+    options = {k: v for k, v in kwargs.items() if k not in geometry}
+    geometry.update((k, v) for k, v in kwargs.items() if k not in options)
     with pytest.raises(ValueError, match=match):
-        lattice_frame(**args)
+        lattice_frame(LatticeGeometry(**geometry), **options)
