@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from model.constants import LATTICE_SHAPE
-from model.stiffness import MM, TERMS, shear_coefficient
+from model.stiffness import MM, energy_terms, shear_coefficient
 
 #: Gauss-Legendre points over the free part of a segment: the integrands are trigonometric
 #: polynomials times the smooth bulge profile; 48 points reproduce the plain closed form's
@@ -112,8 +112,7 @@ def corrected_segment_compliance_m_per_N(
     Where the joint cores of one segment meet (2 s_j >= the quarter-turn arc length
     pi R / (2 cos alpha)) the strands no longer bend at all: the result is nan.
     """
-    if terms not in TERMS:
-        raise ValueError(f"terms must be one of {sorted(TERMS)} (got {terms!r})")
+    included = energy_terms(terms)
     arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float)
                                    for v in (d_mm, radius_mm, alpha_deg, E_Pa, poisson)))
     out = np.empty(arrays[0].shape)
@@ -129,9 +128,9 @@ def corrected_segment_compliance_m_per_N(
             out[idx] = math.nan
             continue
         c_r = segment_compliance_with_cores(d * MM, R * MM, alpha, E, nu, s_r * MM, bulge, bh * MM,
-                                      TERMS[terms])
+                                      included)
         c_l = segment_compliance_with_cores(d * MM, R * MM, alpha, E, nu, s_l * MM, 0.0, bh * MM,
-                                      TERMS[terms])
+                                      included)
         out[idx] = 4.0 / (2.0 / c_r + 2.0 / c_l)
     return out
 

@@ -12,6 +12,7 @@ solve is Jacobi-scaled, checked by its residual and by a 1-norm condition estima
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -22,7 +23,7 @@ from numpy.typing import NDArray
 
 from model.constants import DEFAULT_RESIN, Material
 from model.geometry import LatticeGeometry
-from model.stiffness import MM, TERMS, resolve_material, shear_coefficient
+from model.stiffness import MM, energy_terms, resolve_material, shear_coefficient
 
 #: Elements per quarter-turn segment by default. docs/model.md (sec. 2) measures the chord error of
 #: one segment against the closed form: it is -0.42..-0.70 / N^2 over alpha 5..45 deg,
@@ -235,6 +236,19 @@ class _Solution:
     condition: float
     dofs: int
 
+    def result(self, elements: int) -> FrameResult:
+        """The solve's FrameResult: the plate's axial motion under a 1 N pull, and its checks."""
+        compliance = float(self.plate_u[2])
+        return FrameResult(
+            stiffness_N_per_m=1.0 / compliance,
+            compliance_m_per_N=compliance,
+            residual=self.residual,
+            condition_estimate=self.condition,
+            converged=_converged(self.residual, self.condition),
+            dofs=self.dofs,
+            elements=elements,
+        )
+
 
 def _constraint_map(
     nodes: NDArray, clamped: NDArray, plate_nodes: NDArray, plate_ref: NDArray,
@@ -328,8 +342,7 @@ def _converged(residual: float, cond: float) -> bool:
 
 
 def _terms_options(terms: str) -> tuple[float, bool]:
-    if terms not in TERMS:
-        raise ValueError(f"terms must be one of {sorted(TERMS)} (got {terms!r})")
+    energy_terms(terms)  # a known name, or ValueError
     return (1.0, True) if terms == "full" else (RIGID_AXIAL_FACTOR, False)
 
 
@@ -396,16 +409,7 @@ def segment_frame(
         nodes, el, ke, np.array([0]), np.array([int(elements)]), nodes[-1],
         ("ux", "uy", "uz"), 1.0, estimate_condition,
     )
-    compliance = float(sol.plate_u[2])
-    return FrameResult(
-        stiffness_N_per_m=1.0 / compliance,
-        compliance_m_per_N=compliance,
-        residual=sol.residual,
-        condition_estimate=sol.condition,
-        converged=_converged(sol.residual, sol.condition),
-        dofs=sol.dofs,
-        elements=int(elements),
-    )
+    return sol.result(int(elements))
 
 
 # --------------------------------------------------------------------------------------------
@@ -581,14 +585,8 @@ def lattice_frame(
     eccentricity_mm = float(-moment[1] / force[2]) / MM
     joint_u = sol.u.reshape(-1, 6)[mesh.joints]  # (n + 1, 2, 6) per newton of plate force
 
-    return FrameResult(
-        stiffness_N_per_m=1.0 / uz,
-        compliance_m_per_N=uz,
-        residual=sol.residual,
-        condition_estimate=sol.condition,
-        converged=_converged(sol.residual, sol.condition),
-        dofs=sol.dofs,
-        elements=len(el),
+    return dataclasses.replace(
+        sol.result(len(el)),
         half_stiffness_N_per_m=halves,
         half_split_range=(float(share.min()), float(share.max())),
         load_eccentricity_mm=eccentricity_mm,

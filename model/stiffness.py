@@ -26,6 +26,11 @@ TERMS = {
 }
 
 
+def energy_terms(terms: str) -> tuple[str, ...]:
+    """The energy terms a `terms` name stands for (TERMS); a ValueError for any other name."""
+    return by_name(TERMS, terms, "terms")
+
+
 def shear_coefficient(poisson: ArrayLike) -> NDArray:
     """Timoshenko shear coefficient of a solid circular section (Cowper 1966).
 
@@ -102,13 +107,12 @@ def segment_compliance_m_per_N(
     terms: str = "full",
 ) -> NDArray:
     """Delta / P of one segment (m/N), the sum of the energy terms named by `terms`."""
-    if terms not in TERMS:
-        raise ValueError(f"terms must be one of {sorted(TERMS)} (got {terms!r})")
+    included = energy_terms(terms)
     parts = segment_compliance_parts_m_per_N(d_mm, radius_mm, alpha_deg, E_Pa, poisson)
     total = parts["bending_torsion"]
-    if "axial" in TERMS[terms]:
+    if "axial" in included:
         total = total + parts["axial"]
-    if "shear" in TERMS[terms]:
+    if "shear" in included:
         total = total + parts["shear"]
     return total
 
