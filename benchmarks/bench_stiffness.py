@@ -149,7 +149,7 @@ def actuator_table(n_el: int = DEFAULT_ELEMENTS_PER_SEGMENT) -> str:
     rows = [head]
     cases = [
         ("sym 1.5", Actuator(d1_mm=1.5, d2_mm=1.5).lattice, ("clamped",)),
-        ("DAS-PER A", Actuator(d1_mm=1.5, d2_mm=2.0).lattice, ("clamped", "guided")),
+        ("DAS-PER A", Actuator().lattice, ("clamped", "guided")),  # model.constants.PAPER
         ("DAS-PER B", Actuator(d1_mm=1.0, d2_mm=2.0).lattice, ("clamped",)),
         # an odd layer count: the end joints sit on x = 0 and the plate wants to slide
         ("A, n 15", LatticeGeometry(7.5, alpha_for_length_deg(7.5, 15, 50.0), 15, 1.5, 2.0),

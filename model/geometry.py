@@ -70,7 +70,8 @@ class LatticeGeometry:
 
     radius_mm: float = PAPER.Ris_mm
     alpha_deg: float = PAPER.alpha_deg
-    layers: int = 16
+    # the whole layers nearest the paper's body length at its spacing (16)
+    layers: int = round(PAPER.L_mm / layer_spacing_mm(PAPER.Ris_mm, PAPER.alpha_deg))
     d1_mm: float = PAPER.d1_mm
     d2_mm: float = PAPER.d2_mm
 

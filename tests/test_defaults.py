@@ -74,3 +74,13 @@ def test_one_default_pressure_list():
     assert actuation.PAPER_PRESSURES_KPA is PAPER_PRESSURES_KPA
     assert DEFAULT_PRESSURES_KPA is PAPER_PRESSURES_KPA
     assert PAPER_PRESSURES_KPA == (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0)
+
+
+def test_the_lattice_defaults_are_the_papers_actuator():
+    from model.constants import PAPER
+    from model.geometry import Actuator, LatticeGeometry
+
+    g, a = LatticeGeometry(), Actuator()
+    assert (g.radius_mm, g.alpha_deg, g.d1_mm, g.d2_mm) == (
+        PAPER.Ris_mm, PAPER.alpha_deg, PAPER.d1_mm, PAPER.d2_mm)
+    assert g.layers == a.layers == a.lattice.layers
