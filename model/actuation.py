@@ -21,7 +21,13 @@ from model.balance import (
     LawOptions,
     ModelOptions,
 )
-from model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, Material, Silicone
+from model.constants import (
+    DEFAULT_RESIN,
+    DEFAULT_SILICONE,
+    PAPER_PRESSURES_KPA,
+    Material,
+    Silicone,
+)
 from model.equilibrium import check_pressures, solve_equilibrium
 from model.geometry import Actuator
 from model.states import (
@@ -46,9 +52,6 @@ __all__ = [
     "simulate",
     "sweep",
 ]
-
-#: the paper's test pressures, 0..80 kPa gauge in 10 kPa steps (Sec. IV-A-2)
-PAPER_PRESSURES_KPA = tuple(float(p) for p in range(0, 81, 10))
 
 
 def simulate(
