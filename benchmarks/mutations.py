@@ -54,8 +54,9 @@ MUTATIONS = [
              "    if new_kinds:\n        data.pop(\"target\", None)\n"
              "    for (section, key), value in merged.items():\n", OVERRIDE_T),
     Mutation("a swallowed Ctrl-C is not raised again inside a stage", "dasper/errors.py",
-             "        if _Interrupt.armed:\n            _thread.interrupt_main()",
-             "        if False:\n            _thread.interrupt_main()",
+             "            if InterruptState.armed and InterruptState.requested:\n"
+             "                _thread.interrupt_main()",
+             "            if False:\n                _thread.interrupt_main()",
              ("tests/test_interrupt.py",)),
     Mutation("every ValueError is bad input again", "dasper/errors.py",
              "            except Exception as exc:\n                kind = classify(exc)",

@@ -183,7 +183,7 @@ def reports_bad_input(option_of: dict[str, str] | None = None) -> Callable:
     return wrap
 
 
-class _Interrupt:
+class InterruptState:
     """Ctrl-C's state. Some libraries swallow a KeyboardInterrupt (trimesh wraps any
     BaseException of its optional imports), so inside a stage (`interruptible`) the interrupt
     is raised again every REPEAT_S until it gets out, and once more at the stage's end."""
@@ -199,21 +199,21 @@ def _repeat_interrupt() -> None:
     # process that runs more than one command (a test runner, a script) must not get
     # interrupts meant for an earlier one
     try:
-        while _Interrupt.requested:
-            time.sleep(_Interrupt.REPEAT_S)
-            if _Interrupt.armed and _Interrupt.requested:
+        while InterruptState.requested:
+            time.sleep(InterruptState.REPEAT_S)
+            if InterruptState.armed and InterruptState.requested:
                 _thread.interrupt_main()  # runs _on_sigint in the main thread
     finally:
-        _Interrupt.repeater = None
+        InterruptState.repeater = None
 
 
 def _on_sigint(signum: int, frame: Any) -> None:
-    first = not _Interrupt.requested
-    _Interrupt.requested = True
-    if _Interrupt.armed:
-        if _Interrupt.repeater is None:
-            _Interrupt.repeater = threading.Thread(target=_repeat_interrupt, daemon=True)
-            _Interrupt.repeater.start()
+    first = not InterruptState.requested
+    InterruptState.requested = True
+    if InterruptState.armed:
+        if InterruptState.repeater is None:
+            InterruptState.repeater = threading.Thread(target=_repeat_interrupt, daemon=True)
+            InterruptState.repeater.start()
         raise KeyboardInterrupt
     if first:
         raise KeyboardInterrupt
@@ -224,13 +224,13 @@ def _on_sigint(signum: int, frame: Any) -> None:
 def interruptible() -> Iterator[None]:
     """A block that Ctrl-C stops within REPEAT_S even if a library swallows the interrupt.
     Keep clean-up code (removing partial output) outside it."""
-    _Interrupt.armed += 1
+    InterruptState.armed += 1
     try:
         yield
-        if _Interrupt.requested:  # swallowed inside and never raised again: honour it now
+        if InterruptState.requested:  # swallowed inside and never raised again: honour it now
             raise KeyboardInterrupt
     finally:
-        _Interrupt.armed -= 1
+        InterruptState.armed -= 1
 
 
 @contextlib.contextmanager
@@ -241,12 +241,12 @@ def interrupt_handler() -> Iterator[None]:
         yield
         return
     previous = signal.signal(signal.SIGINT, _on_sigint)
-    _Interrupt.requested = False
+    InterruptState.requested = False
     try:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
-        _Interrupt.requested = False  # handled: stops the repeater
+        InterruptState.requested = False  # handled: stops the repeater
 
 
 class OneLineGroup(click.Group):
@@ -262,7 +262,7 @@ class OneLineGroup(click.Group):
         try:
             with interrupt_handler():
                 rv = super().main(*args, **kwargs)
-                if _Interrupt.requested:  # swallowed by a library and never raised again
+                if InterruptState.requested:  # swallowed by a library and never raised again
                     raise KeyboardInterrupt
         except click.exceptions.Exit as exc:
             return exc.exit_code

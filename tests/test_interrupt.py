@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from dasper.errors import _Interrupt, interrupt_handler, interruptible
+from dasper.errors import InterruptState, interrupt_handler, interruptible
 
 #: how long the swallowing "library" would run if nobody raised the interrupt again: far past
 #: REPEAT_S (0.25 s) so a loaded machine cannot blur the two outcomes
@@ -46,7 +46,7 @@ def test_a_swallowed_ctrl_c_is_raised_again_within_the_stage():
     elapsed_s = time.monotonic() - t0
     # the first interrupt was swallowed, the repeat got out: well before the library's end
     assert elapsed_s < LIBRARY_RUN_S / 2, elapsed_s
-    assert _Interrupt.armed == 0
+    assert InterruptState.armed == 0
 
 
 def test_the_repeater_stops_when_the_command_ends():
@@ -60,10 +60,10 @@ def test_the_repeater_stops_when_the_command_ends():
                 swallowing_library(stop)
     finally:
         stop.set()
-    deadline = time.monotonic() + 10 * _Interrupt.REPEAT_S
-    while _Interrupt.repeater is not None and time.monotonic() < deadline:
+    deadline = time.monotonic() + 10 * InterruptState.REPEAT_S
+    while InterruptState.repeater is not None and time.monotonic() < deadline:
         time.sleep(0.05)
-    assert _Interrupt.repeater is None
+    assert InterruptState.repeater is None
     # a later stage runs undisturbed
     with interrupt_handler(), interruptible():
-        time.sleep(3 * _Interrupt.REPEAT_S)
+        time.sleep(3 * InterruptState.REPEAT_S)

@@ -35,10 +35,7 @@ HEAVY = ("click", "matplotlib", "dasper")
 #: the project's top-level packages: a private name of one is not for the others
 PROJECT = ("model", "cad", "molds", "dasper", "benchmarks", "tests")
 #: private names still imported across packages, each with its way out. Exact, as KNOWN_CYCLES
-KNOWN_PRIVATE_IMPORTS = [
-    # the test reads the interrupt handler's state: dasper.errors could say "armed" publicly
-    "tests.test_interrupt:14 imports dasper.errors._Interrupt",
-]
+KNOWN_PRIVATE_IMPORTS: list[str] = []
 
 
 def imports(source: str, module: str) -> list[tuple[int, str, tuple[str, ...]]]:
