@@ -1,16 +1,24 @@
-"""Speed of the actuation model, beside the naive methods, in one run (medians of repeats).
+"""Speed of the actuation model, cold and warm, beside the baselines, in one run.
 
-    python -m benchmarks.bench_actuation [--repeats 30]
+    python -m benchmarks.bench_actuation [--repeats 30] [--cold-repeats 5]
 
-- sweep: DAS-PER B (d1 1.0, d2 2.0) at 0..80 kPa in 10 kPa steps (9 points). Ours: continuation
-  with a tangent predictor and Newton on (lambda_c, theta) with the analytic Jacobian. Naive:
-  scipy.optimize.fsolve on (R_b, psi) from a fixed start at each pressure.
-- inverse: d1 for a 15 deg bend at 80 kPa with d2 2.0 fixed. Ours: `inverse_design` (grid
-  bracket + Brent with warm-started Newton). Naive: Brent on d1 with a cold continuation per
+Every time is the least of its runs (benchmarks/timing.py). Per task three figures:
+- cold: a fresh `dasper simulate` / `dasper solve` process, imports included, to exit (what a
+  user waits for);
+- first call: in process, the first call of the task (the lazy imports it pays, e.g.
+  scipy.optimize for an inverse, and the model's caches);
+- warm: in process, after the first call.
+
+- sweep: DAS-PER B (d1 1.0, d2 2.0) at 0..80 kPa in 10 kPa steps (9 points), the default model
+  (reduced law + strands) and the paper's (linear springs), by continuation with a tangent
+  predictor and Newton on (lambda_c, theta) with the analytic Jacobian. The textbook
+  alternative, scipy.optimize.fsolve on (R_b, psi) from a fixed start, is printed with its
+  convergence count: where it converges at none of the pressures it is a failure, not a speed
+  baseline, and no ratio is printed.
+- inverse: d1 for a bend at 80 kPa with d2 2.0 fixed, by `inverse_design` (grid bracket + Brent
+  with warm-started Newton); baseline, converging: Brent on d1 with a cold continuation per
   evaluation (`simulate`), the straightforward composition.
 - section integrals: the measured order/error/time table (closed form vs Gauss-Chebyshev).
-- the default model (reduced law + strand load) beside the paper's (linear springs): the same
-  9-point sweep, and the cost of building the model (the law's table interpolation).
 Aims (issue 3): sweep < 5 ms, inverse < 100 ms; issue 13: the default 9-point sweep < 10 ms.
 """
 
@@ -18,83 +26,123 @@ from __future__ import annotations
 
 import argparse
 import pathlib
-import statistics
 import sys
 import time
+from typing import Any
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-from scipy.optimize import brentq
-
 from benchmarks.naive_actuation import solve_naive
-from model.actuation import (
-    PAPER_PRESSURES_KPA,
-    ActuationModel,
-    inverse_design,
-    simulate,
-)
+from benchmarks.timing import best_time, cold_time, dasper_command, stat, warm_time
+from model.actuation import PAPER_PRESSURES_KPA, ActuationModel, simulate
 from model.geometry import Actuator
 from model.silicone import quadrature_error_table
 
+D1_MM, D2_MM = 1.0, 2.0
+PAPER = {"lattice_law": "linear", "strand_model": "none"}
+P_KPA = 80.0
+#: the bend target at 80 kPa (the README's `dasper solve --bend-angle-deg 15 --pressure-kpa 80`)
+TARGET_DEFAULT_DEG = TARGET_PAPER_DEG = 15.0
+SWEEP_ARGS = ("simulate", "--d1", str(D1_MM), "--d2", str(D2_MM), "--pressure-kpa", "0:80:10")
+#: the cold commands, as a user types them (after `dasper`)
+COLD = {
+    "sweep_default": SWEEP_ARGS,
+    "sweep_paper": (*SWEEP_ARGS, "--lattice-law", "linear"),
+    "inverse_default": ("solve", "--bend-angle-deg", "15", "--pressure-kpa", "80"),
+}
 
-def median_ms(fn, repeats: int) -> tuple[float, object]:
-    out = fn()  # warm-up (imports, caches)
-    samples = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        samples.append(time.perf_counter() - t0)
-    return statistics.median(samples) * 1e3, out
+
+def figures(repeats: int = 30, cold_repeats: int = 5) -> dict[str, Any]:
+    """All figures, in seconds. The in-process tasks run first, in this order, so that each
+    task's first call is the first in the process to pay its lazy imports (the inverse's
+    scipy.optimize comes after the sweeps, which do not import it)."""
+    act = Actuator(d1_mm=D1_MM, d2_mm=D2_MM)
+    out: dict[str, Any] = {"repeats": repeats, "cold_repeats": cold_repeats}
+    w = warm_time(lambda: simulate(act, PAPER_PRESSURES_KPA), repeats)
+    out["sweep_default"] = {"first_s": w.first_s, "warm_s": w.min_s,
+                            "converged": sum(s.converged for s in w.result.states)}
+    out["build_default_s"], _ = best_time(lambda: ActuationModel.of(act), repeats)
+    w = warm_time(lambda: simulate(act, PAPER_PRESSURES_KPA, **PAPER), repeats)
+    out["sweep_paper"] = {"first_s": w.first_s, "warm_s": w.min_s,
+                          "converged": sum(s.converged for s in w.result.states)}
+
+    from model.actuation import inverse_design  # after the sweeps: see the docstring
+
+    w = warm_time(lambda: inverse_design(P_KPA, bend_angle_deg=TARGET_DEFAULT_DEG), repeats)
+    out["inverse_default"] = {"first_s": w.first_s, "warm_s": w.min_s, "d1_mm": w.result.d1_mm,
+                              "residual": w.result.residual}
+    w = warm_time(lambda: inverse_design(P_KPA, bend_angle_deg=TARGET_PAPER_DEG, **PAPER),
+                  repeats)
+    out["inverse_paper"] = {"first_s": w.first_s, "warm_s": w.min_s, "d1_mm": w.result.d1_mm,
+                            "residual": w.result.residual}
+
+    from scipy.optimize import brentq
+
+    def baseline_inverse() -> float:
+        def f(d1: float) -> float:
+            return simulate(Actuator(d1_mm=d1, d2_mm=D2_MM), [P_KPA],
+                            **PAPER).states[0].bend_angle_deg - TARGET_PAPER_DEG
+        return float(brentq(f, 0.6, 1.999, xtol=1e-12))
+
+    t, d_base = best_time(baseline_inverse, max(3, repeats // 3))
+    out["inverse_baseline"] = {"warm_s": t, "d1_mm": d_base, "repeats": max(3, repeats // 3)}
+
+    m = ActuationModel.of(act, **PAPER)
+    t, nres = best_time(lambda: [solve_naive(m, p) for p in PAPER_PRESSURES_KPA],
+                        max(3, repeats // 3))
+    out["sweep_naive"] = {"warm_s": t, "converged": sum(s["converged"] for s in nres),
+                          "repeats": max(3, repeats // 3)}
+    for key, args in COLD.items():
+        # exit 1: done, with a warning on a state (the 80 kPa radial strain of DAS-PER B)
+        out[key]["cold_s"] = cold_time(dasper_command(*args), cold_repeats, ok_codes=(0, 1))
+        out[key]["cold_command"] = "dasper " + " ".join(args)
+    return out
+
+
+def report(f: dict[str, Any]) -> str:
+    n, nc = f["repeats"], f["cold_repeats"]
+    ms = 1e3
+    lines = [
+        f"DAS-PER B (d1 {D1_MM}, d2 {D2_MM}); in process: {stat(n)} after the first call; "
+        f"cold: {stat(nc)} fresh processes",
+        "| task | method | cold, fresh process (ms) | first call (ms) | warm (ms) | converged / "
+        "result |",
+        "|---|---|---|---|---|---|",
+    ]
+    for key, label in (("sweep_default", "default: reduced law + strands"),
+                       ("sweep_paper", "the paper's model (continuation + Newton)")):
+        r = f[key]
+        lines.append(f"| 9-point sweep | {label} | {r['cold_s'] * ms:.0f} (`{r['cold_command']}`)"
+                     f" | {r['first_s'] * ms:.2f} | {r['warm_s'] * ms:.2f} | {r['converged']}/9 |")
+    lines.append(f"| build the default model (law table interpolation) | | | | "
+                 f"{f['build_default_s'] * ms:.2f} | |")
+    r = f["sweep_naive"]
+    verdict = ("fails: not a speed baseline" if r["converged"] == 0 else
+               f"{r['warm_s'] / f['sweep_paper']['warm_s']:.1f} x ours")
+    lines.append(f"| 9-point sweep | naive fsolve (R_b, psi), fixed start ({stat(r['repeats'])})"
+                 f" | | | {r['warm_s'] * ms:.2f} | {r['converged']}/9 ({verdict}) |")
+    r = f["inverse_default"]
+    lines.append(f"| inverse {TARGET_DEFAULT_DEG:g} deg at {P_KPA:g} kPa | default model | "
+                 f"{r['cold_s'] * ms:.0f} (`{r['cold_command']}`) | {r['first_s'] * ms:.2f} | "
+                 f"{r['warm_s'] * ms:.2f} | d1 {r['d1_mm']:.6f} mm |")
+    r, b = f["inverse_paper"], f["inverse_baseline"]
+    lines.append(f"| inverse {TARGET_PAPER_DEG:g} deg at {P_KPA:g} kPa | the paper's model | | "
+                 f"{r['first_s'] * ms:.2f} | {r['warm_s'] * ms:.2f} | d1 {r['d1_mm']:.6f} mm, "
+                 f"residual {r['residual']:.1e} |")
+    lines.append(f"| inverse {TARGET_PAPER_DEG:g} deg at {P_KPA:g} kPa | baseline: Brent + cold "
+                 f"continuation ({stat(b['repeats'])}) | | | {b['warm_s'] * ms:.2f} | d1 "
+                 f"{b['d1_mm']:.6f} mm ({b['warm_s'] / r['warm_s']:.1f} x ours) |")
+    return "\n".join(lines)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=30)
+    ap.add_argument("--cold-repeats", type=int, default=5)
     args = ap.parse_args()
-    act = Actuator(d1_mm=1.0, d2_mm=2.0)
-
-    paper = {"lattice_law": "linear", "strand_model": "none"}
-    t_default, dres = median_ms(lambda: simulate(act, PAPER_PRESSURES_KPA), args.repeats)
-    t_build, _ = median_ms(lambda: ActuationModel.of(act), args.repeats)
-    t_ours, res = median_ms(lambda: simulate(act, PAPER_PRESSURES_KPA, **paper), args.repeats)
-    m = ActuationModel.of(act, **paper)
-
-    def naive_sweep():
-        return [solve_naive(m, p) for p in PAPER_PRESSURES_KPA]
-
-    t_naive, nres = median_ms(naive_sweep, args.repeats)
-    ok_ours = sum(s.converged for s in res.states)
-    ok_naive = sum(s["converged"] for s in nres)
-    print("| task | method | median (ms) | converged | ratio naive/ours |")
-    print("|---|---|---|---|---|")
-    ok_def = sum(s.converged for s in dres.states)
-    print(f"| 9-point sweep | default: reduced law + strands | {t_default:.2f} | {ok_def}/9 | "
-          f"|")
-    print(f"| build the default model (law table interpolation) | | {t_build:.2f} | | |")
-    print(f"| 9-point sweep | ours, paper's model (continuation + Newton) | {t_ours:.2f} | "
-          f"{ok_ours}/9 | |")
-    print(f"| 9-point sweep | naive fsolve (R_b, psi) | {t_naive:.2f} | {ok_naive}/9 "
-          f"| {t_naive / t_ours:.1f} |")
-
-    target, P = 15.0, 80.0
-    t_inv, inv = median_ms(lambda: inverse_design(P, bend_angle_deg=target, **paper),
-                           args.repeats)
-
-    def naive_inverse():
-        def f(d1):
-            return simulate(Actuator(d1_mm=d1, d2_mm=2.0), [P],
-                            **paper).states[0].bend_angle_deg - target
-        return brentq(f, 0.6, 1.999, xtol=1e-12)
-
-    t_ninv, d_naive = median_ms(naive_inverse, max(3, args.repeats // 3))
-    t_dinv, dinv = median_ms(lambda: inverse_design(P, bend_angle_deg=5.0), args.repeats)
-    print(f"| inverse 5 deg at 80 kPa (default model) | ours | {t_dinv:.2f} | d1 "
-          f"{dinv.d1_mm:.6f} mm | |")
-    print(f"| inverse 15 deg at 80 kPa (paper's model) | ours | {t_inv:.2f} | "
-          f"d1 {inv.d1_mm:.6f} mm, "
-          f"residual {inv.residual:.1e} | |")
-    print(f"| inverse 15 deg at 80 kPa | naive Brent + cold continuation | {t_ninv:.2f} | "
-          f"d1 {d_naive:.6f} mm | {t_ninv / t_inv:.1f} |")
+    t0 = time.perf_counter()
+    print(report(figures(args.repeats, args.cold_repeats)))
+    print(f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr)
     print()
     print("section integrals (closed form vs Gauss-Chebyshev order n), max relative error over "
           "the error cases, time per case (us):")

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.timing import best_time
+from benchmarks.timing import Warm, best_time, cold_time, python_code, stat, warm_time
 from model.constants import RESINS
 from model.frame import (
     DEFAULT_ELEMENTS_PER_SEGMENT,
@@ -31,14 +31,29 @@ from model.stiffness import lattice_stiffness, lattice_stiffness_N_per_m, segmen
 #: the frame benchmark case of issue 2: the paper's 25 N/m stiffness sample
 CASE = {"d_mm": 1.11, "radius_mm": 5.0, "alpha_deg": 15.0, "layers": 10}
 AIM_US_PER_DESIGN = 20.0
+#: issue 2's aim, read since issue 12 as ONE design against one frame solve of the same design:
+#: the vectorised batch's per-design figure is shown beside it, never in the ratio
 AIM_SPEEDUP = 1.0e4
+#: a fresh process that imports the closed form and evaluates the case once
+COLD_CODE = ("from model.stiffness import lattice_stiffness_N_per_m as k; "
+             f"k({CASE['d_mm']}, {CASE['radius_mm']}, {CASE['alpha_deg']}, {CASE['layers']})")
 
 
+def _closed_form_one() -> float:
+    c = CASE
+    return float(lattice_stiffness_N_per_m(c["d_mm"], c["radius_mm"], c["alpha_deg"],
+                                           c["layers"]))
 
+
+def time_closed_form_one(repeat: int = 7, number: int = 2000) -> Warm:
+    """One design per call (what `dasper solve`/`simulate` pay): first call, then the least of
+    `repeat` rounds of `number` calls, per call."""
+    return warm_time(_closed_form_one, repeat, number)
 
 
 def time_closed_form(n_designs: int = 100_000, repeat: int = 7) -> tuple[float, np.ndarray]:
-    """Seconds for one vectorized closed-form call over `n_designs` diameters, and its output."""
+    """Seconds for one vectorized closed-form call over `n_designs` diameters (least of
+    `repeat`), and its output. The designs differ only in d: a batch figure, not one design's."""
     d = np.linspace(0.6, 2.4, n_designs)
     c = CASE
     return best_time(
@@ -49,7 +64,8 @@ def time_closed_form(n_designs: int = 100_000, repeat: int = 7) -> tuple[float, 
 def time_frame(
     elements_per_segment: int = DEFAULT_ELEMENTS_PER_SEGMENT, repeat: int = 5
 ) -> tuple[float, float]:
-    """Seconds for one whole-lattice frame solve (with its condition estimate), and its K."""
+    """Seconds for one whole-lattice frame solve (with its condition estimate; least of
+    `repeat`), and its K."""
     c = CASE
 
     def run() -> float:
@@ -69,39 +85,59 @@ def speed_accuracy_points(
 ) -> list[tuple[str, int, float, float]]:
     """(method, discretization, runtime in s, stiffness in N/m) for a speed/accuracy chart.
 
-    The closed form is one point (discretization 0, runtime per design of a 10^5 batch); the
-    frame model one point per elements_per_segment on the benchmark case.
+    The closed form is one point (discretization 0, runtime of one design per call); the frame
+    model one point per elements_per_segment on the benchmark case.
     """
-    t, _ = time_closed_form(repeat=repeat)
-    c = CASE
-    k_cf = float(lattice_stiffness_N_per_m(c["d_mm"], c["radius_mm"], c["alpha_deg"], c["layers"]))
-    points = [("closed-form", 0, t / 100_000, k_cf)]
+    one = time_closed_form_one(repeat)
+    points = [("closed-form", 0, one.min_s, one.result)]
     for n in elements:
         tf, k = time_frame(n, repeat)
         points.append(("frame", n, tf, k))
     return points
 
 
-def speed_report() -> str:
+def figures(repeat: int = 7, cold_repeat: int = 5) -> dict[str, Any]:
+    """The speed figures, each the least of its runs: cold (a fresh process importing the
+    closed form and evaluating one design), warm one design per call, the vectorised batch per
+    design, one frame solve, and the one-design ratio frame / closed form."""
     n = 100_000
-    t_cf, _ = time_closed_form(n)
-    t_fr, k_fr = time_frame()
-    per_design = t_cf / n
+    one = time_closed_form_one(repeat)
+    t_batch, _ = time_closed_form(n, repeat)
+    t_fr, k_fr = time_frame(repeat=max(3, repeat // 2))
+    return {
+        "repeat": repeat, "cold_repeat": cold_repeat,
+        "cold_s": cold_time(python_code(COLD_CODE), cold_repeat),
+        "first_call_s": one.first_s, "one_design_s": one.min_s,
+        "batch_designs": n, "batch_per_design_s": t_batch / n,
+        "frame_s": t_fr, "frame_elements_per_segment": DEFAULT_ELEMENTS_PER_SEGMENT,
+        "ratio_frame_to_one_design": t_fr / one.min_s,
+        "stiffness_N_per_m": one.result, "frame_stiffness_N_per_m": k_fr,
+    }
+
+
+def speed_report(f: dict[str, Any] | None = None) -> str:
+    f = figures() if f is None else f
     c = CASE
-    k_cf = float(lattice_stiffness_N_per_m(c["d_mm"], c["radius_mm"], c["alpha_deg"], c["layers"]))
-    speedup = t_fr / per_design
+    one_us = f["one_design_s"] * 1e6
+    ratio = f["ratio_frame_to_one_design"]
     lines = [
         f"case: d {c['d_mm']} mm, R {c['radius_mm']} mm, alpha {c['alpha_deg']} deg, "
-        f"n {c['layers']}, Flexible Resin",
-        f"closed form, {n} diameters in one call: {t_cf * 1e3:.2f} ms -> "
-        f"{per_design * 1e6:.4f} us per design (aim < {AIM_US_PER_DESIGN:g} us: "
-        f"{'met' if per_design * 1e6 < AIM_US_PER_DESIGN else 'MISSED'})",
-        f"frame FE, whole lattice, {DEFAULT_ELEMENTS_PER_SEGMENT} elements per segment: "
-        f"{t_fr * 1e3:.2f} ms per design",
-        f"ratio frame / closed form per design: {speedup:.3g} (aim >= {AIM_SPEEDUP:g}: "
-        f"{'met' if speedup >= AIM_SPEEDUP else 'MISSED'})",
-        f"stiffness: closed form {k_cf:.4f} N/m, frame {k_fr:.4f} N/m "
-        f"(frame / closed form {k_fr / k_cf:.4f})",
+        f"n {c['layers']}, Flexible Resin; every time the {stat(f['repeat'])} runs",
+        f"cold, a fresh process importing model.stiffness and evaluating it once: "
+        f"{f['cold_s'] * 1e3:.0f} ms ({stat(f['cold_repeat'])} processes)",
+        f"closed form, one design per call: first call {f['first_call_s'] * 1e6:.1f} us, then "
+        f"{one_us:.1f} us (aim < {AIM_US_PER_DESIGN:g} us: "
+        f"{'met' if one_us < AIM_US_PER_DESIGN else 'MISSED'})",
+        f"closed form, {f['batch_designs']} designs that differ only in d in one vectorised "
+        f"call: {f['batch_per_design_s'] * 1e6:.4f} us per design (a batch figure: not the "
+        "cost of one design)",
+        f"frame FE, whole lattice, {f['frame_elements_per_segment']} elements per segment: "
+        f"{f['frame_s'] * 1e3:.2f} ms per design",
+        f"ratio frame / closed form, one design each: {ratio:.3g} (aim >= {AIM_SPEEDUP:g}: "
+        f"{'met' if ratio >= AIM_SPEEDUP else 'MISSED'})",
+        f"stiffness: closed form {f['stiffness_N_per_m']:.4f} N/m, frame "
+        f"{f['frame_stiffness_N_per_m']:.4f} N/m "
+        f"(frame / closed form {f['frame_stiffness_N_per_m'] / f['stiffness_N_per_m']:.4f})",
     ]
     return "\n".join(lines)
 
