@@ -1,7 +1,11 @@
 """Speed and scale of the printable lattice: build + export (+ checks) of DAS-PER A at the
 default tolerance, and how time, triangles and file size go with tolerance and length.
 
-Run from the repository root:  python -m benchmarks.bench_lattice
+Run from the repository root:  python -m benchmarks.bench_lattice [--quick]
+
+Every time is the least of its runs (benchmarks/timing.py). DAS-PER A's build + STL is given
+cold (a fresh process importing cad and writing the STL, to exit) and warm (in process, after
+a first call); --quick prints only that.
 """
 
 from __future__ import annotations
@@ -15,9 +19,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np
 
-from benchmarks.timing import median_time
+from benchmarks.timing import best_time, cold_time, python_code, stat, warm_time
 from cad.checks import check_mesh
-from cad.export import export_lattice, load_mesh
+from cad.exchange import export_lattice, load_mesh
 from cad.lattice import build_lattice, measure_deviation
 from model.constants import DEFAULT_TOLERANCE_MM
 from model.geometry import Actuator, LatticeGeometry
@@ -34,16 +38,16 @@ def tolerance_sweep(
     repeat: int = 3,
     deviation_samples: int = 50_000,
 ) -> list[dict]:
-    """Per tolerance: triangles, build and export time (s, median of `repeat`), STL size
+    """Per tolerance: triangles, build and export time (s, least of `repeat`), STL size
     (bytes) and the deviation measured against the exact surface (mm). For speed/accuracy
     charts."""
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for tol in tolerances_mm:
-            t_build, lm = median_time(
+            t_build, lm = best_time(
                 functools.partial(build_lattice, geometry, tolerance_mm=tol), repeat)
             path = Path(tmp) / "l.stl"
-            t_export, _ = median_time(functools.partial(export_lattice, path, lm), repeat)
+            t_export, _ = best_time(functools.partial(export_lattice, path, lm), repeat)
             dev = measure_deviation(lm, samples=deviation_samples)
             rows.append({
                 "tolerance_mm": tol, "triangles": lm.triangles, "build_s": t_build,
@@ -63,29 +67,66 @@ def layer_sweep(layers=(5, 10, 20, 50, 100, 200), repeat: int = 3) -> list[dict]
     with tempfile.TemporaryDirectory() as tmp:
         for n in layers:
             g = LatticeGeometry(7.5, 15.0, n, 1.5, 2.0)
-            t_build, lm = median_time(
+            t_build, lm = best_time(
                 functools.partial(build_lattice, g, refuse_unprintable=False), repeat)
             path = Path(tmp) / "l.stl"
-            t_export, _ = median_time(functools.partial(export_lattice, path, lm), repeat)
+            t_export, _ = best_time(functools.partial(export_lattice, path, lm), repeat)
             rows.append({"layers": n, "triangles": lm.triangles, "build_s": t_build,
                          "export_s": t_export, "stl_bytes": path.stat().st_size})
     return rows
 
 
-def dasper_a(repeat: int = 5) -> dict:
-    """DAS-PER A at the default tolerance: build, export (STL and 3MF), read back + checks."""
+#: a fresh process that builds DAS-PER A at the default tolerance and writes its STL
+COLD_CODE = (
+    "import sys, tempfile, pathlib; from cad.exchange import export_lattice; "
+    "from cad.lattice import build_lattice; from model.geometry import Actuator; "
+    "g = Actuator(Ris_mm=7.5, alpha_deg=15.0, L_mm=50.0, d1_mm=1.5, d2_mm=2.0).lattice; "
+    "d = tempfile.mkdtemp(); export_lattice(pathlib.Path(d) / 'a.stl', build_lattice(g))"
+)
+
+
+def dasper_a(repeat: int = 5, cold_repeat: int = 5, quick: bool = False) -> dict:
+    """DAS-PER A at the default tolerance: build + STL cold and warm; unless `quick`, build,
+    export (STL and 3MF) and read back + checks apart. Times in s, each the least of its
+    runs."""
     with tempfile.TemporaryDirectory() as tmp:
         stl, tmf = Path(tmp) / "a.stl", Path(tmp) / "a.3mf"
-        t_build, lm = median_time(lambda: build_lattice(DASPER_A), repeat)
-        t_stl, _ = median_time(lambda: export_lattice(stl, lm), repeat)
-        t_3mf, _ = median_time(lambda: export_lattice(tmf, lm), repeat)
-        t_both, _ = median_time(lambda: export_lattice(stl, build_lattice(DASPER_A)), repeat)
-        t_check, _ = median_time(lambda: check_mesh(load_mesh(stl)), max(1, repeat // 2))
-        return {"geometry": DASPER_A, "tolerance_mm": DEFAULT_TOLERANCE_MM,
-                "triangles": lm.triangles, "build_s": t_build, "export_stl_s": t_stl,
-                "export_3mf_s": t_3mf, "build_plus_stl_s": t_both, "check_s": t_check,
-                "stl_bytes": stl.stat().st_size, "3mf_bytes": tmf.stat().st_size,
-                "genus": lm.expected_genus}
+        both = warm_time(lambda: export_lattice(stl, build_lattice(DASPER_A)), repeat)
+        out = {"geometry": DASPER_A, "tolerance_mm": DEFAULT_TOLERANCE_MM, "repeat": repeat,
+               "cold_repeat": cold_repeat, "build_plus_stl_first_s": both.first_s,
+               "build_plus_stl_s": both.min_s, "stl_bytes": stl.stat().st_size,
+               "build_plus_stl_cold_s": cold_time(python_code(COLD_CODE), cold_repeat)}
+        t_build, lm = best_time(lambda: build_lattice(DASPER_A), repeat)
+        out.update(triangles=lm.triangles, genus=lm.expected_genus, build_s=t_build)
+        if quick:
+            return out
+        t_stl, _ = best_time(lambda: export_lattice(stl, lm), repeat)
+        t_3mf, _ = best_time(lambda: export_lattice(tmf, lm), repeat)
+        t_check, _ = best_time(lambda: check_mesh(load_mesh(stl)), max(1, repeat // 2))
+        out.update(export_stl_s=t_stl, export_3mf_s=t_3mf, check_s=t_check,
+                   **{"3mf_bytes": tmf.stat().st_size})
+        return out
+
+
+def dasper_a_lines(a: dict) -> list[str]:
+    g = a["geometry"]
+    lines = [
+        f"DAS-PER A: R {g.radius_mm} mm, alpha {g.alpha_deg:.3f} deg, n {g.layers}, "
+        f"d1 {g.d1_mm}, d2 {g.d2_mm}, tolerance {a['tolerance_mm']} mm, genus {a['genus']}; "
+        f"in process {stat(a['repeat'])} after a first call, cold {stat(a['cold_repeat'])} "
+        "fresh processes",
+        f"  build+STL: cold {a['build_plus_stl_cold_s']:.3f} s (fresh process, imports "
+        f"included), first call {a['build_plus_stl_first_s']:.3f} s, warm "
+        f"{a['build_plus_stl_s']:.3f} s (aim < 0.5 s warm: "
+        f"{'met' if a['build_plus_stl_s'] < 0.5 else 'MISSED'})",
+        f"  triangles {a['triangles']}, build {a['build_s']:.3f} s, STL "
+        f"{a['stl_bytes'] / 1e6:.2f} MB",
+    ]
+    if "export_stl_s" in a:
+        lines.append(f"  STL export {a['export_stl_s']:.3f} s, 3MF export "
+                     f"{a['export_3mf_s']:.3f} s ({a['3mf_bytes'] / 1e6:.2f} MB), read back + "
+                     f"checks {a['check_s']:.3f} s")
+    return lines
 
 
 def thickness_error(diameters=(0.6, 1.0, 1.5, 2.0), samples: int = 4000) -> list[dict]:
@@ -112,15 +153,15 @@ def thickness_error(diameters=(0.6, 1.0, 1.5, 2.0), samples: int = 4000) -> list
 
 
 def main() -> None:
-    a = dasper_a()
-    g = a["geometry"]
-    print(f"DAS-PER A: R {g.radius_mm} mm, alpha {g.alpha_deg:.3f} deg, n {g.layers}, "
-          f"d1 {g.d1_mm}, d2 {g.d2_mm}, tolerance {a['tolerance_mm']} mm, genus {a['genus']}")
-    print(f"  triangles {a['triangles']}, build {a['build_s']:.3f} s, STL export "
-          f"{a['export_stl_s']:.3f} s, build+STL {a['build_plus_stl_s']:.3f} s "
-          f"(aim < 0.5 s: {'met' if a['build_plus_stl_s'] < 0.5 else 'MISSED'}), 3MF export "
-          f"{a['export_3mf_s']:.3f} s, read back + checks {a['check_s']:.3f} s")
-    print(f"  STL {a['stl_bytes'] / 1e6:.2f} MB, 3MF {a['3mf_bytes'] / 1e6:.2f} MB")
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="DAS-PER A build + STL only")
+    args = ap.parse_args()
+    a = dasper_a(quick=args.quick)
+    print("\n".join(dasper_a_lines(a)))
+    if args.quick:
+        return
     print()
     print("tolerance sweep (DAS-PER A)")
     print(f"{'tol um':>7} {'triangles':>9} {'build s':>8} {'export s':>8} {'STL MB':>7} "

@@ -59,14 +59,29 @@ def toc(markdown: str) -> str:
     return "\n".join(lines)
 
 
+def split_block(markdown: str, start: str, end: str) -> tuple[str, str, str]:
+    """(text before `start`, the block between the markers, text after `end`); ValueError
+    unless each marker is there exactly once, `start` first."""
+    if markdown.count(start) != 1 or markdown.count(end) != 1:
+        raise ValueError(f"the page needs exactly one {start!r} and one {end!r} line")
+    head, rest = markdown.split(start)
+    if end not in rest:
+        raise ValueError(f"{end!r} comes before {start!r}")
+    block, tail = rest.split(end)
+    return head, block, tail
+
+
+def replace_block(markdown: str, start: str, end: str, body: str) -> str:
+    """`markdown` with the block between the markers replaced by `body` (generated text kept in
+    one place: everything outside the markers is left as written)."""
+    head, _, tail = split_block(markdown, start, end)
+    return f"{head}{start}\n{body}\n{end}{tail}"
+
+
 def with_toc(markdown: str) -> str:
     """`markdown` with the block between the markers replaced by the current toc."""
-    if markdown.count(TOC_START) != 1 or markdown.count(TOC_END) != 1:
-        raise ValueError(f"the page needs exactly one {TOC_START!r} and one {TOC_END!r} line")
-    head, rest = markdown.split(TOC_START)
-    _, tail = rest.split(TOC_END)
-    body = head + tail  # the headings of the page, the old block left out
-    return f"{head}{TOC_START}\n{toc(body)}\n{TOC_END}{tail}"
+    head, _, tail = split_block(markdown, TOC_START, TOC_END)
+    return replace_block(markdown, TOC_START, TOC_END, toc(head + tail))  # old block left out
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -21,7 +21,7 @@ import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-from benchmarks.pressure_table import rows_unless_json
+from benchmarks.pressure_table import print_table_unless_json
 from model.actuation import simulate
 from model.geometry import Actuator
 
@@ -56,22 +56,22 @@ def rows(pressure_kPa: float) -> list[dict]:
     return out
 
 
+TITLE = "effects at {:g} kPa (bend > 0 toward side 1, the thinner strands)"
+COLUMNS = ("robot", "model", "bend deg", "tip lat mm", "elong mm", "lat/elong", "radius mm",
+           "lattice share", "radial strain", "valid")
+
+
+def cells(x: dict) -> list[str]:
+    rad = ("straight" if x["bend_radius_mm"] is None or abs(x["bend_deg"]) < 1e-6
+           else f"{x['bend_radius_mm']:.0f}")
+    return [x["robot"], x["model"], f"{x['bend_deg']:+.2f}", f"{x['tip_lateral_mm']:.2f}",
+            f"{x['elongation_mm']:.2f}", f"{x['lateral_over_elongation']:.3f}", rad,
+            f"{x['lattice_share']:.3f}", f"{x['radial_strain']:.3f}",
+            "yes" if x["valid"] else "no"]
+
+
 def main() -> None:
-    got = rows_unless_json(__doc__, rows)
-    if got is None:
-        return
-    pressure_kPa, r = got
-    print(f"effects at {pressure_kPa:g} kPa (bend > 0 toward side 1, the thinner strands)")
-    print("| robot | model | bend deg | tip lat mm | elong mm | lat/elong | radius mm | "
-          "lattice share | radial strain | valid |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    for x in r:
-        rad = ("straight" if x["bend_radius_mm"] is None or abs(x["bend_deg"]) < 1e-6
-               else f"{x['bend_radius_mm']:.0f}")
-        print(f"| {x['robot']} | {x['model']} | {x['bend_deg']:+.2f} | "
-              f"{x['tip_lateral_mm']:.2f} | {x['elongation_mm']:.2f} | "
-              f"{x['lateral_over_elongation']:.3f} | {rad} | {x['lattice_share']:.3f} | "
-              f"{x['radial_strain']:.3f} | {'yes' if x['valid'] else 'no'} |")
+    print_table_unless_json(__doc__, rows, TITLE.format, COLUMNS, cells)
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.pressure_table import markdown_table
 from benchmarks.timing import best_time
 from model.constants import RESINS
 from model.fidelity import estimate_stiffness_uncached
@@ -111,6 +112,17 @@ def _figure(width_in: float, height_in: float):
     return fig
 
 
+def _finish(fig, ax, xlabel: str, ylabel: str, title: str, path: Path) -> None:
+    """Label a one-panel chart the way every chart here is labelled, and write it."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, which="both", lw=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+
+
 def plot_stiffness(rows: list[dict], path: Path) -> None:
     fig = _figure(7.5, 5.0)
     ax = fig.add_subplot(1, 1, 1)
@@ -129,13 +141,8 @@ def plot_stiffness(rows: list[dict], path: Path) -> None:
         seen.add(fam)
     ax.axhline(0.10, color="0.4", ls="--", lw=0.8)
     ax.text(1e-5, 0.11, "10 % bound", fontsize=7, color="0.3")
-    ax.set_xlabel("runtime per lattice (s)")
-    ax.set_ylabel("|K / K_solid - 1|")
-    ax.set_title("Lattice stiffness: runtime against error vs the solid FE reference", fontsize=9)
-    ax.grid(True, which="both", lw=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    _finish(fig, ax, "runtime per lattice (s)", "|K / K_solid - 1|",
+            "Lattice stiffness: runtime against error vs the solid FE reference", path)
 
 
 def geometry_points(quick: bool = False) -> list[dict]:
@@ -186,13 +193,8 @@ def plot_actuation(rows: list[dict], path: Path) -> None:
     for r in closed:
         ax.loglog(r["time_us"], 1e-16, "*", ms=12, color="tab:green",
                   label="exact closed form (error at round-off, drawn at 1e-16)")
-    ax.set_xlabel("time per section evaluation (us)")
-    ax.set_ylabel("max relative error of force and moment")
-    ax.set_title("Silicone section integrals: cost against error", fontsize=9)
-    ax.grid(True, which="both", lw=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    _finish(fig, ax, "time per section evaluation (us)", "max relative error of force and moment",
+            "Silicone section integrals: cost against error", path)
 
 
 def main() -> None:
@@ -228,22 +230,19 @@ def main() -> None:
     geo = geometry_points(args.quick)
     plot_geometry(geo, out / "speed_accuracy_geometry.png")
     print("\n## Geometry (DAS-PER A lattice)\n")
-    print("| tolerance um | triangles | build s | STL MB | max deviation um | predicted um |")
-    print("|---|---|---|---|---|---|")
-    for r in geo:
-        print(f"| {r['tolerance_mm'] * 1e3:g} | {r['triangles']} | {r['build_s']:.3f} | "
-              f"{r['stl_bytes'] / 1e6:.2f} | {r['deviation_max_mm'] * 1e3:.1f} | "
-              f"{r['predicted_mm'] * 1e3:.1f} |")
+    print(markdown_table(
+        ("tolerance um", "triangles", "build s", "STL MB", "max deviation um", "predicted um"),
+        [(f"{r['tolerance_mm'] * 1e3:g}", str(r["triangles"]), f"{r['build_s']:.3f}",
+          f"{r['stl_bytes'] / 1e6:.2f}", f"{r['deviation_max_mm'] * 1e3:.1f}",
+          f"{r['predicted_mm'] * 1e3:.1f}") for r in geo]))
 
     act = actuation_points()
     plot_actuation(act, out / "speed_accuracy_actuation.png")
     print("\n## Actuation: section integrals\n")
-    print("| method | order | max relative error | time per evaluation us |")
-    print("|---|---|---|---|")
-    for r in act:
-        print(f"| {r['method']} | {r['order']} | {r['max_rel_error']:.2e} | "
-              f"{r['time_us']:.3f} |")
-
+    print(markdown_table(
+        ("method", "order", "max relative error", "time per evaluation us"),
+        [(r["method"], str(r["order"]), f"{r['max_rel_error']:.2e}", f"{r['time_us']:.3f}")
+         for r in act]))
 
 if __name__ == "__main__":
     main()

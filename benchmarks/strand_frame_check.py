@@ -26,7 +26,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 import numpy as np
 
-from benchmarks.pressure_table import rows_unless_json
+from benchmarks.pressure_table import print_table_unless_json
 from model.actuation import ActuationModel, half_terms
 from model.corotational import Boundary, FrameModel, solve_path
 from model.frame import lattice_mesh
@@ -92,21 +92,21 @@ def rows(P_kPa: float) -> list[dict]:
     return out
 
 
+TITLE = "half-lattice force under {:g} kPa: model vs frame with the hoop load"
+COLUMNS = ("d mm", "stretch", "model N (flex + pull)", "frame, free joints N", "model/frame",
+           "frame, held joints N", "model radial", "frame free radial", "frame held bulge")
+
+
+def cells(x: dict) -> list[str]:
+    return [f"{x['d_mm']:g}", f"{x['stretch']:g}",
+            f"{x['model_N']:.3f} ({x['model_flex_N']:.3f} + {x['model_pull_N']:.3f})",
+            f"{x['frame_free_N']:.3f}", f"{x['model_N'] / x['frame_free_N']:.3f}",
+            f"{x['frame_held_N']:.3f}", f"{x['model_radial']:+.4f}",
+            f"{x['frame_free_radial']:+.4f}", f"{x['frame_held_radial']:+.4f}"]
+
+
 def main() -> None:
-    got = rows_unless_json(__doc__, rows)
-    if got is None:
-        return
-    pressure_kPa, r = got
-    print(f"half-lattice force under {pressure_kPa:g} kPa: model vs frame with the hoop load")
-    print("| d mm | stretch | model N (flex + pull) | frame, free joints N | model/frame | "
-          "frame, held joints N | model radial | frame free radial | frame held bulge |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for x in r:
-        print(f"| {x['d_mm']:g} | {x['stretch']:g} | {x['model_N']:.3f} "
-              f"({x['model_flex_N']:.3f} + {x['model_pull_N']:.3f}) | {x['frame_free_N']:.3f} | "
-              f"{x['model_N'] / x['frame_free_N']:.3f} | {x['frame_held_N']:.3f} | "
-              f"{x['model_radial']:+.4f} | {x['frame_free_radial']:+.4f} | "
-              f"{x['frame_held_radial']:+.4f} |")
+    print_table_unless_json(__doc__, rows, TITLE.format, COLUMNS, cells)
 
 
 if __name__ == "__main__":
