@@ -5,8 +5,8 @@
 Every time is the least of its runs (benchmarks/timing.py). Per task three figures:
 - cold: a fresh `dasper simulate` / `dasper solve` process, imports included, to exit (what a
   user waits for);
-- first call: in process, the first call of the task (the lazy imports it pays, e.g.
-  scipy.optimize for an inverse, and the model's caches);
+- first call: in process, the first call of the task (the model's caches; the import of
+  scipy.optimize that an inverse's first call pays is timed apart);
 - warm: in process, after the first call.
 
 - sweep: DAS-PER B (d1 1.0, d2 2.0) at 0..80 kPa in 10 kPa steps (9 points), the default model
@@ -25,6 +25,8 @@ Aims (issue 3): sweep < 5 ms, inverse < 100 ms; issue 13: the default 9-point sw
 from __future__ import annotations
 
 import argparse
+import importlib
+import math
 import pathlib
 import sys
 import time
@@ -68,9 +70,16 @@ def figures(repeats: int = 30, cold_repeats: int = 5) -> dict[str, Any]:
 
     from model.actuation import inverse_design  # after the sweeps: see the docstring
 
+    # the inverse's first call in a process imports scipy.optimize (Brent, least squares):
+    # timed apart, so the first call's own work shows beside it (nan: imported already)
+    import_s = math.nan
+    if "scipy.optimize" not in sys.modules:
+        t0 = time.perf_counter()
+        importlib.import_module("scipy.optimize")
+        import_s = time.perf_counter() - t0
     w = warm_time(lambda: inverse_design(P_KPA, bend_angle_deg=TARGET_DEFAULT_DEG), repeats)
     out["inverse_default"] = {"first_s": w.first_s, "warm_s": w.min_s, "d1_mm": w.result.d1_mm,
-                              "residual": w.result.residual}
+                              "residual": w.result.residual, "import_scipy_optimize_s": import_s}
     w = warm_time(lambda: inverse_design(P_KPA, bend_angle_deg=TARGET_PAPER_DEG, **PAPER),
                   repeats)
     out["inverse_paper"] = {"first_s": w.first_s, "warm_s": w.min_s, "d1_mm": w.result.d1_mm,
@@ -123,7 +132,8 @@ def report(f: dict[str, Any]) -> str:
                  f" | | | {r['warm_s'] * ms:.2f} | {r['converged']}/9 ({verdict}) |")
     r = f["inverse_default"]
     lines.append(f"| inverse {TARGET_DEFAULT_DEG:g} deg at {P_KPA:g} kPa | default model | "
-                 f"{r['cold_s'] * ms:.0f} (`{r['cold_command']}`) | {r['first_s'] * ms:.2f} | "
+                 f"{r['cold_s'] * ms:.0f} (`{r['cold_command']}`) | {r['first_s'] * ms:.2f}"
+                 f" + {r['import_scipy_optimize_s'] * ms:.0f} importing scipy.optimize (once) | "
                  f"{r['warm_s'] * ms:.2f} | d1 {r['d1_mm']:.6f} mm |")
     r, b = f["inverse_paper"], f["inverse_baseline"]
     lines.append(f"| inverse {TARGET_PAPER_DEG:g} deg at {P_KPA:g} kPa | the paper's model | | "
