@@ -114,6 +114,7 @@ def report(f: dict[str, Any]) -> str:
     lines = [
         f"DAS-PER B (d1 {D1_MM}, d2 {D2_MM}); in process: {stat(n)} after the first call; "
         f"cold: {stat(nc)} fresh processes",
+        "",
         "| task | method | cold, fresh process (ms) | first call (ms) | warm (ms) | converged / "
         "result |",
         "|---|---|---|---|---|---|",

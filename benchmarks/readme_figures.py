@@ -113,8 +113,8 @@ def lattice_row(repeat: int) -> str:
         "lattice build + STL, DAS-PER A",
         f"{a['build_plus_stl_cold_s']:.2f} s ({stat(a['cold_repeat'])})",
         f"{a['build_plus_stl_s']:.2f} s, of which build {a['build_s']:.2f} s ({stat(a['repeat'])});"
-        f" {a['triangles']:,} triangles at {a['tolerance_mm'] * 1e3:g} um".replace(",", " ")
-        + f", {a['stl_bytes'] / 1e6:.2f} MB",
+        f" {format(a['triangles'], ',').replace(',', ' ')} triangles at "
+        f"{a['tolerance_mm'] * 1e3:g} um, {a['stl_bytes'] / 1e6:.2f} MB",
         _load(load), "`python -m benchmarks.bench_lattice --quick`")
 
 
