@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from benchmarks.timing import best_time
+from benchmarks.timing import best_time, cold_line
 from model import corotational as cr
 from model.frame import lattice_frame
 from model.geometry import lattice_for_length
@@ -63,6 +63,8 @@ def cost(repeat: int) -> None:
         p = curve.path
         print(f"| {name} | {curve.elements} | {wall:.2f} ({cpu:.2f}) | {p.increments} | "
               f"{p.newton_iterations} | {t_lin:.4f} | {wall / t_lin:.0f} |")
+    print("\n" + cold_line("from model.corotational import coupon_test",
+                            "coupon_test(1.11, 1.11, 5.0, 15.0, 10)", repeat))
 
 
 def convergence(N_list: list[int]) -> dict:

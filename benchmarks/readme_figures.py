@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from benchmarks.docs_toc import replace_block, split_block
-from benchmarks.timing import cold_time, dasper_command, load_average, python_code, stat, warm_time
+from benchmarks.timing import cold_time, dasper_command, load_average, stat, warm_time
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
@@ -54,9 +54,6 @@ DESIGN_REPEATS = 5
 COROTATIONAL_REPEAT = 3
 COROTATIONAL_COMMAND = ("python -m benchmarks.bench_corotational --cost --repeat "
                         f"{COROTATIONAL_REPEAT}")
-#: a fresh process pulling the Table II d 1.11 coupon 30 mm (the nonlinear frame's cold figure)
-COROTATIONAL_COLD = ("from model.corotational import coupon_test; "
-                     "coupon_test(1.11, 1.11, 5.0, 15.0, 10)")
 
 
 def block_markers(name: str) -> tuple[str, str]:
@@ -211,8 +208,8 @@ def corotational_row(stored: dict[str, Any]) -> str:
     a = [r for r in rows if r["lattice"].startswith("DAS-PER A")]
     return row(
         "nonlinear frame, 30 mm coupon pull",
-        f"{stored['cold_s']:.2f} s (`python -c` importing model.corotational, the Table II "
-        f"d 1.11 coupon; {stat(stored['cold_repeat'])})",
+        f"{stored['cold_s']:.2f} s (`python -c` importing model.corotational, pulling the "
+        f"Table II d 1.11 coupon; {stat(stored['cold_repeat'])})",
         f"{_range([r['wall_s'] for r in t2], '.2f')} s on Table II, "
         f"{_range([r['wall_s'] for r in a], '.2f')} s on DAS-PER A ({stat(stored['repeat'])}, "
         f"first call included); {_range([r['ratio'] for r in rows], '.0f')} x one linear frame "
@@ -297,11 +294,22 @@ def measure_corotational() -> dict[str, Any]:
     res = subprocess.run(argv, capture_output=True, text=True, check=False, cwd=ROOT)
     if res.returncode != 0:
         raise RuntimeError(f"{COROTATIONAL_COMMAND} exited {res.returncode}: {res.stderr[-500:]}")
-    table = res.stdout.strip()
+    table, cold = parse_cold(res.stdout.strip())
     return {"command": COROTATIONAL_COMMAND, "repeat": COROTATIONAL_REPEAT, "date": date,
             "load": load, "table": table, "rows": parse_corotational(table),
-            "cold_s": cold_time(python_code(COROTATIONAL_COLD), COROTATIONAL_REPEAT),
-            "cold_repeat": COROTATIONAL_REPEAT}
+            "cold_s": cold, "cold_repeat": COROTATIONAL_REPEAT}
+
+
+COLD_LINE = re.compile(r"^cold: (?P<s>[\d.]+) s \(", re.M)
+
+
+def parse_cold(output: str) -> tuple[str, float]:
+    """A benchmark's output without its `cold: X s (...)` line (timing.cold_line), and X."""
+    m = COLD_LINE.search(output)
+    if m is None:
+        raise ValueError(f"no 'cold: X s' line in:\n{output}")
+    lines = [ln for ln in output.splitlines() if not COLD_LINE.match(ln)]
+    return "\n".join(lines).strip(), float(m["s"])
 
 
 SLOW: dict[str, tuple[Path, Callable[[], dict[str, Any]]]] = {

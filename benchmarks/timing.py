@@ -100,3 +100,10 @@ def load_average() -> float:
             return float(f.read().split()[0])
     except OSError:  # not Linux: the table says "n/a"
         return math.nan
+
+
+def cold_line(imports: str, call: str, repeat: int) -> str:
+    """'cold: X s ...': the least wall time of `repeat` fresh processes running `imports; call`,
+    as a benchmark prints it beside its warm table (benchmarks.readme_figures reads it back)."""
+    t = cold_time(python_code(f"{imports}; {call}"), repeat)
+    return f"cold: {t:.2f} s ({stat(repeat)} fresh processes: {imports}; {call})"

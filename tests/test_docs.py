@@ -154,3 +154,12 @@ def test_a_generated_block_is_replaced_in_place_and_its_markers_required():
         replace_block(page + page, "<!-- a -->", "<!-- /a -->", "new")
     with pytest.raises(ValueError, match="comes before"):
         replace_block("<!-- /a -->\n<!-- a -->", "<!-- a -->", "<!-- /a -->", "new")
+
+
+def test_a_benchmarks_cold_line_is_read_back_and_its_absence_refused():
+    from benchmarks.readme_figures import parse_cold
+
+    table, cold = parse_cold("| a | b |\n|---|---|\n\ncold: 1.50 s (min of 3 fresh processes: x)")
+    assert (table, cold) == ("| a | b |\n|---|---|", 1.5)
+    with pytest.raises(ValueError, match="no 'cold: X s' line"):
+        parse_cold("| a | b |")
