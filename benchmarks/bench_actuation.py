@@ -41,7 +41,7 @@ from model.geometry import Actuator
 from model.silicone import quadrature_error_table
 
 D1_MM, D2_MM = 1.0, 2.0
-PAPER = {"lattice_law": "linear", "strand_model": "none"}
+PAPER: dict[str, Any] = {"lattice_law": "linear", "strand_model": "none"}
 P_KPA = 80.0
 #: the bend target at 80 kPa (the README's `dasper solve --bend-angle-deg 15 --pressure-kpa 80`)
 TARGET_DEFAULT_DEG = TARGET_PAPER_DEG = 15.0
