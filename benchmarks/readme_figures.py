@@ -3,6 +3,8 @@
     python -m benchmarks.readme_figures            # run the fast benchmarks, rewrite the table
     python -m benchmarks.readme_figures --slow design,corotational
                           # also re-run the slow benchmarks and store their results first
+    python -m benchmarks.readme_figures --slow design --stored-only
+                          # re-measure `dasper design` and rewrite its row, not the fast rows
 
 Every figure is the least of N runs (benchmarks/timing.py; N in the cell), wall clock, on
 whatever machine runs it, with the 1-minute load average beside it. Per row: cold (a fresh
@@ -373,6 +375,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=5, help="runs per in-process figure")
     ap.add_argument("--slow", default="", metavar="design,corotational",
                     help="re-run these slow benchmarks and store their results first")
+    ap.add_argument("--stored-only", action="store_true",
+                    help="rewrite only the rows read from stored results (no fast run)")
     args = ap.parse_args(argv)
     for name in filter(None, args.slow.split(",")):
         if name not in SLOW:
@@ -382,13 +386,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"measuring {name} (slow) ...", file=sys.stderr, flush=True)
         path.write_text(json.dumps(measure(), indent=1) + "\n")
     slow = stored_rows()  # before the fast run: a missing file fails at once
-    fast, actuation_doc = fast_rows(args.repeat)
-    body = table(fast, slow, intro_text())
+    blocks = {block_markers("corotational"): corotational_doc(_stored(COROTATIONAL_FILE))}
+    if args.stored_only:
+        _, old, _ = split_block(README.read_text(), TABLE_START, TABLE_END)
+        lines = old.strip().splitlines()
+        body = "\n".join([*lines[:len(lines) - len(slow)], *slow])
+    else:
+        fast, blocks[block_markers("actuation")] = fast_rows(args.repeat)
+        body = table(fast, slow, intro_text())
     print(body)
     rewrite(README, {(TABLE_START, TABLE_END): body})
-    rewrite(SPEED_DOC, {block_markers("actuation"): actuation_doc,
-                        block_markers("corotational"): corotational_doc(
-                            _stored(COROTATIONAL_FILE))})
+    rewrite(SPEED_DOC, blocks)
     return 0
 
 

@@ -163,3 +163,21 @@ def test_a_benchmarks_cold_line_is_read_back_and_its_absence_refused():
     assert (table, cold) == ("| a | b |\n|---|---|", 1.5)
     with pytest.raises(ValueError, match="no 'cold: X s' line"):
         parse_cold("| a | b |")
+
+
+def test_stored_only_rewrites_a_hand_edited_slow_row_and_keeps_the_fast_ones(tmp_path,
+                                                                             monkeypatch, capsys):
+    import benchmarks.readme_figures as rf
+
+    readme, doc = tmp_path / "README.md", tmp_path / "speed-accuracy.md"
+    slow = rf.stored_rows()
+    edited = README_TEXT.replace(slow[-1], slow[-1].replace("one run each", "about 1 s"))
+    assert edited != README_TEXT
+    readme.write_text(edited)
+    doc.write_text((DOCS / "speed-accuracy.md").read_text())
+    monkeypatch.setattr(rf, "README", readme)
+    monkeypatch.setattr(rf, "SPEED_DOC", doc)
+    assert rf.main(["--stored-only"]) == 0
+    capsys.readouterr()
+    assert readme.read_text() == README_TEXT
+    assert doc.read_text() == (DOCS / "speed-accuracy.md").read_text()
