@@ -93,17 +93,35 @@ def test_the_speed_table_is_generated_and_each_row_names_its_command():
                 assert (ROOT / "benchmarks" / f"{module}.py").exists(), (what, c)
 
 
+def statistic_problems(rows: list[list[str]]) -> list[str]:
+    """What breaks 'one statistic, said, cold beside warm' in the table's rows."""
+    problems = []
+    for what, cold, warm, _load, _command in rows:
+        text = f"{cold} {warm}"
+        if "median" in text:
+            problems.append(f"{what}: a median (one statistic: the min)")
+        if what.startswith("solid FE"):  # minutes per solve: one run, said
+            if "one run each" not in warm:
+                problems.append(f"{what}: does not say one run each")
+            continue
+        if "min of" not in text:
+            problems.append(f"{what}: does not say its statistic")
+        if cold.strip() in ("", "-"):
+            problems.append(f"{what}: no cold figure")
+    return problems
+
+
 def test_the_speed_table_reports_one_statistic_cold_beside_warm():
     from benchmarks.readme_figures import table_rows
 
-    for what, cold, warm, _load, _command in table_rows(README_TEXT):
-        text = f"{cold} {warm}"
-        assert "median" not in text, f"row {what!r} reports a median: one statistic, the min"
-        if what.startswith("solid FE"):
-            assert "one run each" in warm  # minutes per solve: one run, said
-            continue
-        assert "min of" in text, f"row {what!r} does not say its statistic"
-        assert cold != "-", f"row {what!r} has no cold figure"
+    assert statistic_problems(table_rows(README_TEXT)) == []
+
+
+def test_the_statistic_check_trips_on_the_old_tables_rows():
+    old = [["9-pressure sweep", "-", "3.2 ms (medians of 30)", "-", "`x`"],
+           ["lattice build", "-", "0.16 s", "-", "`x`"],
+           ["solid FE, P2", "-", "41-339 s", "-", "`x`"]]
+    assert len(statistic_problems(old)) == 6  # 3 + 2 + 1
 
 
 def test_the_speed_tables_slow_rows_are_their_stored_results():
