@@ -13,13 +13,15 @@ from __future__ import annotations
 import functools
 import sys
 import tempfile
+import time
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np
 
-from benchmarks.timing import best_time, cold_time, python_code, stat, warm_time
+from benchmarks.timing import best_time, cold_time, python_code, stat
 from cad.checks import check_mesh
 from cad.exchange import export_lattice, load_mesh
 from cad.lattice import build_lattice, measure_deviation
@@ -91,13 +93,24 @@ def dasper_a(repeat: int = 5, cold_repeat: int = 5, quick: bool = False) -> dict
     runs."""
     with tempfile.TemporaryDirectory() as tmp:
         stl, tmf = Path(tmp) / "a.stl", Path(tmp) / "a.3mf"
-        both = warm_time(lambda: export_lattice(stl, build_lattice(DASPER_A)), repeat)
+
+        def build_then_stl() -> tuple[float, float, Any]:
+            t0 = time.perf_counter()
+            lm = build_lattice(DASPER_A)
+            t1 = time.perf_counter()
+            export_lattice(stl, lm)
+            return t1 - t0, time.perf_counter() - t1, lm
+
+        # the build's share is read from the least disturbed run itself, so the parts add up
+        first = sum(build_then_stl()[:2])
+        t_build, t_stl, lm = min((build_then_stl() for _ in range(max(1, repeat))),
+                                 key=lambda r: r[0] + r[1])
         out = {"geometry": DASPER_A, "tolerance_mm": DEFAULT_TOLERANCE_MM, "repeat": repeat,
-               "cold_repeat": cold_repeat, "build_plus_stl_first_s": both.first_s,
-               "build_plus_stl_s": both.min_s, "stl_bytes": stl.stat().st_size,
+               "cold_repeat": cold_repeat, "build_plus_stl_first_s": first,
+               "build_plus_stl_s": t_build + t_stl, "build_s": t_build,
+               "stl_bytes": stl.stat().st_size, "triangles": lm.triangles,
+               "genus": lm.expected_genus,
                "build_plus_stl_cold_s": cold_time(python_code(COLD_CODE), cold_repeat)}
-        t_build, lm = best_time(lambda: build_lattice(DASPER_A), repeat)
-        out.update(triangles=lm.triangles, genus=lm.expected_genus, build_s=t_build)
         if quick:
             return out
         t_stl, _ = best_time(lambda: export_lattice(stl, lm), repeat)
