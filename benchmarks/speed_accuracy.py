@@ -25,13 +25,13 @@ import numpy as np
 
 from benchmarks.pressure_table import markdown_table
 from benchmarks.timing import best_time
-from model.constants import RESINS
+from model.constants import DEFAULT_RESIN, RESINS
 from model.fidelity import estimate_stiffness_uncached
 from model.frame import lattice_frame
 from model.geometry import LatticeGeometry
 
 RECORDS = Path(__file__).parent / "results" / "results.json"
-MAT = RESINS["flexible-resin"]
+MAT = RESINS[DEFAULT_RESIN]
 FRAME_ELEMENTS = (2, 4, 8, 16, 32)
 
 
@@ -76,7 +76,7 @@ def stiffness_points(records: list[dict], quick: bool = False) -> list[dict]:
             add(fid, t, est.stiffness_N_per_m)
         for ne in FRAME_ELEMENTS:
             t, res = best_time(lambda ne=ne, g=g: lattice_frame(
-                g.d1_mm, g.d2_mm, g.radius_mm, g.alpha_deg, g.layers, MAT,
+                g, MAT,
                 elements_per_segment=ne, estimate_condition=False), 1 if quick else 3)
             add(f"frame N={ne}", t, res.stiffness_N_per_m)
         for r in records:
