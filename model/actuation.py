@@ -33,6 +33,7 @@ from model.geometry import Actuator
 from model.states import (
     ActuationResult,
     ActuationState,
+    reduced_law_cautions,
     shape_quantities,
     states_from,
     strains,
@@ -87,7 +88,7 @@ def simulate(
     lat = act.lattice
     notes = tuple(dict.fromkeys(
         f"{s.pressure_kPa:g} kPa: {w}" for s in states for w in s.warnings
-    ))
+    )) + tuple(reduced_law_cautions(m))
     return ActuationResult(
         actuator=act,
         half_stiffness_N_per_m=(float(m.k1L_N / act.L_mm * 1e3), float(m.k2L_N / act.L_mm * 1e3)),

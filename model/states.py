@@ -146,9 +146,32 @@ def _state_warnings(
     return w
 
 
+#: the reduced law's strand fill u = d / ((pi/2) R sin alpha) below which its error against
+#: fresh frame solves rose from at most 1.98 % to 9.16 % (embedded case; docs/model.md sec. 7,
+#: `python -m model.reduced_law --validate`): a design there gets a caution, not a refusal
+REDUCED_LAW_ACCURATE_FILL = 0.15
+
+
+def reduced_law_cautions(m: ActuationModel) -> list[str]:
+    """A caution for each side whose strands are thinner than the reduced law is accurate for
+    (nothing on the linear springs). One design."""
+    if m.law1 is None:
+        return []
+    from model.reduced_law import fill_fraction
+
+    out = []
+    for side, d in ((1, m.d1_mm), (2, m.d2_mm)):
+        u = float(fill_fraction(float(np.ravel(d)[0]), m.Ris_mm, m.alpha_deg))
+        if u < REDUCED_LAW_ACCURATE_FILL:
+            out.append(f"reduced law accuracy: side {side}'s strand fill {u:.3g} is below "
+                       f"{REDUCED_LAW_ACCURATE_FILL:g}, where the law was measured up to 9.2 % "
+                       "off the frame it reduces (2 % above; docs/model.md sec. 7)")
+    return out
+
+
 #: Warnings that caution rather than invalidate (ActuationState.valid): the radial-strain check
 #: of the paper's assumption 1.
-CAUTION_PREFIXES = ("radial strain",)
+CAUTION_PREFIXES = ("radial strain", "reduced law accuracy")
 
 
 def validity(m: ActuationModel, P: NDArray, d: dict[str, NDArray]) -> NDArray:
