@@ -7,6 +7,7 @@ Formats: docs/calibration.md. Paths inside a samples file are relative to that f
 from __future__ import annotations
 
 import csv
+import dataclasses
 import datetime as dt
 import hashlib
 import math
@@ -40,6 +41,17 @@ _COUPON_KEYS = {"name", "d_mm", "radius_mm", "alpha_deg", "layers", "resin", "st
 _CYLINDER_KEYS = {"name", "silicone", "area_mm2", "length_mm", "curves"}
 _PROTOCOL_KEYS = {"step_mm", "stroke_mm", "trials", "region"}
 _TOP_KEYS = {"samples", "coupon", "cylinder", "fit"}
+
+
+def _read_toml(path: Path, kind: str, where: str, error: type[ValueError]) -> dict[str, Any]:
+    """A TOML file's top table; `error` ("{kind} not found", "{where}: not valid TOML") if the
+    file is missing or not TOML."""
+    if not path.is_file():
+        raise error(f"{kind} not found (got {str(path)!r})")
+    try:
+        return tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise error(f"{where}: not valid TOML: {exc}") from None
 
 
 def read_curve(path: Path) -> Curve:
@@ -125,12 +137,7 @@ def _curves(where: str, table: dict, base: Path) -> tuple[Curve, ...]:
 def read_samples(path: str | Path) -> tuple[list[CouponTest], list[CylinderTest], dict]:
     """Parse a samples file: its coupons, its cylinders and its [fit] options."""
     path = Path(path)
-    if not path.is_file():
-        raise CalibrationError(f"samples file not found (got {str(path)!r})")
-    try:
-        data = tomllib.loads(path.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise CalibrationError(f"{path}: not valid TOML: {exc}") from None
+    data = _read_toml(path, "samples file", str(path), CalibrationError)
     _check_keys(str(path), data, _TOP_KEYS)
     base = path.parent
     head = data.get("samples", {})
@@ -239,25 +246,20 @@ def calibration_toml(samples_path: Path, resin: ResinFit | None, silicone: Silic
         "samples_sha256": digest, "samples": names})
     if resin is not None:
         _table(lines, "[resin]", {**resin_fit_fields(resin), "warnings": list(resin.warnings)})
-        for c in resin.coupons:
-            _table(lines, "[[resin.coupon]]", c.to_dict())
+        for coupon in resin.coupons:
+            _table(lines, "[[resin.coupon]]", dataclasses.asdict(coupon))
     if silicone is not None:
         _table(lines, "[silicone]", {**silicone_fit_fields(silicone),
                                      "warnings": list(silicone.warnings)})
-        for c in silicone.cylinders:
-            _table(lines, "[[silicone.cylinder]]", c.to_dict())
+        for cylinder in silicone.cylinders:
+            _table(lines, "[[silicone.cylinder]]", dataclasses.asdict(cylinder))
     return "\n".join(lines) + "\n"
 
 
 def read_calibration(path: str | Path) -> Calibration:
     """Read a calibration file written by `dasper calibrate` (ValueError naming what is wrong)."""
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"calibration file not found (got {str(path)!r})")
-    try:
-        data = tomllib.loads(path.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"calibration file {path}: not valid TOML: {exc}") from None
+    data = _read_toml(path, "calibration file", f"calibration file {path}", ValueError)
     head = data.get("calibration")
     if not isinstance(head, dict) or head.get("format") != CALIBRATION_FORMAT:
         raise ValueError(f"calibration file {path}: [calibration] format must be "

@@ -3,6 +3,7 @@ the lab's pull tests, and write the calibration file every prediction can use.""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shlex
 from pathlib import Path
@@ -87,11 +88,11 @@ def fit_dict(resin: ResinFit | None, silicone: SiliconeFit | None) -> dict[str, 
     out: dict[str, Any] = {}
     if resin is not None:
         out["resin"] = {**resin_fit_fields(resin),
-                        "coupons": [c.to_dict() for c in resin.coupons],
+                        "coupons": [dataclasses.asdict(c) for c in resin.coupons],
                         "warnings": list(resin.warnings)}
     if silicone is not None:
         out["silicone"] = {**silicone_fit_fields(silicone),
-                           "cylinders": [c.to_dict() for c in silicone.cylinders],
+                           "cylinders": [dataclasses.asdict(c) for c in silicone.cylinders],
                            "warnings": list(silicone.warnings)}
     return out
 
@@ -113,8 +114,9 @@ def fit_chart_png(fit: ResinFit, label: str) -> bytes:
             label="raw model (data-sheet E)")
     ax.plot(d, [r.fitted_N_per_m for r in c], "^-", color="tab:blue",
             label=f"fitted (modulus x {fit.scale:.3g})")
-    if all(r.loo_N_per_m is not None for r in c):
-        ax.plot(d, [r.loo_N_per_m for r in c], "v", color="tab:red",
+    loo = [r.loo_N_per_m for r in c if r.loo_N_per_m is not None]
+    if len(loo) == len(c):
+        ax.plot(d, loo, "v", color="tab:red",
                 label=f"leave-one-out (band +-{fit.band:.1%})")
     ax.set_yscale("log")
     ax.set_xlabel("strand diameter d (mm)")

@@ -197,7 +197,10 @@ class CouponPredictor(TypingProtocol):
     linear or geometrically nonlinear): the fit then needs one model run per coupon.
     """
 
-    name: str
+    @property
+    def name(self) -> str:
+        """What the model is, as the calibration file records it (read-only)."""
+        ...
 
     def curve_N(self, coupon: Coupon, material: Material, elongation_mm: NDArray,
                 offset_mm: float = 0.0) -> NDArray: ...
@@ -451,9 +454,6 @@ class CouponFit:
     loo_N_per_m: float | None  # predicted from the other coupons (nominal d + their offset)
     loo_error: float | None  # relative error of the prediction from the others (fit_resin)
 
-    def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
-
 
 @dataclass(frozen=True)
 class ResinFit:
@@ -484,9 +484,6 @@ class CylinderFit:
     max_stretch: float
     loo_error: float | None  # (C1 from the others) / (C1 alone) - 1: the force error predicted
 
-    def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
-
 
 @dataclass(frozen=True)
 class SiliconeFit:
@@ -497,6 +494,16 @@ class SiliconeFit:
     band: float | None
     cylinders: tuple[CylinderFit, ...]
     warnings: tuple[str, ...] = ()
+
+
+def _material_of(keys: set[str], none: str, several: str) -> str:
+    """The one material (key) a fit's tests are all of: CalibrationError `none` without tests,
+    `several` (its {} filled with the keys) when they are of more than one."""
+    if not keys:
+        raise CalibrationError(none)
+    if len(keys) > 1:
+        raise CalibrationError(several.format(", ".join(sorted(keys))))
+    return next(iter(keys))
 
 
 def _normal_terms(t: CouponTest, predictor: CouponPredictor, material: Material,
@@ -519,9 +526,9 @@ def _normal_terms(t: CouponTest, predictor: CouponPredictor, material: Material,
             pp += w * float(np.dot(p, p))
         return pm, pp
     k = t.trial_stiffness_N_per_m
-    p = predictor.protocol_stiffness_N_per_m(t.coupon, material, t.protocol, offset_mm)
+    p_k = predictor.protocol_stiffness_N_per_m(t.coupon, material, t.protocol, offset_mm)
     w = 1.0 / (k.size * float(k.mean()) ** 2)
-    return w * p * float(k.sum()), w * p * p * k.size
+    return w * p_k * float(k.sum()), w * p_k * p_k * k.size
 
 
 def scale_offset_correlation(tests: Sequence[CouponTest], predictor: CouponPredictor,
@@ -546,8 +553,8 @@ def scale_offset_correlation(tests: Sequence[CouponTest], predictor: CouponPredi
 def _offset(tests: Sequence[CouponTest]) -> tuple[float, float | None, int]:
     """Least-squares offset from the calipered coupons: the mean of (calipered - nominal) per
     coupon (each coupon one observation of the printer's bias); its standard error."""
-    diffs = np.array([t.calipered_mean_mm - t.coupon.d_mm for t in tests
-                      if t.calipered_d_mm])
+    diffs = np.array([mean - t.coupon.d_mm for t in tests
+                      if (mean := t.calipered_mean_mm) is not None])
     if diffs.size == 0:
         return 0.0, None, 0
     std = float(np.std(diffs, ddof=1) / math.sqrt(diffs.size)) if diffs.size > 1 else None
@@ -573,14 +580,12 @@ def fit_resin(tests: Sequence[CouponTest], predictor: CouponPredictor | None = N
     Leave-one-out: each coupon predicted from the others' scale and offset at its nominal d,
     as a new design would be; the band is the RMS of those errors.
     """
-    predictor = predictor or LinearPredictor()
-    if not tests:
-        raise CalibrationError("no lattice coupons to fit")
-    resins = sorted({t.resin for t in tests})
-    if len(resins) > 1:
-        raise CalibrationError(f"coupons of more than one resin ({', '.join(resins)}): one "
-                               "calibration fits one resin's modulus; use one samples file each")
-    mat = (materials or {}).get(resins[0]) or resolve_material(resins[0])
+    if predictor is None:
+        predictor = LinearPredictor()
+    resin = _material_of({t.resin for t in tests}, "no lattice coupons to fit",
+                         "coupons of more than one resin ({}): one calibration fits one "
+                         "resin's modulus; use one samples file each")
+    mat = (materials or {}).get(resin) or resolve_material(resin)
     names = [t.name for t in tests]
     if len(set(names)) != len(names):
         raise CalibrationError(f"coupon names must be unique (got {names})")
@@ -677,12 +682,12 @@ def fit_resin(tests: Sequence[CouponTest], predictor: CouponPredictor | None = N
             curve_residual=curve_res, loo_N_per_m=lv, loo_error=le))
     band = None
     if loo:
-        band = math.sqrt(float(np.mean([r.loo_error**2 for r in rows])))
+        band = math.sqrt(float(np.mean([err**2 for _, err in loo.values()])))
         if len(tests) < 5:
             warnings.append(f"band from {len(tests)} coupons: the band itself is uncertain "
                             "(five or more coupons over the diameters in use make it firm)")
     ds = [t.coupon.d_mm for t in tests]
-    return ResinFit(resin=resins[0], predictor=predictor.name, E_nominal_Pa=mat.E_Pa,
+    return ResinFit(resin=resin, predictor=predictor.name, E_nominal_Pa=mat.E_Pa,
                     scale=scale, diameter_offset_mm=delta, offset_fitted=fit_offset,
                     offset_std_mm=delta_std, band=band, d_range_mm=(min(ds), max(ds)),
                     coupons=tuple(rows), warnings=tuple(warnings))
@@ -690,7 +695,8 @@ def fit_resin(tests: Sequence[CouponTest], predictor: CouponPredictor | None = N
 
 def _d_used(t: CouponTest, delta: float) -> float:
     """A coupon's own calipered mean if it has one, else nominal + the fitted offset."""
-    return t.calipered_mean_mm if t.calipered_d_mm else t.coupon.d_mm + delta
+    mean = t.calipered_mean_mm
+    return mean if mean is not None else t.coupon.d_mm + delta
 
 
 def _cylinder_basis(t: CylinderTest) -> list[tuple[NDArray, NDArray]]:
@@ -715,13 +721,10 @@ def fit_silicone(tests: Sequence[CylinderTest],
     the points as the paper reports it; leave-one-out over cylinders."""
     from model.silicone import resolve_silicone
 
-    if not tests:
-        raise CalibrationError("no silicone cylinders to fit")
-    kinds = sorted({t.silicone for t in tests})
-    if len(kinds) > 1:
-        raise CalibrationError(f"cylinders of more than one silicone ({', '.join(kinds)}): one "
-                               "calibration fits one C1")
-    sil = (silicones or {}).get(kinds[0]) or resolve_silicone(kinds[0])
+    silicone = _material_of({t.silicone for t in tests}, "no silicone cylinders to fit",
+                            "cylinders of more than one silicone ({}): one calibration fits "
+                            "one C1")
+    sil = (silicones or {}).get(silicone) or resolve_silicone(silicone)
     parts_of = {t.name: _cylinder_basis(t) for t in tests}
     # the zero point carries no information on C1 (F = 0 there at any C1)
     npts = sum(int(np.sum(c.elongation_mm > 0)) for t in tests for c in t.curves)
@@ -751,6 +754,7 @@ def fit_silicone(tests: Sequence[CylinderTest],
     r2 = 1.0 - ss_res / ss_tot if ss_tot > 0 else float("nan")
     warnings: list[str] = []
     rows = []
+    loo_errors: list[float] = []
     for i, t in enumerate(tests):
         alone = _c1_MPa(*weights([t]))
         sq = sum(float(np.sum(((f - C1 * g) / max(f.max(), 1e-300)) ** 2))
@@ -759,21 +763,22 @@ def fit_silicone(tests: Sequence[CylinderTest],
         loo = None
         if len(tests) >= 2:
             loo = _c1_MPa(*weights([u for j, u in enumerate(tests) if j != i])) / alone - 1.0
+            loo_errors.append(loo)
         lam_max = max(float(1 + c.elongation_mm.max() / t.length_mm) for c in t.curves)
         rows.append(CylinderFit(t.name, alone * 1e3, math.sqrt(sq / n), lam_max, loo))
         if lam_max - 1.0 > sil.elongation_at_break:
             warnings.append(f"cylinder {t.name!r} reaches stretch {lam_max:.3g}, beyond the "
                             f"silicone's elongation at break")
     band = None
-    if len(tests) >= 2:
-        band = math.sqrt(float(np.mean([r.loo_error**2 for r in rows])))
+    if loo_errors:
+        band = math.sqrt(float(np.mean([e**2 for e in loo_errors])))
     else:
         warnings.append("one cylinder: no leave-one-out error, so no band on C1; cast and pull "
                         "a second cylinder from another mix")
     if r2 < 0.98:
         warnings.append(f"R^2 {r2:.4f}: the neo-Hookean law fits these curves poorly (the paper "
                         "reports 0.998); check the stretch range or use a smaller one")
-    return SiliconeFit(silicone=kinds[0], C1_nominal_Pa=sil.C1_Pa, C1_Pa=C1 * 1e6,
+    return SiliconeFit(silicone=silicone, C1_nominal_Pa=sil.C1_Pa, C1_Pa=C1 * 1e6,
                        r_squared=r2, band=band, cylinders=tuple(rows), warnings=tuple(warnings))
 
 
