@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from typing import Any
+from typing import Any, TypeGuard
 
 from dasper.calibration_io import read_calibration
 from dasper.errors import InputError, user_parameters
@@ -67,7 +67,8 @@ def calibrated(calibration_file: str | None, resin_key: str, resin: Material,
     return cal, mat, sil
 
 
-def applies(cal: Calibration | None, resin_key: str) -> bool:
+def applies(cal: Calibration | None, resin_key: str) -> TypeGuard[Calibration]:
+    """Whether `cal` calibrates this resin (true: `cal` is a Calibration)."""
     return cal is not None and cal.resin == resin_key and cal.resin_scale is not None
 
 
@@ -92,32 +93,34 @@ def calibration_section(cal: Calibration | None, resin_key: str, silicone_key: s
 
     A scale absorbs what its model leaves out, so a calibration fitted with another model than
     the prediction's is said so (`model_note`)."""
-    resin_cal = applies(cal, resin_key)
-    sil_cal = cal is not None and cal.silicone == silicone_key and cal.C1_Pa is not None
-    out: dict[str, Any] = {"calibrated": bool(resin_cal or sil_cal)}
+    # the calibration's numbers for these two materials (None: it does not calibrate that one)
+    scale = cal.resin_scale if cal is not None and cal.resin == resin_key else None
+    C1_Pa = cal.C1_Pa if cal is not None and cal.silicone == silicone_key else None
+    out: dict[str, Any] = {"calibrated": scale is not None or C1_Pa is not None}
     if cal is not None:
         out.update(file=cal.source, date=cal.date, samples_file=cal.samples,
                    samples=list(cal.sample_names), model=cal.predictor,
                    warnings=list(cal.warnings))
-    if resin_cal:
-        out["resin"] = {"resin": resin_key, "modulus_scale": cal.resin_scale,
-                        "E_effective_MPa": cal.resin_scale * cal.E_nominal_Pa / 1e6
+    if cal is not None and scale is not None:
+        out["resin"] = {"resin": resin_key, "modulus_scale": scale,
+                        "E_effective_MPa": scale * cal.E_nominal_Pa / 1e6
                         if cal.E_nominal_Pa else None,
                         "diameter_offset_mm": cal.diameter_offset_mm, "band": cal.resin_band,
                         "d_range_mm": list(cal.d_range_mm) if cal.d_range_mm else None}
     else:
         out["resin"] = {"resin": resin_key, "uncalibrated": RESIN_TEST}
-    if sil_cal:
-        out["silicone"] = {"silicone": silicone_key, "C1_kPa": cal.C1_Pa / 1e3,
+    if cal is not None and C1_Pa is not None:
+        out["silicone"] = {"silicone": silicone_key, "C1_kPa": C1_Pa / 1e3,
                            "band": cal.silicone_band}
     else:
         out["silicone"] = {"silicone": silicone_key, "uncalibrated": SILICONE_TEST}
-    if resin_cal and cal.predictor and not cal.predictor.startswith(prediction_model):
+    if (cal is not None and scale is not None and cal.predictor
+            and not cal.predictor.startswith(prediction_model)):
         out["model_note"] = (f"the scale was fitted with the {cal.predictor}; this prediction "
                              f"uses the {prediction_model}: refit with dasper calibrate --model "
                              f"{'linear' if prediction_model == CLOSED_FORM else 'frame'} to "
                              "match them")
-    if cal is not None and not (resin_cal or sil_cal):
+    if cal is not None and scale is None and C1_Pa is None:
         out["note"] = (f"{cal.source} calibrates {cal.resin or '-'} / {cal.silicone or '-'}, "
                        f"not {resin_key} / {silicone_key}: not applied")
     return out
@@ -201,9 +204,10 @@ def actuation_bands(simulate: Callable[[Material, Silicone], Any], resin: Materi
 
 def actuation_band_lines(pressures_kPa: list[float], bands: list[dict[str, list[float]]] | None,
                          cal: Calibration | None) -> list[str]:
+    if cal is None:
+        return ["band: uncalibrated prediction (no band); " + RESIN_TEST]
     if bands is None:
-        return ["band: uncalibrated prediction (no band); " + RESIN_TEST] if cal is None \
-            else [f"band: {cal.source} carries no band (one coupon / one cylinder)"]
+        return [f"band: {cal.source} carries no band (one coupon / one cylinder)"]
     lines = [f"band over the calibration ({cal.source}: resin modulus and C1 at their "
              "leave-one-out bands):"]
     for p, b in zip(pressures_kPa, bands, strict=True):

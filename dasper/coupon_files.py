@@ -3,6 +3,7 @@ and a one-page protocol, written into a temp folder and moved into place (never 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -10,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from cad.checks import FAIL, check_mesh, format_results, worst_status
 from cad.coupon import GRIPS, CouponMesh, block_compliance_ratio, build_coupon
@@ -26,6 +28,7 @@ from cad.exchange import (
 from dasper.calibration_io import read_calibration
 from dasper.errors import InputError, user_parameters, writing
 from model.calibration import (
+    Band,
     Calibration,
     Coupon,
     CouponPredictor,
@@ -54,8 +57,24 @@ class CouponFiles:
         return any(c["status"] == FAIL for c in self.checks)
 
 
+@dataclass(frozen=True)
+class PredictedCurve:
+    """A predicted pull test at the calibrated modulus: the force at each elongation, the band
+    of its protocol stiffness and the force band that follows (None without a band)."""
+
+    elongation_mm: NDArray  # (n,)
+    force_N: NDArray  # (n,)
+    force_low_N: NDArray | None  # (n,), the force at the band's low and high stiffness
+    force_high_N: NDArray | None
+    protocol_stiffness_N_per_m: float
+    band: Band  # of the protocol stiffness, N/m
+    model: str  # the predictor's name
+    E_Pa: float  # the resin modulus the force is at
+    safety: tuple[str, ...] = ()  # the protocol's warnings: where a strand breaks, strands touch
+
+
 def predicted_curve(coupon: Coupon, resin: str, protocol: Protocol, predictor: CouponPredictor,
-                    cal: Calibration | None) -> dict[str, Any]:
+                    cal: Calibration | None) -> PredictedCurve:
     """The predicted pull test at the protocol's increments, with its band (N, N/m): the
     resin calibrated, the strand as printed (nominal + the calibration's offset)."""
     mat = calibrated_material(RESINS[resin], cal, resin)
@@ -66,8 +85,9 @@ def predicted_curve(coupon: Coupon, resin: str, protocol: Protocol, predictor: C
     return curve_with_band(x, f, k, cal, coupon.d_mm, predictor.name, mat.E_Pa)
 
 
-def curve_with_band(elongation_mm, force_N, stiffness_N_per_m: float, cal: Calibration | None,
-                    d_mm: float, model: str, E_Pa: float) -> dict[str, Any]:
+def curve_with_band(elongation_mm: ArrayLike, force_N: ArrayLike, stiffness_N_per_m: float,
+                    cal: Calibration | None, d_mm: float, model: str, E_Pa: float
+                    ) -> PredictedCurve:
     """A predicted curve (already at the calibrated modulus) with the calibration's band."""
     x = np.asarray(elongation_mm, dtype=float)
     f = np.asarray(force_N, dtype=float)
@@ -76,44 +96,45 @@ def curve_with_band(elongation_mm, force_N, stiffness_N_per_m: float, cal: Calib
     k = float(stiffness_N_per_m)
     band = stiffness_band(k, cal, d_mm)
     lo = hi = None
-    if band.low is not None:
+    if band.low is not None and band.high is not None:
         lo, hi = f * band.low / k, f * band.high / k
-    return {"elongation_mm": x, "force_N": f, "force_low_N": lo, "force_high_N": hi,
-            "protocol_stiffness_N_per_m": k, "band": band, "model": model, "E_Pa": E_Pa}
+    return PredictedCurve(elongation_mm=x, force_N=f, force_low_N=lo, force_high_N=hi,
+                          protocol_stiffness_N_per_m=k, band=band, model=model, E_Pa=E_Pa)
 
 
-def _curve_csv(curve: dict[str, Any]) -> str:
-    lines = ["elongation_mm,force_N" + (",force_low_N,force_high_N"
-                                        if curve["force_low_N"] is not None else "")]
-    for i, x in enumerate(curve["elongation_mm"]):
-        row = [f"{x:.6g}", f"{curve['force_N'][i]:.6g}"]
-        if curve["force_low_N"] is not None:
-            row += [f"{curve['force_low_N'][i]:.6g}", f"{curve['force_high_N'][i]:.6g}"]
+def _curve_csv(curve: PredictedCurve) -> str:
+    lo, hi = curve.force_low_N, curve.force_high_N
+    lines = ["elongation_mm,force_N" + (",force_low_N,force_high_N" if lo is not None else "")]
+    for i, x in enumerate(curve.elongation_mm):
+        row = [f"{x:.6g}", f"{curve.force_N[i]:.6g}"]
+        if lo is not None and hi is not None:
+            row += [f"{lo[i]:.6g}", f"{hi[i]:.6g}"]
         lines.append(",".join(row))
     return "\n".join(lines) + "\n"
 
 
-def _short(band, cal: Calibration | None) -> str:
-    if band.low is None:
-        return (f"protocol stiffness {band.value:.3g} N/m, "
-                + ("uncalibrated" if cal is None else f"{Path(cal.source).name}, no band"))
-    return (f"protocol stiffness {band.value:.3g} N/m, band {band.low:.3g}..{band.high:.3g} N/m "
-            f"({Path(cal.source).name})")
+def _short(band: Band, cal: Calibration | None) -> str:
+    text = f"protocol stiffness {band.value:.3g} N/m"
+    if cal is None:
+        return f"{text}, uncalibrated"
+    if band.low is None or band.high is None:
+        return f"{text}, {Path(cal.source).name}, no band"
+    return f"{text}, band {band.low:.3g}..{band.high:.3g} N/m ({Path(cal.source).name})"
 
 
-def _curve_png(curve: dict[str, Any], title: str, model: str, path: Path) -> None:
+def _curve_png(curve: PredictedCurve, title: str, model: str, path: Path) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(6.0, 4.2), dpi=120)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
-    x, f = curve["elongation_mm"], curve["force_N"]
-    if curve["force_low_N"] is not None:
-        ax.fill_between(x, curve["force_low_N"], curve["force_high_N"], color="tab:blue",
+    x, f = curve.elongation_mm, curve.force_N
+    if curve.force_low_N is not None and curve.force_high_N is not None:
+        ax.fill_between(x, curve.force_low_N, curve.force_high_N, color="tab:blue",
                         alpha=0.2, label="calibration band")
     ax.plot(x, f, "o-", color="tab:blue", label=f"predicted: {model}")
-    k = curve["protocol_stiffness_N_per_m"]
+    k = curve.protocol_stiffness_N_per_m
     ax.plot(x, k * x * 1e-3, "--", color="grey",
             label=f"protocol stiffness {k:.4g} N/m")
     ax.set_xlabel("elongation (mm)")
@@ -126,27 +147,25 @@ def _curve_png(curve: dict[str, Any], title: str, model: str, path: Path) -> Non
 
 
 def protocol_markdown(coupon_mesh: CouponMesh, resin: str, protocol: Protocol,
-                      curve: dict[str, Any], checks_text: str, cal: Calibration | None,
-                      command: str, plate_name: str) -> str:
-    """The one-page protocol: print, mount, pull, record, fit."""
+                      curve: PredictedCurve, block_ratio: float, checks_text: str,
+                      cal: Calibration | None, command: str, plate_name: str) -> str:
+    """The one-page protocol: print, mount, pull, record, fit. `block_ratio`: the grip blocks'
+    stretch over the lattice's (cad.coupon.block_compliance_ratio)."""
     g = coupon_mesh.geometry
-    band = curve["band"]
-    model = curve["model"]
+    band = curve.band
+    model = curve.model
     cal_line = (f"Calibration: {cal.label}." if cal is not None
                 else f"Prediction {uncalibrated_note('resin')}.")
+    banded = curve.force_low_N is not None and curve.force_high_N is not None
+    lows = curve.force_low_N if curve.force_low_N is not None else curve.force_N
+    highs = curve.force_high_N if curve.force_high_N is not None else curve.force_N
     rows = "\n".join(
-        f"| {x:g} | {f:.4g} |" + (f" {lo:.4g}..{hi:.4g} |" if curve["force_low_N"] is not None
-                                  else "")
-        for x, f, lo, hi in zip(curve["elongation_mm"], curve["force_N"],
-                                curve["force_low_N"] if curve["force_low_N"] is not None
-                                else curve["force_N"],
-                                curve["force_high_N"] if curve["force_high_N"] is not None
-                                else curve["force_N"], strict=True))
-    head = "| elongation mm | predicted force N |" + (" band N |" if curve["force_low_N"]
-                                                      is not None else "")
-    sep = "|---|---|" + ("---|" if curve["force_low_N"] is not None else "")
-    n_read = len(curve["elongation_mm"])
-    safety = "".join(f"\n- {note}" for note in curve.get("safety", ()))
+        f"| {x:g} | {f:.4g} |" + (f" {lo:.4g}..{hi:.4g} |" if banded else "")
+        for x, f, lo, hi in zip(curve.elongation_mm, curve.force_N, lows, highs, strict=True))
+    head = "| elongation mm | predicted force N |" + (" band N |" if banded else "")
+    sep = "|---|---|" + ("---|" if banded else "")
+    n_read = len(curve.elongation_mm)
+    safety = "".join(f"\n- {note}" for note in curve.safety)
     gauge, side = coupon_mesh.gauge_length_mm, coupon_mesh.block_side_mm
     block_h, pin, vent = coupon_mesh.block_height_mm, GRIPS.pin_hole_d_mm.value, \
         GRIPS.vent_d_mm.value
@@ -179,7 +198,7 @@ centred on the {FORM3.name} plate), `predicted-curve.csv` and `.png`, `checks.js
   clamp (or on the hook) of the force gauge on the linear stage. Align the coupon's axis with
   the stage's travel; a tilted coupon bends.
 - With the coupon hanging unloaded, zero the gauge and the elongation reading.
-- The blocks are stiff next to the lattice: their stretch is {curve['block_ratio']:.2g} of the
+- The blocks are stiff next to the lattice: their stretch is {block_ratio:.2g} of the
   lattice's (solid blocks, F L / (E A)).
 
 ## 4. Pull
@@ -223,7 +242,7 @@ different diameters give a leave-one-out band; five make it firm (docs/calibrati
 
 
 def write_coupon_files(out_dir: str | Path, geometry: LatticeGeometry, resin: str,
-                       protocol: Protocol, curve: dict[str, Any], cal: Calibration | None,
+                       protocol: Protocol, curve: PredictedCurve, cal: Calibration | None,
                        command: str, force: bool = False, tolerance_mm: float | None = None,
                        progress: Callable[[str], None] | None = None) -> CouponFiles:
     """Build, check and write the coupon's files into `out_dir` (ValueError on bad input).
@@ -236,8 +255,7 @@ def write_coupon_files(out_dir: str | Path, geometry: LatticeGeometry, resin: st
     say("building the coupon")
     kwargs = {} if tolerance_mm is None else {"tolerance_mm": tolerance_mm}
     mesh = build_coupon(geometry, **kwargs)
-    curve = {**curve, "block_ratio": block_compliance_ratio(
-        mesh, curve["protocol_stiffness_N_per_m"], curve["E_Pa"])}
+    block_ratio = block_compliance_ratio(mesh, curve.protocol_stiffness_N_per_m, curve.E_Pa)
     resin_name = RESINS[resin].name
     plate_name = plate_file_name(resin_name)
     with writing(out), staged_folder(out, force=force) as work:
@@ -257,16 +275,16 @@ def write_coupon_files(out_dir: str | Path, geometry: LatticeGeometry, resin: st
                    + ", ".join(f"{r.name} {r.status}" for r in results if r.status != "pass"))
         (work / "predicted-curve.csv").write_text(_curve_csv(curve))
         _curve_png(curve, f"coupon d {g.d1_mm:g}/{g.d2_mm:g} mm, R {g.radius_mm:g} mm, alpha "
-                   f"{g.alpha_deg:.3g} deg, n {g.layers}\n{_short(curve['band'], cal)}",
-                   curve["model"], work / "predicted-curve.png")
+                   f"{g.alpha_deg:.3g} deg, n {g.layers}\n{_short(curve.band, cal)}",
+                   curve.model, work / "predicted-curve.png")
         (work / "protocol.md").write_text(protocol_markdown(
-            mesh, resin, protocol, curve, summary, cal, command, plate_name))
+            mesh, resin, protocol, curve, block_ratio, summary, cal, command, plate_name))
     return CouponFiles(
         out_dir=out, files=sorted(p.name for p in out.iterdir()), checks=checks,
-        predicted_N_per_m=curve["protocol_stiffness_N_per_m"], band=curve["band"].to_dict(),
-        curve={"elongation_mm": [float(v) for v in curve["elongation_mm"]],
-               "force_N": [float(v) for v in curve["force_N"]]},
-        notes=[curve["band"].text()])
+        predicted_N_per_m=curve.protocol_stiffness_N_per_m, band=curve.band.to_dict(),
+        curve={"elongation_mm": [float(v) for v in curve.elongation_mm],
+               "force_N": [float(v) for v in curve.force_N]},
+        notes=[curve.band.text()])
 
 
 def coupon_files_dict(res: CouponFiles) -> dict[str, Any]:
@@ -311,7 +329,7 @@ def coupon_run_outputs(out_dir: str | Path | None, res: dict[str, Any], geometry
     if contact and contact.get("stroke_mm") is not None:
         safety.append(f"Strands are predicted to touch at {contact['stroke_mm']:.2f} mm: the "
                       "curve beyond is not the model's.")
-    curve["safety"] = tuple(safety)
+    curve = dataclasses.replace(curve, safety=tuple(safety))
     g = geometry
     d = f"--d {g.d1_mm:g}" if g.symmetric else f"--d1 {g.d1_mm:g} --d2 {g.d2_mm:g}"
     command = (f"dasper coupon {d} --radius-mm {g.radius_mm:g} --angle-deg {g.alpha_deg:.6g} "

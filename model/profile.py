@@ -470,7 +470,7 @@ def _path_diameters(t: float, base: float, dmin: float, dmax: float) -> tuple[fl
     return (stiff, soft) if t >= 0 else (soft, stiff)
 
 
-def _valid_path_values(state_at: Callable[[float], Any], ts: Sequence[float], sts: Sequence,
+def _valid_path_values(state_at: Callable[[float], Any], ts: NDArray, sts: Sequence,
                        value_of: Callable[[Any], float]) -> list[float]:
     """The values of the valid states sampled at path parameters `ts`, and of the last valid
     state at every valid/invalid change between samples (found by bisection): the reach ends

@@ -14,9 +14,10 @@ import math
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
+from typing import TypedDict
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -98,10 +99,21 @@ def _gap_force_N(mesh, model, state, gap: int) -> float:
     return float(-f[first, 2].sum())
 
 
+class FrameCurve(TypedDict):
+    """`frame_curve`'s result: per stretch (the arrays, in the order asked), and the lattice."""
+
+    stretch: NDArray
+    f: NDArray  # F_half R^2 / (E I)
+    surface_strain: NDArray  # largest strand fibre strain
+    converged: NDArray  # bool
+    d_mm: float
+    length_mm: float
+
+
 def frame_curve(
     case: str, alpha_deg: float, fill: float, stretches: ArrayLike, R_mm: float = 7.5,
     material="flexible-resin", elements: int = ELEMENTS_PER_SEGMENT,
-) -> dict[str, NDArray]:
+) -> FrameCurve:
     """Half-lattice force of the nonlinear frame at `stretches` (any order, 0.8..2.2).
 
     Returns ``stretch``, ``f`` (F_half R^2 / (E I)), ``surface_strain`` (largest strand fibre
@@ -229,6 +241,9 @@ class HalfLaw:
     value: NDArray
     slope: NDArray
     strain: NDArray
+    # derived in __post_init__: the Hermite coefficients (design * interval, 4) and the node step
+    _coef: NDArray = field(init=False, repr=False, compare=False)
+    _h: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         # per-interval cubic coefficients in t = (lambda - node_j) / h (Hermite form), flat
