@@ -122,6 +122,22 @@ def test_csv_samples_recover_scale_and_C1(tmp_path):
     assert "one cylinder" in res.stdout  # flagged: no band on C1
 
 
+def two_coupons(a_N_per_m: float, b_N_per_m: float, b_resin: str | None = None) -> str:
+    """A samples file of two coupons, "a" (d 0.74 mm) and "b" (d 1.66 mm, of `b_resin` if
+    given), one stiffness each."""
+    resin = f'resin = "{b_resin}"\n        ' if b_resin else ""
+    return f"""
+        [[coupon]]
+        name = "a"
+        d_mm = 0.74
+        stiffness_N_per_m = {a_N_per_m}
+        [[coupon]]
+        name = "b"
+        d_mm = 1.66
+        {resin}stiffness_N_per_m = {b_N_per_m}
+        """
+
+
 REFUSALS = {
     "one point": ("""
         [[coupon]]
@@ -130,37 +146,10 @@ REFUSALS = {
         """, "one measurement"),
     "trade-off": ("""
         [fit]
-        diameter_offset = true
-        [[coupon]]
-        name = "a"
-        d_mm = 0.74
-        stiffness_N_per_m = 5.52
-        [[coupon]]
-        name = "b"
-        d_mm = 1.66
-        stiffness_N_per_m = 109.66
-        """, "trades off with the modulus scale"),
-    "units": ("""
-        [[coupon]]
-        name = "a"
-        d_mm = 0.74
-        stiffness_N_per_m = 0.00552
-        [[coupon]]
-        name = "b"
-        d_mm = 1.66
-        stiffness_N_per_m = 0.10966
-        """, "units look wrong"),
-    "mixed resins": ("""
-        [[coupon]]
-        name = "a"
-        d_mm = 0.74
-        stiffness_N_per_m = 5.52
-        [[coupon]]
-        name = "b"
-        d_mm = 1.66
-        resin = "flexible-80a"
-        stiffness_N_per_m = 109.66
-        """, "more than one resin"),
+        diameter_offset = true""" + two_coupons(5.52, 109.66),
+                  "trades off with the modulus scale"),
+    "units": (two_coupons(0.00552, 0.10966), "units look wrong"),
+    "mixed resins": (two_coupons(5.52, 109.66, b_resin="flexible-80a"), "more than one resin"),
     "unknown key": ("""
         [[coupon]]
         d_mm = 0.74
