@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from typing import Any, TypeGuard
+from typing import TYPE_CHECKING, Any, TypeGuard
 
 from dasper.calibration_io import read_calibration
 from dasper.errors import InputError, user_parameters
@@ -21,6 +21,11 @@ from model.calibration import (
     stiffness_band,
 )
 from model.constants import Material, Silicone
+from model.geometry import LatticeGeometry
+
+if TYPE_CHECKING:  # the design record imports this module (design_section) at run time
+    from dasper.design_record import Design
+    from dasper.spec import Spec
 
 CALIBRATION_HELP = ("A calibration file from dasper calibrate: the fitted resin modulus, the "
                     "as-printed diameter offset, the silicone's C1, and the band every "
@@ -221,7 +226,8 @@ def actuation_band_lines(pressures_kPa: list[float], bands: list[dict[str, list[
 # dasper design: the report's calibration section
 
 
-def cad_geometry(lattice: Any, cal: Calibration | None, resin_key: str) -> Any:
+def cad_geometry(lattice: LatticeGeometry, cal: Calibration | None, resin_key: str
+                 ) -> LatticeGeometry:
     """The lattice to draw: the solved (as-printed) strands less the calibration's offset."""
     if not applies(cal, resin_key) or cal.diameter_offset_mm == 0.0:
         return lattice
@@ -229,10 +235,10 @@ def cad_geometry(lattice: Any, cal: Calibration | None, resin_key: str) -> Any:
                                d2_mm=nominal_mm(lattice.d2_mm, cal, resin_key))
 
 
-def design_section(design: Any) -> dict[str, Any]:
+def design_section(design: Design) -> dict[str, Any]:
     """report.json's "calibration": the file, date and samples (or "uncalibrated" and the test
     that calibrates), the band of the solved stiffness and of every actuation state."""
-    cal = getattr(design, "calibration", None)
+    cal = design.calibration
     resin_key = design.spec.get("materials", "resin")
     silicone_key = design.spec.get("materials", "silicone")
     section = calibration_section(cal, resin_key, silicone_key)
@@ -334,7 +340,7 @@ def spec_calibration_path(value: str | None, spec_source: str) -> str | None:
     return str(spec_file.parent / p) if spec_file.is_file() else str(p)
 
 
-def design_materials(spec: Any, resin: Material, silicone: Silicone
+def design_materials(spec: Spec, resin: Material, silicone: Silicone
                      ) -> tuple[Calibration | None, Material, Silicone]:
     """The design's calibration (`[materials] calibration`) and the materials it sets."""
     m = spec.values["materials"]

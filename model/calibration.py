@@ -731,8 +731,10 @@ def fit_silicone(tests: Sequence[CylinderTest],
     if npts < 2:
         raise CalibrationError("one point cannot fit C1: give the whole force-elongation curve")
 
-    def weights(ts: Sequence[CylinderTest]) -> tuple[list, list]:
-        parts, w = [], []
+    def weights(ts: Sequence[CylinderTest]
+                ) -> tuple[list[tuple[NDArray, NDArray]], list[float]]:
+        parts: list[tuple[NDArray, NDArray]] = []
+        w: list[float] = []
         for t in ts:
             n = sum(f.size for _, f in parts_of[t.name])
             for g, f in parts_of[t.name]:
