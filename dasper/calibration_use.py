@@ -23,8 +23,7 @@ from model.calibration import (
 from model.constants import Material, Silicone
 from model.geometry import LatticeGeometry
 
-if TYPE_CHECKING:  # the design record imports this module (design_section) at run time
-    from dasper.design_record import Design
+if TYPE_CHECKING:
     from dasper.spec import Spec
 
 CALIBRATION_HELP = ("A calibration file from dasper calibrate: the fitted resin modulus, the "
@@ -235,9 +234,12 @@ def cad_geometry(lattice: LatticeGeometry, cal: Calibration | None, resin_key: s
                                d2_mm=nominal_mm(lattice.d2_mm, cal, resin_key))
 
 
-def design_section(design: Design) -> dict[str, Any]:
+def design_section(design: Any) -> dict[str, Any]:
     """report.json's "calibration": the file, date and samples (or "uncalibrated" and the test
-    that calibrates), the band of the solved stiffness and of every actuation state."""
+    that calibrates), the band of the solved stiffness and of every actuation state.
+
+    `design`: a dasper.design_record.Design, untyped here because that module imports this
+    one (a type import back would be an import cycle, tests/test_layers.py)."""
     cal = design.calibration
     resin_key = design.spec.get("materials", "resin")
     silicone_key = design.spec.get("materials", "silicone")
