@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from benchmarks.timing import best_time
-from model.constants import RESINS
+from model.constants import DEFAULT_RESIN, RESINS
 from model.frame import (
     DEFAULT_ELEMENTS_PER_SEGMENT,
     lattice_frame,
@@ -51,15 +51,11 @@ def time_frame(
 ) -> tuple[float, float]:
     """Seconds for one whole-lattice frame solve (with its condition estimate), and its K."""
     c = CASE
+    geo = LatticeGeometry(c["radius_mm"], c["alpha_deg"], int(c["layers"]), c["d_mm"], c["d_mm"])
 
     def run() -> float:
-        res = lattice_frame(
-            c["d_mm"], c["d_mm"], c["radius_mm"], c["alpha_deg"], int(c["layers"]),
-            elements_per_segment=elements_per_segment,
-        )
-        if not res.converged:
-            raise ArithmeticError(f"frame benchmark solve did not converge: {res}")
-        return res.stiffness_N_per_m
+        return lattice_frame(geo, elements_per_segment=elements_per_segment).checked() \
+            .stiffness_N_per_m
 
     return best_time(run, repeat)
 
@@ -108,12 +104,8 @@ def speed_report() -> str:
 
 def _frame_pair(geo: LatticeGeometry, n_el: int, plate: str = "clamped") -> tuple[Any, float]:
     """Frame result at n_el and the Richardson-extrapolated stiffness from n_el and 2 n_el."""
-    args = (geo.d1_mm, geo.d2_mm, geo.radius_mm, geo.alpha_deg, geo.layers)
-    coarse = lattice_frame(*args, elements_per_segment=n_el, plate=plate)
-    fine = lattice_frame(*args, elements_per_segment=2 * n_el, plate=plate)
-    for r in (coarse, fine):
-        if not r.converged:
-            raise ArithmeticError(f"frame solve unreliable for {geo}: {r}")
+    coarse = lattice_frame(geo, elements_per_segment=n_el, plate=plate).checked()
+    fine = lattice_frame(geo, elements_per_segment=2 * n_el, plate=plate).checked()
     return fine, richardson_stiffness(coarse.stiffness_N_per_m, fine.stiffness_N_per_m)
 
 
@@ -157,7 +149,7 @@ def actuator_table(n_el: int = DEFAULT_ELEMENTS_PER_SEGMENT) -> str:
     rows = [head]
     cases = [
         ("sym 1.5", Actuator(d1_mm=1.5, d2_mm=1.5).lattice, ("clamped",)),
-        ("DAS-PER A", Actuator(d1_mm=1.5, d2_mm=2.0).lattice, ("clamped", "guided")),
+        ("DAS-PER A", Actuator().lattice, ("clamped", "guided")),  # model.constants.PAPER
         ("DAS-PER B", Actuator(d1_mm=1.0, d2_mm=2.0).lattice, ("clamped",)),
         # an odd layer count: the end joints sit on x = 0 and the plate wants to slide
         ("A, n 15", LatticeGeometry(7.5, alpha_for_length_deg(7.5, 15, 50.0), 15, 1.5, 2.0),
@@ -188,7 +180,7 @@ def convergence(
     elements: tuple[int, ...] = (2, 4, 8, 16, 32, 64),
 ) -> str:
     """Markdown table: one segment, frame / closed form - 1 against elements, and N^2 x error."""
-    mat = RESINS["flexible-resin"]
+    mat = RESINS[DEFAULT_RESIN]
     head = "| alpha deg | R mm | d mm | " + " | ".join(f"N={n}" for n in elements)
     head += " | N^2 err at N=64 | rate 32->64 |\n|" + "---|" * (3 + len(elements) + 2)
     rows = [head]
@@ -211,7 +203,7 @@ def conditioning(
     diameters: tuple[float, ...] = (1.0, 0.1, 0.03, 0.01, 0.003, 0.001),
 ) -> str:
     """Markdown table: where the frame solve's reliability flag trips as strands get thin."""
-    mat = RESINS["flexible-resin"]
+    mat = RESINS[DEFAULT_RESIN]
     head = (
         "| model | terms | d mm | cond est. | residual | converged | error vs closed form |\n"
         "|---|---|---|---|---|---|---|"
@@ -227,7 +219,7 @@ def conditioning(
                 f"{seg.compliance_m_per_N / ref - 1:+.3e} |"
             )
         for d in diameters:
-            lat = lattice_frame(d, d, 5.0, 15.0, 20, terms=terms)
+            lat = lattice_frame(LatticeGeometry(5.0, 15.0, 20, d, d), terms=terms)
             ref = float(lattice_stiffness_N_per_m(d, 5.0, 15.0, 20, terms=terms))
             rows.append(
                 f"| lattice R 5 alpha 15 n 20 N 16 | {terms} | {d:g} | "
@@ -246,10 +238,8 @@ def joint_profile(
     stretch of each gap against the closed form's per-layer compliance c_seg / 4, and the
     joint rotation. Shows where the closed form's interior-joint conditions hold.
     """
-    mat = RESINS["flexible-resin"]
-    res = lattice_frame(d_mm, d_mm, radius_mm, alpha_deg, layers)
-    if not res.converged:
-        raise ArithmeticError(f"frame solve unreliable: {res}")
+    mat = RESINS[DEFAULT_RESIN]
+    res = lattice_frame(LatticeGeometry(radius_mm, alpha_deg, layers, d_mm, d_mm)).checked()
     c_layer = float(segment_compliance_m_per_N(d_mm, radius_mm, alpha_deg, mat.E_Pa,
                                                mat.poisson)) / 4 * 1e3  # mm/N
     if res.joint_translation_mm_per_N is None or res.joint_rotation_rad_per_N is None:
