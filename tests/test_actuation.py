@@ -6,37 +6,25 @@ import math
 
 import numpy as np
 import pytest
+from actuation_cases import DMAX, DMIN, act, diam
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from benchmarks.naive_actuation import convergence_map
-from model.actuation import (
-    PAPER_PRESSURES_KPA,
-    RESIDUAL_TOL,
-    ActuationModel,
-    centreline_and_sides,
-    inverse_design,
-    plot_shapes,
-    simulate,
-    solve_equilibrium,
-    sweep,
-)
-from model.constants import PAPER, RESINS, SILICONES, STRANDS
-from model.geometry import Actuator
+from dasper.render import plot_shapes
+from model.actuation import PAPER_PRESSURES_KPA, ActuationModel, simulate
+from model.constants import PAPER, RESINS, SILICONES
+from model.equilibrium import RESIDUAL_TOL, newton, solve_equilibrium
+from model.inverse import inverse_design
 from model.silicone import section_force_moment_quadrature
+from model.states import centreline_and_sides
 from model.stiffness import UnreachableTarget, lattice_stiffness_N_per_m
 
-DMIN, DMAX = STRANDS.min_diameter_mm.value, STRANDS.max_diameter_mm.value
-diam = st.floats(DMIN, DMAX)
 pressure = st.floats(5.0, 80.0)
 FEW = settings(max_examples=15, deadline=None)
 #: the paper's model: linear springs, no strand load (its closed-form properties are tested here;
 #: tests/test_actuation_nonlinear.py tests the default)
 PAPER_MODEL = {"lattice_law": "linear", "strand_model": "none"}
-
-
-def act(d1, d2):
-    return Actuator(d1_mm=d1, d2_mm=d2)
 
 
 def test_zero_pressure_is_the_straight_unstretched_robot():
@@ -50,7 +38,7 @@ def test_zero_pressure_is_the_straight_unstretched_robot():
 @FEW
 @given(d=diam, p=pressure)
 def test_equal_diameters_do_not_bend_exactly(d, p):
-    s = simulate(act(d, d), [p]).states[0]
+    s = simulate(act(d, d), [p], **PAPER_MODEL).states[0]
     assert s.theta_per_mm == 0.0 and s.bend_angle_deg == 0.0 and s.bend_radius_mm is None
     assert s.tip_mm[0] == 0.0 and s.elongation_mm > 0 and s.converged
 
@@ -101,29 +89,32 @@ def test_equilibrium_holds_with_an_independent_quadrature(d1, d2, p):
     assert abs(float(M)) < 1e-10 * Fp * a.ro_mm
 
 
-def test_pressure_order_and_vectorized_sweep_agree_with_single_runs():
+def test_the_public_entry_keeps_its_names_and_imports_no_inverse():
+    import model.actuation
+    import model.balance
+    import model.states
+
+    for name in model.actuation.__all__:
+        assert hasattr(model.actuation, name), name
+    assert model.actuation.ActuationState is model.states.ActuationState
+    assert model.actuation.ActuationModel is model.balance.ActuationModel
+    # the inverse builds on the forward model, not the other way round (tests/test_layers.py)
+    assert not hasattr(model.actuation, "inverse_design")
+
+
+def test_pressure_order_does_not_change_a_state():
+    # (the vectorized sweep against single runs: tests/test_actuation_nonlinear.py)
     p = [80.0, 0.0, 35.0, 35.0]
     r = simulate(act(1.2, 2.1), p)
     assert [s.pressure_kPa for s in r.states] == p
     ref = simulate(act(1.2, 2.1), [35.0]).states[0]
     assert r.states[2].bend_angle_deg == pytest.approx(ref.bend_angle_deg, rel=1e-10)
-    d1 = np.array([[0.7, 1.2], [2.0, 2.4]])
-    d2 = np.array([[2.0, 2.1], [0.9, 2.4]])
-    out = sweep(d1, d2, [20.0, 80.0])
-    assert out["bend_angle_deg"].shape == (2, 2, 2)
-    for i in range(2):
-        for j in range(2):
-            s = simulate(act(d1[i, j], d2[i, j]), [80.0]).states[0]
-            assert out["bend_angle_signed_deg"][1, i, j] == pytest.approx(
-                s.bend_angle_signed_deg, rel=1e-9, abs=1e-12)
-            assert out["elongation_mm"][1, i, j] == pytest.approx(s.elongation_mm, rel=1e-10)
 
 
 def test_newton_converges_without_continuation_from_the_unloaded_state():
     # the potential is convex, so the damped Newton converges from any start: one jump 0 -> 120
-    import model.actuation as A
     m = ActuationModel.of(act(0.6, 2.4), **PAPER_MODEL)
-    a, b, res, _it, _J = A._newton(m, np.ones(1), np.zeros(1), np.array([120.0]))
+    a, b, res, _it, _J = newton(m, np.ones(1), np.zeros(1), np.array([120.0]))
     ref = solve_equilibrium(m, [120.0])
     assert res[0] < RESIDUAL_TOL
     assert a[0] == pytest.approx(ref["stretch_centre"][0], rel=1e-10)
