@@ -1,0 +1,159 @@
+"""The one solve service (dasper/solve.py): `dasper solve`, `dasper simulate` and the design
+pipeline all find their diameters through it, so what they print and write must not change
+when their solving moved there.
+
+tests/data/solve_before.json holds what the commands printed (JSON and text) and what
+`pipeline.resolve` put in report.json's "solved" section on main before the move (commit
+d488e3b), written by `python tests/test_solve_service.py --write`. Tolerance: a relative 1e-12,
+i.e. the same numbers to the last digit but for a summation's rounding; a model change that
+moves them on purpose regenerates the file in the same commit.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data"
+BEFORE = DATA / "solve_before.json"
+#: a calibration written once by `dasper calibrate examples/calibration/paper-coupons.toml
+#: -o tests/data/paper-coupons-linear.cal.toml --model linear`
+CAL = DATA / "paper-coupons-linear.cal.toml"
+CAL_MARK = "<calibration file>"
+REL = 1e-12  # see the module docstring
+
+#: name -> the command line (after `dasper`); CAL_MARK stands for the calibration file
+CLI_CASES = {
+    "stiffness": ["solve", "--stiffness", "25"],
+    "stiffness_table2": ["solve", "--stiffness", "25", "--radius-mm", "5", "--layers", "10"],
+    "stiffness_corrected": ["solve", "--stiffness", "25", "--fidelity", "corrected"],
+    "stiffness_resin_override": ["solve", "--stiffness", "25", "--E-mpa", "12", "--poisson",
+                                 "0.45"],
+    "half_stiffness": ["solve", "--half-stiffness", "2,6"],
+    "stiffness_calibrated": ["solve", "--stiffness", "25", "--radius-mm", "5", "--layers", "10",
+                             "--calibration", CAL_MARK],
+    "bend_angle": ["solve", "--bend-angle-deg", "15", "--pressure-kpa", "80"],
+    "bend_two_diameters": ["solve", "--bend-angle-deg", "10", "--elongation-mm", "15",
+                           "--pressure-kpa", "80"],
+    "bend_calibrated": ["solve", "--bend-angle-deg", "15", "--pressure-kpa", "80",
+                        "--calibration", CAL_MARK],
+    "at_stroke": ["solve", "--stiffness", "7", "--at-stroke-mm", "5", "--radius-mm", "5",
+                  "--layers", "4"],
+    "simulate_diameters": ["simulate", "--d1", "1.5", "--d2", "2.0"],
+    "simulate_pressures_calibrated": ["simulate", "--d1", "1.0", "--d2", "2.0", "--pressure-kpa",
+                                      "40,80", "--calibration", CAL_MARK],
+}
+
+#: name -> (spec file or None for the built-in default, overrides "section.key=value")
+SPEC_CASES = {
+    "default": (None, []),
+    "das_per_b": ("examples/das-per-b.toml", []),
+    "stiffness_target": ("examples/stiffness-target.toml", []),
+    "table2": ("examples/table2-1.11mm.toml", []),
+    "bend_target": ("examples/bend-target.toml", []),
+    "profile_pressure": ("examples/profile-pressure.toml", []),
+    "half_stiffness": (None, ["target.half_stiffness_N_per_m=[3.0, 5.0]"]),
+    "stiffness_corrected": ("examples/stiffness-target.toml", ["simulation.fidelity=corrected"]),
+    "overrides": ("examples/stiffness-target.toml",
+                  ["materials.resin_E_MPa=12.0", "materials.resin_poisson=0.45"]),
+    "silicone_override": ("examples/bend-target.toml", ["materials.silicone_C1_kPa=11.5"]),
+    "calibrated": ("examples/stiffness-target.toml", [f"materials.calibration={CAL_MARK}"]),
+}
+#: report.json keys that are timings, not results
+TIMINGS = ("stiffness_runtime_s",)
+
+
+def run_cli(args: list[str]) -> dict:
+    from dasper.cli import main
+
+    res = CliRunner().invoke(main, [str(CAL) if a == CAL_MARK else a for a in args])
+    return {"exit_code": res.exit_code, "stdout": res.stdout.replace(str(CAL), CAL_MARK)}
+
+
+def cli_outputs(args: list[str]) -> dict:
+    """What `dasper ARGS --json` and `dasper ARGS` print."""
+    js, text = run_cli([*args, "--json"]), run_cli(args)
+    return {"exit_code": [js["exit_code"], text["exit_code"]],
+            "json": json.loads(js["stdout"]), "text": text["stdout"]}
+
+
+def solved_section(spec_file: str | None, overrides: list[str]) -> dict:
+    """report.json's "solved" section, as `dasper design` writes it, without its timings."""
+    from dasper.pipeline import resolve
+    from dasper.spec import parse, parse_assignment, read, with_overrides
+
+    spec = read(ROOT / spec_file) if spec_file else parse({}, source="built-in default")
+    assignments = [parse_assignment(o.replace(CAL_MARK, str(CAL))) for o in overrides]
+    if assignments:
+        spec = with_overrides(spec, assignments)
+    solved = resolve(spec).solved
+    for key in TIMINGS:
+        assert solved.pop(key) >= 0
+    return json.loads(json.dumps(solved))  # tuples -> lists, as report.json has them
+
+
+def same(got, want, path: str = "") -> None:
+    """Equal to REL for floats, exactly for everything else; names the first difference."""
+    if isinstance(want, float) and isinstance(got, float):
+        assert math.isclose(got, want, rel_tol=REL, abs_tol=0.0) or got == want, (
+            f"{path}: {got!r} != {want!r}")
+    elif isinstance(want, dict):
+        assert isinstance(got, dict) and list(got) == list(want), (
+            f"{path}: keys {list(got) if isinstance(got, dict) else got} != {list(want)}")
+        for k in want:
+            same(got[k], want[k], f"{path}.{k}")
+    elif isinstance(want, list):
+        assert isinstance(got, list) and len(got) == len(want), f"{path}: {got!r} != {want!r}"
+        for i, (g, w) in enumerate(zip(got, want, strict=True)):
+            same(g, w, f"{path}[{i}]")
+    else:
+        assert got == want, f"{path}: {got!r} != {want!r}"
+
+
+@pytest.fixture(scope="module")
+def before() -> dict:
+    return json.loads(BEFORE.read_text())
+
+
+def test_the_comparison_trips_on_the_last_digit_and_on_a_key():
+    same({"a": [1.0, "x"]}, {"a": [1.0, "x"]})
+    with pytest.raises(AssertionError, match=r"\.a\[0\]"):
+        same({"a": [1.0 + 1e-10]}, {"a": [1.0]})
+    with pytest.raises(AssertionError, match="keys"):
+        same({"b": 1.0}, {"a": 1.0})
+    with pytest.raises(AssertionError, match="keys"):  # key order is part of the interface
+        same({"b": 1.0, "a": 2.0}, {"a": 2.0, "b": 1.0})
+
+
+@pytest.mark.parametrize("name", sorted(CLI_CASES))
+def test_cli_prints_what_it_printed_before(name, before):
+    same(cli_outputs(CLI_CASES[name]), before["cli"][name], name)
+
+
+@pytest.mark.parametrize("name", sorted(SPEC_CASES))
+def test_report_solved_section_is_unchanged(name, before):
+    same(solved_section(*SPEC_CASES[name]), before["spec"][name], name)
+
+
+def write_before() -> None:
+    data = {
+        "_source": "python tests/test_solve_service.py --write (see the module docstring)",
+        "cli": {name: cli_outputs(args) for name, args in CLI_CASES.items()},
+        "spec": {name: solved_section(*case) for name, case in SPEC_CASES.items()},
+    }
+    BEFORE.write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")
+
+
+if __name__ == "__main__":
+    if sys.argv[1:] != ["--write"]:
+        sys.exit("usage: python tests/test_solve_service.py --write")
+    sys.path.insert(0, str(ROOT))
+    write_before()
+    subprocess.run(["git", "-C", str(ROOT), "status", "--short", str(BEFORE)], check=False)
