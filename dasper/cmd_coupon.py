@@ -16,10 +16,9 @@ from typing import Any
 import click
 import numpy as np
 
-from dasper.cmd_model import resolve_geometry, resolve_resin
 from dasper.design_record import _finite_json  # a diverged, flagged state's NaN -> null
 from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input, user_parameters
-from dasper.options import Quantity
+from dasper.options import Quantity, lattice_geometry, resolve_resin
 from model.calibration import LINEAR_REGION_TOLERANCE, linear_run_length
 from model.constants import DEFAULT_RESIN, RESINS
 from model.corotational import (
@@ -193,77 +192,6 @@ def result_lines(res: dict[str, Any]) -> list[str]:
     return lines
 
 
-#: fidelities whose small-strain stiffness `solve --at-stroke-mm` can carry to a stroke: the
-#: solid one takes minutes per design and the carry needs several designs
-AT_STROKE_FIDELITIES = ("closed-form", "corrected", "frame")
-
-
-def check_at_stroke(stroke_mm: float, stiffness: float | None, fidelity: str) -> None:
-    """Refuse `solve --at-stroke-mm` input before any solve starts."""
-    if stiffness is None:
-        raise InputError("--at-stroke-mm goes with --stiffness (a symmetric coupon)")
-    if fidelity not in AT_STROKE_FIDELITIES:
-        raise InputError(f"--at-stroke-mm works with --fidelity {', '.join(AT_STROKE_FIDELITIES)}"
-                         f" (got {fidelity!r})")
-    if not (math.isfinite(stroke_mm) and stroke_mm > 0):
-        raise InputError(f"--at-stroke-mm must be a finite number > 0 mm (got {stroke_mm:g})")
-
-
-def diameter_at_stroke(geo, mat, fidelity: str, target_N_per_m: float, stroke_mm: float,
-                       quiet: bool = True,
-                       elements_per_segment: int = DEFAULT_COUPON_ELEMENTS) -> dict[str, Any]:
-    """The symmetric lattice whose stiffness at `stroke_mm` of the coupon pull is the target.
-
-    The stiffness at a stroke S is the secant F(S) / S of the free coupon (clamped plate) on
-    the nonlinear frame. It is carried to the chosen fidelity through the frame's stiffening
-    factor: K_S(d) = K_fidelity(d) * (F(S) / S) / K_0,frame(d), so the small-strain design basis
-    (closed form, corrected, frame) keeps its meaning and only the large-stretch factor is the
-    frame's. Solved for d by fixed-point steps d <- d (target / K_S(d))^(1/4) (K ~ d^4 at small
-    strain), from `geo`'s diameter, to 1e-4 relative. Progress on stderr unless `quiet`.
-    """
-    import dataclasses
-
-    from model.fidelity import estimate_stiffness
-
-    check_at_stroke(stroke_mm, target_N_per_m, fidelity)
-    d = geo.d1_mm
-    history = []
-    for _ in range(12):
-        g = dataclasses.replace(geo, d1_mm=d, d2_mm=d)
-        k_small = estimate_stiffness(g, mat, fidelity).stiffness_N_per_m
-        curve = coupon_test(d, d, g.radius_mm, g.alpha_deg, g.layers, stroke_mm, stroke_mm, mat,
-                            elements_per_segment)
-        factor = curve.force_N[-1] / (stroke_mm * 1e-3) / curve.small_strain_stiffness_N_per_m
-        k_at = k_small * factor
-        history.append((d, k_at))
-        if not quiet:
-            click.echo(f"at-stroke design ({fidelity}): d {d:.5g} mm gives {k_at:.5g} N/m at "
-                       f"{stroke_mm:g} mm", err=True)
-        if abs(k_at / target_N_per_m - 1.0) < 1e-4:
-            return {"geometry": g, "stroke_mm": stroke_mm, "stiffness_at_stroke_N_per_m": k_at,
-                    "small_strain_stiffness_N_per_m": k_small, "stiffening_factor": factor,
-                    "max_strand_strain": float(curve.max_surface_strain[-1]),
-                    "contact_stroke_mm": None if math.isnan(curve.contact_stroke_mm)
-                    else float(curve.contact_stroke_mm),
-                    "iterations": len(history),
-                    "method": "secant F(S)/S of the free coupon on the nonlinear frame, as a "
-                              f"factor on the {fidelity} small-strain stiffness"}
-        d *= (target_N_per_m / k_at) ** 0.25
-    raise ArithmeticError(f"--at-stroke-mm: no diameter found in {len(history)} steps "
-                          f"(last d {history[-1][0]:.4g} mm, K {history[-1][1]:.4g} N/m)")
-
-
-def at_stroke_lines(at: dict[str, Any]) -> list[str]:
-    """The report lines of `solve --at-stroke-mm`: both stiffnesses, labelled."""
-    lines = [f"stiffness at {at['stroke_mm']:g} mm of coupon pull: "
-             f"{at['stiffness_at_stroke_N_per_m']:.5g} N/m (secant, nonlinear frame x "
-             f"{at['stiffening_factor']:.4g} on the small-strain stiffness above); the "
-             f"small-strain target alone asks for d {at['small_strain_design_d_mm']:.4g} mm"]
-    if at["contact_stroke_mm"] is not None:
-        lines.append(f"warning: strands touch at {at['contact_stroke_mm']:.2f} mm of pull")
-    return lines
-
-
 def write_plot(res: dict[str, Any], plot_path: str) -> None:
     import matplotlib
 
@@ -380,7 +308,7 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
                                            force)
     if layers is None and length_mm is None:
         layers = 10
-    geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm, d1_mm, d2_mm)
+    geo = lattice_geometry(radius_mm, angle_deg, layers, length_mm, d1_mm, d2_mm)
     h = layer_spacing_mm(geo.radius_mm, geo.alpha_deg)
     if stroke_mm > 5.0 * geo.layers * h:
         raise InputError(f"--stroke-mm must be at most 5 x the lattice length "

@@ -2,31 +2,20 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 from typing import Any
 
 import click
 
-from cad.lattice import solid_surface
 from dasper.calibration_use import (
     annotate_actuation,
     annotate_stiffness,
-    calibrated,
     calibration_lines,
     calibration_option,
     calibration_section,
-    printed_mm,
 )
-from dasper.errors import (
-    EXIT_CHECK_FAILED,
-    InputError,
-    numerical,
-    reports_bad_input,
-    user_parameters,
-    writing,
-)
+from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input, user_parameters, writing
 from dasper.options import OPTION_OF as SHARED_OPTION_OF
 from dasper.options import (
     Quantity,
@@ -38,24 +27,21 @@ from dasper.options import (
     lattice_options,
     resin_options,
 )
+from dasper.solve import (
+    Materials,
+    Problem,
+    Solution,
+    Target,
+    check_at_stroke,
+    resolve_materials,
+    with_diameter_band,
+)
+from dasper.solve import simulate as simulate_solution
+from dasper.solve import solve as solve_problem
 from dasper.spec import DEFAULT_PRESSURES_KPA
 from model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
-from model.constants import DEFAULT_SILICONE, PAPER, SILICONES, Material
-from model.fidelity import (
-    DEFAULT_FIDELITY,
-    closed_form_warnings,
-    defect_correction,
-    estimate_stiffness,
-    stiffness_band,
-    stiffness_scale,
-)
-from model.geometry import Actuator, LatticeGeometry
-from model.stiffness import (
-    UnreachableTarget,
-    diameter_for_stiffness_mm,
-    lattice_stiffness,
-    resolve_material,
-)
+from model.constants import DEFAULT_SILICONE, PAPER, SILICONES
+from model.geometry import Actuator
 
 #: library parameter names -> the CLI option that sets them, for one-line error messages
 OPTION_OF = {
@@ -80,36 +66,6 @@ def model_options(fn: Any) -> Any:
     fn = fidelity_option()(fn)
     fn = resin_options(fn)
     return lattice_options()(fn)
-
-
-def resolve_resin(material: str, E_mpa: float | None, poisson: float | None) -> Material:
-    """The resin with the user's overrides (their ranges are checked by the options)."""
-    mat = resolve_material(material)
-    changes: dict[str, Any] = {}
-    if E_mpa is not None:
-        changes["E_Pa"] = E_mpa * 1e6
-        changes["E_source"] = "user override"
-    if poisson is not None:
-        changes["poisson"] = poisson
-        changes["poisson_source"] = "user override"
-    with user_parameters({"material E_Pa": "--E-mpa", "material poisson": "--poisson"}):
-        return dataclasses.replace(mat, **changes) if changes else mat
-
-
-def resolve_geometry(radius_mm: float, angle_deg: float, layers: int | None,
-                     length_mm: float | None, d1_mm: float, d2_mm: float) -> LatticeGeometry:
-    """Layers given: use alpha as given. Otherwise round L / h and adjust alpha to span L."""
-    return lattice_geometry(radius_mm, angle_deg, layers, length_mm, d1_mm, d2_mm)
-
-
-def geometry_dict(geo: LatticeGeometry) -> dict[str, Any]:
-    return {
-        "radius_mm": geo.radius_mm,
-        "alpha_deg": geo.alpha_deg,
-        "layers": geo.layers,
-        "length_mm": geo.length_mm,
-        "layer_spacing_mm": geo.layer_spacing_mm,
-    }
 
 
 def emit(result: dict[str, Any], as_json: bool, lines: list[str]) -> None:
@@ -140,30 +96,6 @@ def stiffness_lines(res: dict[str, Any]) -> list[str]:
         f"stiffness {res['stiffness_N_per_m']:.5g} N/m "
         f"(side 1 {k1:.5g} N/m, side 2 {k2:.5g} N/m)",
     ]
-
-
-def stiffness_result(geo: LatticeGeometry, mat,
-                     fidelity: str = DEFAULT_FIDELITY) -> dict[str, Any]:
-    with numerical(f"stiffness by {fidelity}", ArithmeticError):
-        ks = estimate_stiffness(geo, mat, fidelity, surface=solid_surface)
-    closed = lattice_stiffness(geo.d1_mm, geo.d2_mm, geo.radius_mm, geo.alpha_deg, geo.layers,
-                               mat)
-    return {
-        "d1_mm": geo.d1_mm,
-        "d2_mm": geo.d2_mm,
-        "stiffness_N_per_m": ks.stiffness_N_per_m,
-        "half_stiffness_N_per_m": list(ks.half_stiffness_N_per_m),
-        "stiffness_method": fidelity,
-        "stiffness_detail": ks.detail,
-        "stiffness_warnings": list(closed_form_warnings(geo)) if fidelity == "closed-form"
-        else list(ks.warnings),
-        "closed_form_stiffness_N_per_m": closed.stiffness_N_per_m,
-        "stiffness_band_N_per_m": stiffness_band(geo, mat),
-        **geometry_dict(geo),
-        "material": mat.name,
-        "E_Pa": mat.E_Pa,
-        "poisson": mat.poisson,
-    }
 
 
 def parse_pair(text: str, option: str, range_name: str) -> list[float]:
@@ -237,22 +169,6 @@ def resolve_actuator(radius_mm: float, angle_deg: float, layers: int | None,
     return act
 
 
-def state_dict(state) -> dict[str, Any]:
-    """One pressure's JSON object: the keys issue 3 fixes first, then the rest."""
-    d = state.to_dict()
-    first = ("pressure_kPa", "bend_angle_deg", "bend_radius_mm", "elongation_mm", "tip_mm",
-             "max_strain", "converged", "residual")
-    # a failed state may hold inf/nan: JSON has no such numbers, null says "no value"
-    d = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
-    return {**{k: d[k] for k in first}, **{k: v for k, v in d.items() if k not in first}}
-
-
-def actuator_dict(act: Actuator) -> dict[str, Any]:
-    return {"Ris_mm": act.Ris_mm, "tis_mm": act.tis_mm, "alpha_deg": act.alpha_deg,
-            "alpha_used_deg": act.alpha_used_deg, "layers": act.layers, "L_mm": act.L_mm,
-            "ri_mm": act.ri_mm, "ro_mm": act.ro_mm}
-
-
 def _num(v: float | None, fmt: str) -> str:
     return "straight" if v is None else format(v, fmt)
 
@@ -272,6 +188,43 @@ def state_lines(states) -> list[str]:
         for w in s.warnings:
             lines.append(f"warning: {s.pressure_kPa:g} kPa: {w}")
     return lines
+
+
+def materials(material: str, E_mpa: float | None, poisson: float | None, silicone: str,
+              calibration_file: str | None) -> Materials:
+    """The --material, --E-mpa, --poisson, --silicone and --calibration options."""
+    return Materials(resin=material, silicone=silicone, resin_E_MPa=E_mpa,
+                     resin_poisson=poisson, calibration_file=calibration_file)
+
+
+def at_stroke_lines(at: dict[str, Any]) -> list[str]:
+    """The report lines of `solve --at-stroke-mm`: both stiffnesses, labelled."""
+    lines = [f"stiffness at {at['stroke_mm']:g} mm of coupon pull: "
+             f"{at['stiffness_at_stroke_N_per_m']:.5g} N/m (secant, nonlinear frame x "
+             f"{at['stiffening_factor']:.4g} on the small-strain stiffness above); the "
+             f"small-strain target alone asks for d {at['small_strain_design_d_mm']:.4g} mm"]
+    if at["contact_stroke_mm"] is not None:
+        lines.append(f"warning: strands touch at {at['contact_stroke_mm']:.2f} mm of pull")
+    return lines
+
+
+def band_lines(result: dict[str, Any], fidelity: str) -> list[str]:
+    """The other closed form's diameters, when it has an answer."""
+    other = "corrected" if fidelity == "closed-form" else "closed-form"
+    alt = result["diameter_band_mm"][other]
+    if not isinstance(alt, list):
+        return []
+    name = {"corrected": "joint-core corrected form", "closed-form": "plain closed form"}
+    return [f"band: the {name[other]} asks for d1 {alt[0]:.4g} mm, d2 {alt[1]:.4g} mm"]
+
+
+def annotate_simulation(result: dict[str, Any], lines: list[str], s: Solution,
+                        pressures_kPa: list[float]) -> None:
+    """The calibration band of the actuation at these pressures: the model again with the
+    modulus moved."""
+    m = s.problem.materials
+    annotate_actuation(result, lines, lambda r, si: simulate_solution(s, r, si, pressures_kPa),
+                       s.resin, s.silicone, s.calibration, m.resin, m.silicone, pressures_kPa)
 
 
 @click.command()
@@ -309,6 +262,7 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
     """Inverse design: the strand diameter(s) that give a target stiffness or bending."""
     bending = [v is not None for v in (bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm)]
     stiff = [v is not None for v in (stiffness, half_stiffness)]
+    mats = materials(material, E_mpa, poisson, silicone, calibration_file)
     if profile is not None:  # issue 15
         if any(bending) or any(stiff) or pressure_kpa is not None or d1_mm or d2_mm:
             raise InputError("--profile is a target of its own: give it without --stiffness, "
@@ -317,9 +271,7 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
 
         act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
                                PAPER.d1_mm, PAPER.d2_mm)
-        cal, mat, sil = calibrated(calibration_file, material,
-                                   resolve_resin(material, E_mpa, poisson), silicone,
-                                   E_mpa is not None)
+        cal, mat, sil = resolve_materials(mats)
         with user_parameters(OPTION_OF):
             result, lines = solve_profile_option(profile, act, sil, mat)
         result["calibration"] = calibration_section(cal, material, silicone)
@@ -327,7 +279,6 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
         emit(result, as_json, lines)
         return
     if at_stroke_mm is not None:
-        from dasper.cmd_coupon import check_at_stroke
         check_at_stroke(at_stroke_mm, stiffness, fidelity)
     if any(bending):
         if any(stiff):
@@ -335,9 +286,8 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
         if pressure_kpa is None:
             raise InputError("bending targets need --pressure-kpa P (the pressure they hold at)")
         solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, d2_mm,
-                      pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg,
-                      layers, length_mm, material, E_mpa, poisson, fidelity, as_json,
-                      lattice_law, calibration_file)
+                      pressure_kpa, tis_mm, ri_mm, ro_mm, radius_mm, angle_deg, layers,
+                      length_mm, mats, fidelity, as_json, lattice_law)
         return
     if pressure_kpa is not None or d1_mm is not None or d2_mm is not None:
         raise InputError("--pressure-kpa, --d1 and --d2 go with a bending target "
@@ -345,81 +295,33 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
     if sum(stiff) != 1:
         raise InputError("give exactly one target: --stiffness, --half-stiffness, "
                          "--bend-angle-deg, --bend-radius-mm or --tip-mm")
-    cal, mat, _ = calibrated(calibration_file, material, resolve_resin(material, E_mpa, poisson),
-                             silicone, E_mpa is not None)
-    # the geometry is validated with a placeholder diameter; the solved one replaces it
-    geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm, 1e-3, 1e-3)
-    args = (geo.radius_mm, geo.alpha_deg, geo.layers, mat)
     if stiffness is not None:
-
-        def closed_inverse(scale: tuple[float, float]) -> tuple[float, float]:
-            # a symmetric lattice: both halves scale alike
-            d = float(diameter_for_stiffness_mm(stiffness / (0.5 * sum(scale)), *args, q=4))
-            return d, d
+        target = Target("stiffness", stiffness_N_per_m=stiffness, at_stroke_mm=at_stroke_mm)
     else:
-        targets = parse_pair(half_stiffness, "--half-stiffness", "stiffness_N_per_m")
-        targets = [targets[0], targets[-1]]
-
-        def closed_inverse(scale: tuple[float, float]) -> tuple[float, float]:
-            d1, d2 = (float(diameter_for_stiffness_mm(k / s, *args, q=2))
-                      for k, s in zip(targets, scale, strict=True))
-            return d1, d2
-
-    with numerical(f"{fidelity} defect correction", ArithmeticError):
-        fixed = defect_correction(closed_inverse,
-                                  lambda d1, d2: dataclasses.replace(geo, d1_mm=d1, d2_mm=d2),
-                                  mat, fidelity, surface=solid_surface)
-    geo = dataclasses.replace(geo, d1_mm=fixed.d1_mm, d2_mm=fixed.d2_mm)
-    at_stroke = None
-    if at_stroke_mm is not None:  # K is the secant at that stroke (dasper/cmd_coupon.py)
-        from dasper.cmd_coupon import at_stroke_lines, diameter_at_stroke
-        at_stroke = diameter_at_stroke(geo, mat, fidelity, stiffness, at_stroke_mm, as_json)
-        at_stroke["small_strain_design_d_mm"] = geo.d1_mm
-        geo = at_stroke.pop("geometry")
-    result = stiffness_result(geo, mat, fidelity)
-    if at_stroke is not None:
-        result["at_stroke"] = at_stroke
-    if fidelity != "closed-form":
-        result["defect_correction_iterations"] = fixed.iterations
-    # the band: what the other closed form would ask for (docs/speed-accuracy.md, defaults)
-    other = "corrected" if fidelity == "closed-form" else "closed-form"
-    try:
-        alt = defect_correction(closed_inverse,
-                                lambda d1, d2: dataclasses.replace(geo, d1_mm=d1, d2_mm=d2),
-                                mat, other)
-        result["diameter_band_mm"] = {fidelity: [geo.d1_mm, geo.d2_mm],
-                                      other: [alt.d1_mm, alt.d2_mm]}
-    except (UnreachableTarget, ArithmeticError) as exc:  # the other form's answer, or why not
-        result["diameter_band_mm"] = {fidelity: [geo.d1_mm, geo.d2_mm], other: str(exc)}
-    if at_stroke is not None and isinstance(result["diameter_band_mm"][other], list):
-        d = result["diameter_band_mm"][other][0]  # the band at the same stroke
-        result["diameter_band_mm"][other] = [diameter_at_stroke(dataclasses.replace(
-            geo, d1_mm=d, d2_mm=d), mat, other, stiffness, at_stroke_mm, as_json)[
-            "geometry"].d1_mm] * 2
-    lines = stiffness_lines(result) + ([] if at_stroke is None else at_stroke_lines(at_stroke))
-    alt = result["diameter_band_mm"][other]
-    if isinstance(alt, list):
-        name = {"corrected": "joint-core corrected form", "closed-form": "plain closed form"}
-        lines.append(f"band: the {name[other]} asks for d1 {alt[0]:.4g} mm, d2 {alt[1]:.4g} mm")
-    annotate_stiffness(result, lines, cal, material, silicone, solved=True)
+        k = parse_pair(half_stiffness, "--half-stiffness", "stiffness_N_per_m")
+        target = Target("half-stiffness", half_stiffness_N_per_m=(k[0], k[-1]))
+    # the geometry is validated with a placeholder diameter; the solved one replaces it
+    geo = lattice_geometry(radius_mm, angle_deg, layers, length_mm, 1e-3, 1e-3)
+    say = None if as_json else (lambda m: click.echo(m, err=True))
+    problem = Problem(target, geo, mats, fidelity)
+    solution = with_diameter_band(solve_problem(problem, progress=say), progress=say)
+    result = solution.to_json()
+    lines = stiffness_lines(result)
+    if solution.at_stroke is not None:
+        lines += at_stroke_lines(result["at_stroke"])
+    lines += band_lines(result, fidelity)
+    annotate_stiffness(result, lines, solution.calibration, material, silicone, solved=True)
     emit(result, as_json, lines)
 
 
 def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, d2_mm,
-                  pressure_kpa, tis_mm, ri_mm, ro_mm, silicone, radius_mm, angle_deg, layers,
-                  length_mm, material, E_mpa, poisson, fidelity, as_json,
-                  lattice_law=DEFAULT_LATTICE_LAW, calibration_file=None) -> None:
-    from model.actuation import inverse_design
-    from model.actuation import simulate as run_model
-
+                  pressure_kpa, tis_mm, ri_mm, ro_mm, radius_mm, angle_deg, layers, length_mm,
+                  mats: Materials, fidelity, as_json, lattice_law=DEFAULT_LATTICE_LAW) -> None:
     pressures = parse_pressures(pressure_kpa)
     if len(pressures) != 1:
         raise InputError(f"--pressure-kpa must be one pressure for a bending target "
                          f"(got {pressure_kpa!r})")
     check_range("target_pressure_kPa", pressures[0], "--pressure-kpa (a bending target's)")
-    cal, mat, sil = calibrated(calibration_file, material,
-                               resolve_resin(material, E_mpa, poisson), silicone,
-                               E_mpa is not None)
     tip = None
     if tip_mm is not None:
         tip = parse_pair(tip_mm, "--tip-mm", "tip_mm")
@@ -428,26 +330,15 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
     # the actuator is validated with the paper's diameters; the solved ones replace them
     act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
                            PAPER.d1_mm, PAPER.d2_mm)
-    solved = {}
-
-    def closed_inverse(scale: tuple[float, float]) -> tuple[float, float]:
-        # inverse_design checks its targets and fixed diameters first (ValueError naming them)
-        with user_parameters(OPTION_OF):
-            solved["inv"] = inverse_design(
-                pressures[0], bend_angle_deg=bend_angle_deg, bend_radius_mm=bend_radius_mm,
-                elongation_mm=elongation_mm, tip_mm=tip, d1_mm=d1_mm, d2_mm=d2_mm,
-                actuator=act, silicone=sil, resin=mat, stiffness_scale=scale,
-                lattice_law=lattice_law)
-        return solved["inv"].d1_mm, solved["inv"].d2_mm
-
-    with numerical(f"{fidelity} defect correction", ArithmeticError):
-        defect_correction(closed_inverse,
-                          lambda d1, d2: dataclasses.replace(act, d1_mm=d1, d2_mm=d2).lattice,
-                          mat, fidelity, surface=solid_surface)
-    inv = solved["inv"]
-    act = dataclasses.replace(act, d1_mm=inv.d1_mm, d2_mm=inv.d2_mm)
-    result = {**stiffness_result(act.lattice, mat, fidelity), **inv.to_dict(),
-              "actuator": actuator_dict(act), "silicone": SILICONES[silicone].name}
+    target = Target("bending", pressure_kPa=pressures[0], bend_angle_deg=bend_angle_deg,
+                    bend_radius_mm=bend_radius_mm, elongation_mm=elongation_mm,
+                    tip_mm=None if tip is None else (tip[0], tip[1]), d1_mm=d1_mm, d2_mm=d2_mm)
+    # the model's checks of the targets and fixed diameters (ValueError naming them)
+    with user_parameters(OPTION_OF):
+        solution = solve_problem(Problem(target, act, mats, fidelity, lattice_law))
+    result = solution.to_json()
+    inv = solution.inverse
+    assert inv is not None
     s = inv.state
     lines = [
         *stiffness_lines(result),
@@ -455,11 +346,9 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
         f"{_num(s.bend_radius_mm, '.4g')} mm, elongation {s.elongation_mm:.4g} mm, tip "
         f"({s.tip_mm[0]:.4g}, {s.tip_mm[1]:.4g}) mm, target residual {inv.residual:.1e}",
     ]
-    annotate_stiffness(result, lines, cal, material, silicone, solved=True)
-    scale = stiffness_scale(act.lattice, mat, fidelity, surface=solid_surface)
-    annotate_actuation(result, lines, lambda r, si: run_model(
-        act, pressures, silicone=si, resin=r, stiffness_scale=scale), mat, sil, cal, material,
-        silicone, pressures)
+    annotate_stiffness(result, lines, solution.calibration, mats.resin, mats.silicone,
+                       solved=True)
+    annotate_simulation(result, lines, solution, pressures)
     emit(result, as_json, lines)
 
 
@@ -483,41 +372,35 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
     Exit code 1 when a state is physically invalid (its warnings are printed).
     """
     d2_mm = d1_mm if d2_mm is None else d2_mm
-    cal, mat, sil = calibrated(calibration_file, material,
-                               resolve_resin(material, E_mpa, poisson), silicone,
-                               E_mpa is not None)
+    mats = materials(material, E_mpa, poisson, silicone, calibration_file)
     # the model sees the strands the printer makes: the CAD ones plus the calibrated offset
-    d1_mm, d2_mm = (printed_mm(d, cal, material) for d in (d1_mm, d2_mm))
+    target = Target("diameters", d1_mm=d1_mm, d2_mm=d2_mm, cad_diameters=True)
     if pressure_kpa is None and plot_path is None:
-        geo = resolve_geometry(radius_mm, angle_deg, layers, length_mm, d1_mm, d2_mm)
-        result = stiffness_result(geo, mat, fidelity)
+        geo = lattice_geometry(radius_mm, angle_deg, layers, length_mm, d1_mm, d2_mm)
+        solution = solve_problem(Problem(target, geo, mats, fidelity))
+        result = solution.to_json()
         lines = stiffness_lines(result)
-        annotate_stiffness(result, lines, cal, material, silicone)
+        annotate_stiffness(result, lines, solution.calibration, material, silicone)
         emit(result, as_json, lines)
         return None
-    from model.actuation import plot_shapes
-    from model.actuation import simulate as run_model
-
     pressures = (parse_pressures(pressure_kpa) if pressure_kpa is not None
                  else list(DEFAULT_PRESSURES_KPA))
     act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
                            d1_mm, d2_mm)
-    with numerical(f"stiffness by {fidelity}", ArithmeticError):
-        scale = stiffness_scale(act.lattice, mat, fidelity, surface=solid_surface)
-    res = run_model(act, pressures, silicone=sil, resin=mat, stiffness_scale=scale,
-                    lattice_law=lattice_law)
-    result = {**stiffness_result(act.lattice, mat, fidelity), "actuator": actuator_dict(act),
-              "silicone": SILICONES[silicone].name, "lattice_law": lattice_law,
-              "states": [state_dict(s) for s in res.states], "warnings": list(res.warnings)}
+    solution = solve_problem(Problem(target, act, mats, fidelity, lattice_law, tuple(pressures)))
+    res = solution.actuation
+    assert res is not None
+    result = solution.to_json()
     if plot_path is not None:
+        from model.actuation import plot_shapes
+
+        assert solution.actuator is not None
         with writing(plot_path):
-            plot_shapes(res.states, act, plot_path)
+            plot_shapes(res.states, solution.actuator, plot_path)
         result["plot"] = plot_path
     lines = [*stiffness_lines(result), *state_lines(res.states)]
-    annotate_stiffness(result, lines, cal, material, silicone)
-    annotate_actuation(result, lines, lambda r, si: run_model(
-        act, pressures, silicone=si, resin=r, stiffness_scale=scale), mat, sil, cal, material,
-        silicone, pressures)
+    annotate_stiffness(result, lines, solution.calibration, material, silicone)
+    annotate_simulation(result, lines, solution, pressures)
     if plot_path is not None:
         lines.append(f"wrote {plot_path}")
     emit(result, as_json, lines)

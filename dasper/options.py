@@ -15,7 +15,7 @@ import click
 
 from dasper.errors import InputError, user_parameters
 from dasper.spec import RANGES
-from model.constants import DEFAULT_RESIN, DEFAULT_TOLERANCE_MM, PAPER, RESINS
+from model.constants import DEFAULT_RESIN, DEFAULT_TOLERANCE_MM, PAPER, RESINS, Material
 from model.fidelity import DEFAULT_FIDELITY, FIDELITIES
 from model.geometry import LatticeGeometry, lattice_for_length
 
@@ -188,6 +188,15 @@ OPTION_OF = {
     "tolerance_mm": "--tolerance-mm",
     "material": "--material",
 }
+
+
+def resolve_resin(material: str, E_mpa: float | None, poisson: float | None) -> Material:
+    """The resin of --material with the --E-mpa and --poisson overrides (dasper.solve applies
+    them; their ranges are checked by the options)."""
+    from dasper.solve import resin_with_overrides
+
+    with user_parameters({"material E_Pa": "--E-mpa", "material poisson": "--poisson"}):
+        return resin_with_overrides(material, E_mpa, poisson)
 
 
 def lattice_geometry(radius_mm: float, angle_deg: float, layers: int | None,

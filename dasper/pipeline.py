@@ -13,19 +13,13 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from cad.lattice import solid_surface
+from dasper.calibration_use import spec_calibration_path
 from dasper.design_record import Design
-from dasper.errors import InputError, interruptible, numerical
+from dasper.errors import DasperError, InputError, interruptible, numerical
+from dasper.solve import Materials, Problem, Target, resolve_materials, solve
 from dasper.spec import Spec, target_kind
-from model.constants import PAPER, RESINS, SILICONES, Material, Silicone
-from model.fidelity import (
-    closed_form_warnings,
-    defect_correction,
-    estimate_stiffness,
-    stiffness_band,
-)
+from model.constants import PAPER
 from model.geometry import Actuator, LatticeGeometry
-from model.stiffness import UnreachableTarget, diameter_for_stiffness_mm, lattice_stiffness
 
 
 class DesignError(InputError):
@@ -36,20 +30,35 @@ class DesignError(InputError):
 # resolving the spec
 
 
-def _materials(spec: Spec) -> tuple[Material, Silicone]:
+def _materials(spec: Spec) -> Materials:
     m = spec.values["materials"]
-    resin = RESINS[m["resin"]]
-    changes: dict[str, Any] = {}
-    if m["resin_E_MPa"] is not None:
-        changes.update(E_Pa=m["resin_E_MPa"] * 1e6, E_source="spec override")
-    if m["resin_poisson"] is not None:
-        changes.update(poisson=m["resin_poisson"], poisson_source="spec override")
-    resin = dataclasses.replace(resin, **changes) if changes else resin
-    silicone = SILICONES[m["silicone"]]
-    if m["silicone_C1_kPa"] is not None:
-        silicone = dataclasses.replace(silicone, C1_Pa=m["silicone_C1_kPa"] * 1e3,
-                                       C1_source="spec override")
-    return resin, silicone
+    return Materials(resin=m["resin"], silicone=m["silicone"], resin_E_MPa=m["resin_E_MPa"],
+                     resin_poisson=m["resin_poisson"], silicone_C1_kPa=m["silicone_C1_kPa"],
+                     calibration_file=spec_calibration_path(m.get("calibration"), spec.source),
+                     override_source="spec override",
+                     override_names=("[materials].resin_E_MPa", "[materials].resin_poisson"),
+                     calibration_name="[materials].calibration")
+
+
+def _target(spec: Spec, kind: str) -> Target:
+    """The service's target of a [target] table (not a profile)."""
+    t = spec.values["target"]
+    if kind == "diameters":
+        # a diameter not given keeps DAS-PER A's (docs/spec.md "Target")
+        return Target("diameters", d1_mm=t["d1_mm"] if t["d1_mm"] is not None else PAPER.d1_mm,
+                      d2_mm=t["d2_mm"] if t["d2_mm"] is not None else PAPER.d2_mm)
+    if kind == "stiffness":
+        return Target("stiffness", stiffness_N_per_m=t["stiffness_N_per_m"])
+    if kind == "half-stiffness":
+        k1, k2 = t["half_stiffness_N_per_m"]
+        return Target("half-stiffness", half_stiffness_N_per_m=(k1, k2))
+    fixed_side, fixed_d = t["fixed_side"], t["fixed_d_mm"]
+    two = t["tip_mm"] is not None or t["elongation_mm"] is not None
+    fixed = {} if two else {"d1_mm": fixed_d} if fixed_side == 1 else {"d2_mm": fixed_d}
+    return Target("bending", pressure_kPa=t["pressure_kPa"], bend_angle_deg=t["bend_angle_deg"],
+                  bend_radius_mm=t["bend_radius_mm"], elongation_mm=t["elongation_mm"],
+                  tip_mm=None if t["tip_mm"] is None else tuple(t["tip_mm"]),
+                  stiffer_side=fixed_side, **fixed)
 
 
 def _actuator(spec: Spec, d1: float, d2: float) -> Actuator:
@@ -88,11 +97,7 @@ def _lattice_geometry(spec: Spec, actuator: Actuator | None, d1: float, d2: floa
 
 def resolve(spec: Spec) -> Design:
     """Stage 'solve': materials, geometry and the strand diameters that meet the target."""
-    from dasper.calibration_use import design_materials
-
-    calibration, resin, silicone = design_materials(spec, *_materials(spec))
     kind = target_kind(spec)
-    t = spec.values["target"]
     parts = tuple(spec.values["output"]["parts"])
     lattice_only = _lattice_only(spec)
     if lattice_only and "mold" in parts:
@@ -100,116 +105,54 @@ def resolve(spec: Spec) -> Design:
                           "actuator to mold; use parts = [\"lattice\"]")
     if kind == "bending" and lattice_only:
         raise DesignError("[target]: a bending target needs an actuator; remove [lattice].layers")
-    solved: dict[str, Any] = {"target": kind}
     fidelity = spec.get("simulation", "fidelity")
-    placeholder = 1.0
-
-    def lattice_of(d1: float, d2: float) -> LatticeGeometry:
-        return _lattice_geometry(spec, None if lattice_only else _actuator(spec, d1, d2), d1, d2)
-
+    materials = _materials(spec)
     profile = None
+    if kind == "profile":  # issue 15: a bend over pressure or a shape along the length
+        from dasper.profile_design import resolve_spec_profile
+
+        _, resin, silicone = resolve_materials(materials)
+        with numerical("[target] profile", ArithmeticError):
+            profile = resolve_spec_profile(spec, _actuator(spec, PAPER.d1_mm, PAPER.d2_mm),
+                                           silicone, resin, DesignError)
+        act = profile.actuator  # the zones set the length
+        target = Target("diameters", d1_mm=act.d1_mm, d2_mm=act.d2_mm)
+        geometry: LatticeGeometry | Actuator = act
+    else:
+        target = _target(spec, kind)
+        # a diameters target's own; else placeholders the solved ones replace (a bending
+        # target's: the fixed one, which the inverse keeps where neither side is given)
+        d0 = spec.values["target"]["fixed_d_mm"] if kind == "bending" else 1.0
+        d1, d2 = d0, d0
+        if target.d1_mm is not None and target.d2_mm is not None and kind == "diameters":
+            d1, d2 = target.d1_mm, target.d2_mm
+        actuator = None if lattice_only else _actuator(spec, d1, d2)
+        lattice = _lattice_geometry(spec, actuator, d1, d2)  # its errors name the spec keys
+        geometry = lattice if actuator is None else actuator
+    problem = Problem(target, geometry, materials, fidelity,
+                      spec.get("simulation", "lattice_law"), fidelity_name="[simulation].fidelity")
     try:
-        if kind == "profile":  # issue 15: a bend over pressure or a shape along the length
-            from dasper.profile_design import resolve_spec_profile
-
-            with numerical("[target] profile", ArithmeticError):
-                profile = resolve_spec_profile(spec, _actuator(spec, PAPER.d1_mm, PAPER.d2_mm),
-                                               silicone, resin, DesignError)
-            d1, d2 = profile.actuator.d1_mm, profile.actuator.d2_mm
-            solved["profile"] = profile.summary()
-        elif kind == "diameters":
-            # a diameter not given keeps DAS-PER A's (docs/spec.md "Target")
-            d1 = t["d1_mm"] if t["d1_mm"] is not None else PAPER.d1_mm
-            d2 = t["d2_mm"] if t["d2_mm"] is not None else PAPER.d2_mm
-        elif kind in ("stiffness", "half-stiffness"):
-            geo = lattice_of(placeholder, placeholder)
-            args = (geo.radius_mm, geo.alpha_deg, geo.layers, resin)
-
-            def closed_inverse(scale: tuple[float, float]) -> tuple[float, float]:
-                if kind == "stiffness":
-                    d = float(diameter_for_stiffness_mm(
-                        t["stiffness_N_per_m"] / (0.5 * sum(scale)), *args, q=4))
-                    return d, d
-                k1, k2 = t["half_stiffness_N_per_m"]
-                return (float(diameter_for_stiffness_mm(k1 / scale[0], *args, q=2)),
-                        float(diameter_for_stiffness_mm(k2 / scale[1], *args, q=2)))
-
-            with numerical(f"[simulation].fidelity {fidelity} defect correction",
-                           ArithmeticError):
-                fixed = defect_correction(closed_inverse, lattice_of, resin, fidelity,
-                                          surface=solid_surface)
-            d1, d2 = fixed.d1_mm, fixed.d2_mm
-        else:
-            from model.actuation import inverse_design
-
-            fixed_side, fixed_d = t["fixed_side"], t["fixed_d_mm"]
-            act0 = _actuator(spec, fixed_d, fixed_d)
-            fixed_d_arg = {}
-            two = t["tip_mm"] is not None or t["elongation_mm"] is not None
-            if not two:
-                fixed_d_arg = {"d1_mm": fixed_d} if fixed_side == 1 else {"d2_mm": fixed_d}
-            found: dict[str, Any] = {}
-
-            def closed_inverse(scale: tuple[float, float]) -> tuple[float, float]:
-                try:
-                    found["inv"] = inverse_design(
-                        t["pressure_kPa"], bend_angle_deg=t["bend_angle_deg"],
-                        bend_radius_mm=t["bend_radius_mm"], elongation_mm=t["elongation_mm"],
-                        tip_mm=t["tip_mm"], actuator=act0, silicone=silicone, resin=resin,
-                        stiffer_side=fixed_side, stiffness_scale=scale,
-                        lattice_law=spec.get("simulation", "lattice_law"), **fixed_d_arg)
-                except UnreachableTarget:
-                    raise
-                except ValueError as exc:  # its checks of the targets and fixed diameter
-                    raise DesignError(f"[target]: {exc}") from None
-                return found["inv"].d1_mm, found["inv"].d2_mm
-
-            with numerical(f"[simulation].fidelity {fidelity} defect correction",
-                           ArithmeticError):
-                defect_correction(closed_inverse, lattice_of, resin, fidelity,
-                                  surface=solid_surface)
-            d1, d2 = found["inv"].d1_mm, found["inv"].d2_mm
-            solved["inverse"] = found["inv"].to_dict()
-    except UnreachableTarget as exc:
+        solution = solve(problem)
+    except DasperError:
+        raise
+    except ValueError as exc:  # an UnreachableTarget, or the model's checks of the targets
         raise DesignError(f"[target]: {exc}") from None
-    actuator = None if lattice_only else _actuator(spec, d1, d2)
+    solved = solution.report_json()
     if profile is not None:
-        actuator = profile.actuator  # the zones set the length
-    lattice = _lattice_geometry(spec, actuator, d1, d2)
-    # the frame and solid methods' failures are numerical (their own types, and the solid's
-    # ArithmeticError when no interior is usable); the model's limits, not the input's
-    with numerical(f"[simulation].fidelity {fidelity}", ArithmeticError):
-        stiff = estimate_stiffness(lattice, resin, fidelity, surface=solid_surface)
-    closed = lattice_stiffness(d1, d2, lattice.radius_mm, lattice.alpha_deg, lattice.layers,
-                               resin)
-    solved.update({
-        "d1_mm": d1, "d2_mm": d2,
-        "stiffness_N_per_m": stiff.stiffness_N_per_m,
-        "half_stiffness_N_per_m": list(stiff.half_stiffness_N_per_m),
-        "closed_form_stiffness_N_per_m": closed.stiffness_N_per_m,
-        "closed_form_half_stiffness_N_per_m": list(closed.half_stiffness_N_per_m),
-        "stiffness_band_N_per_m": stiffness_band(lattice, resin),
-        "radius_mm": lattice.radius_mm, "layers": lattice.layers,
-        "alpha_requested_deg": (spec.get("actuator", "alpha_deg") if actuator is not None
-                                else lattice.alpha_deg),
-        "alpha_used_deg": lattice.alpha_deg, "length_mm": lattice.length_mm,
-        "layer_spacing_mm": lattice.layer_spacing_mm,
-        "slit_mm": lattice.slit_mm(),
-        "stiffness_method": fidelity,
-        "stiffness_detail": stiff.detail,
-        "stiffness_runtime_s": stiff.runtime_s,
-        "stiffness_scale": [f / c for f, c in zip(stiff.half_stiffness_N_per_m,
-                                                 closed.half_stiffness_N_per_m, strict=True)],
-    })
-    notes = [f"stiffness: {w}" for w in closed_form_warnings(lattice)]
-    if fidelity != "closed-form":
+        solved = {"target": "profile", "profile": profile.summary(),
+                  **{k: v for k, v in solved.items() if k != "target"}}
+    if fidelity == "closed-form":
+        notes = [f"stiffness: {w}" for w in solution.warnings]
+    else:
+        stiff, closed = solution.stiffness, solution.closed_form
         notes = [f"stiffness by {fidelity}: {stiff.stiffness_N_per_m:.4g} N/m against the closed "
                  f"form's {closed.stiffness_N_per_m:.4g} N/m"]
-        notes += [f"stiffness: {w}" for w in stiff.warnings]
-    return Design(spec=spec, resin=resin, silicone=silicone, actuator=actuator, lattice=lattice,
+        notes += [f"stiffness: {w}" for w in solution.warnings]
+    return Design(spec=spec, resin=solution.resin, silicone=solution.silicone,
+                  actuator=solution.actuator, lattice=solution.lattice,
                   tolerance_mm=spec.get("printer", "tolerance_mm"), parts=parts,
                   fidelity=fidelity, target=kind, solved=solved, notes=notes, profile=profile,
-                  calibration=calibration)
+                  calibration=solution.calibration)
 
 
 # ---------------------------------------------------------------------------------------------

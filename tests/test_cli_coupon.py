@@ -184,7 +184,7 @@ def test_plot_into_a_missing_folder_is_refused(tmp_path) -> None:
 def test_diameter_at_stroke_meets_the_target_and_is_thinner() -> None:
     """A stiffness asked at 10 mm of pull needs a thinner strand than the same small-strain
     stiffness (the coupon stiffens), and the design it returns meets it when re-simulated."""
-    from dasper.cmd_coupon import diameter_at_stroke
+    from dasper.solve import diameter_at_stroke
     from model.geometry import LatticeGeometry
     from model.stiffness import diameter_for_stiffness_mm, resolve_material
 

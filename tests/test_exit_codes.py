@@ -75,8 +75,7 @@ def test_numerical_failure_exits_3(command, tmp_path, monkeypatch):
     def singular(*args, **kwargs):
         raise FrameSolveError("frame stiffness is singular")
 
-    monkeypatch.setattr(f"dasper.{'cmd_model' if command == 'simulate' else 'pipeline'}"
-                        ".estimate_stiffness", singular)
+    monkeypatch.setattr("dasper.solve.estimate_stiffness", singular)
     args = (["simulate", "--d1", "1.0"] if command == "simulate"
             else [*QUICK_DESIGN, "-o", tmp_path / "d"])
     res = run(*args, "--fidelity", "frame")

@@ -25,9 +25,6 @@ FORBIDDEN = {
 #: import cycles still to untie, each with its way out. Exact: a new cycle fails the test, and
 #: so does a fixed one until its entry goes.
 KNOWN_CYCLES = [
-    # cmd_coupon reuses cmd_model's resolve_geometry/resolve_resin while cmd_model uses the
-    # coupon's stroke checks: resolve_resin belongs beside lattice_geometry in dasper/options.py
-    ["dasper.cmd_coupon", "dasper.cmd_model"],
     # model.actuation re-exports the inverse lazily for its old callers while model.inverse
     # builds on the forward model: callers should import model.inverse themselves
     ["model.actuation", "model.inverse"],

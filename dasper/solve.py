@@ -1,0 +1,525 @@
+"""The one solve service: from a target (a stiffness, two half stiffnesses, a bend at a pressure,
+or given diameters) to the strand diameters, their stiffness and, asked for, the actuation.
+
+`dasper solve`, `dasper simulate` and the design pipeline's solve stage all call `solve`; they
+only turn their options or spec into a `Problem` and print or write the `Solution`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from dasper.errors import InputError, numerical, user_parameters
+from model.actuation import DEFAULT_LATTICE_LAW
+from model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, Material, Silicone
+from model.fidelity import (
+    DEFAULT_FIDELITY,
+    StiffnessEstimate,
+    closed_form_warnings,
+    defect_correction,
+    estimate_stiffness,
+    stiffness_band,
+)
+from model.geometry import Actuator, LatticeGeometry
+from model.stiffness import (
+    LatticeStiffness,
+    UnreachableTarget,
+    diameter_for_stiffness_mm,
+    lattice_stiffness,
+)
+
+if TYPE_CHECKING:
+    from model.actuation import ActuationResult
+    from model.calibration import Calibration
+    from model.inverse import InverseResult
+
+#: what a target can be: the pipeline's [target] kinds but "profile" (dasper/profile_design.py)
+TARGET_KINDS = ("stiffness", "half-stiffness", "bending", "diameters")
+#: fidelities whose small-strain stiffness `solve --at-stroke-mm` can carry to a stroke: the
+#: solid one takes minutes per design and the carry needs several designs
+AT_STROKE_FIDELITIES = ("closed-form", "corrected", "frame")
+
+
+def solid_surface(*args: Any, **kwargs: Any) -> Any:
+    """cad.lattice.solid_surface, imported when the solid method first asks for a surface: the
+    other methods need no geometry library (and no manifold3d import)."""
+    from cad.lattice import solid_surface as build
+
+    return build(*args, **kwargs)
+
+
+# ---------------------------------------------------------------------------------------------
+# inputs
+
+
+@dataclass(frozen=True)
+class Target:
+    """What the diameters must give. `kind` in TARGET_KINDS; the values that kind needs:
+
+    stiffness: stiffness_N_per_m (symmetric lattice), optionally at_stroke_mm (the coupon's
+    secant at that pull instead of the small-strain stiffness). half-stiffness:
+    half_stiffness_N_per_m (side 1, side 2). bending: pressure_kPa and bend_angle_deg or
+    bend_radius_mm, with elongation_mm or tip_mm (lateral, axial) for both diameters, else one
+    fixed (d1_mm or d2_mm, at the actuator's when neither). diameters: d1_mm, d2_mm, with
+    `cad_diameters` when they are drawn ones the printer thickens by the calibration's offset.
+    """
+
+    kind: str
+    stiffness_N_per_m: float | None = None
+    half_stiffness_N_per_m: tuple[float, float] | None = None
+    at_stroke_mm: float | None = None
+    pressure_kPa: float | None = None
+    bend_angle_deg: float | None = None
+    bend_radius_mm: float | None = None
+    elongation_mm: float | None = None
+    tip_mm: tuple[float, float] | None = None
+    d1_mm: float | None = None
+    d2_mm: float | None = None
+    stiffer_side: int = 2
+    cad_diameters: bool = False
+
+    def __post_init__(self) -> None:
+        if self.kind not in TARGET_KINDS:
+            raise ValueError(f"target kind must be one of {', '.join(TARGET_KINDS)} "
+                             f"(got {self.kind!r})")
+        need = {"stiffness": ("stiffness_N_per_m",),
+                "half-stiffness": ("half_stiffness_N_per_m",),
+                "bending": ("pressure_kPa",), "diameters": ("d1_mm", "d2_mm")}[self.kind]
+        missing = [name for name in need if getattr(self, name) is None]
+        if missing:
+            raise ValueError(f"a {self.kind} target needs {', '.join(missing)}")
+
+
+@dataclass(frozen=True)
+class Materials:
+    """The resin and silicone by name, the overrides of their constants (None: the table's) and
+    a calibration file (None: uncalibrated). `override_source` says where an override came from
+    in the material's record; `override_names` (modulus, Poisson ratio) and `calibration_name`
+    name the settings in error messages."""
+
+    resin: str = DEFAULT_RESIN
+    silicone: str = DEFAULT_SILICONE
+    resin_E_MPa: float | None = None
+    resin_poisson: float | None = None
+    silicone_C1_kPa: float | None = None
+    calibration_file: str | None = None
+    override_source: str = "user override"
+    override_names: tuple[str, str] = ("--E-mpa", "--poisson")
+    calibration_name: str = "--calibration"
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One solve: the target, the lattice or actuator (its diameters placeholders the solve
+    replaces, or the given ones of a diameters target), the materials, the stiffness method,
+    the actuation model's lattice law and the pressures to simulate (none: no actuation).
+    `fidelity_name` names the method's setting in error messages ("--fidelity",
+    "[simulation].fidelity")."""
+
+    target: Target
+    geometry: LatticeGeometry | Actuator
+    materials: Materials = Materials()
+    fidelity: str = DEFAULT_FIDELITY
+    lattice_law: str = DEFAULT_LATTICE_LAW
+    pressures_kPa: tuple[float, ...] = ()
+    fidelity_name: str = "--fidelity"
+
+
+def resin_with_overrides(key: str, E_MPa: float | None = None, poisson: float | None = None,
+                         source: str = "user override") -> Material:
+    """The resin `key` with its modulus and Poisson ratio overridden where given (the one place
+    overrides are applied; the Material checks them: ValueError "material E_Pa ...")."""
+    from model.stiffness import resolve_material
+
+    resin = resolve_material(key)
+    changes: dict[str, Any] = {}
+    if E_MPa is not None:
+        changes.update(E_Pa=E_MPa * 1e6, E_source=source)
+    if poisson is not None:
+        changes.update(poisson=poisson, poisson_source=source)
+    return dataclasses.replace(resin, **changes) if changes else resin
+
+
+def resolve_materials(m: Materials) -> tuple[Calibration | None, Material, Silicone]:
+    """The calibration and the resin and silicone a prediction uses: the tables' materials, the
+    overrides, then the calibration (both setting one constant is refused: InputError)."""
+    from dasper.calibration_io import read_calibration
+    from dasper.calibration_use import calibrate_materials
+    from model.silicone import resolve_silicone
+
+    names = dict(zip(("material E_Pa", "material poisson"), m.override_names, strict=True))
+    with user_parameters(names):
+        resin = resin_with_overrides(m.resin, m.resin_E_MPa, m.resin_poisson, m.override_source)
+        silicone = resolve_silicone(m.silicone)
+    if m.silicone_C1_kPa is not None:
+        silicone = dataclasses.replace(silicone, C1_Pa=m.silicone_C1_kPa * 1e3,
+                                       C1_source=m.override_source)
+    if m.calibration_file in (None, ""):
+        return None, resin, silicone
+    with user_parameters(prefix=f"{m.calibration_name}: "):
+        cal = read_calibration(m.calibration_file)
+    resin, silicone = calibrate_materials(
+        cal, m.resin, resin, m.silicone, silicone,
+        resin_overridden=m.resin_E_MPa is not None,
+        silicone_overridden=m.silicone_C1_kPa is not None)
+    return cal, resin, silicone
+
+
+# ---------------------------------------------------------------------------------------------
+# the result
+
+
+@dataclass(frozen=True)
+class Solution:
+    """The solved design: its lattice (and actuator), materials, the stiffness by the chosen
+    method and by the closed form, and what the target kind adds."""
+
+    problem: Problem
+    lattice: LatticeGeometry
+    actuator: Actuator | None
+    resin: Material
+    silicone: Silicone
+    calibration: Calibration | None
+    stiffness: StiffnessEstimate
+    closed_form: LatticeStiffness
+    #: the plain and joint-core corrected closed forms (model.fidelity.stiffness_band)
+    band_N_per_m: dict[str, float | None]
+    #: the closed form's validity notes, or the finer method's own warnings
+    warnings: tuple[str, ...]
+    #: defect-correction steps of a stiffness target (0 for the closed form)
+    defect_iterations: int = 0
+    inverse: InverseResult | None = None
+    #: `solve --at-stroke-mm`: the coupon-secant design (diameter_at_stroke's record)
+    at_stroke: dict[str, Any] | None = None
+    #: the diameters by this method and by the other closed form (or why that one has none)
+    diameter_band_mm: dict[str, Any] | None = None
+    actuation: ActuationResult | None = None
+
+    @property
+    def d1_mm(self) -> float:
+        return self.lattice.d1_mm
+
+    @property
+    def d2_mm(self) -> float:
+        return self.lattice.d2_mm
+
+    @property
+    def stiffness_scale(self) -> tuple[float, float]:
+        """Per side, the chosen method's half stiffness over the closed form's (what the
+        actuation model multiplies its closed-form springs by)."""
+        if self.problem.fidelity == "closed-form":
+            return (1.0, 1.0)
+        (f1, f2), (c1, c2) = (self.stiffness.half_stiffness_N_per_m,
+                              self.closed_form.half_stiffness_N_per_m)
+        return (f1 / c1, f2 / c2)
+
+    def stiffness_json(self) -> dict[str, Any]:
+        """The stiffness keys `dasper solve/simulate --json` start with (a stable interface)."""
+        geo, fidelity = self.lattice, self.problem.fidelity
+        return {
+            "d1_mm": geo.d1_mm,
+            "d2_mm": geo.d2_mm,
+            "stiffness_N_per_m": self.stiffness.stiffness_N_per_m,
+            "half_stiffness_N_per_m": list(self.stiffness.half_stiffness_N_per_m),
+            "stiffness_method": fidelity,
+            "stiffness_detail": self.stiffness.detail,
+            "stiffness_warnings": list(self.warnings),
+            "closed_form_stiffness_N_per_m": self.closed_form.stiffness_N_per_m,
+            "stiffness_band_N_per_m": self.band_N_per_m,
+            "radius_mm": geo.radius_mm,
+            "alpha_deg": geo.alpha_deg,
+            "layers": geo.layers,
+            "length_mm": geo.length_mm,
+            "layer_spacing_mm": geo.layer_spacing_mm,
+            "material": self.resin.name,
+            "E_Pa": self.resin.E_Pa,
+            "poisson": self.resin.poisson,
+        }
+
+    def to_json(self) -> dict[str, Any]:
+        """`dasper solve --json` / `dasper simulate --json`, before the calibration's keys (the
+        keys and their order are a stable interface: tests/data/solve_before.json)."""
+        out = self.stiffness_json()
+        kind = self.problem.target.kind
+        if self.at_stroke is not None:
+            out["at_stroke"] = {k: v for k, v in self.at_stroke.items() if k != "geometry"}
+        if kind in ("stiffness", "half-stiffness") and self.problem.fidelity != "closed-form":
+            out["defect_correction_iterations"] = self.defect_iterations
+        if self.diameter_band_mm is not None:
+            out["diameter_band_mm"] = self.diameter_band_mm
+        if self.inverse is not None:
+            out.update(self.inverse.to_dict())
+        if self.actuator is not None and (self.inverse is not None or self.actuation is not None):
+            out["actuator"] = actuator_json(self.actuator)
+            out["silicone"] = self.silicone.name
+        if self.actuation is not None:
+            out["lattice_law"] = self.problem.lattice_law
+            out["states"] = [state_json(s) for s in self.actuation.states]
+            out["warnings"] = list(self.actuation.warnings)
+        return out
+
+    def report_json(self) -> dict[str, Any]:
+        """report.json's "solved" section (a stable interface: docs/report.md)."""
+        geo, closed, stiff = self.lattice, self.closed_form, self.stiffness
+        out: dict[str, Any] = {"target": self.problem.target.kind}
+        if self.inverse is not None:
+            out["inverse"] = self.inverse.to_dict()
+        out.update({
+            "d1_mm": geo.d1_mm, "d2_mm": geo.d2_mm,
+            "stiffness_N_per_m": stiff.stiffness_N_per_m,
+            "half_stiffness_N_per_m": list(stiff.half_stiffness_N_per_m),
+            "closed_form_stiffness_N_per_m": closed.stiffness_N_per_m,
+            "closed_form_half_stiffness_N_per_m": list(closed.half_stiffness_N_per_m),
+            "stiffness_band_N_per_m": self.band_N_per_m,
+            "radius_mm": geo.radius_mm, "layers": geo.layers,
+            "alpha_requested_deg": (self.actuator.alpha_deg if self.actuator is not None
+                                    else geo.alpha_deg),
+            "alpha_used_deg": geo.alpha_deg, "length_mm": geo.length_mm,
+            "layer_spacing_mm": geo.layer_spacing_mm,
+            "slit_mm": geo.slit_mm(),
+            "stiffness_method": self.problem.fidelity,
+            "stiffness_detail": stiff.detail,
+            "stiffness_runtime_s": stiff.runtime_s,
+            "stiffness_scale": [f / c for f, c in zip(stiff.half_stiffness_N_per_m,
+                                                     closed.half_stiffness_N_per_m, strict=True)],
+        })
+        return out
+
+
+def actuator_json(act: Actuator) -> dict[str, Any]:
+    return {"Ris_mm": act.Ris_mm, "tis_mm": act.tis_mm, "alpha_deg": act.alpha_deg,
+            "alpha_used_deg": act.alpha_used_deg, "layers": act.layers, "L_mm": act.L_mm,
+            "ri_mm": act.ri_mm, "ro_mm": act.ro_mm}
+
+
+def state_json(state: Any) -> dict[str, Any]:
+    """One pressure's JSON object: the keys issue 3 fixes first, then the rest."""
+    d = state.to_dict()
+    first = ("pressure_kPa", "bend_angle_deg", "bend_radius_mm", "elongation_mm", "tip_mm",
+             "max_strain", "converged", "residual")
+    # a failed state may hold inf/nan: JSON has no such numbers, null says "no value"
+    d = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
+    return {**{k: d[k] for k in first}, **{k: v for k, v in d.items() if k not in first}}
+
+
+# ---------------------------------------------------------------------------------------------
+# solving
+
+
+def _with_diameters(geometry: LatticeGeometry | Actuator, d1_mm: float, d2_mm: float
+                    ) -> LatticeGeometry | Actuator:
+    return dataclasses.replace(geometry, d1_mm=d1_mm, d2_mm=d2_mm)
+
+
+def _lattice(geometry: LatticeGeometry | Actuator) -> LatticeGeometry:
+    return geometry.lattice if isinstance(geometry, Actuator) else geometry
+
+
+def _stiffness_inverse(target: Target, geo: LatticeGeometry, resin: Material
+                       ) -> Callable[[tuple[float, float]], tuple[float, float]]:
+    """The closed-form inverse of a stiffness target with the half stiffnesses scaled."""
+    args = (geo.radius_mm, geo.alpha_deg, geo.layers, resin)
+    if target.kind == "stiffness":
+        k = target.stiffness_N_per_m
+        assert k is not None  # Target.__post_init__
+
+        def symmetric(scale: tuple[float, float]) -> tuple[float, float]:
+            # a symmetric lattice: both halves scale alike
+            d = float(diameter_for_stiffness_mm(k / (0.5 * sum(scale)), *args, q=4))
+            return d, d
+
+        return symmetric
+    k1, k2 = target.half_stiffness_N_per_m or (0.0, 0.0)
+
+    def halves(scale: tuple[float, float]) -> tuple[float, float]:
+        return (float(diameter_for_stiffness_mm(k1 / scale[0], *args, q=2)),
+                float(diameter_for_stiffness_mm(k2 / scale[1], *args, q=2)))
+
+    return halves
+
+
+def _bending_inverse(p: Problem, resin: Material, silicone: Silicone, found: dict[str, Any]
+                     ) -> Callable[[tuple[float, float]], tuple[float, float]]:
+    from model.inverse import inverse_design
+
+    t, act, pressure = p.target, p.geometry, p.target.pressure_kPa
+    if not isinstance(act, Actuator):
+        raise InputError("a bending target needs an actuator (a silicone body), not a lattice")
+    assert pressure is not None  # Target.__post_init__
+
+    def inverse(scale: tuple[float, float]) -> tuple[float, float]:
+        # inverse_design checks its targets and fixed diameters first (ValueError naming them)
+        found["inv"] = inverse_design(
+            pressure, bend_angle_deg=t.bend_angle_deg, bend_radius_mm=t.bend_radius_mm,
+            elongation_mm=t.elongation_mm, tip_mm=t.tip_mm, d1_mm=t.d1_mm, d2_mm=t.d2_mm,
+            actuator=act, silicone=silicone, resin=resin, stiffer_side=t.stiffer_side,
+            stiffness_scale=scale, lattice_law=p.lattice_law)
+        return found["inv"].d1_mm, found["inv"].d2_mm
+
+    return inverse
+
+
+def solve(p: Problem, progress: Callable[[str], None] | None = None) -> Solution:
+    """The diameters that meet `p.target` by `p.fidelity`, their stiffness and, with
+    pressures, the actuation.
+
+    Raises InputError for a bad material or calibration, UnreachableTarget (a ValueError) for a
+    target no printable diameter meets, ValueError for inconsistent model parameters (callers
+    name them after their options or keys), NumericalError when a method fails. `progress`
+    hears each step of an at-stroke design.
+    """
+    from dasper.calibration_use import printed_mm
+
+    cal, resin, silicone = resolve_materials(p.materials)
+    t, fidelity = p.target, p.fidelity
+    method = f"{p.fidelity_name} {fidelity}"
+    geometry = p.geometry
+
+    def lattice_of(d1: float, d2: float) -> LatticeGeometry:
+        return _lattice(_with_diameters(geometry, d1, d2))
+
+    found: dict[str, Any] = {}
+    iterations = 0
+    if t.kind == "diameters":
+        assert t.d1_mm is not None and t.d2_mm is not None  # Target.__post_init__
+        d1, d2 = t.d1_mm, t.d2_mm
+        if t.cad_diameters:  # the model sees the strands the printer makes
+            d1, d2 = (printed_mm(d, cal, p.materials.resin) for d in (d1, d2))
+    else:
+        inverse = (_bending_inverse(p, resin, silicone, found) if t.kind == "bending"
+                   else _stiffness_inverse(t, _lattice(geometry), resin))
+        with numerical(f"{method} defect correction", ArithmeticError):
+            fixed = defect_correction(inverse, lattice_of, resin, fidelity, surface=solid_surface)
+        d1, d2, iterations = fixed.d1_mm, fixed.d2_mm, fixed.iterations
+        if t.kind == "bending":
+            d1, d2 = found["inv"].d1_mm, found["inv"].d2_mm
+    geometry = _with_diameters(geometry, d1, d2)
+    at_stroke = None
+    if t.at_stroke_mm is not None:  # K is the secant at that stroke of the coupon pull
+        assert t.stiffness_N_per_m is not None
+        at_stroke = diameter_at_stroke(_lattice(geometry), resin, fidelity, t.stiffness_N_per_m,
+                                       t.at_stroke_mm, progress)
+        at_stroke["small_strain_design_d_mm"] = d1
+        geometry = at_stroke["geometry"]
+    lattice = _lattice(geometry)
+    # the frame and solid methods' failures are numerical (their own types, and the solid's
+    # ArithmeticError when no interior is usable); the model's limits, not the input's
+    with numerical(method, ArithmeticError):
+        stiff = estimate_stiffness(lattice, resin, fidelity, surface=solid_surface)
+    closed = lattice_stiffness(lattice.d1_mm, lattice.d2_mm, lattice.radius_mm,
+                               lattice.alpha_deg, lattice.layers, resin)
+    warnings = tuple(closed_form_warnings(lattice)) if fidelity == "closed-form" \
+        else tuple(stiff.warnings)
+    solution = Solution(
+        problem=p, lattice=lattice,
+        actuator=geometry if isinstance(geometry, Actuator) else None,
+        resin=resin, silicone=silicone, calibration=cal, stiffness=stiff, closed_form=closed,
+        band_N_per_m=stiffness_band(lattice, resin), warnings=warnings,
+        defect_iterations=iterations, inverse=found.get("inv"), at_stroke=at_stroke)
+    if p.pressures_kPa:
+        solution = dataclasses.replace(solution, actuation=simulate(solution, resin, silicone))
+    return solution
+
+
+def simulate(s: Solution, resin: Material | None = None, silicone: Silicone | None = None,
+             pressures_kPa: list[float] | None = None) -> ActuationResult:
+    """The actuation of the solved actuator over the problem's pressures (or these), with its
+    materials or the ones given (a calibration band re-runs it with the modulus moved)."""
+    from model.actuation import simulate as run_model
+
+    if s.actuator is None:
+        raise InputError("the actuation model needs an actuator (a silicone body), not a lattice")
+    pressures = list(s.problem.pressures_kPa) if pressures_kPa is None else pressures_kPa
+    return run_model(s.actuator, pressures,
+                     silicone=s.silicone if silicone is None else silicone,
+                     resin=s.resin if resin is None else resin,
+                     stiffness_scale=s.stiffness_scale, lattice_law=s.problem.lattice_law)
+
+
+def with_diameter_band(s: Solution, progress: Callable[[str], None] | None = None) -> Solution:
+    """`s` with the diameters the other closed form asks for (the band of docs/speed-accuracy.md:
+    the plain form against the joint-core corrected one), or why it has none."""
+    p = s.problem
+    fidelity = p.fidelity
+    other = "corrected" if fidelity == "closed-form" else "closed-form"
+    geometry = p.geometry
+    inverse = _stiffness_inverse(p.target, _lattice(geometry), s.resin)
+    band: dict[str, Any] = {fidelity: [s.d1_mm, s.d2_mm]}
+    try:
+        alt = defect_correction(
+            inverse, lambda d1, d2: dataclasses.replace(s.lattice, d1_mm=d1, d2_mm=d2), s.resin,
+            other)
+        band[other] = [alt.d1_mm, alt.d2_mm]
+    except (UnreachableTarget, ArithmeticError) as exc:  # the other form's answer, or why not
+        band[other] = str(exc)
+    if s.at_stroke is not None and isinstance(band[other], list):
+        assert p.target.stiffness_N_per_m is not None and p.target.at_stroke_mm is not None
+        d = band[other][0]  # the band at the same stroke
+        at = diameter_at_stroke(dataclasses.replace(s.lattice, d1_mm=d, d2_mm=d), s.resin, other,
+                                p.target.stiffness_N_per_m, p.target.at_stroke_mm, progress)
+        band[other] = [at["geometry"].d1_mm] * 2
+    return dataclasses.replace(s, diameter_band_mm=band)
+
+
+# ---------------------------------------------------------------------------------------------
+# a stiffness at a stroke of the coupon pull
+
+
+def check_at_stroke(stroke_mm: float, stiffness: float | None, fidelity: str) -> None:
+    """Refuse `solve --at-stroke-mm` input before any solve starts."""
+    if stiffness is None:
+        raise InputError("--at-stroke-mm goes with --stiffness (a symmetric coupon)")
+    if fidelity not in AT_STROKE_FIDELITIES:
+        raise InputError(f"--at-stroke-mm works with --fidelity {', '.join(AT_STROKE_FIDELITIES)}"
+                         f" (got {fidelity!r})")
+    if not (math.isfinite(stroke_mm) and stroke_mm > 0):
+        raise InputError(f"--at-stroke-mm must be a finite number > 0 mm (got {stroke_mm:g})")
+
+
+def diameter_at_stroke(geo: LatticeGeometry, mat: Material, fidelity: str,
+                       target_N_per_m: float, stroke_mm: float,
+                       progress: Callable[[str], None] | None = None,
+                       elements_per_segment: int | None = None) -> dict[str, Any]:
+    """The symmetric lattice whose stiffness at `stroke_mm` of the coupon pull is the target.
+
+    The stiffness at a stroke S is the secant F(S) / S of the free coupon (clamped plate) on
+    the nonlinear frame. It is carried to the chosen fidelity through the frame's stiffening
+    factor: K_S(d) = K_fidelity(d) * (F(S) / S) / K_0,frame(d), so the small-strain design basis
+    (closed form, corrected, frame) keeps its meaning and only the large-stretch factor is the
+    frame's. Solved for d by fixed-point steps d <- d (target / K_S(d))^(1/4) (K ~ d^4 at small
+    strain), from `geo`'s diameter, to 1e-4 relative. `progress` hears each step.
+    """
+    # the nonlinear frame (scipy.sparse) only for this target: a plain solve does not load it
+    from model.corotational import DEFAULT_COUPON_ELEMENTS, coupon_test
+
+    elements = DEFAULT_COUPON_ELEMENTS if elements_per_segment is None else elements_per_segment
+    check_at_stroke(stroke_mm, target_N_per_m, fidelity)
+    d = geo.d1_mm
+    history = []
+    for _ in range(12):
+        g = dataclasses.replace(geo, d1_mm=d, d2_mm=d)
+        k_small = estimate_stiffness(g, mat, fidelity).stiffness_N_per_m
+        curve = coupon_test(d, d, g.radius_mm, g.alpha_deg, g.layers, stroke_mm, stroke_mm, mat,
+                            elements)
+        factor = curve.force_N[-1] / (stroke_mm * 1e-3) / curve.small_strain_stiffness_N_per_m
+        k_at = k_small * factor
+        history.append((d, k_at))
+        if progress is not None:
+            progress(f"at-stroke design ({fidelity}): d {d:.5g} mm gives {k_at:.5g} N/m at "
+                     f"{stroke_mm:g} mm")
+        if abs(k_at / target_N_per_m - 1.0) < 1e-4:
+            return {"geometry": g, "stroke_mm": stroke_mm, "stiffness_at_stroke_N_per_m": k_at,
+                    "small_strain_stiffness_N_per_m": k_small, "stiffening_factor": factor,
+                    "max_strand_strain": float(curve.max_surface_strain[-1]),
+                    "contact_stroke_mm": None if math.isnan(curve.contact_stroke_mm)
+                    else float(curve.contact_stroke_mm),
+                    "iterations": len(history),
+                    "method": "secant F(S)/S of the free coupon on the nonlinear frame, as a "
+                              f"factor on the {fidelity} small-strain stiffness"}
+        d *= (target_N_per_m / k_at) ** 0.25
+    raise ArithmeticError(f"--at-stroke-mm: no diameter found in {len(history)} steps "
+                          f"(last d {history[-1][0]:.4g} mm, K {history[-1][1]:.4g} N/m)")
