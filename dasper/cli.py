@@ -1,36 +1,60 @@
-"""The `dasper` command: solve, simulate, lattice, check, mold, design."""
+"""The `dasper` command: solve, simulate, lattice, check, mold, design, coupon, calibrate."""
 
 from __future__ import annotations
 
 import importlib
 import sys
+from typing import Any
 
 try:  # Ctrl-C while starting: nothing done yet, no traceback (exit 130, dasper/errors.py)
     import click
 
-    from dasper.errors import EXIT_INTERRUPTED, OneLineGroup
+    from dasper.errors import OneLineGroup
 except KeyboardInterrupt:
     sys.stderr.write("error: interrupted\n")
     sys.exit(130)
 
+#: command -> the module of its concept, which defines it (in its COMMANDS). A command's module
+#: is imported when that command runs, so `dasper solve` loads no mesh library, no nonlinear
+#: frame and no plotting; `dasper --help` imports them all.
+COMMAND_MODULES = {
+    "solve": "dasper.cmd_model",
+    "simulate": "dasper.cmd_model",
+    "lattice": "dasper.cmd_cad",
+    "check": "dasper.cmd_cad",
+    "mold": "dasper.cmd_mold",
+    "design": "dasper.cmd_design",
+    "coupon": "dasper.cmd_coupon",
+    "calibrate": "dasper.cmd_calibrate",
+}
 
-@click.group(cls=OneLineGroup, context_settings={"help_option_names": ["-h", "--help"]})
+
+class LazyGroup(OneLineGroup):
+    """A group that imports a command's module when the command is asked for (click's
+    "lazily loading subcommands" pattern)."""
+
+    def list_commands(self, ctx: Any) -> list[str]:
+        return sorted({*super().list_commands(ctx), *COMMAND_MODULES})
+
+    def get_command(self, ctx: Any, name: str) -> click.Command | None:
+        if name not in self.commands and name in COMMAND_MODULES:
+            for command in importlib.import_module(COMMAND_MODULES[name]).COMMANDS:
+                self.add_command(command)
+        return super().get_command(ctx, name)
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="dasper")
 def main() -> None:
     """DAS-PER: from a stiffness or bending target to printable lattice and mold files."""
 
 
-# Each command lives in the module of its concept; the group only collects them.
-for _module in ("dasper.cmd_model", "dasper.cmd_cad", "dasper.cmd_mold", "dasper.cmd_design",
-                "dasper.cmd_coupon", "dasper.cmd_calibrate"):
-    try:
-        _mod = importlib.import_module(_module)
-    except ModuleNotFoundError as _exc:  # a module not written yet
-        if _exc.name != _module:
-            raise
-        continue
-    except KeyboardInterrupt:  # Ctrl-C while starting: nothing done yet
-        sys.stderr.write("error: interrupted\n")
-        sys.exit(EXIT_INTERRUPTED)
-    for _cmd in _mod.COMMANDS:
-        main.add_command(_cmd)
+def all_commands() -> dict[str, click.Command]:
+    """Every command by name (imports every command module)."""
+    commands = {name: main.get_command(None, name) for name in main.list_commands(None)}
+    return {name: cmd for name, cmd in commands.items() if cmd is not None}
+
+
+
+if __name__ == "__main__":  # python -m dasper.cli (as the benchmarks time it)
+    main()

@@ -19,7 +19,7 @@ import pytest
 from click.testing import CliRunner
 
 from dasper import errors
-from dasper.cli import main
+from dasper.cli import all_commands, main
 from dasper.options import Quantity
 from dasper.spec import RANGES, SCHEMA, SpecError, parse
 
@@ -198,12 +198,12 @@ SAME_QUANTITY = {
 
 
 def test_every_numeric_option_has_a_range_and_shares_the_specs():
-    for name, cmd in main.commands.items():
+    for name, cmd in all_commands().items():
         for p in cmd.params:
             if isinstance(p, click.Option) and p.type in (click.FLOAT, click.INT):
                 pytest.fail(f"{name} {p.opts[0]} is an unbounded number")
     for (cmd, param), (section, key) in SAME_QUANTITY.items():
-        p = next(p for p in main.commands[cmd].params if p.name == param)
+        p = next(p for p in all_commands()[cmd].params if p.name == param)
         assert isinstance(p.type, Quantity), (cmd, param)
         assert p.type.range is RANGES[SCHEMA[section][key].range], (cmd, param, section, key)
 

@@ -142,6 +142,52 @@ def test_report_solved_section_is_unchanged(name, before):
     same(solved_section(*SPEC_CASES[name]), before["spec"][name], name)
 
 
+# --- what a command imports: only what it uses (the CLI imports a command's module when it runs)
+
+#: libraries `dasper solve --stiffness 25` must not load: meshes, the nonlinear frame's sparse
+#: solver, plotting (issue 12: solve in 0.3 s; the benchmark times it, this keeps the cause out)
+NOT_FOR_SOLVE = ("cad", "molds", "scipy", "trimesh", "manifold3d", "matplotlib",
+                 "model.corotational", "model.frame", "dasper.pipeline")
+
+
+def loaded_by(args: list[str]) -> set[str]:
+    """The modules of NOT_FOR_SOLVE a fresh `dasper ARGS` has loaded when it exits."""
+    code = ("import sys\n"
+            "from dasper.cli import main\n"
+            f"sys.argv = ['dasper', *{args!r}]\n"
+            "try:\n"
+            "    main()\n"
+            "except SystemExit as exc:\n"
+            "    assert exc.code == 0, exc.code\n"
+            f"bad = {NOT_FOR_SOLVE!r}\n"
+            "print(' '.join(sorted({b for b in bad for m in sys.modules\n"
+            "                       if m == b or m.startswith(b + '.')})), file=sys.stderr)\n")
+    res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, check=True)
+    return set(res.stderr.split())
+
+
+def test_solve_loads_no_mesh_frame_or_plotting_library():
+    assert loaded_by(["solve", "--stiffness", "25"]) == set()
+    assert loaded_by(["simulate", "--d1", "1.5", "--d2", "2"]) == set()
+
+
+def test_the_import_check_trips_on_a_command_that_needs_them():
+    # the coupon runs the nonlinear frame (scipy.sparse); `--help` imports every command
+    assert {"scipy", "model.corotational"} <= loaded_by(["coupon", "--help"])
+    assert {"cad", "dasper.pipeline"} <= loaded_by(["--help"])
+
+
+def test_every_command_is_where_the_cli_looks_for_it():
+    import importlib
+
+    from dasper.cli import COMMAND_MODULES, all_commands
+
+    for name, module in COMMAND_MODULES.items():
+        assert name in [c.name for c in importlib.import_module(module).COMMANDS], name
+    assert sorted(all_commands()) == sorted(COMMAND_MODULES)
+
+
 def write_before() -> None:
     data = {
         "_source": "python tests/test_solve_service.py --write (see the module docstring)",
