@@ -139,28 +139,35 @@ def test_plot_is_written(tmp_path) -> None:
     assert [p.name for p in tmp_path.iterdir()] == ["coupon.png"]  # no temporary left
 
 
+#: a bad command line (after `dasper coupon`, which adds --stroke-mm 30 unless the row has one)
+#: | what its one-line error must say
+BAD_INPUT = """
+--d 0                               | --d must be >= 0.01
+--d -1                              | --d must be >= 0.01
+                                    | give the strand diameter
+--d1 1.0                            | give the strand diameter
+--d 1 --d1 1                        | not both
+--d 1 --step-mm 40                  | --step-mm must not exceed --stroke-mm
+--d 1 --stroke-mm 0                 | --stroke-mm must be > 0
+--d 1 --stroke-mm nan               | --stroke-mm must be finite
+--d 1 --stroke-mm 500               | --stroke-mm must be <= 185
+--d 1 --stroke-mm 150               | --stroke-mm must be at most 5 x
+--d 1 --linear-region middle        | --linear-region must be auto, all or first-N
+--d 1 --linear-region first-9       | first-N needs 1 <= N <= 6
+--d 1 --linearity-tol 0             | --linearity-tol': 0.0 is not in the range 0<x<1
+--d 1 --layers 4 --length-mm 20     | --layers or --length-mm
+--d 3 --radius-mm 1                 | --radius-mm: radius_mm must exceed d/2
+--d 1 --angle-deg 95                | --angle-deg must be <= 89
+--d 1 --layers 0                    | --layers
+--d 1 --elements-per-segment 1      | --elements-per-segment
+--d 1 --material steel              | --material
+--d 1 --E-mpa -3                    | --E-mpa must be >= 0.1
+"""
+
+
 @pytest.mark.parametrize(("args", "needle"), [
-    (["--d", "0"], "--d must be >= 0.01"),
-    (["--d", "-1"], "--d must be >= 0.01"),
-    ([], "give the strand diameter"),
-    (["--d1", "1.0"], "give the strand diameter"),
-    (["--d", "1", "--d1", "1"], "not both"),
-    (["--d", "1", "--step-mm", "40"], "--step-mm must not exceed --stroke-mm"),
-    (["--d", "1", "--stroke-mm", "0"], "--stroke-mm must be > 0"),
-    (["--d", "1", "--stroke-mm", "nan"], "--stroke-mm must be finite"),
-    (["--d", "1", "--stroke-mm", "500"], "--stroke-mm must be <= 185"),
-    (["--d", "1", "--stroke-mm", "150"], "--stroke-mm must be at most 5 x"),
-    (["--d", "1", "--linear-region", "middle"], "--linear-region must be auto, all or first-N"),
-    (["--d", "1", "--linear-region", "first-9"], "first-N needs 1 <= N <= 6"),
-    (["--d", "1", "--linearity-tol", "0"], "--linearity-tol': 0.0 is not in the range 0<x<1"),
-    (["--d", "1", "--layers", "4", "--length-mm", "20"], "--layers or --length-mm"),
-    (["--d", "3", "--radius-mm", "1"], "--radius-mm: radius_mm must exceed d/2"),
-    (["--d", "1", "--angle-deg", "95"], "--angle-deg must be <= 89"),
-    (["--d", "1", "--layers", "0"], "--layers"),
-    (["--d", "1", "--elements-per-segment", "1"], "--elements-per-segment"),
-    (["--d", "1", "--material", "steel"], "--material"),
-    (["--d", "1", "--E-mpa", "-3"], "--E-mpa must be >= 0.1"),
-])
+    (args.split(), needle.strip())
+    for args, needle in (row.split("|") for row in BAD_INPUT.strip("\n").splitlines())])
 def test_bad_input_is_one_line_exit_2(args: list[str], needle: str, tmp_path) -> None:
     png = tmp_path / "never.png"
     res = run("coupon", *args, "--stroke-mm" if "--stroke-mm" not in args else "--quiet",
