@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from dasper.errors import EnvError, InputError
-from model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
+from model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS, PAPER_PRESSURES_KPA
 from model.constants import (
     DEFAULT_RESIN,
     DEFAULT_SILICONE,
@@ -131,8 +131,8 @@ class Key:
 
 
 #: The pressures of the actuation table and plot: the paper's 0..80 kPa test range in 10 kPa
-#: steps. The one default list (spec, design, report).
-DEFAULT_PRESSURES_KPA = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0)
+#: steps. The one default list (spec, design, report, simulate): the actuation model's own.
+DEFAULT_PRESSURES_KPA = PAPER_PRESSURES_KPA
 
 #: bending profiles (issue 15), each read whole by dasper.profile_design (docs/model.md sec. 6)
 PROFILE_KEYS: dict[str, Key] = {
