@@ -36,6 +36,7 @@ if TYPE_CHECKING:
     from model.actuation import ActuationResult
     from model.calibration import Calibration
     from model.inverse import InverseResult
+    from model.solid import SurfaceBuilder
 
 #: what a target can be: the pipeline's [target] kinds but "profile" (dasper/profile_design.py)
 TARGET_KINDS = ("stiffness", "half-stiffness", "bending", "diameters")
@@ -44,12 +45,14 @@ TARGET_KINDS = ("stiffness", "half-stiffness", "bending", "diameters")
 AT_STROKE_FIDELITIES = ("closed-form", "corrected", "frame")
 
 
-def solid_surface(*args: Any, **kwargs: Any) -> Any:
-    """cad.lattice.solid_surface, imported when the solid method first asks for a surface: the
-    other methods need no geometry library (and no manifold3d import)."""
-    from cad.lattice import solid_surface as build
+def surface_builder(fidelity: str) -> SurfaceBuilder | None:
+    """cad's surface of the printed part for the solid method (model builds no geometry), None
+    for the others: only the solid method imports the geometry library (manifold3d)."""
+    if fidelity != "solid":
+        return None
+    from cad.lattice import solid_surface
 
-    return build(*args, **kwargs)
+    return solid_surface
 
 
 # ---------------------------------------------------------------------------------------------
@@ -242,7 +245,7 @@ class Solution:
 
     def to_json(self) -> dict[str, Any]:
         """`dasper solve --json` / `dasper simulate --json`, before the calibration's keys (the
-        keys and their order are a stable interface: tests/data/solve_before.json)."""
+        keys and their order are a stable interface, checked by tests/test_solve_service.py)."""
         out = self.stiffness_json()
         kind = self.problem.target.kind
         if self.at_stroke is not None:
@@ -263,7 +266,8 @@ class Solution:
         return out
 
     def report_json(self) -> dict[str, Any]:
-        """report.json's "solved" section (a stable interface: docs/report.md)."""
+        """report.json's "solved" section (keys and order a stable interface, checked by
+        tests/test_solve_service.py)."""
         geo, closed, stiff = self.lattice, self.closed_form, self.stiffness
         out: dict[str, Any] = {"target": self.problem.target.kind}
         if self.inverse is not None:
@@ -377,6 +381,7 @@ def solve(p: Problem, progress: Callable[[str], None] | None = None) -> Solution
     cal, resin, silicone = resolve_materials(p.materials)
     t, fidelity = p.target, p.fidelity
     method = f"{p.fidelity_name} {fidelity}"
+    surface = surface_builder(fidelity)
     geometry = p.geometry
 
     def lattice_of(d1: float, d2: float) -> LatticeGeometry:
@@ -393,7 +398,7 @@ def solve(p: Problem, progress: Callable[[str], None] | None = None) -> Solution
         inverse = (_bending_inverse(p, resin, silicone, found) if t.kind == "bending"
                    else _stiffness_inverse(t, _lattice(geometry), resin))
         with numerical(f"{method} defect correction", ArithmeticError):
-            fixed = defect_correction(inverse, lattice_of, resin, fidelity, surface=solid_surface)
+            fixed = defect_correction(inverse, lattice_of, resin, fidelity, surface=surface)
         d1, d2, iterations = fixed.d1_mm, fixed.d2_mm, fixed.iterations
         if t.kind == "bending":
             d1, d2 = found["inv"].d1_mm, found["inv"].d2_mm
@@ -409,7 +414,7 @@ def solve(p: Problem, progress: Callable[[str], None] | None = None) -> Solution
     # the frame and solid methods' failures are numerical (their own types, and the solid's
     # ArithmeticError when no interior is usable); the model's limits, not the input's
     with numerical(method, ArithmeticError):
-        stiff = estimate_stiffness(lattice, resin, fidelity, surface=solid_surface)
+        stiff = estimate_stiffness(lattice, resin, fidelity, surface=surface)
     closed = lattice_stiffness(lattice.d1_mm, lattice.d2_mm, lattice.radius_mm,
                                lattice.alpha_deg, lattice.layers, resin)
     warnings = tuple(closed_form_warnings(lattice)) if fidelity == "closed-form" \
