@@ -177,6 +177,29 @@ def resolve_materials(m: Materials) -> tuple[Calibration | None, Material, Silic
 
 
 @dataclass(frozen=True)
+class AtStroke:
+    """A stiffness target met at a stroke of the coupon pull (`diameter_at_stroke`)."""
+
+    lattice: LatticeGeometry
+    stroke_mm: float
+    stiffness_at_stroke_N_per_m: float
+    small_strain_stiffness_N_per_m: float
+    #: the secant at the stroke over the small-strain stiffness, on the nonlinear frame
+    stiffening_factor: float
+    max_strand_strain: float
+    #: where the strands touch during the pull, None: not within it
+    contact_stroke_mm: float | None
+    iterations: int
+    method: str
+    #: the diameter the small-strain target alone asks for (None: not solved for it)
+    small_strain_design_d_mm: float | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                if f.name != "lattice"}
+
+
+@dataclass(frozen=True)
 class Solution:
     """The solved design: its lattice (and actuator), materials, the stiffness by the chosen
     method and by the closed form, and what the target kind adds."""
@@ -197,7 +220,7 @@ class Solution:
     defect_iterations: int = 0
     inverse: InverseResult | None = None
     #: `solve --at-stroke-mm`: the coupon-secant design (diameter_at_stroke's record)
-    at_stroke: dict[str, Any] | None = None
+    at_stroke: AtStroke | None = None
     #: the diameters by this method and by the other closed form (or why that one has none)
     diameter_band_mm: dict[str, Any] | None = None
     actuation: ActuationResult | None = None
@@ -249,7 +272,7 @@ class Solution:
         out = self.stiffness_json()
         kind = self.problem.target.kind
         if self.at_stroke is not None:
-            out["at_stroke"] = {k: v for k, v in self.at_stroke.items() if k != "geometry"}
+            out["at_stroke"] = self.at_stroke.to_json()
         if kind in ("stiffness", "half-stiffness") and self.problem.fidelity != "closed-form":
             out["defect_correction_iterations"] = self.defect_iterations
         if self.diameter_band_mm is not None:
@@ -406,10 +429,10 @@ def solve(p: Problem, progress: Callable[[str], None] | None = None) -> Solution
     at_stroke = None
     if t.at_stroke_mm is not None:  # K is the secant at that stroke of the coupon pull
         assert t.stiffness_N_per_m is not None
-        at_stroke = diameter_at_stroke(_lattice(geometry), resin, fidelity, t.stiffness_N_per_m,
-                                       t.at_stroke_mm, progress)
-        at_stroke["small_strain_design_d_mm"] = d1
-        geometry = at_stroke["geometry"]
+        at_stroke = dataclasses.replace(
+            diameter_at_stroke(_lattice(geometry), resin, fidelity, t.stiffness_N_per_m,
+                               t.at_stroke_mm, progress), small_strain_design_d_mm=d1)
+        geometry = at_stroke.lattice
     lattice = _lattice(geometry)
     # the frame and solid methods' failures are numerical (their own types, and the solid's
     # ArithmeticError when no interior is usable); the model's limits, not the input's
@@ -466,7 +489,7 @@ def with_diameter_band(s: Solution, progress: Callable[[str], None] | None = Non
         d = band[other][0]  # the band at the same stroke
         at = diameter_at_stroke(dataclasses.replace(s.lattice, d1_mm=d, d2_mm=d), s.resin, other,
                                 p.target.stiffness_N_per_m, p.target.at_stroke_mm, progress)
-        band[other] = [at["geometry"].d1_mm] * 2
+        band[other] = [at.lattice.d1_mm] * 2
     return dataclasses.replace(s, diameter_band_mm=band)
 
 
@@ -488,7 +511,7 @@ def check_at_stroke(stroke_mm: float, stiffness: float | None, fidelity: str) ->
 def diameter_at_stroke(geo: LatticeGeometry, mat: Material, fidelity: str,
                        target_N_per_m: float, stroke_mm: float,
                        progress: Callable[[str], None] | None = None,
-                       elements_per_segment: int | None = None) -> dict[str, Any]:
+                       elements_per_segment: int | None = None) -> AtStroke:
     """The symmetric lattice whose stiffness at `stroke_mm` of the coupon pull is the target.
 
     The stiffness at a stroke S is the secant F(S) / S of the free coupon (clamped plate) on
@@ -517,14 +540,15 @@ def diameter_at_stroke(geo: LatticeGeometry, mat: Material, fidelity: str,
             progress(f"at-stroke design ({fidelity}): d {d:.5g} mm gives {k_at:.5g} N/m at "
                      f"{stroke_mm:g} mm")
         if abs(k_at / target_N_per_m - 1.0) < 1e-4:
-            return {"geometry": g, "stroke_mm": stroke_mm, "stiffness_at_stroke_N_per_m": k_at,
-                    "small_strain_stiffness_N_per_m": k_small, "stiffening_factor": factor,
-                    "max_strand_strain": float(curve.max_surface_strain[-1]),
-                    "contact_stroke_mm": None if math.isnan(curve.contact_stroke_mm)
-                    else float(curve.contact_stroke_mm),
-                    "iterations": len(history),
-                    "method": "secant F(S)/S of the free coupon on the nonlinear frame, as a "
-                              f"factor on the {fidelity} small-strain stiffness"}
+            return AtStroke(
+                lattice=g, stroke_mm=stroke_mm, stiffness_at_stroke_N_per_m=k_at,
+                small_strain_stiffness_N_per_m=k_small, stiffening_factor=factor,
+                max_strand_strain=float(curve.max_surface_strain[-1]),
+                contact_stroke_mm=None if math.isnan(curve.contact_stroke_mm)
+                else float(curve.contact_stroke_mm),
+                iterations=len(history),
+                method="secant F(S)/S of the free coupon on the nonlinear frame, as a factor on "
+                       f"the {fidelity} small-strain stiffness")
         d *= (target_N_per_m / k_at) ** 0.25
     raise ArithmeticError(f"--at-stroke-mm: no diameter found in {len(history)} steps "
                           f"(last d {history[-1][0]:.4g} mm, K {history[-1][1]:.4g} N/m)")

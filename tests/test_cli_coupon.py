@@ -199,13 +199,13 @@ def test_diameter_at_stroke_meets_the_target_and_is_thinner() -> None:
     d_small = float(diameter_for_stiffness_mm(7.0, 5.0, 15.0, 4, mat))
     geo = LatticeGeometry(radius_mm=5.0, alpha_deg=15.0, layers=4, d1_mm=d_small, d2_mm=d_small)
     out = diameter_at_stroke(geo, mat, "closed-form", 7.0, 5.0, elements_per_segment=4)
-    d = out["geometry"].d1_mm
+    d = out.lattice.d1_mm
     assert d < d_small
-    assert out["stiffness_at_stroke_N_per_m"] == pytest.approx(7.0, rel=2e-4)
-    assert out["stiffening_factor"] > 1.0
+    assert out.stiffness_at_stroke_N_per_m == pytest.approx(7.0, rel=2e-4)
+    assert out.stiffening_factor > 1.0
     again = cr.coupon_test(d, d, 5.0, 15.0, 4, 5.0, 5.0, mat, 4)
     factor = again.force_N[-1] / 5e-3 / again.small_strain_stiffness_N_per_m
-    assert factor == pytest.approx(out["stiffening_factor"], rel=1e-9)
+    assert factor == pytest.approx(out.stiffening_factor, rel=1e-9)
 
 
 def test_solve_at_stroke_keeps_both_stiffnesses_labelled() -> None:
