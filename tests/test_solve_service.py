@@ -142,6 +142,41 @@ def test_report_solved_section_is_unchanged(name, before):
     same(solved_section(*SPEC_CASES[name]), before["spec"][name], name)
 
 
+def test_a_target_names_what_its_kind_lacks():
+    from dasper.solve import Target
+
+    assert Target("stiffness", stiffness_N_per_m=25.0).kind == "stiffness"
+    with pytest.raises(ValueError, match="needs stiffness_N_per_m"):
+        Target("stiffness")
+    with pytest.raises(ValueError, match="needs d1_mm, d2_mm"):
+        Target("diameters")
+    with pytest.raises(ValueError, match="target kind must be one of"):
+        Target("stifness", stiffness_N_per_m=25.0)
+
+
+def test_the_cli_and_a_spec_override_the_resin_alike():
+    """One place applies the overrides: the same --E-mpa/--poisson and [materials] keys solve
+    the same diameter on the same lattice, and each says where the value came from."""
+    from dasper.solve import Materials, Problem, Target, solve
+    from model.geometry import LatticeGeometry
+
+    cli = cli_outputs(CLI_CASES["stiffness_resin_override"])["json"]
+    spec = solved_section("examples/stiffness-target.toml",
+                          ["materials.resin_E_MPa=12.0", "materials.resin_poisson=0.45",
+                           "target.stiffness_N_per_m=25.0", "lattice.radius_mm=7.5",
+                           "lattice.alpha_deg=" + repr(cli["alpha_deg"]),
+                           f"lattice.layers={cli['layers']}"])
+    assert spec["d1_mm"] == cli["d1_mm"] and cli["E_Pa"] == 12e6 and cli["poisson"] == 0.45
+    geo = LatticeGeometry(radius_mm=7.5, alpha_deg=cli["alpha_deg"], layers=cli["layers"],
+                          d1_mm=1.0, d2_mm=1.0)
+    for source in ("user override", "spec override"):
+        s = solve(Problem(Target("stiffness", stiffness_N_per_m=25.0), geo,
+                          Materials(resin_E_MPa=12.0, resin_poisson=0.45,
+                                    override_source=source)))
+        assert s.d1_mm == cli["d1_mm"]
+        assert (s.resin.E_source, s.resin.poisson_source) == (source, source)
+
+
 # --- what a command imports: only what it uses (the CLI imports a command's module when it runs)
 
 #: libraries `dasper solve --stiffness 25` must not load: meshes, the nonlinear frame's sparse
