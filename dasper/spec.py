@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from dasper.errors import EnvError, InputError
-from model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS, PAPER_PRESSURES_KPA
+from model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
 from model.constants import (
     DEFAULT_RESIN,
     DEFAULT_SILICONE,
@@ -24,6 +24,7 @@ from model.constants import (
     MAX_LAYERS,
     MAX_PRESSURE_KPA,
     PAPER,
+    PAPER_PRESSURES_KPA,
     RESINS,
     SILICONES,
 )
@@ -131,7 +132,7 @@ class Key:
 
 
 #: The pressures of the actuation table and plot: the paper's 0..80 kPa test range in 10 kPa
-#: steps. The one default list (spec, design, report, simulate): the actuation model's own.
+#: steps. The one default list (spec, design, report).
 DEFAULT_PRESSURES_KPA = PAPER_PRESSURES_KPA
 
 #: bending profiles (issue 15), each read whole by dasper.profile_design (docs/model.md sec. 6)
