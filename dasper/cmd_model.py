@@ -392,7 +392,7 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
     assert res is not None
     result = solution.to_json()
     if plot_path is not None:
-        from model.actuation import plot_shapes
+        from dasper.render import plot_shapes
 
         assert solution.actuator is not None
         with writing(plot_path):
