@@ -25,11 +25,7 @@ FORBIDDEN = {
 }
 #: import cycles still to untie, each with its way out. Exact: a new cycle fails the test, and
 #: so does a fixed one until its entry goes.
-KNOWN_CYCLES = [
-    # cmd_coupon reuses cmd_model's resolve_geometry/resolve_resin while cmd_model uses the
-    # coupon's stroke checks: resolve_resin belongs beside lattice_geometry in dasper/options.py
-    ["dasper.cmd_coupon", "dasper.cmd_model"],
-]
+KNOWN_CYCLES: list[list[str]] = []
 #: what `import model, cad, molds` must not load
 HEAVY = ("click", "matplotlib", "dasper")
 #: the project's top-level packages: a private name of one is not for the others
