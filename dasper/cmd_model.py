@@ -42,6 +42,7 @@ from dasper.spec import DEFAULT_PRESSURES_KPA
 from model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
 from model.constants import DEFAULT_SILICONE, PAPER, SILICONES
 from model.geometry import Actuator
+from model.states import CAUTION_PREFIXES
 
 #: library parameter names -> the CLI option that sets them, for one-line error messages
 OPTION_OF = {
@@ -399,14 +400,16 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
             plot_shapes(res.states, solution.actuator, plot_path)
         result["plot"] = plot_path
     lines = [*stiffness_lines(result), *state_lines(res.states)]
+    # the design's own cautions (a state's are printed with its pressure above)
+    lines += [f"caution: {w}" for w in res.warnings if w.startswith(CAUTION_PREFIXES)]
     annotate_stiffness(result, lines, solution.calibration, material, silicone)
     annotate_simulation(result, lines, solution, pressures)
     if plot_path is not None:
         lines.append(f"wrote {plot_path}")
     emit(result, as_json, lines)
     # a physically invalid state is an answer the model does not stand behind: say so in the
-    # exit code too (the states are printed all the same)
-    return EXIT_CHECK_FAILED if res.warnings else None
+    # exit code too (the states are printed all the same); a caution does not invalidate
+    return None if all(s.valid for s in res.states) else EXIT_CHECK_FAILED
 
 
 COMMANDS = [solve, simulate]

@@ -49,3 +49,21 @@ def test_strands_above_the_accurate_fill_carry_no_caution():
 def test_the_linear_springs_carry_no_reduced_law_caution():
     d = diameter_at_fill_mm(0.9 * REDUCED_LAW_ACCURATE_FILL, Actuator())
     assert cautions(simulate(Actuator(d1_mm=d), PRESSURES_KPA, lattice_law="linear")) == []
+
+
+def test_simulate_exits_1_for_an_invalid_state_and_0_for_cautions_alone():
+    """Exit 1 means a state the model does not stand behind; a caution (the reduced law's
+    accuracy, the strands' radial strain) is printed but leaves the exit code 0."""
+    from click.testing import CliRunner
+
+    from dasper.cli import main
+
+    def run(*args: str):
+        return CliRunner().invoke(main, ["simulate", *args])
+
+    caution_only = run("--d1", "0.45", "--d2", "2.0", "--pressure-kpa", "20")
+    assert caution_only.exit_code == 0, caution_only.output
+    assert "caution: reduced law accuracy: side 1's" in caution_only.output
+    broken = run("--d1", "0.45", "--d2", "0.45", "--pressure-kpa", "80")
+    assert broken.exit_code == 1, broken.output
+    assert "past its elongation at break" in broken.output
