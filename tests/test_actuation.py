@@ -254,8 +254,9 @@ def test_cli_simulate_table_json_and_plot(tmp_path):
     import json
     res = run("simulate", "--d1", "1.0", "--d2", "2.0", "--pressure-kpa", "0:80:10")
     # DAS-PER B: the 1 mm strands' hoop stretch bulges them past the stated limit from 30 kPa
-    # on (the paper's assumption 1 fails in the model): printed as warnings, exit 1
-    assert res.exit_code == 1, res.output
+    # on (the paper's assumption 1 fails in the model): printed as warnings; a caution, so
+    # exit 0 (docs/model.md sec. 6, "Assumption 1 as a checked output")
+    assert res.exit_code == 0, res.output
     assert "warning: 80 kPa: radial strain" in res.stdout
     assert "warning: 20 kPa" not in res.stdout
     rows = [ln for ln in res.stdout.splitlines() if ln[:6].strip().replace(".", "").isdigit()]
