@@ -264,7 +264,7 @@ def test_cli_simulate_table_json_and_plot(tmp_path):
     plot = tmp_path / "b.png"
     res = run("simulate", "--d1", "1.0", "--d2", "2.0", "--pressure-kpa", "20,40,80",
               "--plot", str(plot), "--json")
-    assert res.exit_code == 1, res.output
+    assert res.exit_code == 0, res.output
     out = json.loads(res.stdout)
     # the stiffness keys stay; the actuation adds `states`
     assert {"d1_mm", "d2_mm", "stiffness_N_per_m", "half_stiffness_N_per_m"} <= set(out)
