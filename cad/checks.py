@@ -25,16 +25,23 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from enum import StrEnum
 from functools import cached_property
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
-import trimesh
 from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
-from scipy.spatial import ConvexHull, QhullError
 
+from cad.mesh import TriangleMesh
 from model.constants import DEFAULT_RESIN, FORM3, PRINT_CHECKS, RESINS, STRANDS, PrinterLimits
 from model.geometry import LatticeGeometry
+
+if TYPE_CHECKING:
+    import trimesh
+
+#: what the checks read a mesh from: ours (cad.mesh, what the design reads back) or a trimesh
+#: (a user's file of another format); both have the attributes the checks use
+Mesh: TypeAlias = "TriangleMesh | trimesh.Trimesh"
 
 
 class Status(StrEnum):
@@ -232,7 +239,7 @@ def first_hits(triangles: np.ndarray, origins: np.ndarray, directions: np.ndarra
     return best
 
 
-def _edge_stats(mesh: trimesh.Trimesh) -> tuple[int, int]:
+def _edge_stats(mesh: Mesh) -> tuple[int, int]:
     """(edges not shared by exactly two faces, edges traversed twice in the same direction)."""
     nv = max(len(mesh.vertices), 1)
     f = np.asarray(mesh.faces, dtype=np.int64)
@@ -246,7 +253,7 @@ def _edge_stats(mesh: trimesh.Trimesh) -> tuple[int, int]:
     return bad_edges, same_dir
 
 
-def _components(mesh: trimesh.Trimesh) -> tuple[np.ndarray, int]:
+def _components(mesh: Mesh) -> tuple[np.ndarray, int]:
     """Face labels of the edge-connected shells."""
     nf = len(mesh.faces)
     adj = mesh.face_adjacency
@@ -257,13 +264,13 @@ def _components(mesh: trimesh.Trimesh) -> tuple[np.ndarray, int]:
     return labels, n
 
 
-def _signed_volumes(mesh: trimesh.Trimesh, labels: np.ndarray, n: int) -> np.ndarray:
+def _signed_volumes(mesh: Mesh, labels: np.ndarray, n: int) -> np.ndarray:
     tri = mesh.triangles
     vol = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])) / 6.0
     return np.bincount(labels, weights=vol, minlength=n)
 
 
-def voxelize(mesh: trimesh.Trimesh, pitch: float, pad: int = 1) -> tuple[np.ndarray, np.ndarray]:
+def voxelize(mesh: Mesh, pitch: float, pad: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Occupancy grid by winding number along z: a cell is solid when the faces crossed below
     its centre sum to a positive count (entering through down-facing faces, leaving through
     up-facing ones). Returns (occupancy (nx, ny, nz) bool, origin of cell (0,0,0) centre).
@@ -373,7 +380,7 @@ def trapped_cells(occupied: np.ndarray, bottom_open: bool) -> np.ndarray:
     return trapped
 
 
-def _cups(mesh: trimesh.Trimesh, pitch: float) -> tuple[float, float]:
+def _cups(mesh: Mesh, pitch: float) -> tuple[float, float]:
     """(cup volume with nothing below, cup volume with the base sealed by the platform), mm^3."""
     occ, _ = voxelize(mesh, pitch, pad=1)
     own = trapped_cells(occ, bottom_open=True)
@@ -383,7 +390,7 @@ def _cups(mesh: trimesh.Trimesh, pitch: float) -> tuple[float, float]:
     return float(own.sum() * cell), float(plat.sum() * cell)
 
 
-def _unsupported_minima(mesh: trimesh.Trimesh, z_base: float, tol: float) -> int:
+def _unsupported_minima(mesh: Mesh, z_base: float, tol: float) -> int:
     """Count plateaus of vertices lower than all their neighbours, above the base: regions that
     start in mid-air when the part is printed bottom-up (PreForm's "unsupported minima")."""
     v = mesh.vertices
@@ -467,7 +474,7 @@ def _edges_cross(tri_a: np.ndarray, tri_b: np.ndarray) -> np.ndarray:
     return hit
 
 
-def self_intersections(mesh: trimesh.Trimesh) -> tuple[int, float]:
+def self_intersections(mesh: Mesh) -> tuple[int, float]:
     """(faces that cross another face, deepest crossing in mm).
 
     Candidate pairs share a cell of a grid as fine as the typical triangle and no vertex (faces
@@ -510,7 +517,7 @@ class MeshContext:
     """A mesh with its check settings, and the quantities several checks share (each computed
     once, on first use)."""
 
-    def __init__(self, mesh: trimesh.Trimesh, material: str, printer: PrinterLimits,
+    def __init__(self, mesh: Mesh, material: str, printer: PrinterLimits,
                  samples: int, seed: int, voxel_pitch_mm: float | None) -> None:
         self.mesh, self.material, self.printer = mesh, material, printer
         self.samples, self.seed, self.voxel_pitch_mm = samples, seed, voxel_pitch_mm
@@ -680,6 +687,8 @@ def stands_upright(c: MeshContext) -> CheckResult:
         else mesh.vertices[mesh.vertices[:, 2] <= zb + btol][:, :2]
     com = mesh.center_mass if c.closed and c.volume > c.volume_eps else mesh.centroid
     margin, foot = -np.inf, 0.0
+    from scipy.spatial import ConvexHull, QhullError  # ~0.1 s to import: only this check
+
     try:
         hull = ConvexHull(base_pts)
         # signed distance of the centre of mass inside the footprint (hull facets a.x + b <= 0)
@@ -740,7 +749,7 @@ def resin_volume(c: MeshContext) -> CheckResult:
 
 
 def check_mesh(
-    mesh: trimesh.Trimesh,
+    mesh: Mesh,
     material: str = DEFAULT_RESIN,
     printer: PrinterLimits = FORM3,
     samples: int = 4000,
@@ -753,8 +762,8 @@ def check_mesh(
 
     Parameters
     ----------
-    mesh : trimesh.Trimesh
-        The part, vertices merged as a slicer would (see cad.export.load_mesh).
+    mesh : cad.mesh.TriangleMesh or trimesh.Trimesh
+        The part, vertices merged as a slicer would (cad.exchange.read_surface).
     material : str
         Key of model.constants.RESINS: the resin it is printed in.
     printer : PrinterLimits

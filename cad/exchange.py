@@ -26,6 +26,7 @@ from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
+from cad.mesh import TriangleMesh
 from model.constants import FORM3, PrinterLimits
 
 SUFFIXES = (".stl", ".3mf")
@@ -185,9 +186,21 @@ def read_mesh(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
     return merge_exact(tri)
 
 
+def read_surface(path: str | os.PathLike) -> TriangleMesh:
+    """The mesh of a file as a printer reads it (`read_mesh`), as the checks read it (a
+    cad.mesh.TriangleMesh: no trimesh import on the design path)."""
+    return TriangleMesh(*read_mesh(path))
+
+
+def stl_round_trip_surface(vertices: np.ndarray, faces: np.ndarray) -> TriangleMesh:
+    """A mesh as a printer reads its STL: float32 vertices, exactly equal positions merged."""
+    data = stl_bytes(vertices, faces)
+    return TriangleMesh(*merge_exact(_stl_triangles(Path("<in memory>"), data)))
+
+
 def load_mesh(path: str | os.PathLike):
-    """The mesh of a file as a printer reads it (`read_mesh`), as a trimesh.Trimesh for the
-    checks (no processing)."""
+    """The mesh of a file as a printer reads it (`read_mesh`), as a trimesh.Trimesh (no
+    processing), for callers that want trimesh's tools."""
     import trimesh
 
     vertices, faces = read_mesh(path)

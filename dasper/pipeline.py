@@ -284,10 +284,10 @@ def stage_checks(design: Design) -> None:
     if design.lattice_file is None:
         return
     from cad.checks import check_mesh
-    from cad.exchange import load_mesh
+    from cad.exchange import read_surface
 
     material = design.spec.get("materials", "resin")
-    for c in check_mesh(load_mesh(design.lattice_file), material=material):
+    for c in check_mesh(read_surface(design.lattice_file), material=material):
         design.checks.append({"part": "internal_structure", **_check_dict(c)})
 
 

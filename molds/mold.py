@@ -15,7 +15,6 @@ from typing import TypeAlias
 
 import manifold3d
 import numpy as np
-import trimesh
 
 from cad.checks import FAIL, PASS, CheckResult, Status, build_volume_check
 from cad.exchange import (
@@ -25,9 +24,11 @@ from cad.exchange import (
     plate_file_name,
     staged_folder,
     stl_bytes,
+    stl_round_trip_surface,
     threemf_bytes,
     write_file_atomic,
 )
+from cad.mesh import TriangleMesh
 from cad.tessellation import circle_sides, straddle_scale
 from model.constants import (
     DEFAULT_SILICONE,
@@ -479,21 +480,11 @@ def analytic_casting_volume_mm3(parts: MoldParts) -> float:
 # Meshes
 
 
-def to_trimesh(m: M) -> trimesh.Trimesh:
-    mesh = m.to_mesh64()
-    return trimesh.Trimesh(np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3],
-                           np.asarray(mesh.tri_verts, dtype=np.int64), process=False)
-
-
-def stl_round_trip(m: M) -> trimesh.Trimesh:
+def stl_round_trip(m: M) -> TriangleMesh:
     """The part as a printer reads its STL: float32 vertices, equal positions merged."""
-    mesh = to_trimesh(m)
-    data = stl_bytes(mesh.vertices, mesh.faces)
-    loaded = trimesh.load(trimesh.util.wrap_as_stream(data), file_type="stl", process=False)
-    if not isinstance(loaded, trimesh.Trimesh):  # an STL holds one mesh; a scene is a bug
-        raise TypeError(f"the STL read back as a {type(loaded).__name__}, not one mesh")
-    loaded.merge_vertices(digits_vertex=None)
-    return loaded
+    mesh = m.to_mesh64()
+    return stl_round_trip_surface(np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3],
+                                  np.asarray(mesh.tri_verts, dtype=np.int64))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -671,7 +662,8 @@ def printed_parts(c: MoldContext) -> list[CheckResult]:
             f"{name}: watertight volume after STL round trip", _ok(ok), float(ok), 1.0, "-",
             "[guide] a printable solid is closed and outward-wound (checked on the file, "
             "as a printer reads it, not on the in-memory manifold)",
-            "trimesh is_watertight and is_volume on the re-read STL (1 = yes)"))
+            "is_watertight and is_volume (trimesh's definitions, cad.mesh) on the re-read "
+            "STL (1 = yes)"))
         out.append(CheckResult(
             f"{name}: one body", _ok(mesh.body_count == 1), mesh.body_count, 1, "bodies",
             "[choice] each printed part is one piece",
