@@ -304,7 +304,8 @@ def stage_mold(design: Design, out: Path) -> None:
         raise DesignError(f"mold: {exc}") from None
     design.mold = parts
     checks = check_mold(parts)
-    write_mold(parts, out, checks, plate=False)  # the report lays one plate per resin
+    # the report lays one plate per resin; the section picture is drawn beside the checks
+    write_mold(parts, out, checks, plate=False, section=False)
     design.mold_summary = summary(parts, checks)
     for c in checks:
         design.checks.append({"part": "mold", **_check_dict(c)})
@@ -355,20 +356,48 @@ def _timed(design: Design | None, name: str, say: Callable[[str], None], fn: Cal
 
 
 def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
-    from dasper.report import write_report, write_report_files
+    from dasper.background import Background
+    from dasper.report import pictures_and_plates, write_report_files
 
     design = _timed(None, "solve", say, resolve, spec)
     _timed(design, "simulate", say, stage_simulate, design)
-    _timed(design, "lattice", say, stage_lattice, design, work)
-    _timed(design, "mold", say, stage_mold, design, work)
-    _timed(design, "checks", say, stage_checks, design)
-    data = _timed(design, "report", say, write_report, design, work)
+    # the pictures and plates are drawn in a forked child while the lattice, the mold and the
+    # checks run here (dasper/background.py): the plots of the solved design at once, the
+    # parts, the mold section and the plates when the mold stage sends their meshes
+    background = Background(lambda inbox: pictures_and_plates(design, work, inbox))
+    try:
+        _timed(design, "lattice", say, stage_lattice, design, work)
+        _timed(design, "mold", say, _mold_then_pictures, design, work, background)
+        _timed(design, "checks", say, stage_checks, design)
+        data = _timed(design, "report", say, _report, design, work, background)
+    except BaseException:  # an error or Ctrl-C here: the child stops before the clean-up
+        background.cancel()
+        raise
     # the report stage cannot time itself: write its files again with its own time
     data["timings_s"] = dict(design.timings_s)
     write_report_files(design, work, data)
     for p in sorted(work.iterdir()):
         design.files[p.name] = p.stat().st_size
     return design
+
+
+def _mold_then_pictures(design: Design, work: Path, background: Any) -> None:
+    from dasper.report import picture_inputs
+
+    stage_mold(design, work)
+    background.send(picture_inputs(design))
+
+
+def _report(design: Design, work: Path, background: Any) -> dict[str, Any]:
+    """Wait for the pictures and plates (their error, if any, is raised here), then write
+    report.md and report.json."""
+    from dasper.report import write_report
+
+    drawn = background.result()
+    design.notes += drawn["notes"]
+    # the background job's own time: it ran beside lattice, mold and checks
+    design.timings_s["pictures"] = drawn["seconds"]
+    return write_report(design, work, drawn["plates"])
 
 
 def exit_code(design: Design) -> int:

@@ -27,6 +27,7 @@ def render_meshes_png(
     azimuth_deg: float = -60.0,
     title: str = "",
     offsets_mm: Sequence[Sequence[float]] | None = None,
+    compress_level: int = 6,
 ) -> None:
     """Draw each (vertices (n,3) mm, faces (m,3), colour, label) side by side into a PNG.
 
@@ -34,6 +35,7 @@ def render_meshes_png(
     ----------
     meshes : sequence of (vertices, faces, colour, label)
     offsets_mm : per mesh translation (mm) before projection; default: a row along x.
+    compress_level : the PNG's zlib level (1: faster, the file larger).
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.collections import PolyCollection
@@ -88,4 +90,4 @@ def render_meshes_png(
     ax.legend(handles=handles, fontsize=8, loc="lower right")
     # fixed margins: tight_layout measures every text extent, a third of the plot's time
     fig.subplots_adjust(left=0.02, right=0.98, bottom=0.02, top=0.94)
-    fig.savefig(path, dpi=130)
+    fig.savefig(path, dpi=130, pil_kwargs={"compress_level": compress_level})

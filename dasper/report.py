@@ -3,6 +3,8 @@ rendered parts and one 3MF build plate per resin."""
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -58,7 +60,7 @@ def plot_stiffness(design: Design, path: Path) -> None:
     ax.legend(fontsize=7)
     # fixed margins: tight_layout measures every text extent, a third of the plot's time
     fig.subplots_adjust(left=0.12, right=0.97, bottom=0.12, top=0.92)
-    fig.savefig(path, dpi=130)
+    fig.savefig(path, dpi=130, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
 
 
 #: the lattice's print orientation: the one cad.checks evaluates (z up as built)
@@ -80,58 +82,36 @@ def printed_parts(design: Design) -> list[PrintPart]:
     return parts
 
 
-def _meshes_for_picture(design: Design) -> list[tuple[np.ndarray, np.ndarray, str, str]]:
-    """The printed parts in their print orientation; the lattice coarsely tessellated: a
-    picture needs no 25 um facets."""
-    from cad.lattice import build_lattice
+#: zlib level of the report's own PNGs: 1 writes them in a fraction of the default 6's time
+#: for slightly larger files (benchmarks/bench_design.py times the stages)
+PNG_COMPRESS_LEVEL = 1
 
+
+def picture_inputs(design: Design) -> dict[str, Any]:
+    """What the parts picture, the mold section and the plates need, as plain arrays: made in
+    the parent after the mold stage, drawn and written by `draw_pictures_and_plates` (in the
+    forked child, which must not call manifold3d: dasper/background.py)."""
     colours = {"mold_half_1": "tab:blue", "mold_half_2": "tab:green", "center_pin": "tab:red"}
+    parts = printed_parts(design)
     meshes = []
-    if design.lattice_mesh is not None:
-        coarse = build_lattice(design.lattice, 0.15, design.lattice_mesh.end_rings)
-        meshes.append((coarse.vertices, coarse.faces, "tab:orange", "internal structure"))
-    for part in printed_parts(design):
+    for part in parts:
+        v = part.posed()
         if part.name != "internal_structure":
-            v = part.posed()
             v[:, 2] -= v[:, 2].min()  # on the plate, as printed
-            meshes.append((v, part.faces, colours.get(part.name, "0.6"),
-                           part.name.replace("_", " ")))
-    return meshes
+        # the lattice as built, not a coarser rebuild: drawing its extra facets costs less
+        # than building a second mesh
+        meshes.append((v, part.faces, colours.get(part.name, "tab:orange"),
+                       part.name.replace("_", " ")))
+    section = None
+    if design.mold is not None:
+        from molds.render import section_of
+
+        section = section_of(design.mold)
+    return {"meshes": meshes, "section": section, "parts": parts}
 
 
-def write_plates(design: Design, work: Path) -> list[dict[str, Any]]:
-    """One 3MF build plate per resin (a Form 3 prints one resin per job), each named for its
-    resin; a plate whose parts do not fit is not written (a note says so)."""
-    by_resin: dict[str, list[PrintPart]] = {}
-    for part in printed_parts(design):
-        by_resin.setdefault(part.resin, []).append(part)
-    meta = {"dasper:design": design.spec.name, "dasper:d1_mm": f"{design.lattice.d1_mm:.6g}",
-            "dasper:d2_mm": f"{design.lattice.d2_mm:.6g}"}
-    plates = []
-    for resin, parts in by_resin.items():
-        plate = pack_plate(parts)
-        name = plate_file_name(resin)
-        names = [p.name for p in parts]
-        record: dict[str, Any] = {"file": name if plate.fits else None, "resin": resin,
-                  "parts": names, "fits": plate.fits,
-                  "message": plate.message,
-                  "orientation": {p.name: p.orientation for p in parts}}
-        if plate.fits:
-            write_file_atomic(work / name, threemf_bytes(
-                plate, f"{design.spec.name}: {', '.join(names)} in {resin}",
-                {"Description": "print as placed: " + "; ".join(
-                    f"{p.name}: {p.orientation}" for p in parts), **meta}))
-        else:
-            design.notes.append(f"3MF: {name} not written: {plate.message}")
-        plates.append(record)
-    return plates
-
-
-def write_report(design: Design, work: Path) -> dict[str, Any]:
-    """Pictures, plates, report.md and report.json into `work`; returns the report's data (the
-    caller writes it again with the report stage's own time, `write_report_files`)."""
-    from dasper.render import render_meshes_png
-
+def draw_plots(design: Design, work: Path) -> None:
+    """The pictures of the solved design: stiffness.png, actuation.png (and a profile's)."""
     if design.profile is not None:
         from dasper.profile_design import profile_pictures
 
@@ -142,12 +122,78 @@ def write_report(design: Design, work: Path) -> dict[str, Any]:
 
         plot_shapes(design.actuation.states, design.actuator, str(work / "actuation.png"))
     plot_stiffness(design, work / "stiffness.png")
-    meshes = _meshes_for_picture(design)
-    if meshes:
-        render_meshes_png(meshes, str(work / "parts.png"),
-                          title=f"{design.spec.name}: printed parts (print orientation)")
 
-    plates = write_plates(design, work)
+
+def draw_pictures_and_plates(design: Design, work: Path, inputs: dict[str, Any]
+                             ) -> tuple[list[dict[str, Any]], list[str]]:
+    """parts.png, mold_section.png and the plates from `picture_inputs`; returns the plate
+    records and the notes they add."""
+    from dasper.render import render_meshes_png
+
+    if inputs["meshes"]:
+        render_meshes_png(inputs["meshes"], str(work / "parts.png"),
+                          title=f"{design.spec.name}: printed parts (print orientation)",
+                          compress_level=PNG_COMPRESS_LEVEL)
+    if inputs["section"] is not None:
+        from molds.render import draw_section
+
+        write_file_atomic(work / "mold_section.png",
+                          draw_section(inputs["section"], compress_level=PNG_COMPRESS_LEVEL))
+    notes: list[str] = []
+    plates = write_plates(design, work, inputs["parts"], notes)
+    return plates, notes
+
+
+def pictures_and_plates(design: Design, work: Path, inbox: Callable[[], Any]) -> dict[str, Any]:
+    """The report's pictures and plates, as the background job of `dasper design`: the plots
+    at once, the rest when the parent sends `picture_inputs` through `inbox`. Returns the
+    plates, the notes and the job's own time (s)."""
+    t0 = time.perf_counter()
+    draw_plots(design, work)
+    plates, notes = draw_pictures_and_plates(design, work, inbox())
+    return {"plates": plates, "notes": notes, "seconds": time.perf_counter() - t0}
+
+
+def write_plates(design: Design, work: Path, parts: list[PrintPart] | None = None,
+                 notes: list[str] | None = None) -> list[dict[str, Any]]:
+    """One 3MF build plate per resin (a Form 3 prints one resin per job), each named for its
+    resin; a plate whose parts do not fit is not written (a note says so, into `notes`,
+    default the design's)."""
+    notes = design.notes if notes is None else notes
+    by_resin: dict[str, list[PrintPart]] = {}
+    for part in printed_parts(design) if parts is None else parts:
+        by_resin.setdefault(part.resin, []).append(part)
+    meta = {"dasper:design": design.spec.name, "dasper:d1_mm": f"{design.lattice.d1_mm:.6g}",
+            "dasper:d2_mm": f"{design.lattice.d2_mm:.6g}"}
+    plates = []
+    for resin, resin_parts in by_resin.items():
+        plate = pack_plate(resin_parts)
+        name = plate_file_name(resin)
+        names = [p.name for p in resin_parts]
+        record: dict[str, Any] = {"file": name if plate.fits else None, "resin": resin,
+                  "parts": names, "fits": plate.fits,
+                  "message": plate.message,
+                  "orientation": {p.name: p.orientation for p in resin_parts}}
+        if plate.fits:
+            write_file_atomic(work / name, threemf_bytes(
+                plate, f"{design.spec.name}: {', '.join(names)} in {resin}",
+                {"Description": "print as placed: " + "; ".join(
+                    f"{p.name}: {p.orientation}" for p in resin_parts), **meta}))
+        else:
+            notes.append(f"3MF: {name} not written: {plate.message}")
+        plates.append(record)
+    return plates
+
+
+def write_report(design: Design, work: Path, plates: list[dict[str, Any]] | None = None
+                 ) -> dict[str, Any]:
+    """report.md and report.json into `work` (and, without `plates`, the pictures and plates
+    first, here); returns the report's data (the caller writes it again with the report
+    stage's own time, `write_report_files`)."""
+    if plates is None:
+        draw_plots(design, work)
+        plates, notes = draw_pictures_and_plates(design, work, picture_inputs(design))
+        design.notes += notes
     files = {p.name for p in work.iterdir()} | {"report.md", "report.json"}
     data = report_dict(design)
     data["files"] = sorted(files)

@@ -906,9 +906,10 @@ def summary(parts: MoldParts, checks: list[CheckResult] | None = None) -> dict:
 
 
 def write_mold(parts: MoldParts, out_dir, checks: list[CheckResult] | None = None,
-               plate: bool = True) -> dict:
+               plate: bool = True, section: bool = True) -> dict:
     """Write each printed part as STL, the build plate of the mold resin as 3MF (if `plate`
-    and the parts fit), the section PNG and mold.json into `out_dir`.
+    and the parts fit), the section PNG (if `section`; else mold.json still names it and the
+    caller draws it: `dasper design` does so in parallel) and mold.json into `out_dir`.
 
     A new `out_dir` appears whole (written in a temporary folder, then renamed); in an existing
     one each file is replaced atomically and other files are left alone.
@@ -946,7 +947,8 @@ def write_mold(parts: MoldParts, out_dir, checks: list[CheckResult] | None = Non
             {"Description": "print as placed: " + "; ".join(
                 f"{n}: {PRINT_ORIENTATION[n]}" for n in PRINTED), **meta})
     files["section"] = "mold_section.png"
-    data[files["section"]] = section_png(parts)
+    if section:
+        data[files["section"]] = section_png(parts)
     info = summary(parts, checks)
     info["plate_fits"] = laid.fits
     info["plate_message"] = laid.message

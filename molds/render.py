@@ -5,7 +5,8 @@ with the lattice and the silicone inside, drawn from manifold cross-sections (ma
 from __future__ import annotations
 
 import io
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import manifold3d
 import numpy as np
@@ -50,12 +51,22 @@ def _patch(contours: list[np.ndarray], **kw) -> PathPatch | None:
     return PathPatch(Path(verts, codes), **kw)
 
 
-def section_png(parts, title: str | None = None) -> bytes:
-    """PNG bytes of the half section of the assembled mold (a molds.mold.MoldParts)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from matplotlib.patches import Patch
+@dataclass(frozen=True)
+class Section:
+    """What the section picture shows, as plain data: the contours (x, z) of each layer and
+    the numbers it prints. Made where the manifolds are (`section_of`); drawn anywhere, also
+    in a forked process that must not call manifold3d (dasper/background.py)."""
 
+    contours: dict[str, list[np.ndarray]]
+    layout: Any  # molds.mold's layout: the mold's dimensions, mm
+    actuator: Any  # model.geometry.Actuator
+    silicone_volume_mm3: float
+    part_a_g: float
+    part_b_g: float
+
+
+def section_of(parts) -> Section:
+    """The section y = 0 of the assembled mold (a molds.mold.MoldParts)."""
     layers = {
         "mold_half_1": parts.parts["mold_half_1"],
         "mold_half_2": parts.parts["mold_half_2"],
@@ -63,13 +74,28 @@ def section_png(parts, title: str | None = None) -> bytes:
         "silicone": parts.casting,
         "lattice": parts.lattice,
     }
-    lay = parts.layout
+    return Section({name: section_xz(m) for name, m in layers.items()}, parts.layout,
+                   parts.actuator, parts.silicone_volume_mm3, parts.part_a_g, parts.part_b_g)
+
+
+def section_png(parts, title: str | None = None, compress_level: int = 6) -> bytes:
+    """PNG bytes of the half section of the assembled mold (a molds.mold.MoldParts)."""
+    return draw_section(section_of(parts), title, compress_level)
+
+
+def draw_section(sec: Section, title: str | None = None, compress_level: int = 6) -> bytes:
+    """PNG bytes of a `Section` (zlib `compress_level`: 1 is faster, the file larger)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Patch
+
+    lay = sec.layout
     # a Figure on its own Agg canvas: no pyplot, no global backend switched on import
     fig = Figure(figsize=(6.0, 8.0), dpi=150)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
-    for name, m in layers.items():
-        p = _patch(section_xz(m), facecolor=COLOURS[name], edgecolor="k", linewidth=0.3)
+    for name, contours in sec.contours.items():
+        p = _patch(contours, facecolor=COLOURS[name], edgecolor="k", linewidth=0.3)
         if p is not None:
             ax.add_patch(p)
     # the chosen design (docs/molds.md, "Lattice seats"): the collars stand proud of the cast
@@ -86,16 +112,17 @@ def section_png(parts, title: str | None = None) -> bytes:
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)  - split plane at x = 0")
     ax.set_ylabel("z (mm)  - robot axis, proximal end z = 0 down")
-    a = parts.actuator
+    a = sec.actuator
     default = (f"mold section y = 0: ri {a.ri_mm:g}, ro {a.ro_mm:g}, L {a.L_mm:g}, "
                f"cap {a.cap_mm:g}, d1 {a.d1_mm:g} / d2 {a.d2_mm:g} mm")
     ax.set_title("\n" + (title or default), fontsize=9, pad=12)
     ax.legend(handles=[Patch(facecolor=COLOURS[n], edgecolor="k", label=LABELS[n])
-                       for n in layers],
+                       for n in sec.contours],
               loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, fontsize=7)
-    ax.text(0.5, 1.0, f"silicone {parts.silicone_volume_mm3 / 1000:.2f} cm3; mix "
-            f"{parts.part_a_g:.1f} g A + {parts.part_b_g:.1f} g B",
+    ax.text(0.5, 1.0, f"silicone {sec.silicone_volume_mm3 / 1000:.2f} cm3; mix "
+            f"{sec.part_a_g:.1f} g A + {sec.part_b_g:.1f} g B",
             transform=ax.transAxes, ha="center", va="bottom", fontsize=7)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", bbox_inches="tight")
+    fig.savefig(buf, format="png", bbox_inches="tight",
+                pil_kwargs={"compress_level": compress_level})
     return buf.getvalue()

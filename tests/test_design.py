@@ -47,8 +47,9 @@ def test_every_example_designs(example, tmp_path):
     assert expected <= names <= {p.name for p in out.iterdir()}
     assert all((out / n).stat().st_size > 0 for n in names)
     assert not [c for c in report["checks"] if c["status"] == "fail"]
+    # the six stages, and the pictures and plates drawn beside them (dasper/background.py)
     assert set(report["timings_s"]) == {"solve", "simulate", "lattice", "mold", "checks",
-                                           "report"}
+                                           "report", "pictures"}
     solved = report["solved"]
     assert solved["stiffness_N_per_m"] == pytest.approx(sum(solved["half_stiffness_N_per_m"]))
     # the design is what the example asks for

@@ -1,0 +1,178 @@
+"""Work beside a command's main line, in a forked child process: `dasper design` draws its
+pictures and writes its plates there while the parent runs the checks (issue 12: on two cores
+the wall time is the longer of the two lines, not their sum).
+
+The child is forked, not spawned: it starts at once with the parent's modules and data, and
+imports matplotlib only there (the parent never does). It runs `job(inbox)`, where `inbox()`
+returns the next object the parent `send`s (what the parent computes after the fork); its
+return value or its exception comes back pickled through a pipe, and `result()` returns the
+one or raises the other in the parent, so an error in the child is reported exactly as the
+same error in the parent would be (one line, same exit code). The child ignores Ctrl-C: the
+parent handles it and `cancel()`s the child (killed and reaped), before the parent's clean-up
+removes the partial output, so an interrupted run still leaves nothing.
+
+Where fork is missing or only one CPU is usable, or DASPER_SERIAL=1 is set, the same job runs
+in the parent when `result()` is called, with the objects sent so far: same files, same
+report, no parallel gain.
+
+The child must not call manifold3d: its thread pool (TBB) does not survive a fork. It gets
+meshes as arrays.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import struct
+import sys
+import warnings
+from collections.abc import Callable
+from typing import Any
+
+Inbox = Callable[[], Any]
+_HEADER = struct.Struct("<Q")
+
+
+def parallel_possible() -> bool:
+    """Fork exists, two CPUs are usable and DASPER_SERIAL is not set."""
+    if os.environ.get("DASPER_SERIAL") or not hasattr(os, "fork"):
+        return False
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        cpus = os.cpu_count() or 1
+    return cpus > 1
+
+
+def _write_message(fd: int, obj: Any) -> None:
+    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    view = memoryview(_HEADER.pack(len(data)) + data)
+    while view:
+        view = view[os.write(fd, view):]
+
+
+def _read_exactly(fd: int, n: int) -> bytes:
+    chunks, got = [], 0
+    while got < n:
+        chunk = os.read(fd, min(n - got, 1 << 20))
+        if not chunk:
+            raise EOFError("the background process ended without an answer")
+        chunks.append(chunk)
+        got += len(chunk)
+    return b"".join(chunks)
+
+
+def _read_message(fd: int) -> Any:
+    (n,) = _HEADER.unpack(_read_exactly(fd, _HEADER.size))
+    return pickle.loads(_read_exactly(fd, n))
+
+
+def _picklable(exc: BaseException) -> BaseException:
+    """The exception itself if it survives pickling, else a RuntimeError that names it."""
+    try:
+        pickle.loads(pickle.dumps(exc))
+        return exc
+    except Exception:
+        return RuntimeError(f"{type(exc).__name__}: {exc}")
+
+
+class Background:
+    """`job(inbox)` in a forked child (or, without one, in the parent at `result()`)."""
+
+    def __init__(self, job: Callable[[Inbox], Any], parallel: bool | None = None) -> None:
+        self._job = job
+        self._sent: list[Any] = []
+        self.pid: int | None = None
+        if not (parallel_possible() if parallel is None else parallel):
+            return
+        to_child_r, self._to_child = os.pipe()
+        self._from_child, from_child_w = os.pipe()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        with warnings.catch_warnings():
+            # Python 3.12+ warns on fork in a process with threads (numpy's BLAS pool); the
+            # child touches no lock those threads hold (no manifold3d, see above)
+            warnings.simplefilter("ignore", DeprecationWarning)
+            pid = os.fork()
+        if pid == 0:  # the child
+            os.close(self._to_child)
+            os.close(self._from_child)
+            self._child(to_child_r, from_child_w)
+        self.pid = pid
+        os.close(to_child_r)
+        os.close(from_child_w)
+
+    def _child(self, inbox_fd: int, out_fd: int) -> None:
+        code = 0
+        try:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+            try:
+                answer: tuple[str, Any] = ("ok", self._job(lambda: _read_message(inbox_fd)))
+            except BaseException as exc:  # every failure goes to the parent
+                answer = ("error", _picklable(exc))
+            try:
+                _write_message(out_fd, answer)
+            except Exception as exc:  # the result itself does not pickle: a bug, say so
+                _write_message(out_fd, ("error", RuntimeError(
+                    f"background result not transferable: {type(exc).__name__}: {exc}")))
+        except BaseException:  # the parent is gone: nothing to tell
+            code = 1
+        finally:
+            os._exit(code)  # no atexit, no pytest teardown, no buffered output of the parent
+
+    def send(self, obj: Any) -> None:
+        """Hand the child the next object its `inbox()` returns."""
+        if self.pid is None:
+            self._sent.append(obj)
+            return
+        try:
+            _write_message(self._to_child, obj)
+        except BrokenPipeError:  # the child ended early (its error comes with result())
+            pass
+
+    def result(self) -> Any:
+        """The job's return value; its exception is raised here."""
+        if self.pid is None:
+            queued = iter(self._sent)
+            return self._job(lambda: next(queued))
+        try:
+            kind, value = _read_message(self._from_child)
+        except EOFError:
+            kind, value = "error", RuntimeError(
+                "the background process (pictures and plates) ended without an answer")
+        except BaseException:  # Ctrl-C while waiting: do not wait for the child to finish
+            self.cancel()
+            raise
+        self._reap()
+        if kind == "error":
+            raise value
+        return value
+
+    def cancel(self) -> None:
+        """Stop the child now (after an error or Ctrl-C in the parent) and reap it."""
+        if self.pid is None:
+            return
+        try:
+            os.kill(self.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        self._reap()
+
+    def _reap(self) -> None:
+        if self.pid is None:
+            return
+        pid, self.pid = self.pid, None
+        for fd in (self._to_child, self._from_child):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        while True:
+            try:
+                os.waitpid(pid, 0)
+                return
+            except InterruptedError:
+                continue
+            except ChildProcessError:
+                return
