@@ -161,7 +161,10 @@ def _interrupt_at(marker: str, tmp_path: Path) -> tuple[int, float, str]:
     return proc.returncode, time.monotonic() - t0, seen + rest
 
 
-@pytest.mark.parametrize("marker", ["[1/6] solve ...", "[3/6] lattice ...", "[4/6] mold ..."])
+# from the lattice stage on, the pictures are drawn in a forked child (dasper/background.py):
+# it must be stopped too, before the staged folder is removed
+@pytest.mark.parametrize("marker", ["[1/6] solve ...", "[3/6] lattice ...", "[4/6] mold ...",
+                                    "[5/6] checks ..."])
 def test_ctrl_c_stops_at_once_leaves_nothing_exits_130(marker, tmp_path):
     # the lattice stage's first import (trimesh) swallowed the interrupt before
     code, seconds, stderr = _interrupt_at(marker, tmp_path)
