@@ -509,6 +509,27 @@ def self_intersections(mesh: Mesh) -> tuple[int, float]:
     return int(np.unique(np.concatenate((i, j))).size), float(depth.max())
 
 
+def convex_hull_2d(points: np.ndarray) -> np.ndarray:
+    """Corners (k, 2) of the convex hull of 2-D points, counter-clockwise, without collinear
+    points (Andrew's monotone chain; scipy.spatial's Qhull costs ~0.1 s to import, more than
+    the check). Fewer than 3 corners: the points span no area."""
+    pts = np.unique(np.asarray(points, dtype=float).reshape(-1, 2), axis=0)  # sorted by x, y
+    if len(pts) < 3:
+        return pts
+
+    def chain(seq: np.ndarray) -> list[np.ndarray]:
+        out: list[np.ndarray] = []
+        for p in seq:
+            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
+                                     - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = chain(pts), chain(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1])
+
+
 # ---------------------------------------------------------------------------------------------
 # The registry: each check a small named function of the mesh's context
 
@@ -586,22 +607,24 @@ def mesh_check(name: str) -> Callable[[MeshCheck], MeshCheck]:
 CM = "model.constants"
 
 
+def _edge_rule(name: str, edges: int, rule: str, counted: str) -> CheckResult:
+    """A topology rule no edge may break: fails on the first."""
+    return CheckResult(name, PASS if edges == 0 else FAIL, edges, 0, "edges",
+                       f"[guide] {rule}", counted)
+
+
 @mesh_check("watertight")
 def watertight(c: MeshContext) -> CheckResult:
-    bad = c.edge_stats[0]
-    return CheckResult(
-        "watertight", PASS if bad == 0 else FAIL, bad, 0, "edges",
-        "[guide] a printable solid is closed: every edge shared by exactly two faces",
-        "edges with other than two faces (holes, non-manifold)")
+    return _edge_rule("watertight", c.edge_stats[0],
+                      "a printable solid is closed: every edge shared by exactly two faces",
+                      "edges with other than two faces (holes, non-manifold)")
 
 
 @mesh_check("consistent winding")
 def consistent_winding(c: MeshContext) -> CheckResult:
-    same_dir = c.edge_stats[1]
-    return CheckResult(
-        "consistent winding", PASS if same_dir == 0 else FAIL, same_dir, 0, "edges",
-        "[guide] faces of a solid are all wound outward",
-        "edges traversed twice in the same direction (flipped faces)")
+    return _edge_rule("consistent winding", c.edge_stats[1],
+                      "faces of a solid are all wound outward",
+                      "edges traversed twice in the same direction (flipped faces)")
 
 
 @mesh_check("one body")
@@ -687,15 +710,16 @@ def stands_upright(c: MeshContext) -> CheckResult:
         else mesh.vertices[mesh.vertices[:, 2] <= zb + btol][:, :2]
     com = mesh.center_mass if c.closed and c.volume > c.volume_eps else mesh.centroid
     margin, foot = -np.inf, 0.0
-    from scipy.spatial import ConvexHull, QhullError  # ~0.1 s to import: only this check
-
-    try:
-        hull = ConvexHull(base_pts)
-        # signed distance of the centre of mass inside the footprint (hull facets a.x + b <= 0)
-        margin = float(-np.max(hull.equations[:, :2] @ com[:2] + hull.equations[:, 2]))
-        foot = float(hull.volume)
-    except (QhullError, ValueError):
-        pass
+    hull = convex_hull_2d(base_pts)
+    if len(hull) >= 3:
+        # signed distance of the centre of mass inside the footprint: the least over the
+        # hull's edges of its distance to the edge's line (inside: positive)
+        edge = np.roll(hull, -1, axis=0) - hull
+        inward = np.column_stack((-edge[:, 1], edge[:, 0])) / np.linalg.norm(
+            edge, axis=1)[:, None]  # counter-clockwise hull: the left normal points in
+        margin = float(np.min(np.einsum("ij,ij->i", com[:2] - hull, inward)))
+        foot = float(0.5 * np.sum(hull[:, 0] * np.roll(hull[:, 1], -1)
+                                  - np.roll(hull[:, 0], -1) * hull[:, 1]))
     return CheckResult(
         "stands upright", PASS if margin > 0 else WARN, margin if np.isfinite(margin) else None,
         0.0, "mm", "[paper] the structure must stand on its own for single-step molding",

@@ -147,11 +147,14 @@ def draw_pictures_and_plates(design: Design, work: Path, inputs: dict[str, Any]
 def pictures_and_plates(design: Design, work: Path, inbox: Callable[[], Any]) -> dict[str, Any]:
     """The report's pictures and plates, as the background job of `dasper design`: the plots
     at once, the rest when the parent sends `picture_inputs` through `inbox`. Returns the
-    plates, the notes and the job's own time (s)."""
+    plates, the notes and the job's own time (s: its wall time less the wait for the inputs)."""
     t0 = time.perf_counter()
     draw_plots(design, work)
-    plates, notes = draw_pictures_and_plates(design, work, inbox())
-    return {"plates": plates, "notes": notes, "seconds": time.perf_counter() - t0}
+    seconds = time.perf_counter() - t0
+    inputs = inbox()  # waits for the mold stage: not the job's own time
+    t0 = time.perf_counter()
+    plates, notes = draw_pictures_and_plates(design, work, inputs)
+    return {"plates": plates, "notes": notes, "seconds": seconds + time.perf_counter() - t0}
 
 
 def write_plates(design: Design, work: Path, parts: list[PrintPart] | None = None,
