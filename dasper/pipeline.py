@@ -357,14 +357,14 @@ def _timed(design: Design | None, name: str, say: Callable[[str], None], fn: Cal
 
 def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
     from dasper.background import Background
-    from dasper.report import pictures_and_plates, write_report_files
+    from dasper.report import pictures, write_report_files
 
     design = _timed(None, "solve", say, resolve, spec)
     _timed(design, "simulate", say, stage_simulate, design)
-    # the pictures and plates are drawn in a forked child while the lattice, the mold and the
-    # checks run here (dasper/background.py): the plots of the solved design at once, the
-    # parts, the mold section and the plates when the mold stage sends their meshes
-    background = Background(lambda inbox: pictures_and_plates(design, work, inbox))
+    # the pictures are drawn in a forked child while the lattice, the mold and the checks run
+    # here (dasper/background.py): the plots of the solved design at once, the parts and the
+    # mold section when the mold stage sends their meshes
+    background = Background(lambda inbox: pictures(design, work, inbox))
     try:
         _timed(design, "lattice", say, stage_lattice, design, work)
         _timed(design, "mold", say, _mold_then_pictures, design, work, background)
@@ -389,15 +389,14 @@ def _mold_then_pictures(design: Design, work: Path, background: Any) -> None:
 
 
 def _report(design: Design, work: Path, background: Any) -> dict[str, Any]:
-    """Wait for the pictures and plates (their error, if any, is raised here), then write
-    report.md and report.json."""
-    from dasper.report import write_report
+    """The plates (here: the child has the longer line), then wait for the pictures (their
+    error, if any, is raised here), then report.md and report.json."""
+    from dasper.report import write_plates, write_report
 
-    drawn = background.result()
-    design.notes += drawn["notes"]
+    plates = write_plates(design, work)
     # the background job's own time: it ran beside lattice, mold and checks
-    design.timings_s["pictures"] = drawn["seconds"]
-    return write_report(design, work, drawn["plates"])
+    design.timings_s["pictures"] = background.result()
+    return write_report(design, work, plates)
 
 
 def exit_code(design: Design) -> int:

@@ -88,9 +88,9 @@ PNG_COMPRESS_LEVEL = 1
 
 
 def picture_inputs(design: Design) -> dict[str, Any]:
-    """What the parts picture, the mold section and the plates need, as plain arrays: made in
-    the parent after the mold stage, drawn and written by `draw_pictures_and_plates` (in the
-    forked child, which must not call manifold3d: dasper/background.py)."""
+    """What the parts picture and the mold section need, as plain arrays: made in the parent
+    after the mold stage, drawn by `draw_pictures` (in the forked child, which must not call
+    manifold3d: dasper/background.py)."""
     colours = {"mold_half_1": "tab:blue", "mold_half_2": "tab:green", "center_pin": "tab:red"}
     parts = printed_parts(design)
     meshes = []
@@ -107,7 +107,7 @@ def picture_inputs(design: Design) -> dict[str, Any]:
         from molds.render import section_of
 
         section = section_of(design.mold)
-    return {"meshes": meshes, "section": section, "parts": parts}
+    return {"meshes": meshes, "section": section}
 
 
 def draw_plots(design: Design, work: Path) -> None:
@@ -124,10 +124,8 @@ def draw_plots(design: Design, work: Path) -> None:
     plot_stiffness(design, work / "stiffness.png")
 
 
-def draw_pictures_and_plates(design: Design, work: Path, inputs: dict[str, Any]
-                             ) -> tuple[list[dict[str, Any]], list[str]]:
-    """parts.png, mold_section.png and the plates from `picture_inputs`; returns the plate
-    records and the notes they add."""
+def draw_pictures(design: Design, work: Path, inputs: dict[str, Any]) -> None:
+    """parts.png and mold_section.png from `picture_inputs`."""
     from dasper.render import render_meshes_png
 
     if inputs["meshes"]:
@@ -139,32 +137,26 @@ def draw_pictures_and_plates(design: Design, work: Path, inputs: dict[str, Any]
 
         write_file_atomic(work / "mold_section.png",
                           draw_section(inputs["section"], compress_level=PNG_COMPRESS_LEVEL))
-    notes: list[str] = []
-    plates = write_plates(design, work, inputs["parts"], notes)
-    return plates, notes
 
 
-def pictures_and_plates(design: Design, work: Path, inbox: Callable[[], Any]) -> dict[str, Any]:
-    """The report's pictures and plates, as the background job of `dasper design`: the plots
-    at once, the rest when the parent sends `picture_inputs` through `inbox`. Returns the
-    plates, the notes and the job's own time (s: its wall time less the wait for the inputs)."""
+def pictures(design: Design, work: Path, inbox: Callable[[], Any]) -> float:
+    """The report's pictures, as the background job of `dasper design`: the plots at once,
+    the parts and the section when the parent sends `picture_inputs` through `inbox`.
+    Returns the job's own time (s: its wall time less the wait for the inputs)."""
     t0 = time.perf_counter()
     draw_plots(design, work)
     seconds = time.perf_counter() - t0
     inputs = inbox()  # waits for the mold stage: not the job's own time
     t0 = time.perf_counter()
-    plates, notes = draw_pictures_and_plates(design, work, inputs)
-    return {"plates": plates, "notes": notes, "seconds": seconds + time.perf_counter() - t0}
+    draw_pictures(design, work, inputs)
+    return seconds + time.perf_counter() - t0
 
 
-def write_plates(design: Design, work: Path, parts: list[PrintPart] | None = None,
-                 notes: list[str] | None = None) -> list[dict[str, Any]]:
+def write_plates(design: Design, work: Path) -> list[dict[str, Any]]:
     """One 3MF build plate per resin (a Form 3 prints one resin per job), each named for its
-    resin; a plate whose parts do not fit is not written (a note says so, into `notes`,
-    default the design's)."""
-    notes = design.notes if notes is None else notes
+    resin; a plate whose parts do not fit is not written (a note says so)."""
     by_resin: dict[str, list[PrintPart]] = {}
-    for part in printed_parts(design) if parts is None else parts:
+    for part in printed_parts(design):
         by_resin.setdefault(part.resin, []).append(part)
     meta = {"dasper:design": design.spec.name, "dasper:d1_mm": f"{design.lattice.d1_mm:.6g}",
             "dasper:d2_mm": f"{design.lattice.d2_mm:.6g}"}
@@ -183,7 +175,7 @@ def write_plates(design: Design, work: Path, parts: list[PrintPart] | None = Non
                 {"Description": "print as placed: " + "; ".join(
                     f"{p.name}: {p.orientation}" for p in resin_parts), **meta}))
         else:
-            notes.append(f"3MF: {name} not written: {plate.message}")
+            design.notes.append(f"3MF: {name} not written: {plate.message}")
         plates.append(record)
     return plates
 
@@ -195,8 +187,8 @@ def write_report(design: Design, work: Path, plates: list[dict[str, Any]] | None
     stage's own time, `write_report_files`)."""
     if plates is None:
         draw_plots(design, work)
-        plates, notes = draw_pictures_and_plates(design, work, picture_inputs(design))
-        design.notes += notes
+        draw_pictures(design, work, picture_inputs(design))
+        plates = write_plates(design, work)
     files = {p.name for p in work.iterdir()} | {"report.md", "report.json"}
     data = report_dict(design)
     data["files"] = sorted(files)
