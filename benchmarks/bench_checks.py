@@ -16,7 +16,7 @@ import tempfile
 from pathlib import Path
 
 from benchmarks.timing import best_time
-from cad.export import export_lattice, load_mesh
+from cad.exchange import export_lattice, read_surface
 from cad.lattice import build_lattice
 from model.constants import DEFAULT_TOLERANCE_MM
 from model.geometry import Actuator
@@ -32,7 +32,7 @@ def main() -> int:
     act = Actuator()
     lat = build_lattice(act.lattice, DEFAULT_TOLERANCE_MM, actuator=act)
     with tempfile.TemporaryDirectory() as tmp:
-        mesh = load_mesh(export_lattice(Path(tmp) / "a.stl", lat))
+        mesh = read_surface(export_lattice(Path(tmp) / "a.stl", lat))  # as the design reads it
     t_mesh, res = best_time(lambda: checks.check_mesh(mesh), args.repeat)
     print(f"DAS-PER A lattice, {len(mesh.faces)} triangles, tolerance {DEFAULT_TOLERANCE_MM} mm, "
           f"best of {args.repeat}")
