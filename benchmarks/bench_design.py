@@ -6,14 +6,19 @@ Three commands run in fresh processes, interleaved so that they share the machin
 the baseline `python -c "import numpy, manifold3d"` (the least any command of this package
 costs), `dasper design` on the default spec (DAS-PER A) and `dasper solve --stiffness 25`.
 For each: wall time (min and median over the repeats), peak resident memory (the child's
-ru_maxrss), and the ratio to the baseline of the same round (median over rounds). Then the
-import-time breakdown of each command by top-level package (`python -X importtime`, one run:
-self time summed per package) and the in-process time of each design stage as report.json's
-`timings_s` records it (median over the repeats).
+ru_maxrss, which for `design` is the larger of the parent and its pictures' child), and the
+ratio to the baseline of the same round (median over rounds). Then the import-time breakdown
+of each command by top-level package (`python -X importtime`, one run: self time summed per
+package; for `design` the parent's and the pictures' child's imports together: matplotlib is
+the child's) and the in-process time of each design stage as report.json's `timings_s` records
+it (median over the repeats; `pictures` ran in the forked child beside lattice, mold and checks,
+so it is not part of the sum).
 
 Goals (issue 12, quiet machine): design 1.5 s wall (stretch 1.0 s), solve 0.3 s, peak memory
 under 300 MiB. The verdict reads the minimum over the repeats, the run least disturbed by other
-work; on a shared machine the ratios say how much of a slow figure is load.
+work; on a shared machine the ratios say how much of a slow figure is load, and the load
+average printed with them says how shared the machine was. With one CPU free the pictures'
+child cannot run beside the checks: compare with DASPER_SERIAL=1 in the environment.
 """
 
 from __future__ import annotations
@@ -32,6 +37,9 @@ BASELINE = ("baseline", [sys.executable, "-c", "import numpy, manifold3d"])
 CLI = [sys.executable, "-c", "from dasper.cli import main; main()"]
 #: (name, wall goal s): the commands measured besides the baseline
 GOALS_S = {"design": 1.5, "solve": 0.3}
+#: measured beside them, no goal: `dasper design` with its pictures drawn in the same process
+#: (DASPER_SERIAL=1), what the parallel child saves
+SERIAL = "design, serial"
 STRETCH_DESIGN_S = 1.0
 MEMORY_GOAL_MIB = 300.0
 
@@ -44,11 +52,12 @@ def command(name: str, tmp: Path, i: int) -> list[str]:
     raise ValueError(f"unknown command {name!r}")
 
 
-def run_measured(argv: list[str]) -> tuple[float, float]:
+def run_measured(argv: list[str], env: dict[str, str] | None = None) -> tuple[float, float]:
     """Wall time (s) and peak resident memory (MiB) of one child process."""
     with tempfile.TemporaryFile() as err:
         t0 = time.perf_counter()
-        proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=err)
+        proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=err,
+                                env=None if env is None else {**os.environ, **env})
         _, status, usage = os.wait4(proc.pid, 0)
         wall = time.perf_counter() - t0
         proc.returncode = os.waitstatus_to_exitcode(status)
@@ -69,8 +78,12 @@ def side_by_side(repeats: int) -> dict[str, dict[str, float]]:
             base_wall, base_mem = run_measured(BASELINE[1])
             walls.setdefault("baseline", []).append(base_wall)
             mems.setdefault("baseline", []).append(base_mem)
-            for name in GOALS_S:
-                wall, mem = run_measured(command(name, tmp, i))
+            for name in [*GOALS_S, SERIAL]:
+                if name == SERIAL:
+                    wall, mem = run_measured(command("design", tmp, repeats + i),
+                                             {"DASPER_SERIAL": "1"})
+                else:
+                    wall, mem = run_measured(command(name, tmp, i))
                 walls.setdefault(name, []).append(wall)
                 mems.setdefault(name, []).append(mem)
                 ratios.setdefault(name, []).append(wall / base_wall)
@@ -126,7 +139,8 @@ def verdicts(runs: dict[str, dict[str, float]]) -> list[str]:
         if name == "design":
             met = "met" if t <= STRETCH_DESIGN_S else "not met"
             extra = f"; stretch {STRETCH_DESIGN_S:g} s {met}"
-        lines.append(f"{name}: {t:.3f} s (min) against {goal:g} s: "
+        lines.append(f"{name}: {t:.3f} s (min), {runs[name]['wall_ratio_median']:.1f}x the "
+                     f"baseline (median), against {goal:g} s: "
                      f"{'met' if t <= goal else 'NOT met'}{extra}")
     worst = max(r["peak_rss_max_MiB"] for r in runs.values())
     lines.append(f"peak memory: {worst:.0f} MiB against {MEMORY_GOAL_MIB:g} MiB: "
@@ -140,35 +154,42 @@ def main() -> None:
     ap.add_argument("--top", type=int, default=12, help="packages listed per import breakdown")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    load_before = os.getloadavg()
     runs = side_by_side(args.repeats)
+    load_after = os.getloadavg()
     with tempfile.TemporaryDirectory() as d:
         imports = {name: import_breakdown(command(name, Path(d), 0)) for name in GOALS_S}
     stages = in_process(args.repeats)
     if args.json:
         print(json.dumps({"runs": runs, "imports_s": imports, "stages_s": stages,
+                          "load_average_1min": [load_before[0], load_after[0]],
                           "verdicts": verdicts(runs)}, indent=2))
         return
     print(f"fresh processes, interleaved, {args.repeats} rounds (ratio: to the baseline of the "
-          "same round, median):")
+          f"same round, median); 1-minute load average {load_before[0]:.2f} before, "
+          f"{load_after[0]:.2f} after, on {os.cpu_count()} CPUs:")
     print("| command | wall min s | wall median s | ratio to baseline | peak RSS MiB | RSS ratio |")
     print("|---|---|---|---|---|---|")
     for name, r in runs.items():
         ratio = f"{r['wall_ratio_median']:.2f}" if "wall_ratio_median" in r else "1"
         rss = f"{r['rss_ratio']:.2f}" if "rss_ratio" in r else "1"
         label = {"baseline": 'python -c "import numpy, manifold3d"', "design": "dasper design",
-                 "solve": "dasper solve --stiffness 25"}[name]
+                 "solve": "dasper solve --stiffness 25",
+                 SERIAL: "DASPER_SERIAL=1 dasper design"}[name]
         print(f"| {label} | {r['wall_min_s']:.3f} | {r['wall_median_s']:.3f} | {ratio} | "
               f"{r['peak_rss_max_MiB']:.0f} | {rss} |")
     for name, per in imports.items():
         total = sum(per.values())
         top = list(per.items())[: args.top]
-        print(f"\nimports of `dasper {name}` (python -X importtime, one run, self time by "
+        both = " (parent and pictures' child)" if name == "design" else ""
+        print(f"\nimports of `dasper {name}`{both} (python -X importtime, one run, self time by "
               f"package): {total:.3f} s in all")
         print("| package | s |")
         print("|---|---|")
         for pkg, t in top:
             print(f"| {pkg} | {t:.3f} |")
-    print(f"\n`dasper design` stages in process, median of {args.repeats}:")
+    print(f"\n`dasper design` stages in process, median of {args.repeats} (pictures: in the "
+          "forked child, beside lattice, mold and checks):")
     print("| stage | s |")
     print("|---|---|")
     for k, v in stages.items():
