@@ -42,7 +42,7 @@ def _fails(inbox):
 def test_an_error_comes_back_as_itself(parallel):
     bg = Background(_fails, parallel=parallel)
     bg.send("/some/where.png")
-    with pytest.raises(EnvError, match="cannot write or read /some/where.png: No space"):
+    with pytest.raises(EnvError, match=r"cannot write or read /some/where\.png: No space"):
         bg.result()
 
 
