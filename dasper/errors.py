@@ -197,7 +197,7 @@ class _Interrupt:
 def _repeat_interrupt() -> None:
     while True:
         time.sleep(_Interrupt.REPEAT_S)
-        if _Interrupt.armed:
+        if _Interrupt.armed and _Interrupt.requested:  # only while one is outstanding
             _thread.interrupt_main()  # runs _on_sigint in the main thread
 
 
