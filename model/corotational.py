@@ -49,7 +49,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
-from model.constants import Material
+from model.constants import DEFAULT_RESIN, Material
 from model.frame import LatticeMesh, element_stiffness_global, lattice_mesh
 from model.stiffness import MM, resolve_material
 
@@ -167,16 +167,24 @@ def _ts_inverse(theta: NDArray) -> NDArray:
     .. math:: T_s^{-1} = I - \\tfrac12 S(\\theta) + \\eta S(\\theta)^2, \\quad
               \\eta = \\frac{2 \\sin t - t (1 + \\cos t)}{2 t^2 \\sin t}
     """
-    t2 = np.einsum("...i,...i->...", theta, theta)
+    eta = _eta(np.einsum("...i,...i->...", theta, theta))
+    S = _skew(theta)
+    return np.eye(3) - 0.5 * S + eta[..., None, None] * (S @ S)
+
+
+def _eta(t2: NDArray) -> NDArray:
+    """eta of T_s^-1 (see _ts_inverse) from t^2 = |theta|^2; its series below t = 1e-3.
+
+    The callers form t^2 each their own way (einsum, sum of squares), as they always have:
+    the two can differ in the last bit, and the solver's results are kept bit for bit.
+    """
     t = np.sqrt(t2)
     small = t < 1e-3
     ts = np.where(small, 1.0, t)
-    eta = np.where(
+    return np.where(
         small, 1.0 / 12.0 + t2 / 720.0,
         (2.0 * np.sin(ts) - ts * (1.0 + np.cos(ts))) / (2.0 * ts**2 * np.sin(ts)),
     )
-    S = _skew(theta)
-    return np.eye(3) - 0.5 * S + eta[..., None, None] * (S @ S)
 
 
 # --------------------------------------------------------------------------------------------
@@ -263,7 +271,7 @@ class FrameModel:
         return 6 * len(self.nodes_m)
 
     @classmethod
-    def from_mesh(cls, mesh: LatticeMesh, material: Material | str = "flexible-resin",
+    def from_mesh(cls, mesh: LatticeMesh, material: Material | str = DEFAULT_RESIN,
                   shear_flexible: bool = True) -> FrameModel:
         mat = resolve_material(material)
         return cls(mesh.nodes, mesh.elements, mesh.diameter_m, mat.E_Pa, mat.poisson,
@@ -377,14 +385,7 @@ def _log_small(R: NDArray) -> NDArray:
 
 def _ts_inverse_transpose_apply(theta: NDArray, m: NDArray) -> NDArray:
     """T_s^-T(theta) m = m + theta x m / 2 + eta theta x (theta x m), see _ts_inverse."""
-    t2 = np.sum(theta * theta, axis=-1)
-    t = np.sqrt(t2)
-    small = t < 1e-3
-    ts = np.where(small, 1.0, t)
-    eta = np.where(
-        small, 1.0 / 12.0 + t2 / 720.0,
-        (2.0 * np.sin(ts) - ts * (1.0 + np.cos(ts))) / (2.0 * ts**2 * np.sin(ts)),
-    )
+    eta = _eta(np.sum(theta * theta, axis=-1))
     c = np.cross(theta, m)
     return m + 0.5 * c + eta[..., None] * np.cross(theta, c)
 
@@ -1065,7 +1066,7 @@ def coupon_test(
     layers: int,
     stroke_mm: float = 30.0,
     step_mm: float = 5.0,
-    material: Material | str = "flexible-resin",
+    material: Material | str = DEFAULT_RESIN,
     elements_per_segment: int = DEFAULT_COUPON_ELEMENTS,
     plate: str = "clamped",
     max_increment_mm: float | None = None,
