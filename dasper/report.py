@@ -118,7 +118,7 @@ def draw_plots(design: Design, work: Path) -> None:
         profile_pictures(design, work)  # for zones also actuation.png, the graded body
     if (design.actuation is not None and design.actuator is not None
             and not (design.profile and design.profile.length)):
-        from model.actuation import plot_shapes
+        from dasper.render import plot_shapes
 
         plot_shapes(design.actuation.states, design.actuator, str(work / "actuation.png"))
     plot_stiffness(design, work / "stiffness.png")
