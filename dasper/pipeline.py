@@ -227,10 +227,10 @@ def stage_checks(design: Design) -> None:
     if design.lattice_file is None:
         return
     from cad.checks import check_mesh
-    from cad.exchange import load_mesh
+    from cad.exchange import read_surface
 
     material = design.spec.get("materials", "resin")
-    for c in check_mesh(load_mesh(design.lattice_file), material=material):
+    for c in check_mesh(read_surface(design.lattice_file), material=material):
         design.checks.append({"part": "internal_structure", **_check_dict(c)})
 
 
@@ -247,7 +247,8 @@ def stage_mold(design: Design, out: Path) -> None:
         raise DesignError(f"mold: {exc}") from None
     design.mold = parts
     checks = check_mold(parts)
-    write_mold(parts, out, checks, plate=False)  # the report lays one plate per resin
+    # the report lays one plate per resin; the section picture is drawn beside the checks
+    write_mold(parts, out, checks, plate=False, section=False)
     design.mold_summary = summary(parts, checks)
     for c in checks:
         design.checks.append({"part": "mold", **_check_dict(c)})
@@ -298,20 +299,47 @@ def _timed(design: Design | None, name: str, say: Callable[[str], None], fn: Cal
 
 
 def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
-    from dasper.report import write_report, write_report_files
+    from dasper.background import Background
+    from dasper.report import pictures, write_report_files
 
     design = _timed(None, "solve", say, resolve, spec)
     _timed(design, "simulate", say, stage_simulate, design)
-    _timed(design, "lattice", say, stage_lattice, design, work)
-    _timed(design, "mold", say, stage_mold, design, work)
-    _timed(design, "checks", say, stage_checks, design)
-    data = _timed(design, "report", say, write_report, design, work)
+    # the pictures are drawn in a forked child while the lattice, the mold and the checks run
+    # here (dasper/background.py): the plots of the solved design at once, the parts and the
+    # mold section when the mold stage sends their meshes
+    background = Background(lambda inbox: pictures(design, work, inbox))
+    try:
+        _timed(design, "lattice", say, stage_lattice, design, work)
+        _timed(design, "mold", say, _mold_then_pictures, design, work, background)
+        _timed(design, "checks", say, stage_checks, design)
+        data = _timed(design, "report", say, _report, design, work, background)
+    except BaseException:  # an error or Ctrl-C here: the child stops before the clean-up
+        background.cancel()
+        raise
     # the report stage cannot time itself: write its files again with its own time
     data["timings_s"] = dict(design.timings_s)
     write_report_files(design, work, data)
     for p in sorted(work.iterdir()):
         design.files[p.name] = p.stat().st_size
     return design
+
+
+def _mold_then_pictures(design: Design, work: Path, background: Any) -> None:
+    from dasper.report import picture_inputs
+
+    stage_mold(design, work)
+    background.send(picture_inputs(design))
+
+
+def _report(design: Design, work: Path, background: Any) -> dict[str, Any]:
+    """The plates (here: the child has the longer line), then wait for the pictures (their
+    error, if any, is raised here), then report.md and report.json."""
+    from dasper.report import write_plates, write_report
+
+    plates = write_plates(design, work)
+    # the background job's own time: it ran beside lattice, mold and checks
+    design.timings_s["pictures"] = background.result()
+    return write_report(design, work, plates)
 
 
 def exit_code(design: Design) -> int:
