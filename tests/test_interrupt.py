@@ -33,7 +33,9 @@ def swallowing_library(stop: threading.Event) -> int:
     return swallowed
 
 
-def test_a_swallowed_ctrl_c_is_raised_again_within_the_stage():
+def interrupted_stage() -> float:
+    """Ctrl-C 0.2 s into a command whose stage runs the swallowing library; the seconds until
+    the KeyboardInterrupt got out (it must get out)."""
     stop = threading.Event()
     threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT)).start()
     t0 = time.monotonic()
@@ -43,7 +45,11 @@ def test_a_swallowed_ctrl_c_is_raised_again_within_the_stage():
                 swallowing_library(stop)
     finally:
         stop.set()
-    elapsed_s = time.monotonic() - t0
+    return time.monotonic() - t0
+
+
+def test_a_swallowed_ctrl_c_is_raised_again_within_the_stage():
+    elapsed_s = interrupted_stage()
     # the first interrupt was swallowed, the repeat got out: well before the library's end
     assert elapsed_s < LIBRARY_RUN_S / 2, elapsed_s
     assert InterruptState.armed == 0
@@ -52,14 +58,7 @@ def test_a_swallowed_ctrl_c_is_raised_again_within_the_stage():
 def test_the_repeater_stops_when_the_command_ends():
     """After the interrupted command the repeater must not go on interrupting the next one
     in the same process (CliRunner tests, scripts): it stops once the interrupt is handled."""
-    stop = threading.Event()
-    threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT)).start()
-    try:
-        with interrupt_handler(), pytest.raises(KeyboardInterrupt):
-            with interruptible():
-                swallowing_library(stop)
-    finally:
-        stop.set()
+    interrupted_stage()
     deadline = time.monotonic() + 10 * InterruptState.REPEAT_S
     while InterruptState.repeater is not None and time.monotonic() < deadline:
         time.sleep(0.05)
