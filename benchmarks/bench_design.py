@@ -154,6 +154,13 @@ def main() -> None:
     ap.add_argument("--top", type=int, default=12, help="packages listed per import breakdown")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    # without cached bytecode every fresh process compiles the project's modules again
+    # (~0.15 s of a design): an installed or once-run dasper does not, so say it when it is so
+    bytecode_cached = not os.environ.get("PYTHONDONTWRITEBYTECODE")
+    if not bytecode_cached:
+        print("bench_design: PYTHONDONTWRITEBYTECODE is set, so every fresh process compiles "
+              "the project's modules: the walls include that (unset it to measure what a user "
+              "sees)", file=sys.stderr)
     load_before = os.getloadavg()
     runs = side_by_side(args.repeats)
     load_after = os.getloadavg()
@@ -163,6 +170,7 @@ def main() -> None:
     if args.json:
         print(json.dumps({"runs": runs, "imports_s": imports, "stages_s": stages,
                           "load_average_1min": [load_before[0], load_after[0]],
+                          "bytecode_cached": bytecode_cached,
                           "verdicts": verdicts(runs)}, indent=2))
         return
     print(f"fresh processes, interleaved, {args.repeats} rounds (ratio: to the baseline of the "

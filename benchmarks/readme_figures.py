@@ -195,10 +195,14 @@ def design_row(stored: dict[str, Any]) -> str:
     runs = stored["output"]["runs"]
     d, b, s = runs["design"], runs["baseline"], runs["solve"]
     n = stat(stored["repeats"])
+    # older stored runs do not say; bench_design records it since it mattered (~0.15 s)
+    cached = stored["output"].get("bytecode_cached")
+    bytecode = {True: ", bytecode cached", False: ", compiling the modules (no bytecode cache)",
+                None: ""}[cached]
     return row(
         "`dasper design`, DAS-PER A (aim 1.5 s); `dasper solve --stiffness 25` (aim 0.3 s)",
         f"{d['wall_min_s']:.2f} s, {d['peak_rss_max_MiB']:.0f} MiB peak; solve "
-        f"{s['wall_min_s']:.2f} s ({n}, interleaved with a bare "
+        f"{s['wall_min_s']:.2f} s ({n}{bytecode}, interleaved with a bare "
         f"`python -c \"import numpy, manifold3d\"`: {b['wall_min_s']:.2f} s)",
         "- (one design per process; its stages in process: the command's table)",
         f"{_load(stored['load'])} ({stored['date']})",
