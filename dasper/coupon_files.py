@@ -30,8 +30,6 @@ from dasper.errors import InputError, user_parameters, writing
 from model.calibration import (
     Band,
     Calibration,
-    Coupon,
-    CouponPredictor,
     Protocol,
     as_printed_mm,
     calibrated_material,
@@ -71,18 +69,6 @@ class PredictedCurve:
     model: str  # the predictor's name
     E_Pa: float  # the resin modulus the force is at
     safety: tuple[str, ...] = ()  # the protocol's warnings: where a strand breaks, strands touch
-
-
-def predicted_curve(coupon: Coupon, resin: str, protocol: Protocol, predictor: CouponPredictor,
-                    cal: Calibration | None) -> PredictedCurve:
-    """The predicted pull test at the protocol's increments, with its band (N, N/m): the
-    resin calibrated, the strand as printed (nominal + the calibration's offset)."""
-    mat = calibrated_material(RESINS[resin], cal, resin)
-    offset = as_printed_mm(coupon.d_mm, cal) - coupon.d_mm
-    x = protocol.elongations_mm
-    f = predictor.curve_N(coupon, mat, x, offset)
-    k = predictor.protocol_stiffness_N_per_m(coupon, mat, protocol, offset)
-    return curve_with_band(x, f, k, cal, coupon.d_mm, predictor.name, mat.E_Pa)
 
 
 def curve_with_band(elongation_mm: ArrayLike, force_N: ArrayLike, stiffness_N_per_m: float,
@@ -247,7 +233,7 @@ def write_coupon_files(out_dir: str | Path, geometry: LatticeGeometry, resin: st
                        progress: Callable[[str], None] | None = None) -> CouponFiles:
     """Build, check and write the coupon's files into `out_dir` (ValueError on bad input).
 
-    `curve` is the predicted pull test (`predicted_curve`, or `curve_with_band` on a curve
+    `curve` is the predicted pull test (`curve_with_band` on a curve
     `dasper coupon` has just solved)."""
     say = progress or (lambda _m: None)
     out = Path(out_dir)
