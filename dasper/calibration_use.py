@@ -31,11 +31,12 @@ CALIBRATION_HELP = ("A calibration file from dasper calibrate: the fitted resin 
                     "prediction then carries.")
 
 
-def load(path: str | None) -> Calibration | None:
-    """The calibration of a `--calibration` option (None: uncalibrated); InputError if bad."""
+def load(path: str | None, name: str = "--calibration") -> Calibration | None:
+    """The calibration of a `--calibration` option or the spec key `name` (None:
+    uncalibrated); InputError naming it if bad."""
     if path in (None, ""):
         return None
-    with user_parameters(prefix="--calibration: "):
+    with user_parameters(prefix=f"{name}: "):
         return read_calibration(path)
 
 
@@ -57,18 +58,6 @@ def calibrate_materials(cal: Calibration | None, resin_key: str, resin: Material
                          f"calibration {cal.source}; give one")
     return (calibrated_material(resin, cal, resin_key),
             calibrated_silicone(silicone, cal, silicone_key))
-
-
-def calibrated(calibration_file: str | None, resin_key: str, resin: Material,
-               silicone_key: str, resin_overridden: bool = False
-               ) -> tuple[Calibration | None, Material, Silicone]:
-    """`--calibration FILE` of solve and simulate: the calibration and the materials it sets."""
-    from model.silicone import resolve_silicone
-
-    cal = load(calibration_file)
-    mat, sil = calibrate_materials(cal, resin_key, resin, silicone_key,
-                                   resolve_silicone(silicone_key), resin_overridden)
-    return cal, mat, sil
 
 
 def applies(cal: Calibration | None, resin_key: str) -> TypeGuard[Calibration]:

@@ -150,8 +150,7 @@ def resin_with_overrides(key: str, E_MPa: float | None = None, poisson: float | 
 def resolve_materials(m: Materials) -> tuple[Calibration | None, Material, Silicone]:
     """The calibration and the resin and silicone a prediction uses: the tables' materials, the
     overrides, then the calibration (both setting one constant is refused: InputError)."""
-    from dasper.calibration_io import read_calibration
-    from dasper.calibration_use import calibrate_materials
+    from dasper.calibration_use import calibrate_materials, load
     from model.silicone import resolve_silicone
 
     names = dict(zip(("material E_Pa", "material poisson"), m.override_names, strict=True))
@@ -161,10 +160,9 @@ def resolve_materials(m: Materials) -> tuple[Calibration | None, Material, Silic
     if m.silicone_C1_kPa is not None:
         silicone = dataclasses.replace(silicone, C1_Pa=m.silicone_C1_kPa * 1e3,
                                        C1_source=m.override_source)
-    if m.calibration_file in (None, ""):
+    cal = load(m.calibration_file, m.calibration_name)
+    if cal is None:
         return None, resin, silicone
-    with user_parameters(prefix=f"{m.calibration_name}: "):
-        cal = read_calibration(m.calibration_file)
     resin, silicone = calibrate_materials(
         cal, m.resin, resin, m.silicone, silicone,
         resin_overridden=m.resin_E_MPa is not None,
