@@ -145,18 +145,16 @@ def dasper_a_lines(a: dict) -> list[str]:
 def thickness_error(diameters=(0.6, 1.0, 1.5, 2.0), samples: int = 4000) -> list[dict]:
     """Ray wall-thickness reading on known strands: a straight rod faceted as the lattice facets
     it (straddled polygon at half the default tolerance), and the symmetric lattice's strands."""
-    import manifold3d
     import trimesh
 
+    from cad import kernel
     from cad.tessellation import circle_sides, straddle_scale
 
     rows = []
     for d in diameters:
         n = circle_sides(d / 2, DEFAULT_TOLERANCE_MM / 2)
-        rod = manifold3d.Manifold.cylinder(10.0, d / 2 * straddle_scale(n), circular_segments=n)
-        m = rod.to_mesh64()
-        mesh = trimesh.Trimesh(np.asarray(m.vert_properties)[:, :3], np.asarray(m.tri_verts),
-                               process=False)
+        rod = kernel.cylinder(10.0, d / 2 * straddle_scale(n), segments=n)
+        mesh = trimesh.Trimesh(*kernel.arrays(rod), process=False)
         rod_t = {r.name: r for r in check_mesh(mesh, samples=samples)}["wall thickness"].value
         lm = build_lattice(LatticeGeometry(7.5, 15.0, 4, d, d))
         lat_t = {r.name: r for r in check_mesh(lm.to_trimesh(), samples=samples)}[

@@ -8,10 +8,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import manifold3d
 import numpy as np
 import trimesh
 
+from cad import kernel
 from cad.lattice import LatticeBuildError, build_lattice, end_planes_mm
 from cad.tessellation import circle_sides, straddle_scale
 from model.constants import DEFAULT_TOLERANCE_MM, Limit
@@ -124,27 +124,26 @@ def build_coupon(geometry: LatticeGeometry, tolerance_mm: float = DEFAULT_TOLERA
     k_pin, k_vent = straddle_scale(pin_sides), straddle_scale(vent_sides)
 
     def block(z0: float, z1: float, z_pin: float, vent_from: float, vent_to: float
-              ) -> manifold3d.Manifold:
-        body = manifold3d.Manifold.cube((side, side, z1 - z0)).translate(
+              ) -> kernel.Manifold:
+        body = kernel.cube((side, side, z1 - z0)).translate(
             (-side / 2, -side / 2, z0))
         # the pin runs along y (jaws grip the plain x faces)
-        pin = manifold3d.Manifold.cylinder(side + 2.0, k_pin * r_pin, circular_segments=pin_sides,
-                                           center=True).rotate((90.0, 0.0, 0.0))
+        pin = kernel.cylinder(side + 2.0, k_pin * r_pin, segments=pin_sides,
+                              center=True).rotate((90.0, 0.0, 0.0))
         pin = pin.translate((0.0, 0.0, z_pin))
         lo, hi = min(vent_from, vent_to), max(vent_from, vent_to)
-        vent = manifold3d.Manifold.cylinder(hi - lo, k_vent * r_vent,
-                                            circular_segments=vent_sides).translate((0, 0, lo))
+        vent = kernel.cylinder(hi - lo, k_vent * r_vent,
+                               segments=vent_sides).translate((0, 0, lo))
         return body - pin - vent
 
     z_pin_lo = z_lo - H / 2
     z_pin_hi = z_hi + H / 2
     bottom = block(z_lo - H, z_lo + ov, z_pin_lo, z_pin_lo, z_lo + ov + 0.5)
     top = block(z_hi - ov, z_hi + H, z_pin_hi, z_hi - ov - 0.5, z_pin_hi)
-    body = manifold3d.Manifold.batch_boolean([lattice.manifold, bottom, top],
-                                             manifold3d.OpType.Add)
+    body = kernel.union([lattice.manifold, bottom, top])
     body = body.translate((0.0, 0.0, H - z_lo))
-    if body.status() != manifold3d.Error.NoError:
-        raise LatticeBuildError(f"coupon union failed: {body.status()}")
+    if not kernel.is_valid(body):
+        raise LatticeBuildError(f"coupon union failed: {kernel.status_text(body)}")
     bodies = len(body.decompose())
     if bodies != 1:
         raise LatticeBuildError(f"coupon union has {bodies} bodies, expected 1")
@@ -152,9 +151,7 @@ def build_coupon(geometry: LatticeGeometry, tolerance_mm: float = DEFAULT_TOLERA
     if body.genus() != g_exp:
         raise LatticeBuildError(f"coupon genus {body.genus()} differs from the {g_exp} its "
                                 f"loops imply (layers {geometry.layers})")
-    mesh = body.to_mesh64()
-    verts = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
-    faces = np.asarray(mesh.tri_verts, dtype=np.int64)
+    verts, faces = kernel.arrays(body)
     n_unique = np.unique(verts.astype(np.float32), axis=0).shape[0]
     if n_unique != verts.shape[0]:
         raise LatticeBuildError(f"{verts.shape[0] - n_unique} coupon vertices coincide in "

@@ -11,9 +11,10 @@ import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-import manifold3d
 import numpy as np
 
+from cad import kernel
+from cad.refine import split_edges_to_length
 from cad.tessellation import TubeTessellation, revolve_sides, straddle_scale, tube_tessellation
 from model.constants import (
     DEFAULT_TOLERANCE_MM,
@@ -289,7 +290,7 @@ def end_planes_mm(geometry: LatticeGeometry, rings: tuple[EndRing, ...]) -> tupl
     return 0.0, geometry.length_mm
 
 
-def _ring_sides(ring: EndRing, strand_parts: list[manifold3d.Manifold], tol: float) -> int:
+def _ring_sides(ring: EndRing, strand_parts: list[kernel.Manifold], tol: float) -> int:
     """Sides of the collars: within `tol`, and enough that the straddled polygon's faces
     enclose the tessellated strands' radial reach. With few sides (coarse tolerance, thin
     strands) an edge midpoint of the outer face sits up to tol inside the exact radius, and an
@@ -298,7 +299,7 @@ def _ring_sides(ring: EndRing, strand_parts: list[manifold3d.Manifold], tol: flo
     shrink below its clearance."""
     r_min, r_max = math.inf, 0.0
     for p in strand_parts:
-        v = np.asarray(p.to_mesh64().vert_properties, dtype=np.float64)[:, :3]
+        v = kernel.arrays(p)[0]
         r = np.hypot(v[:, 0], v[:, 1])
         r_min, r_max = min(r_min, float(r.min())), max(r_max, float(r.max()))
     sides = revolve_sides(ring.outer_radius_mm, tol)
@@ -314,12 +315,11 @@ def _ring_sides(ring: EndRing, strand_parts: list[manifold3d.Manifold], tol: flo
     return sides
 
 
-def _ring_manifold(ring: EndRing, sides: int) -> manifold3d.Manifold:
+def _ring_manifold(ring: EndRing, sides: int) -> kernel.Manifold:
     k = straddle_scale(sides)
-    cs = manifold3d.CrossSection.square((k * (ring.outer_radius_mm - ring.inner_radius_mm),
-                                         ring.height_mm))
+    cs = kernel.rectangle(k * (ring.outer_radius_mm - ring.inner_radius_mm), ring.height_mm)
     cs = cs.translate((k * ring.inner_radius_mm, ring.z_min_mm))
-    return manifold3d.Manifold.revolve(cs, sides)
+    return kernel.revolve(cs, sides)
 
 
 def expected_genus(layers: int, end_rings: bool) -> int:
@@ -339,7 +339,7 @@ def expected_genus(layers: int, end_rings: bool) -> int:
 class LatticeMesh:
     """A built lattice: the manifold, its triangle mesh (mm) and how it was made."""
 
-    manifold: manifold3d.Manifold
+    manifold: kernel.Manifold
     vertices: np.ndarray
     faces: np.ndarray
     geometry: LatticeGeometry
@@ -528,8 +528,10 @@ def build_lattice(
         # start each polygon half a side off the frame so no vertex of a right- and a
         # left-handed ring can coincide where the strands cross
         v, f = tube_mesh(s, tt, theta0=(k + 0.5) * math.pi / tt.sides)
-        parts.append(manifold3d.Manifold(manifold3d.Mesh64(
-            np.ascontiguousarray(v, dtype=np.float64), np.ascontiguousarray(f, dtype=np.uint64))))
+        try:
+            parts.append(kernel.from_arrays(v, f))
+        except kernel.KernelError as exc:
+            raise LatticeBuildError(f"a lattice strand is not a valid manifold: {exc}") from None
         tess.append(tt)
     rings: tuple[EndRing, ...] = ()
     ring_sides = 0
@@ -538,10 +540,11 @@ def build_lattice(
         ring_sides = _ring_sides(rings[0], parts, t)
         parts.extend(_ring_manifold(r, ring_sides) for r in rings)
     for p in parts:
-        if p.status() != manifold3d.Error.NoError:
-            raise LatticeBuildError(f"a lattice part is not a valid manifold: {p.status()}")
+        if not kernel.is_valid(p):
+            raise LatticeBuildError(f"a lattice part is not a valid manifold: "
+                                    f"{kernel.status_text(p)}")
 
-    body = manifold3d.Manifold.batch_boolean(parts, manifold3d.OpType.Add)
+    body = kernel.union(parts)
     z_lo, z_hi = end_planes_mm(geometry, rings)
     if not end_rings or rings[0].height_mm < _full_ring_height_mm(geometry):
         # flat feet: without collars cut the overrun off at z = 0 and z = L; with a collar cut
@@ -549,8 +552,8 @@ def build_lattice(
         # d 1.66, R 5, alpha 15) and are cut flush with them, so the part stands and clamps
         # on the whole collar face
         body = body.trim_by_plane((0.0, 0.0, 1.0), z_lo).trim_by_plane((0.0, 0.0, -1.0), -z_hi)
-    if body.status() != manifold3d.Error.NoError:
-        raise LatticeBuildError(f"lattice union failed: {body.status()}")
+    if not kernel.is_valid(body):
+        raise LatticeBuildError(f"lattice union failed: {kernel.status_text(body)}")
     bodies = len(body.decompose())
     if bodies != 1:
         raise LatticeBuildError(f"lattice union has {bodies} bodies, expected 1")
@@ -570,8 +573,8 @@ def build_lattice(
 FLOAT32_MERGE_MM = 1e-5
 
 
-def _float32_distinct(body: manifold3d.Manifold
-                      ) -> tuple[manifold3d.Manifold, np.ndarray, np.ndarray]:
+def _float32_distinct(body: kernel.Manifold
+                      ) -> tuple[kernel.Manifold, np.ndarray, np.ndarray]:
     """The body's vertices (float64 mm) and faces, with no two vertices equal in float32.
 
     An STL stores float32 and readers merge equal positions: two distinct vertices there
@@ -581,9 +584,7 @@ def _float32_distinct(body: manifold3d.Manifold
     no surface by more than FLOAT32_MERGE_MM. Only a body that needs it pays for it.
     """
     for attempt in range(2):
-        mesh = body.to_mesh64()
-        verts = np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3]
-        faces = np.asarray(mesh.tri_verts, dtype=np.int64)
+        verts, faces = kernel.arrays(body)
         n_unique = np.unique(verts.astype(np.float32), axis=0).shape[0]
         if n_unique == verts.shape[0]:
             return body, verts, faces
@@ -592,7 +593,7 @@ def _float32_distinct(body: manifold3d.Manifold
             # as_original: simplify keeps the seams between the union's input meshes, and
             # the short edge lies on such a seam (measured: no collapse up to 1e-3 mm without)
             body = body.as_original().simplify(FLOAT32_MERGE_MM)
-            if body.status() != manifold3d.Error.NoError or body.genus() != genus:
+            if not kernel.is_valid(body) or body.genus() != genus:
                 break
     raise LatticeBuildError(
         f"{verts.shape[0] - n_unique} vertices coincide in float32 and merging them within "
@@ -603,18 +604,17 @@ def _float32_distinct(body: manifold3d.Manifold
 # The surface the solid finite elements mesh (model.solid takes it as arrays)
 
 
-def refined_surface(manifold: manifold3d.Manifold,
+def refined_surface(manifold: kernel.Manifold,
                     mesh_size_mm: float) -> tuple[np.ndarray, np.ndarray]:
     """A manifold's triangles with every edge split to at most mesh_size_mm (flat splits: the
-    geometry is unchanged), so TetGen's quality refinement leaves no long surface edge.
+    geometry is unchanged), so TetGen's quality refinement leaves no long surface edge. The
+    split is cad.refine's, so the FE mesh does not change with manifold3d's release.
 
     Returns vertices (nv, 3) float mm and faces (nf, 3) int64, outward-wound.
     """
     if not mesh_size_mm > 0:
         raise ValueError(f"mesh_size_mm must be > 0 (got {mesh_size_mm!r})")
-    mesh = manifold.refine_to_length(mesh_size_mm).to_mesh64()
-    return (np.asarray(mesh.vert_properties, dtype=float)[:, :3],
-            np.asarray(mesh.tri_verts, dtype=np.int64))
+    return split_edges_to_length(*kernel.arrays(manifold), mesh_size_mm)
 
 
 def solid_surface(geometry: LatticeGeometry, mesh_size_mm: float,

@@ -43,8 +43,36 @@ class LazyGroup(OneLineGroup):
         return super().get_command(ctx, name)
 
 
+#: the libraries whose behaviour a result depends on: `dasper --version` names them, so a bug
+#: report carries them (report.json records the same and more)
+VERSIONED = ("manifold3d", "trimesh", "numpy", "scipy")
+
+
+def version_line() -> str:
+    """`dasper 0.1.0 (manifold3d 4.0.0, trimesh 5.2.5, numpy 2.4.6, scipy 1.17.1; Python 3.11.7)`."""
+    import platform
+    from importlib import metadata
+
+    def of(pkg: str) -> str:
+        try:
+            return metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            return "not installed"
+
+    libs = ", ".join(f"{pkg} {of(pkg)}" for pkg in VERSIONED)
+    return f"dasper {of('dasper')} ({libs}; Python {platform.python_version()})"
+
+
+def _print_version(ctx: click.Context, _param: click.Parameter, value: bool) -> None:
+    if value and not ctx.resilient_parsing:
+        click.echo(version_line())
+        ctx.exit()
+
+
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(package_name="dasper")
+@click.option("--version", is_flag=True, expose_value=False, is_eager=True,
+              callback=_print_version,
+              help="Show dasper's version and those of manifold3d, trimesh, numpy and scipy.")
 def main() -> None:
     """DAS-PER: from a stiffness or bending target to printable lattice and mold files."""
 

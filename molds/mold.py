@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TypeAlias
 
-import manifold3d
 import numpy as np
 
+from cad import kernel
 from cad.checks import FAIL, PASS, CheckResult, Status, build_volume_check
 from cad.exchange import (
     Plate,
@@ -41,7 +41,7 @@ from model.constants import (
 )
 from model.geometry import Actuator
 
-M: TypeAlias = manifold3d.Manifold
+M: TypeAlias = kernel.Manifold
 
 #: names of the printed parts, in the order they are written and laid on the plate
 PRINTED = ("mold_half_1", "mold_half_2", "center_pin")
@@ -93,10 +93,10 @@ class MoldParts:
     actuator: Actuator
     tolerance_mm: float
     layout: MoldLayout
-    parts: dict[str, manifold3d.Manifold]  # printed parts by name (PRINTED)
-    pin_envelope: manifold3d.Manifold  # the pin without its air channel: what silicone meets
-    lattice: manifold3d.Manifold  # the lattice as seated in the mold
-    casting: manifold3d.Manifold  # silicone: body, seat/socket gaps and sprues to the fill level
+    parts: dict[str, M]  # printed parts by name (PRINTED)
+    pin_envelope: M  # the pin without its air channel: what silicone meets
+    lattice: M  # the lattice as seated in the mold
+    casting: M  # silicone: body, seat/socket gaps and sprues to the fill level
     lattice_volume_mm3: float
     body_volume_mm3: float  # silicone of the robot itself (z in 0..L)
     sprue_volume_mm3: float  # silicone in the spout and vents, cut off after curing
@@ -140,17 +140,17 @@ def cylinder(r: float, z0: float, z1: float, sides: int, r_top: float | None = N
     """A z-axis cylinder (or frustum) from z0 to z1 whose polygons straddle the exact radius."""
     k = straddle_scale(sides)
     rt = r if r_top is None else r_top
-    return M.cylinder(z1 - z0, k * r, k * rt, circular_segments=sides).translate((0, 0, z0))
+    return kernel.cylinder(z1 - z0, k * r, k * rt, sides).translate((0, 0, z0))
 
 
 def annulus(r_in: float, r_out: float, z0: float, z1: float, sides: int) -> M:
     k = straddle_scale(sides)
-    cs = manifold3d.CrossSection.square((k * (r_out - r_in), z1 - z0)).translate((k * r_in, z0))
-    return M.revolve(cs, sides)
+    cs = kernel.rectangle(k * (r_out - r_in), z1 - z0).translate((k * r_in, z0))
+    return kernel.revolve(cs, sides)
 
 
 def box(x0: float, x1: float, y0: float, y1: float, z0: float, z1: float) -> M:
-    return M.cube((x1 - x0, y1 - y0, z1 - z0)).translate((x0, y0, z0))
+    return kernel.cube((x1 - x0, y1 - y0, z1 - z0)).translate((x0, y0, z0))
 
 
 def _lens_area(a: float, R: float, d: float) -> float:
@@ -285,7 +285,7 @@ def _cavity(lay: MoldLayout, tol: float, ring_sides: int) -> M:
         cylinder(lay.socket_r, -lay.socket_depth, e, s_pin),
     ]
     parts += _sprues(lay, s_cup, s_vent, e)
-    return M.batch_boolean(parts, manifold3d.OpType.Add)
+    return kernel.union(parts)
 
 
 def _sprues(lay: MoldLayout, s_cup: int, s_vent: int, e: float) -> list[M]:
@@ -311,8 +311,8 @@ def _key(lay: MoldLayout, grow: float, tol: float) -> list[M]:
     r1 = lay.key_r - lay.key_h * math.tan(math.radians(MOLD.draft_deg.value)) + grow
     n = sides_for(lay.key_r + MOLD.key_clearance_mm.value, tol)  # same facets: uniform gap
     # base sits half a millimetre inside half 1 so the union shares no face
-    base = M.cylinder(h + 0.5, straddle_scale(n) * (r0 + 0.5 * (r0 - r1) / h),
-                      straddle_scale(n) * r1, circular_segments=n).translate((0, 0, -0.5))
+    base = kernel.cylinder(h + 0.5, straddle_scale(n) * (r0 + 0.5 * (r0 - r1) / h),
+                           straddle_scale(n) * r1, n).translate((0, 0, -0.5))
     cone = base.rotate((0.0, -90.0, 0.0))  # axis +z -> -x
     return [cone.translate((0.0, sy * lay.key_y, z)) for sy in (-1.0, 1.0) for z in lay.key_z]
 
@@ -325,7 +325,7 @@ def _notches(lay: MoldLayout) -> M:
         for sy in (-1.0, 1.0):
             y0, y1 = (w - n, w + 1.0) if sy > 0 else (-w - 1.0, -w + n)
             parts.append(box(-0.5 * n, 0.5 * n, y0, y1, z - 3.0, z + 3.0))
-    return M.batch_boolean(parts, manifold3d.OpType.Add)
+    return kernel.union(parts)
 
 
 def _pin(lay: MoldLayout, tol: float) -> tuple[M, M]:
@@ -334,10 +334,10 @@ def _pin(lay: MoldLayout, tol: float) -> tuple[M, M]:
     env = cylinder(lay.ri, -lay.socket_depth, lay.pin_top, n)
     nc = sides_for(lay.channel_r, tol)
     tip = lay.pin_top - MOLD.pin_tip_mm.value
-    channel = M.batch_boolean([
+    channel = kernel.union([
         cylinder(lay.channel_r, -lay.socket_depth - 1.0, tip + 1e-3, nc),
         cylinder(lay.tip_vent_r, tip, lay.pin_top + 1.0, sides_for(lay.tip_vent_r, tol)),
-    ], manifold3d.OpType.Add)
+    ])
     return env - channel, env
 
 
@@ -380,16 +380,15 @@ def build_mold(actuator: Actuator, tolerance_mm: float = DEFAULT_TOLERANCE_MM,
     shell = block - cavity
     half1, half2 = shell.split_by_plane((1.0, 0.0, 0.0), 0.0)
     notches = _notches(lay)
-    half1 = M.batch_boolean([half1, *_key(lay, 0.0, tol)], manifold3d.OpType.Add) - notches
-    half2 = half2 - M.batch_boolean(_key(lay, MOLD.key_clearance_mm.value, tol),
-                                    manifold3d.OpType.Add) - notches
+    half1 = kernel.union([half1, *_key(lay, 0.0, tol)]) - notches
+    half2 = half2 - kernel.union(_key(lay, MOLD.key_clearance_mm.value, tol)) - notches
     pin, pin_env = _pin(lay, tol)
     lat = lattice.manifold
     casting = (cavity ^ block) - pin_env - lat
     for name, part in (("mold_half_1", half1), ("mold_half_2", half2), ("center_pin", pin),
                        ("casting", casting)):
-        if part.status() != manifold3d.Error.NoError:
-            raise RuntimeError(f"{name} boolean failed: {part.status()}")
+        if not kernel.is_valid(part):
+            raise RuntimeError(f"{name} boolean failed: {kernel.status_text(part)}")
 
     body = casting ^ box(-w, w, -w, w, 0.0, lay.L)
     v_cast = casting.volume()
@@ -482,9 +481,7 @@ def analytic_casting_volume_mm3(parts: MoldParts) -> float:
 
 def stl_round_trip(m: M) -> TriangleMesh:
     """The part as a printer reads its STL: float32 vertices, equal positions merged."""
-    mesh = m.to_mesh64()
-    return stl_round_trip_surface(np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3],
-                                  np.asarray(mesh.tri_verts, dtype=np.int64))
+    return stl_round_trip_surface(*kernel.arrays(m))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -496,8 +493,8 @@ def assembled_void(parts: MoldParts) -> M:
     lay = parts.layout
     w = lay.half_width
     block = box(-w, w, -w, w, lay.z_bottom, lay.z_top)
-    solid = M.batch_boolean([parts.parts["mold_half_1"], parts.parts["mold_half_2"],
-                             parts.pin_envelope], manifold3d.OpType.Add)
+    solid = kernel.union([parts.parts["mold_half_1"], parts.parts["mold_half_2"],
+                             parts.pin_envelope])
     comps = (block - solid).decompose()
     if not comps:
         raise RuntimeError("the assembled mold leaves no cavity")
@@ -609,8 +606,7 @@ def fits_build_volume(extent_mm, printer=FORM3) -> bool:
 
 def key_gaps(parts: MoldParts) -> M:
     """The sockets of the registration keys in half 2 (keys with their clearance)."""
-    return M.batch_boolean(_key(parts.layout, MOLD.key_clearance_mm.value, parts.tolerance_mm),
-                           manifold3d.OpType.Add)
+    return kernel.union(_key(parts.layout, MOLD.key_clearance_mm.value, parts.tolerance_mm))
 
 
 class MoldContext:
@@ -855,10 +851,8 @@ PRINT_ORIENTATION = {
 
 def print_part(name: str, part: M, resin: str = MOLD.resin) -> PrintPart:
     """A printed part of the mold with its print orientation, for the plate and the picture."""
-    mesh = part.to_mesh64()
-    return PrintPart(name, np.asarray(mesh.vert_properties, dtype=np.float64)[:, :3],
-                     np.asarray(mesh.tri_verts, dtype=np.int64), resin,
-                     PRINT_ROTATION[name], PRINT_ORIENTATION[name])
+    verts, faces = kernel.arrays(part)
+    return PrintPart(name, verts, faces, resin, PRINT_ROTATION[name], PRINT_ORIENTATION[name])
 
 
 def print_parts(parts: MoldParts) -> list[PrintPart]:
@@ -935,11 +929,10 @@ def write_mold(parts: MoldParts, out_dir, checks: list[CheckResult] | None = Non
     data: dict[str, bytes] = {}
     files: dict[str, str] = {}
     for name in PRINTED:
-        mesh = parts.parts[name].to_mesh64()
+        verts, faces = kernel.arrays(parts.parts[name])
         desc = f"{name} mm " + " ".join(f"{k.split(':')[-1]}={v}" for k, v in meta.items())
         files[name] = f"{name}.stl"
-        data[files[name]] = stl_bytes(np.asarray(mesh.vert_properties)[:, :3],
-                                      np.asarray(mesh.tri_verts), desc)
+        data[files[name]] = stl_bytes(verts, faces, desc)
     if plate and laid.fits:
         files["plate"] = plate_file_name(parts.rules.resin)
         data[files["plate"]] = threemf_bytes(

@@ -8,8 +8,9 @@ import io
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-import manifold3d
 import numpy as np
+
+from cad.kernel import Manifold
 
 if TYPE_CHECKING:  # matplotlib loads only when a picture is drawn (`import molds` stays light)
     from matplotlib.patches import PathPatch
@@ -31,7 +32,7 @@ LABELS = {
 }
 
 
-def section_xz(m: manifold3d.Manifold) -> list[np.ndarray]:
+def section_xz(m: Manifold) -> list[np.ndarray]:
     """Contours (x, z) of the section of `m` by the plane y = 0."""
     # rotate about x by +90 deg: new z = old y, new y = -old z
     polys = m.rotate((90.0, 0.0, 0.0)).slice(0.0).to_polygons()

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from cad import kernel
 from cad.checks import MESH_CHECKS, check_mesh, first_hits, worst_status
 from cad.export import export_lattice, export_mesh, load_mesh
 from cad.lattice import build_lattice
@@ -140,7 +141,7 @@ def test_ray_thickness_error_on_a_known_strand():
     # a straight strand faceted as the lattice facets it (straddled polygon, half the tolerance)
     for d in (0.6, 1.0, 2.0):
         n = circle_sides(d / 2, 0.0125)
-        rod = manifold3d.Manifold.cylinder(10.0, d / 2 * straddle_scale(n), circular_segments=n)
+        rod = kernel.cylinder(10.0, d / 2 * straddle_scale(n), segments=n)
         mesh = _from_manifold(rod)
         res = _by_name(check_mesh(mesh, samples=2000))
         # the facet normal ray misses the axis by up to half a facet: chord >= d cos(pi/N)

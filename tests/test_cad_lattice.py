@@ -179,17 +179,16 @@ def test_collars_enclose_the_tessellated_end_joints():
     with 14 sides an edge midpoint of the outer face sat 0.097 mm inside radius 7.7, and an end
     joint (reach 7.614 mm) came 0.008 mm through it (d 1, R 7, alpha 12, L 30); the mold's
     "collar seat gap roof_outer" then read 0.140 mm for its 0.15 mm clearance."""
-    import manifold3d
+    from cad import kernel
 
     act = Actuator(d1_mm=1.0, d2_mm=1.0, Ris_mm=7.0, alpha_deg=12.0, L_mm=30.0)
     lm = build_lattice(act.lattice, 0.1, actuator=act)
     k = straddle_scale(lm.ring_sides)
     for ring in lm.rings:
-        cs = manifold3d.CrossSection.square((k * (ring.outer_radius_mm - ring.inner_radius_mm),
-                                             ring.height_mm))
-        collar = manifold3d.Manifold.revolve(
-            cs.translate((k * ring.inner_radius_mm, ring.z_min_mm)), lm.ring_sides)
-        band = manifold3d.Manifold.cube((40.0, 40.0, ring.height_mm)).translate(
+        cs = kernel.rectangle(k * (ring.outer_radius_mm - ring.inner_radius_mm), ring.height_mm)
+        collar = kernel.revolve(cs.translate((k * ring.inner_radius_mm, ring.z_min_mm)),
+                                lm.ring_sides)
+        band = kernel.cube((40.0, 40.0, ring.height_mm)).translate(
             (-20.0, -20.0, ring.z_min_mm))
         # within the collar's height all material is the collar's (round-off ~1e-12 mm3)
         assert ((lm.manifold ^ band) - collar).volume() < 1e-9 * collar.volume()

@@ -72,7 +72,10 @@ def test_stress_laws():
                                rtol=1e-14)
     h = 1e-6
     dW = (strain_energy_density_MPa(lam + h, C1) - strain_energy_density_MPa(lam - h, C1)) / 2 / h
-    np.testing.assert_allclose(dW, nominal_stress_MPa(lam, C1), rtol=1e-8)
+    # the central difference errs by h^2 W'''/6 (truncation, ~1e-13 MPa here) plus eps W / h
+    # (round-off, ~1e-11 MPa at W ~ 0.1 MPa): relative where the stress is far from 0, absolute
+    # at lambda 1, where it is exactly 0
+    np.testing.assert_allclose(dW, nominal_stress_MPa(lam, C1), rtol=1e-8, atol=1e-10)
     assert float(cauchy_stress_MPa(1.0, C1)) == 0.0
 
 

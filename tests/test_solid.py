@@ -87,10 +87,10 @@ def test_assembly_matches_scikit_fem(order):
 
 
 def _polygon_strand(solid, d, L, h):
-    import manifold3d as m3d
+    from cad import kernel
 
     sides = max(8, math.ceil(math.pi * d / h))
-    v, f = refined_surface(m3d.Manifold.cylinder(L, d / 2, d / 2, sides), h)
+    v, f = refined_surface(kernel.cylinder(L, d / 2, d / 2, sides), h)
     r = d / 2 * 1e-3
     area = 0.5 * sides * r**2 * math.sin(2 * math.pi / sides)
     th = 2 * math.pi / sides

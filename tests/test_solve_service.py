@@ -3,10 +3,17 @@ pipeline all find their diameters through it, so what they print and write must 
 when their solving moved there.
 
 tests/data/solve_before.json holds what the commands printed (JSON and text) and what
-`pipeline.resolve` put in report.json's "solved" section on main before the move (commit
-d488e3b), written by `python tests/test_solve_service.py --write`. Tolerance: a relative 1e-12,
-i.e. the same numbers to the last digit but for a summation's rounding; a model change that
-moves them on purpose regenerates the file in the same commit.
+`pipeline.resolve` put in report.json's "solved" section, written by
+`python tests/test_solve_service.py --write`. It guards the interface users script against (the
+keys, their order, the exit codes, the text) and that no number moves by accident; a model
+change that moves them on purpose regenerates the file in the same commit.
+
+Tolerance: a float matches within a relative 1e-9 or an absolute 1e-9. The relative part is the
+inverse solves' own `rtol` (model.inverse): a diameter is defined to that and no closer, and a
+new numpy/scipy release moves the last digits (seen: 2.5e-11 relative on a profile's d1). The
+absolute part is for values that are zero but for round-off, the residuals of converged solves
+(seen: 3.5724e-12 against 3.5727e-12 deg): 1e-9 in the target's own unit (deg, mm, N/m) is far
+below anything printed or measured, and far above the round-off.
 """
 
 from __future__ import annotations
@@ -27,7 +34,8 @@ BEFORE = DATA / "solve_before.json"
 #: -o tests/data/paper-coupons-linear.cal.toml --model linear`
 CAL = DATA / "paper-coupons-linear.cal.toml"
 CAL_MARK = "<calibration file>"
-REL = 1e-12  # see the module docstring
+REL = 1e-9  # see the module docstring
+ABS = 1e-9
 
 #: name -> the command line (after `dasper`); CAL_MARK stands for the calibration file
 CLI_CASES = {
@@ -100,9 +108,9 @@ def solved_section(spec_file: str | None, overrides: list[str]) -> dict:
 
 
 def same(got, want, path: str = "") -> None:
-    """Equal to REL for floats, exactly for everything else; names the first difference."""
+    """Equal to REL or ABS for floats, exactly for everything else; names the first difference."""
     if isinstance(want, float) and isinstance(got, float):
-        assert math.isclose(got, want, rel_tol=REL, abs_tol=0.0) or got == want, (
+        assert math.isclose(got, want, rel_tol=REL, abs_tol=ABS) or got == want, (
             f"{path}: {got!r} != {want!r}")
     elif isinstance(want, dict):
         assert isinstance(got, dict) and list(got) == list(want), (
@@ -122,10 +130,12 @@ def before() -> dict:
     return json.loads(BEFORE.read_text())
 
 
-def test_the_comparison_trips_on_the_last_digit_and_on_a_key():
-    same({"a": [1.0, "x"]}, {"a": [1.0, "x"]})
+def test_the_comparison_trips_past_its_tolerance_and_on_a_key():
+    same({"a": [1.0 + 5e-10, "x", 3e-10]}, {"a": [1.0, "x", 0.0]})
     with pytest.raises(AssertionError, match=r"\.a\[0\]"):
-        same({"a": [1.0 + 1e-10]}, {"a": [1.0]})
+        same({"a": [1.0 + 1e-8]}, {"a": [1.0]})
+    with pytest.raises(AssertionError, match=r"\.a\[0\]"):  # near 0: absolute
+        same({"a": [1e-8]}, {"a": [0.0]})
     with pytest.raises(AssertionError, match="keys"):
         same({"b": 1.0}, {"a": 1.0})
     with pytest.raises(AssertionError, match="keys"):  # key order is part of the interface
