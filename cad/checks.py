@@ -231,8 +231,11 @@ def first_hits(triangles: np.ndarray, origins: np.ndarray, directions: np.ndarra
             qx, qy, qz = sy_ * gz - sz_ * gy, sz_ * gx - sx_ * gz, sx_ * gy - sy_ * gx
             v = (rdx * qx + rdy * qy + rdz * qz) * inv
             t = (fx * qx + fy * qy + fz * qz) * inv
+            # a hit a rounding beyond hi still counts: a face on a cell boundary plane can
+            # fall outside the next piece's cells (seen: a collar face at z 1.4 mm missed with
+            # 0.1 mm cells on numpy 1.26, t 2.8000000000000034 against hi 2.8)
             hit = ok & (u >= -1e-12) & (v >= -1e-12) & (u + v <= 1 + 1e-12) & (t > 1e-5) \
-                & (t <= hi)
+                & (t <= hi + 1e-9 * max(1.0, hi))
             if np.any(hit):
                 np.minimum.at(best, ray[hit], t[hit])
         lo = hi
