@@ -49,7 +49,8 @@ VERSIONED = ("manifold3d", "trimesh", "numpy", "scipy")
 
 
 def version_line() -> str:
-    """`dasper 0.1.0 (manifold3d 4.0.0, trimesh 5.2.5, numpy 2.4.6, scipy 1.17.1; Python 3.11.7)`."""
+    """One line: dasper's version, then the libraries', e.g.
+    `dasper 0.1.0 (manifold3d 4.0.0, trimesh 5.2.5, numpy 2.4.6, scipy 1.17.1; Python 3.11.7)`."""
     import platform
     from importlib import metadata
 
