@@ -181,7 +181,10 @@ def read_samples(path: str | Path) -> tuple[list[CouponTest], list[CylinderTest]
     if not coupons and not cylinders:
         raise CalibrationError(f"{path}: no [[coupon]] or [[cylinder]] tests to fit")
     fit = data.get("fit", {})
-    _check_keys(f"{path} [fit]", fit, {"diameter_offset"})
+    _check_keys(f"{path} [fit]", fit, {"diameter_offset", "allow_wide_band"})
+    if not isinstance(fit.get("allow_wide_band", False), bool):
+        raise CalibrationError(f"{path} [fit]: allow_wide_band must be true or false (got "
+                               f"{fit['allow_wide_band']!r})")
     return coupons, cylinders, fit
 
 
@@ -221,7 +224,7 @@ def resin_fit_fields(resin: ResinFit) -> dict[str, Any]:
         "diameter_offset_mm": resin.diameter_offset_mm,
         "diameter_offset_fitted": resin.offset_fitted,
         "diameter_offset_std_mm": resin.offset_std_mm, "band": resin.band,
-        "d_range_mm": list(resin.d_range_mm)}
+        "d_range_mm": list(resin.d_range_mm), "diameters_mm": list(resin.diameters_mm)}
 
 
 def silicone_fit_fields(silicone: SiliconeFit) -> dict[str, Any]:

@@ -21,7 +21,9 @@ from dasper.calibration_io import (
 from dasper.errors import InputError, numerical, one_line, reports_bad_input, writing
 from model.calibration import (
     DEFAULT_PREDICTOR,
+    MAX_BAND,
     PREDICTORS,
+    WIDE_BAND,
     CalibrationError,
     ResinFit,
     SiliconeFit,
@@ -59,7 +61,11 @@ def resin_lines(fit: ResinFit) -> list[str]:
         if c.curve_residual is not None:
             lines.append(f"  {'':<16} curve residual {c.curve_residual:.1%} of the peak force "
                          f"(RMS over the trials' points); trial scatter {c.trial_scatter:.1%}")
-    if fit.band is not None:
+    if fit.band is not None and fit.single_diameter:
+        lines.append(f"  band for a new design: +-{fit.band:.1%} (RMS of the leave-one-out "
+                     f"errors over {len(fit.coupons)} repeats of one diameter, d "
+                     f"{fit.diameters_mm[0]:g} mm: their spread, valid at that diameter)")
+    elif fit.band is not None:
         lines.append(f"  band for a new design: +-{fit.band:.1%} (RMS of the leave-one-out "
                      f"errors over {len(fit.coupons)} coupons, d {fit.d_range_mm[0]:g}.."
                      f"{fit.d_range_mm[1]:g} mm)")
@@ -141,14 +147,20 @@ def fit_chart_png(fit: ResinFit, label: str) -> bytes:
               help="Chart the coupons: measured, raw model, fitted and leave-one-out, "
               "against d.")
 @click.option("--force", is_flag=True, help="Replace an existing calibration file.")
+@click.option("--allow-wide-band", is_flag=True,
+              help=f"Keep a leave-one-out band wider than +-{WIDE_BAND.value:.0%} (refused "
+              f"otherwise; a band of {MAX_BAND:.0%} or more always is). Samples file: [fit] "
+              "allow_wide_band = true.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 @click.option("--quiet", is_flag=True, help="No progress lines on stderr.")
 @reports_bad_input()
-def calibrate(samples_file, out, model_name, plot_path, force, as_json, quiet) -> None:
+def calibrate(samples_file, out, model_name, plot_path, force, allow_wide_band, as_json,
+              quiet) -> None:
     """Fit the resin's modulus scale (and the as-printed diameter offset, from calipered
     diameters) and the silicone's C1 from pull tests; write a calibration file.
 
-    Exit codes: 0 fitted; 2 bad input or a fit refused as ill-posed (nothing is written).
+    Exit codes: 0 fitted; 2 bad input or a fit refused as ill-posed or unphysical (stiffness
+    not rising with d, a band too wide to serve): nothing is written.
     """
     say = (lambda _m: None) if (quiet or as_json) else (lambda m: click.echo(m, err=True))
     out_path = Path(out)
@@ -161,19 +173,21 @@ def calibrate(samples_file, out, model_name, plot_path, force, as_json, quiet) -
     try:
         with writing(samples_file):
             coupons, cylinders, options = read_samples(samples_file)
+        wide = allow_wide_band or options.get("allow_wide_band", False)
         resin = silicone = None
         if coupons:
             say(f"fitting the resin to {len(coupons)} coupons ({model_name} model)")
             with numerical(f"the {model_name} coupon model", ArithmeticError):
                 resin = fit_resin(coupons, predictor_named(model_name, progress=say),
-                                  diameter_offset=options.get("diameter_offset", "auto"))
+                                  diameter_offset=options.get("diameter_offset", "auto"),
+                                  allow_wide_band=wide)
         if cylinders:
             say(f"fitting C1 to {len(cylinders)} cylinders")
-            silicone = fit_silicone(cylinders)
+            silicone = fit_silicone(cylinders, allow_wide_band=wide)
     except CalibrationError as exc:
         raise InputError(one_line(str(exc))) from None
     command = (f"dasper calibrate {shlex.quote(str(samples_file))} -o {shlex.quote(str(out))} "
-               f"--model {model_name}")
+               f"--model {model_name}" + (" --allow-wide-band" if allow_wide_band else ""))
     text = calibration_toml(Path(samples_file), resin, silicone, command)
     if plot_path is not None and resin is not None:
         with writing(plot_path):

@@ -8,9 +8,10 @@ No file I/O here: dasper/calibration_io.py reads the samples and writes the cali
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import re
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol as TypingProtocol
 
@@ -62,6 +63,18 @@ C1_RANGE_SOURCE = ("[choice] Ecoflex 00-10 to Dragon Skin 30 span ~5..150 kPa; a
 #: Elongations that reach less than this fraction of the protocol's stroke, or more than its
 #: inverse times it, are in other units than mm.
 STROKE_MISMATCH = 3.0
+
+#: A band (RMS of the leave-one-out errors) wider than this is refused unless allowed
+#: (`allow_wide_band`): the fit is kept only when asked for.
+WIDE_BAND = Limit(
+    0.50, "-", "[choice] at +-50 % the band's low end is half the prediction and its high end "
+    "three times the low: the band cannot tell a lattice from one with strands ~16 % thinner "
+    "(stiffness ~ d^4), so it does not serve choosing a design")
+
+#: A band at or above this is refused always, allowed or not: 1 - band, the low end of every
+#: prediction and the low corner of the modulus (or C1) in every actuation band, would be zero
+#: or negative (not a limit chosen, the arithmetic of a relative band).
+MAX_BAND = 1.0
 
 
 class CalibrationError(ValueError):
@@ -467,13 +480,23 @@ class ResinFit:
     offset_fitted: bool
     offset_std_mm: float | None
     band: float | None  # RMS of the leave-one-out errors: the relative band of a new design
-    d_range_mm: tuple[float, float]
+    d_range_mm: tuple[float, float]  # the smallest and largest distinct nominal diameter
     coupons: tuple[CouponFit, ...]
     warnings: tuple[str, ...] = ()
 
     @property
     def E_effective_Pa(self) -> float:
         return self.scale * self.E_nominal_Pa
+
+    @property
+    def diameters_mm(self) -> tuple[float, ...]:
+        """The distinct nominal diameters of the coupons, ascending."""
+        return distinct_diameters_mm(c.d_mm for c in self.coupons)
+
+    @property
+    def single_diameter(self) -> bool:
+        """Every coupon of one diameter: the band is the spread of the repeats (fit_resin)."""
+        return len(self.diameters_mm) == 1
 
 
 @dataclass(frozen=True)
@@ -561,9 +584,81 @@ def _offset(tests: Sequence[CouponTest]) -> tuple[float, float | None, int]:
     return float(diffs.mean()), std, int(diffs.size)
 
 
+def distinct_diameters_mm(diameters_mm: Iterable[float]) -> tuple[float, ...]:
+    """The distinct diameters, ascending (equal to 1e-6 mm: one nominal diameter)."""
+    return tuple(sorted({round(float(d), 6) for d in diameters_mm}))
+
+
+def _design_key(t: CouponTest) -> tuple:
+    """What a coupon's stiffness depends on besides d and the resin: its design and protocol."""
+    c, p = t.coupon, t.protocol
+    return (c.radius_mm, c.alpha_deg, c.layers, p.step_mm, p.stroke_mm, p.region)
+
+
+def _tests_text(tests: Sequence[CouponTest], d_mm: float) -> str:
+    k = float(np.mean([t.measured_N_per_m for t in tests]))
+    names = ", ".join(repr(t.name) for t in tests)
+    if len(tests) == 1:
+        return f"coupon {names} (d {d_mm:g} mm, {k:.4g} N/m)"
+    return f"coupons {names} (d {d_mm:g} mm, mean {k:.4g} N/m)"
+
+
+def check_rises_with_diameter(tests: Sequence[CouponTest]) -> None:
+    """CalibrationError unless the measured stiffness rises with the nominal strand diameter.
+
+    At a fixed design (radius, angle, layers) and protocol the lattice's stiffness grows about
+    as d^4, so a thicker coupon that is not stiffer is not a property of the resin: names or
+    curve files swapped, one coupon in other units, a broken strand. Coupons of one diameter
+    are repeats and compared by their mean; coupons of another design or protocol are not
+    compared with each other (the model, not this rule, relates them).
+    """
+    groups: dict[tuple, dict[float, list[CouponTest]]] = {}
+    for t in tests:
+        d = distinct_diameters_mm([t.coupon.d_mm])[0]
+        groups.setdefault(_design_key(t), {}).setdefault(d, []).append(t)
+    for by_d in groups.values():
+        ds = sorted(by_d)
+        for thin, thick in itertools.pairwise(ds):
+            k_thin = np.mean([t.measured_N_per_m for t in by_d[thin]])
+            k_thick = np.mean([t.measured_N_per_m for t in by_d[thick]])
+            if k_thick <= k_thin:
+                raise CalibrationError(
+                    f"stiffness must rise with the strand diameter: "
+                    f"{_tests_text(by_d[thick], thick)} is not stiffer than "
+                    f"{_tests_text(by_d[thin], thin)} of the same design and protocol (the "
+                    "stiffness grows about as d^4); check for swapped names or curve files, a "
+                    "coupon in other units, a broken strand")
+
+
+def check_band(band: float, what: str, own: Mapping[str, float], allow_wide: bool
+               ) -> str | None:
+    """A leave-one-out band as a fit may keep it: CalibrationError at MAX_BAND or more, and
+    above WIDE_BAND unless `allow_wide`; the warning of an allowed wide band, else None.
+
+    `what` names the tests ("coupons", "cylinders"); `own` is each test's own fitted value
+    relative to the pooled one, which the message lists (how far they disagree)."""
+    if band <= WIDE_BAND.value:
+        return None
+    each = ", ".join(f"{name!r} {v:.3g}" for name, v in own.items())
+    head = (f"the leave-one-out band +-{band:.1%} over the {what} {each} (each alone, "
+            "relative to the pooled fit)")
+    if band >= MAX_BAND:
+        raise CalibrationError(
+            f"{head} is {MAX_BAND:.0%} or more: the low end of every prediction would be "
+            f"zero or negative; the {what} cannot be of one material, check them")
+    if not allow_wide:
+        raise CalibrationError(
+            f"{head} is wider than +-{WIDE_BAND.value:.0%}, more than a prediction can serve; "
+            f"check the {what} for a mix-up, or keep it with --allow-wide-band (samples file: "
+            "[fit] allow_wide_band = true)")
+    return (f"band +-{band:.1%} is wider than +-{WIDE_BAND.value:.0%}: kept as asked "
+            "(allow_wide_band)")
+
+
 def fit_resin(tests: Sequence[CouponTest], predictor: CouponPredictor | None = None,
               diameter_offset: str | bool = "auto",
-              materials: Mapping[str, Material] | None = None) -> ResinFit:
+              materials: Mapping[str, Material] | None = None,
+              allow_wide_band: bool = False) -> ResinFit:
     """Fit the resin's modulus scale (and, from calipered diameters, the diameter offset).
 
     Parameters
@@ -573,12 +668,19 @@ def fit_resin(tests: Sequence[CouponTest], predictor: CouponPredictor | None = N
     diameter_offset : "auto" (fitted when any coupon has calipered diameters), True (must be
         fitted: refused without calipers, since from stiffness alone it trades off with the
         scale) or False (not fitted; calipered diameters still set each coupon's own d).
+    allow_wide_band : keep a band above WIDE_BAND (with a warning) instead of refusing it.
 
     The offset comes from the calipers alone: in the stiffness data it is nearly collinear
     with the scale (`scale_offset_correlation`). The scale is then linear least squares in
     relative residuals, one model run per coupon (force is proportional to E).
     Leave-one-out: each coupon predicted from the others' scale and offset at its nominal d,
-    as a new design would be; the band is the RMS of those errors.
+    as a new design would be; the band is the RMS of those errors. Coupons of one diameter
+    only are repeats: the band is then their spread as a prediction error (each repeat from
+    the others), valid at that diameter; it says nothing of how the model scales with d.
+
+    Refused (CalibrationError): stiffness that does not rise with d
+    (`check_rises_with_diameter`), a band of MAX_BAND or more, a band above WIDE_BAND unless
+    `allow_wide_band` (`check_band`).
     """
     if predictor is None:
         predictor = LinearPredictor()
@@ -595,6 +697,7 @@ def fit_resin(tests: Sequence[CouponTest], predictor: CouponPredictor | None = N
             f"one measurement ({tests[0].name!r}, one stiffness) cannot calibrate: it fixes the "
             "scale exactly and leaves no residual and no leave-one-out error; give every trial "
             "(the protocol's trials) and a second coupon, ideally of another diameter")
+    check_rises_with_diameter(tests)
     has_calipers = any(t.calipered_d_mm for t in tests)
     if diameter_offset not in ("auto", True, False):
         raise CalibrationError(f"diameter_offset must be \"auto\", true or false "
@@ -680,16 +783,25 @@ def fit_resin(tests: Sequence[CouponTest], predictor: CouponPredictor | None = N
             raw_N_per_m=raw, fitted_N_per_m=fitted,
             residual=1.0 - scale / own_scale(t, used - t.coupon.d_mm),
             curve_residual=curve_res, loo_N_per_m=lv, loo_error=le))
+    ds = distinct_diameters_mm(t.coupon.d_mm for t in tests)
     band = None
     if loo:
         band = math.sqrt(float(np.mean([err**2 for _, err in loo.values()])))
+        own = {t.name: own_scale(t, _d_used(t, delta) - t.coupon.d_mm) / scale for t in tests}
+        wide = check_band(band, "coupons", own, allow_wide_band)
+        if wide:
+            warnings.append(wide)
+        if len(ds) == 1:
+            warnings.append(
+                f"one diameter (d {ds[0]:g} mm) over {len(tests)} coupons: the band is the "
+                "spread of these repeats, valid at that diameter; it does not test how the "
+                "model scales with d: pull a coupon of another diameter")
         if len(tests) < 5:
             warnings.append(f"band from {len(tests)} coupons: the band itself is uncertain "
                             "(five or more coupons over the diameters in use make it firm)")
-    ds = [t.coupon.d_mm for t in tests]
     return ResinFit(resin=resin, predictor=predictor.name, E_nominal_Pa=mat.E_Pa,
                     scale=scale, diameter_offset_mm=delta, offset_fitted=fit_offset,
-                    offset_std_mm=delta_std, band=band, d_range_mm=(min(ds), max(ds)),
+                    offset_std_mm=delta_std, band=band, d_range_mm=(ds[0], ds[-1]),
                     coupons=tuple(rows), warnings=tuple(warnings))
 
 
@@ -715,10 +827,12 @@ def _c1_MPa(parts: Sequence[tuple[NDArray, NDArray]], weights: Sequence[float]) 
 
 
 def fit_silicone(tests: Sequence[CylinderTest],
-                 silicones: Mapping[str, Silicone] | None = None) -> SiliconeFit:
+                 silicones: Mapping[str, Silicone] | None = None,
+                 allow_wide_band: bool = False) -> SiliconeFit:
     """C1 by least squares of F = A0 2 C1 (lambda - lambda^-2) over every curve of every
     cylinder, each cylinder weighted alike (its points by 1 / (n F_max^2)); R^2 pooled over
-    the points as the paper reports it; leave-one-out over cylinders."""
+    the points as the paper reports it; leave-one-out over cylinders. The band is refused as
+    the resin's is (`check_band`; `allow_wide_band` keeps one above WIDE_BAND)."""
     from model.silicone import resolve_silicone
 
     silicone = _material_of({t.silicone for t in tests}, "no silicone cylinders to fit",
@@ -774,6 +888,10 @@ def fit_silicone(tests: Sequence[CylinderTest],
     band = None
     if loo_errors:
         band = math.sqrt(float(np.mean([e**2 for e in loo_errors])))
+        wide = check_band(band, "cylinders", {c.name: c.C1_alone_kPa / (C1 * 1e3) for c in rows},
+                          allow_wide_band)
+        if wide:
+            warnings.append(wide)
     else:
         warnings.append("one cylinder: no leave-one-out error, so no band on C1; cast and pull "
                         "a second cylinder from another mix")
@@ -816,8 +934,10 @@ class Calibration:
             raise ValueError(f"calibration C1_Pa must be > 0 (got {self.C1_Pa!r})")
         for name in ("resin_band", "silicone_band"):
             v = getattr(self, name)
-            if v is not None and not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"calibration {name} must be >= 0 (got {v!r})")
+            if v is not None and not (math.isfinite(v) and 0 <= v < MAX_BAND):
+                raise ValueError(f"calibration {name} must be >= 0 and < {MAX_BAND:g} "
+                                 f"(got {v!r}): 1 - band scales the low end of every "
+                                 "prediction")
 
     @property
     def label(self) -> str:
@@ -901,7 +1021,8 @@ def stiffness_band(value: float, cal: Calibration | None, d_mm: float | None = N
     if d_mm is not None and cal.d_range_mm is not None:
         lo, hi = cal.d_range_mm
         if not lo - 1e-9 <= d_mm <= hi + 1e-9:
-            note += f"; d {d_mm:.3g} mm lies outside the calibrated {lo:g}..{hi:g} mm"
+            where = f"{lo:g}..{hi:g} mm" if hi > lo else f"d {lo:g} mm (one diameter)"
+            note += f"; d {d_mm:.3g} mm lies outside the calibrated {where}"
     return Band(value, value * (1 - b), value * (1 + b), "N/m", note)
 
 
