@@ -13,15 +13,20 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import hashlib
 import io
+import json
 import os
 import re
 import shutil
+import socket
+import sys
 import tempfile
 import zipfile
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
@@ -388,6 +393,120 @@ def threemf_bytes(plate: Plate, title: str, metadata: Mapping[str, str] | None =
     return buf.getvalue()
 
 
+@dataclass(frozen=True, eq=False)
+class PlatePart:
+    """A part read back from a 3MF plate: its object's name, the resin its base material names
+    (None without one) and its mesh where the plate puts it (mm, print orientation)."""
+
+    name: str
+    resin: str | None
+    mesh: TriangleMesh
+
+
+#: millimetres per unit of a 3MF model's `unit` attribute (core specification)
+_UNIT_MM = {"micron": 1e-3, "millimeter": 1.0, "centimeter": 10.0, "inch": 25.4,
+            "foot": 304.8, "meter": 1000.0}
+
+
+def _transform(text: str | None, path: Path) -> np.ndarray:
+    """A 3MF transform as a 4 x 3 matrix M: p' = [x y z 1] M (identity when absent)."""
+    if text is None:
+        return np.vstack([np.eye(3), np.zeros(3)])
+    try:
+        m = np.array([float(t) for t in text.split()], dtype=np.float64)
+    except ValueError:
+        m = np.zeros(0)
+    if m.size != 12 or not np.all(np.isfinite(m)):
+        raise MeshFileError(f"{path}: a 3MF transform must be 12 finite numbers (got {text!r})")
+    return m.reshape(4, 3)
+
+
+def read_plate(path: str | os.PathLike) -> list[PlatePart]:
+    """The parts of a 3MF build plate, one per build item, each in its plate position (the
+    item's transform, and those of its components, applied; exactly equal positions merged,
+    as `read_mesh` does), named by its object and resinned by its base material.
+
+    Raises
+    ------
+    MeshFileError
+        Not a 3MF package, no model, a malformed model, a part with no triangles or a
+        non-finite coordinate (the message names the file and what is wrong).
+    """
+    import xml.etree.ElementTree as ET
+
+    path = Path(path)
+    if not path.is_file():
+        raise MeshFileError(f"{path}: mesh file not found")
+    ns = "{" + CORE_NAMESPACE + "}"
+    try:
+        with zipfile.ZipFile(path) as z:
+            names = z.namelist()
+            model_name = next((n for n in names if n.lower() == "3d/3dmodel.model"),
+                              next((n for n in names if n.lower().endswith(".model")), None))
+            if model_name is None:
+                raise MeshFileError(f"{path}: the 3MF package holds no 3D model")
+            root = ET.fromstring(z.read(model_name))
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise MeshFileError(f"{path}: not a 3MF package (a zip archive): "
+                            f"{getattr(exc, 'strerror', None) or exc}") from None
+    except ET.ParseError as exc:
+        raise MeshFileError(f"{path}: the 3MF model is not well-formed XML ({exc})") from None
+    scale = _UNIT_MM.get(root.get("unit", "millimeter"))
+    if scale is None:
+        raise MeshFileError(f"{path}: unknown 3MF unit {root.get('unit')!r}")
+    materials = {g.get("id"): [b.get("name") for b in g.findall(f"{ns}base")]
+                 for g in root.iter(f"{ns}basematerials")}
+    objects = {o.get("id"): o for o in root.iter(f"{ns}object")}
+
+    def triangles(obj_id: str | None, m: np.ndarray, depth: int = 0) -> list[np.ndarray]:
+        obj = objects.get(obj_id)
+        if obj is None or depth > 32:
+            raise MeshFileError(f"{path}: a build item or component names object {obj_id!r}, "
+                                "which the model does not define (or components nest in a loop)")
+        out = []
+        mesh = obj.find(f"{ns}mesh")
+        if mesh is not None:
+            try:
+                v = np.array([[float(e.get(k, "nan")) for k in "xyz"]
+                              for e in mesh.iter(f"{ns}vertex")], dtype=np.float64)
+                f = np.array([[int(e.get(k, "-1")) for k in ("v1", "v2", "v3")]
+                              for e in mesh.iter(f"{ns}triangle")], dtype=np.int64)
+            except ValueError as exc:
+                raise MeshFileError(f"{path}: object {obj.get('name') or obj_id}: a vertex or "
+                                    f"triangle is not numbers ({exc})") from None
+            if len(f):
+                if v.ndim != 2 or f.min() < 0 or f.max() >= len(v):
+                    raise MeshFileError(f"{path}: object {obj.get('name') or obj_id}: a "
+                                        "triangle names a vertex that does not exist")
+                out.append(v[f] @ m[:3] + m[3])
+        for comp in obj.iter(f"{ns}component"):
+            c = _transform(comp.get("transform"), path)
+            inner = np.vstack([c[:3] @ m[:3], c[3] @ m[:3] + m[3]])
+            out += triangles(comp.get("objectid"), inner, depth + 1)
+        return out
+
+    parts = []
+    for item in root.iter(f"{ns}item"):
+        obj = objects.get(item.get("objectid"))
+        found = triangles(item.get("objectid"), _transform(item.get("transform"), path))
+        # the model's unit scales every length: its vertices and its translations
+        tri = scale * np.concatenate(found) if found else np.zeros((0, 3, 3))
+        name = (obj.get("name") if obj is not None else None) or f"object {item.get('objectid')}"
+        if tri.shape[0] == 0:
+            raise MeshFileError(f"{path}: part {name!r} holds no triangles")
+        if not np.all(np.isfinite(tri)):
+            raise MeshFileError(f"{path}: part {name!r} has a non-finite vertex coordinate; a "
+                                "mesh needs finite positions in mm")
+        resin = None
+        if obj is not None and obj.get("pid") in materials:
+            group, index = materials[obj.get("pid")], int(obj.get("pindex", "0") or 0)
+            resin = group[index] if 0 <= index < len(group) else None
+        parts.append(PlatePart(name, resin, TriangleMesh(*merge_exact(tri))))
+    if not parts:
+        raise MeshFileError(f"{path}: the 3MF model has no build items (nothing to print)")
+    return parts
+
+
 # ---------------------------------------------------------------------------------------------
 # atomic writes
 
@@ -464,16 +583,215 @@ def export_lattice(path: str | os.PathLike, lattice, resin: str | None = None) -
                        title=f"DAS-PER lattice d1 {g.d1_mm:g} mm, d2 {g.d2_mm:g} mm")
 
 
+# ---------------------------------------------------------------------------------------------
+# output folders: staged, moved into place whole, replaced only when dasper wrote them
+
+#: the list of the files dasper wrote into a folder (size and sha256 of each), written last
+#: into a staged folder: --force replaces a folder only if it holds these files and nothing else
+MANIFEST = ".dasper-manifest.json"
+#: who is writing a temporary folder (pid and host), so a later run tells a folder whose run
+#: was killed (SIGKILL cannot be caught) from one still being written
+OWNER_FILE = ".dasper-run.json"
+#: dasper's own files in its folders, which no list of the outputs names
+BOOKKEEPING = frozenset({MANIFEST, OWNER_FILE})
+#: how many of the files a refused --force names (the line stays one line)
+_NAMED_MAX = 5
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
+def _entry(path: Path) -> dict[str, Any]:
+    return {"size": path.stat().st_size, "sha256": _sha256(path)}
+
+
+def _files_below(folder: Path) -> Iterator[tuple[str, Path]]:
+    """(path relative to `folder` with / separators, path) of every file below `folder`, but
+    the bookkeeping files at its top."""
+    for root, dirs, files in os.walk(folder):
+        dirs.sort()
+        rel_root = Path(root).relative_to(folder)
+        for name in sorted(files):
+            rel = (rel_root / name).as_posix()
+            if rel not in BOOKKEEPING:
+                yield rel, Path(root) / name
+
+
+def _manifest_bytes(listed: Mapping[str, Any]) -> bytes:
+    data = {"written_by": "dasper", "files": dict(sorted(listed.items()))}
+    return (json.dumps(data, indent=1) + "\n").encode()
+
+
+def write_manifest(folder: str | os.PathLike) -> Path:
+    """List every file below `folder` with its size and sha256 in its MANIFEST."""
+    folder = Path(folder)
+    listed = {rel: _entry(path) for rel, path in _files_below(folder)}
+    path = folder / MANIFEST
+    with open(path, "wb") as fh:  # a staged folder is moved into place whole: no temp file
+        fh.write(_manifest_bytes(listed))
+    return path
+
+
+def _read_manifest(folder: Path) -> dict[str, Any] | None:
+    """The files the MANIFEST of `folder` lists; None without a readable one."""
+    try:
+        files = json.loads((folder / MANIFEST).read_text())["files"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    if not (isinstance(files, dict) and all(isinstance(v, dict) for v in files.values())):
+        return None
+    return files
+
+
+def add_to_manifest(folder: str | os.PathLike, names: Sequence[str]) -> None:
+    """List the files `names` just written into `folder` in its MANIFEST, if it has one (a
+    folder dasper wrote): the manifest stays true to what dasper wrote there."""
+    folder = Path(folder)
+    listed = _read_manifest(folder)
+    if listed is None:
+        return
+    listed.update({name: _entry(folder / name) for name in names})
+    write_file_atomic(folder / MANIFEST, _manifest_bytes(listed))
+
+
+def _unchanged(path: Path, listed: Mapping[str, Any]) -> bool:
+    size = path.stat().st_size
+    return size == listed.get("size") and _sha256(path) == listed.get("sha256")
+
+
+def _foreign_in(folder: Path, prefix: str, listed: Mapping[str, Any], found: list[str],
+                skip: str = "") -> None:
+    with os.scandir(folder) as it:
+        entries = sorted((e for e in it if e.name != skip), key=lambda e: e.name)
+    for e in entries:
+        rel = prefix + e.name
+        if e.is_dir(follow_symlinks=False):
+            if any(k.startswith(rel + "/") for k in listed):
+                _foreign_in(Path(e.path), rel + "/", listed, found)
+            else:
+                found.append(rel + "/")
+        elif not (e.is_file(follow_symlinks=False) and rel in listed):
+            found.append(rel)
+        elif not _unchanged(Path(e.path), listed[rel]):
+            found.append(f"{rel} (edited)")
+
+
+def foreign_entries(folder: str | os.PathLike) -> list[str]:
+    """What --force must not remove from `folder`: every entry its MANIFEST does not list (a
+    subfolder as `name/`) and every listed file whose size or sha256 changed (`name (edited)`).
+    Empty for an empty folder and for one that holds just what dasper wrote."""
+    folder = Path(folder)
+    listed = _read_manifest(folder)
+    found: list[str] = []
+    # a readable manifest is dasper's own; an unreadable one is named like any other file
+    _foreign_in(folder, "", listed or {}, found, skip=MANIFEST if listed is not None else "")
+    return found
+
+
+def check_replaceable(out_dir: str | os.PathLike, shown: str | os.PathLike | None = None
+                      ) -> None:
+    """Raise OutputExistsError unless --force may replace the folder `out_dir` (named `shown`
+    in the message): it is empty or holds only the files dasper wrote there, unedited."""
+    found = foreign_entries(out_dir)
+    if not found:
+        return
+    named = ", ".join(found[:_NAMED_MAX])
+    if len(found) > _NAMED_MAX:
+        named += f" and {len(found) - _NAMED_MAX} more"
+    raise OutputExistsError(f"--force: output folder {shown or out_dir} holds files dasper did "
+                            f"not write ({named}); nothing was replaced")
+
+
+def _pid_alive(pid: int) -> bool:
+    if os.name == "nt":  # os.kill there terminates the process: never call it to look
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # EPERM: it runs, as another user
+        return True
+    return True
+
+
+def _owner_gone(folder: Path) -> bool:
+    """Whether `folder` holds an OWNER_FILE naming a process on this host that has ended; a
+    folder without one is never dasper's to remove."""
+    try:
+        owner = json.loads((folder / OWNER_FILE).read_text())
+        pid, host = owner["pid"], owner["host"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
+    if type(pid) is not int or pid <= 0 or host != socket.gethostname():
+        return False
+    return not _pid_alive(pid)
+
+
+def remove_partial(folder: str | os.PathLike) -> None:
+    """Remove a temporary folder, its OWNER_FILE last: a run killed while removing it leaves a
+    folder the next run still recognises as stale."""
+    folder = Path(folder)
+    with contextlib.suppress(OSError):
+        with os.scandir(folder) as it:
+            entries = [e for e in it if e.name != OWNER_FILE]
+        for e in entries:
+            if e.is_dir(follow_symlinks=False):
+                shutil.rmtree(e.path, ignore_errors=True)
+            else:
+                with contextlib.suppress(OSError):
+                    os.unlink(e.path)
+    shutil.rmtree(folder, ignore_errors=True)
+
+
+def remove_stale_partials(parent: str | os.PathLike) -> list[str]:
+    """Remove the `.*.partial` folders in `parent` that a dasper run made (its OWNER_FILE) and
+    left when it was killed (that process is gone); say so in one note on stderr. Returns
+    their names."""
+    parent = Path(parent)
+    try:
+        with os.scandir(parent) as it:
+            stale = sorted(e.name for e in it if e.name.startswith(".")
+                           and e.name.endswith(".partial") and e.is_dir(follow_symlinks=False)
+                           and _owner_gone(Path(e.path)))
+    except OSError:
+        return []
+    for name in stale:
+        remove_partial(parent / name)
+    if stale:
+        sys.stderr.write(f"note: removed {len(stale)} temporary folder(s) of killed dasper "
+                         f"runs in {parent}: {', '.join(stale)}\n")
+    return stale
+
+
+def _new_partial(parent: Path, name: str) -> Path:
+    """A new `.NAME.*.partial` folder in `parent` holding its OWNER_FILE."""
+    work = Path(tempfile.mkdtemp(prefix=f".{name[:32]}.", suffix=".partial", dir=parent))
+    try:
+        work.chmod(0o755)  # mkdtemp makes it private; the result is an ordinary folder
+        owner = {"pid": os.getpid(), "host": socket.gethostname()}
+        with open(work / OWNER_FILE, "w") as fh:
+            fh.write(json.dumps(owner) + "\n")
+    except BaseException:
+        shutil.rmtree(work, ignore_errors=True)
+        raise
+    return work
+
+
 def new_work_folder(out_dir: str | os.PathLike) -> Path:
     """A private temporary folder beside `out_dir` (same file system: the final move is a
-    rename). Its name is short, so any legal `out_dir` name has one."""
+    rename). Its name is short, so any legal `out_dir` name has one. The stale temporary
+    folders of killed runs in the same parent are removed first (`remove_stale_partials`)."""
     out_dir = Path(out_dir)
     parent = out_dir.parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
-        work = Path(tempfile.mkdtemp(prefix=f".{out_dir.name[:32]}.", suffix=".partial",
-                                     dir=parent))
-        work.chmod(0o755)  # mkdtemp makes it private; the result is an ordinary folder
+        remove_stale_partials(parent)
+        work = _new_partial(parent, out_dir.name)
     except OSError as exc:
         raise OSError(exc.errno, f"cannot create a folder in {parent}: {exc.strerror}") from None
     return work
@@ -496,15 +814,46 @@ def _folder_lock(folder: Path) -> Iterator[None]:
         os.close(fd)  # closing the descriptor releases the lock
 
 
+def _set_aside(out_dir: Path) -> Path:
+    """Move the existing `out_dir` (checked replaceable) into a new temporary folder and check
+    it again there, where nothing can write into it by name any more; put it back and raise if
+    it changed meanwhile. Returns the temporary folder."""
+    check_replaceable(out_dir)
+    trash = _new_partial(out_dir.parent, out_dir.name)
+    try:
+        os.rename(out_dir, trash / "old")
+        check_replaceable(trash / "old", shown=out_dir)
+    except BaseException:
+        _put_back(trash, out_dir)
+        raise
+    return trash
+
+
+def _put_back(trash: Path, out_dir: Path) -> None:
+    """Return a folder `_set_aside` moved into `trash` to `out_dir` and remove `trash`. If it
+    cannot go back, it stays in `trash`, named in the error and without the owner file, so
+    that no later run removes it as stale."""
+    if os.path.lexists(trash / "old"):
+        try:
+            os.rename(trash / "old", out_dir)
+        except OSError as exc:
+            with contextlib.suppress(OSError):
+                os.unlink(trash / OWNER_FILE)
+            raise OSError(exc.errno, f"cannot put {out_dir} back: it is now {trash / 'old'} "
+                          f"({exc.strerror})") from None
+    remove_partial(trash)
+
+
 def move_folder_into_place(work: Path, out_dir: Path, force: bool = False) -> None:
     """Rename the finished `work` folder to `out_dir`, atomically and exclusively.
 
     Without `force` an existing `out_dir` is never replaced (OutputExistsError): of two runs
-    writing the same folder at once, the second to finish gets that error. With `force` the
-    old folder is renamed aside, the new one renamed in, and only then the old one removed.
+    writing the same folder at once, the second to finish gets that error. With `force` only
+    a folder dasper wrote is replaced (`check_replaceable`): the old folder is moved aside,
+    the new one renamed in, and only then the old one removed.
     """
     work, out_dir = Path(work), Path(out_dir)
-    old = None
+    trash = None
     with _folder_lock(out_dir.parent):
         if os.path.lexists(out_dir):
             if not force:
@@ -513,38 +862,51 @@ def move_folder_into_place(work: Path, out_dir: Path, force: bool = False) -> No
                     "run?); nothing was replaced; use --force to replace it")
             if not out_dir.is_dir():
                 raise OutputExistsError(f"output path {out_dir} exists and is not a folder")
-            old = work.with_name(work.name + ".old")
-            os.rename(out_dir, old)
+            trash = _set_aside(out_dir)
         try:
+            # the finished folder is no temporary one any more: it goes without its owner file
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(work / OWNER_FILE)
             os.rename(work, out_dir)
-        except OSError as exc:
-            if old is not None:
-                os.rename(old, out_dir)
+        except BaseException as exc:  # an OSError, or a signal between the two renames
+            if trash is not None:
+                if os.path.lexists(work):  # not moved: the old folder goes back
+                    _put_back(trash, out_dir)
+                else:  # a signal just after the rename: the move is done
+                    remove_partial(trash)
+                trash = None
+            if not isinstance(exc, OSError):
+                raise
             if exc.errno in (errno.EEXIST, errno.ENOTEMPTY):  # made outside dasper meanwhile
                 raise OutputExistsError(f"output folder {out_dir} appeared while this run "
                                         "wrote; nothing was replaced") from None
             raise OSError(exc.errno, f"cannot move the result to {out_dir}: {exc.strerror}"
                           ) from None
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+    if trash is not None:
+        remove_partial(trash)
 
 
 @contextlib.contextmanager
 def staged_folder(out_dir: str | os.PathLike, force: bool = False) -> Iterator[Path]:
     """Write a folder all at once: yields a temporary folder beside `out_dir`, moved into
     place (`move_folder_into_place`) when the block ends without an error, removed otherwise.
+    Its MANIFEST, written last, lists what it holds: what a later --force may replace.
 
-    Raises OutputExistsError at once if `out_dir` exists and not `force`.
+    Raises OutputExistsError at once if `out_dir` exists and not `force`, or if `force` may
+    not replace it (`check_replaceable`): before the work, so a refusal costs nothing.
     """
     out_dir = Path(out_dir)
     if os.path.lexists(out_dir) and not force:
         raise OutputExistsError(f"output folder {out_dir} exists; use --force to replace it")
     if out_dir.exists() and not out_dir.is_dir():
         raise OutputExistsError(f"output path {out_dir} exists and is not a folder")
+    if force and out_dir.is_dir():
+        check_replaceable(out_dir)
     work = new_work_folder(out_dir)
     try:
         yield work
+        write_manifest(work)
         move_folder_into_place(work, out_dir, force)
     except BaseException:
-        shutil.rmtree(work, ignore_errors=True)
+        remove_partial(work)
         raise

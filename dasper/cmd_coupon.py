@@ -226,11 +226,11 @@ def write_plot(res: dict[str, Any], plot_path: str) -> None:
 
 
 @click.command()
-@click.option("--d", "d_mm", type=Quantity("d_mm"),
+@click.option("--d", "d_mm", type=Quantity("printable_d_mm"),
               default=None, help="Strand diameter (both sides), mm.")
-@click.option("--d1", "d1_mm", type=Quantity("d_mm"),
+@click.option("--d1", "d1_mm", type=Quantity("printable_d_mm"),
               default=None, help="Side-1 (x > 0) diameter, mm.")
-@click.option("--d2", "d2_mm", type=Quantity("d_mm"),
+@click.option("--d2", "d2_mm", type=Quantity("printable_d_mm"),
               default=None, help="Side-2 (x < 0) diameter, mm.")
 @click.option("--radius-mm", type=Quantity("radius_mm"), default=5.0, show_default=True,
               help="Lattice radius R (the paper's coupons: 5).")
@@ -267,7 +267,8 @@ def write_plot(res: dict[str, Any], plot_path: str) -> None:
 @click.option("-o", "--output", "out_dir", default=None, metavar="DIR",
               help="Write the printable coupon (STL, plate 3MF), its predicted curve (CSV, PNG) "
               "and protocol.md into DIR (docs/calibration.md).")
-@click.option("--force", is_flag=True, help="With -o: replace an existing folder.")
+@click.option("--force", is_flag=True,
+              help="With -o: replace an existing folder that dasper wrote.")
 @click.option("--calibration", "calibration_file", default=None, metavar="FILE.toml",
               help="A calibration from dasper calibrate: the fitted modulus, the as-printed "
               "diameter offset and the band.")

@@ -16,8 +16,11 @@ from numpy.typing import ArrayLike, NDArray
 from cad.checks import FAIL, check_mesh, format_results, worst_status
 from cad.coupon import GRIPS, CouponMesh, block_compliance_ratio, build_coupon
 from cad.exchange import (
+    BOOKKEEPING,
+    OutputExistsError,
     PrintPart,
     centred_on_plate,
+    check_replaceable,
     export_mesh,
     load_mesh,
     plate_file_name,
@@ -26,12 +29,12 @@ from cad.exchange import (
     write_file_atomic,
 )
 from dasper.calibration_io import read_calibration
+from dasper.calibration_use import applies, printed_mm
 from dasper.errors import InputError, user_parameters, writing
 from model.calibration import (
     Band,
     Calibration,
     Protocol,
-    as_printed_mm,
     calibrated_material,
     stiffness_band,
     uncalibrated_note,
@@ -266,8 +269,9 @@ def write_coupon_files(out_dir: str | Path, geometry: LatticeGeometry, resin: st
         (work / "protocol.md").write_text(protocol_markdown(
             mesh, resin, protocol, curve, block_ratio, summary, cal, command, plate_name))
     return CouponFiles(
-        out_dir=out, files=sorted(p.name for p in out.iterdir()), checks=checks,
-        predicted_N_per_m=curve.protocol_stiffness_N_per_m, band=curve.band.to_dict(),
+        out_dir=out, files=sorted(p.name for p in out.iterdir() if p.name not in BOOKKEEPING),
+        checks=checks, predicted_N_per_m=curve.protocol_stiffness_N_per_m,
+        band=curve.band.to_dict(),
         curve={"elongation_mm": [float(v) for v in curve.elongation_mm],
                "force_N": [float(v) for v in curve.force_N]},
         notes=[curve.band.text()])
@@ -289,10 +293,18 @@ def coupon_run_outputs(out_dir: str | Path | None, res: dict[str, Any], geometry
     k = res.get("protocol_stiffness_N_per_m")
     if k is None:
         return [], None
+    typed = cal
+    # a calibration of another resin is not applied (calibration_use.printed_mm): no band,
+    # no offset, and the output says so
+    cal = cal if applies(cal, resin) else None
     band = stiffness_band(k, cal, geometry.d1_mm)
     res["protocol_stiffness_band"] = band.to_dict()
     res["calibration"] = None if cal is None else cal.label
     lines = [f"protocol stiffness {band.text()}"]
+    if typed is not None and cal is None:
+        note = not_applied_note(typed, resin)
+        res["calibration_note"] = note
+        lines.append(f"note: {note}")
     if cal is not None and cal.predictor and not cal.predictor.startswith("nonlinear frame"):
         lines.append(f"note: the scale was fitted with the {cal.predictor}; this prediction "
                      "uses the nonlinear frame: refit with dasper calibrate --model frame to "
@@ -320,7 +332,7 @@ def coupon_run_outputs(out_dir: str | Path | None, res: dict[str, Any], geometry
     d = f"--d {g.d1_mm:g}" if g.symmetric else f"--d1 {g.d1_mm:g} --d2 {g.d2_mm:g}"
     command = (f"dasper coupon {d} --radius-mm {g.radius_mm:g} --angle-deg {g.alpha_deg:.6g} "
                f"--layers {g.layers} --stroke-mm {stroke_mm:g} --step-mm {step_mm:g} "
-               f"-o {out_dir}" + (f" --calibration {cal.source}" if cal else ""))
+               f"-o {out_dir}" + (f" --calibration {typed.source}" if typed else ""))
     files = write_coupon_files(out_dir, geometry, resin, protocol, curve, cal, command, force,
                                progress=progress)
     res["output"] = coupon_files_dict(files)
@@ -334,14 +346,20 @@ def coupon_run_outputs(out_dir: str | Path | None, res: dict[str, Any], geometry
 
 
 def check_output_dir(out_dir: str | Path | None, force: bool) -> None:
-    """Refuse an -o folder that is not empty (without --force) or has no parent: before the
-    solve, so a refusal costs nothing."""
+    """Refuse an -o folder that is not empty (without --force), that --force may not replace
+    (files dasper did not write: `check_replaceable`) or has no parent: before the solve, so a
+    refusal costs nothing."""
     if out_dir is None:
         return
     out = Path(out_dir)
     if out.exists() and not (out.is_dir() and (force or not any(out.iterdir()))):
         raise InputError(f"-o: {out} exists and is not an empty folder; pass --force to "
                          "replace it")
+    if force and out.is_dir():
+        try:
+            check_replaceable(out)
+        except OutputExistsError as exc:
+            raise InputError(str(exc)) from None
     if not out.parent.exists():
         raise InputError(f"-o: directory {str(out.parent)!r} does not exist")
 
@@ -359,4 +377,12 @@ def coupon_calibration(calibration_file: str | None, resin: str, material: Mater
         raise InputError("--E-mpa and --calibration both set the modulus: give one")
     with user_parameters(prefix="--calibration: "):
         cal = read_calibration(calibration_file)
-    return cal, calibrated_material(material, cal, resin), lambda d: as_printed_mm(d, cal)
+    # the offset, like the modulus, is the calibrated resin's only
+    return cal, calibrated_material(material, cal, resin), lambda d: printed_mm(d, cal, resin)
+
+
+def not_applied_note(cal: Calibration, resin: str) -> str:
+    """What a coupon prediction says of a calibration that does not calibrate its resin."""
+    of = f"resin {cal.resin}" if cal.resin and cal.resin_scale is not None else "no resin"
+    return (f"{cal.source} calibrates {of}, not {resin}: not applied (data-sheet modulus, no "
+            "diameter offset, no band)")

@@ -10,6 +10,7 @@ Exit codes (README "Exit codes", docs/spec.md):
 70    a bug in dasper (EX_SOFTWARE); DASPER_DEBUG=1 shows the traceback
 74    the environment: a file or folder could not be read or written (EX_IOERR)
 130   interrupted (Ctrl-C); nothing is left behind
+143   terminated (SIGTERM), 129 hung up (SIGHUP): as Ctrl-C, 128 + the signal's number
 ====  =============================================================================
 
 Only dasper's own error kinds map to 2, 3 and 74. Library errors are classified where they are
@@ -39,6 +40,9 @@ EXIT_NUMERICAL = 3
 EXIT_INTERNAL = 70  # EX_SOFTWARE
 EXIT_IOERR = 74  # EX_IOERR
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports it
+#: the signals a command stops on as on Ctrl-C: the partial output removed, one line, exit
+#: 128 + the signal's number (names: SIGHUP does not exist on Windows)
+STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")
 
 
 class DasperError(Exception):
@@ -184,14 +188,18 @@ def reports_bad_input(option_of: dict[str, str] | None = None) -> Callable:
 
 
 class InterruptState:
-    """Ctrl-C's state. Some libraries swallow a KeyboardInterrupt (trimesh wraps any
-    BaseException of its optional imports), so inside a stage (`interruptible`) the interrupt
-    is raised again every REPEAT_S until it gets out, and once more at the stage's end."""
+    """Ctrl-C's state (and SIGTERM's and SIGHUP's, which stop a command the same way). Some
+    libraries swallow a KeyboardInterrupt (trimesh wraps any BaseException of its optional
+    imports), so inside a stage (`interruptible`) the interrupt is raised again every REPEAT_S
+    until it gets out, and once more at the stage's end."""
 
     REPEAT_S = 0.25
     requested = False
     armed = 0  # depth of `interruptible` blocks running
     repeater: threading.Thread | None = None
+    # the first signal the command in the main thread got (only there are signals handled);
+    # kept after it ends, for its report, until the next command starts
+    signum: int | None = None
 
 
 def _repeat_interrupt() -> None:
@@ -202,14 +210,16 @@ def _repeat_interrupt() -> None:
         while InterruptState.requested:
             time.sleep(InterruptState.REPEAT_S)
             if InterruptState.armed and InterruptState.requested:
-                _thread.interrupt_main()  # runs _on_sigint in the main thread
+                _thread.interrupt_main()  # runs _on_signal in the main thread
     finally:
         InterruptState.repeater = None
 
 
-def _on_sigint(signum: int, frame: Any) -> None:
+def _on_signal(signum: int, frame: Any) -> None:
     first = not InterruptState.requested
     InterruptState.requested = True
+    if first:  # a repeat (the repeater's, or a second signal) does not change what stopped it
+        InterruptState.signum = signum
     if InterruptState.armed:
         if InterruptState.repeater is None:
             InterruptState.repeater = threading.Thread(target=_repeat_interrupt, daemon=True)
@@ -233,20 +243,48 @@ def interruptible() -> Iterator[None]:
         InterruptState.armed -= 1
 
 
+def _stop_signals() -> list[int]:
+    """The STOP_SIGNALS this platform has and the caller does not ignore: a run started under
+    nohup (SIGHUP ignored) or in the background of a script (SIGINT ignored) keeps running."""
+    found = [getattr(signal, name) for name in STOP_SIGNALS if hasattr(signal, name)]
+    return [s for s in found if signal.getsignal(s) is not signal.SIG_IGN]
+
+
 @contextlib.contextmanager
 def interrupt_handler() -> Iterator[None]:
-    """Ctrl-C handled by `_on_sigint` while a command runs (main thread only); the previous
-    handler is restored after."""
+    """Ctrl-C, SIGTERM and SIGHUP handled by `_on_signal` while a command runs (main thread
+    only); the previous handlers are restored after."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGINT, _on_sigint)
+    previous = {s: signal.signal(s, _on_signal) for s in _stop_signals()}
     InterruptState.requested = False
+    InterruptState.signum = None
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for s, handler in previous.items():
+            if handler is not None:  # None: set outside Python, cannot be restored
+                signal.signal(s, handler)
         InterruptState.requested = False  # handled: stops the repeater
+
+
+def _signal_received() -> int | None:
+    """The signal that stopped this thread's command, if one did."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return InterruptState.signum
+
+
+def _stopped() -> int:
+    """Say in one line which signal stopped the command; its exit code, 128 + the signal's
+    number (Ctrl-C: "interrupted", 130)."""
+    signum = _signal_received() or signal.SIGINT
+    text = ("error: interrupted" if signum == signal.SIGINT
+            else f"error: terminated ({signal.Signals(signum).name})")
+    with contextlib.suppress(OSError):  # after SIGHUP the terminal may be gone
+        click.echo(text, err=True)
+    return 128 + signum
 
 
 class OneLineGroup(click.Group):
@@ -267,12 +305,13 @@ class OneLineGroup(click.Group):
         except click.exceptions.Exit as exc:
             return exc.exit_code
         except (click.exceptions.Abort, KeyboardInterrupt):
-            click.echo("error: interrupted", err=True)
-            return EXIT_INTERRUPTED
+            return _stopped()
         except click.ClickException as exc:
             click.echo(f"error: {one_line(exc.format_message())}", err=True)
             return EXIT_BAD_INPUT
         except Exception as exc:
+            if _signal_received() is not None:  # an error of the stop itself (a child
+                return _stopped()  # killed by the same signal): the signal is the news
             kind = classify(exc)
             if kind is not None:
                 click.echo(f"error: {kind.message}", err=True)

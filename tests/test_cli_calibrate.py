@@ -222,8 +222,9 @@ def test_coupon_writes_a_printable_coupon(tmp_path):
     res = run("coupon", "--d", "1.11", "--radius-mm", "5", "--layers", "10", "-o", out)
     assert res.exit_code == 0, res.output
     files = sorted(p.name for p in out.iterdir())
-    assert files == ["checks.json", "checks.txt", "coupon.stl", "plate_flexible-resin.3mf",
-                     "predicted-curve.csv", "predicted-curve.png", "protocol.md"]
+    assert files == [".dasper-manifest.json", "checks.json", "checks.txt", "coupon.stl",
+                     "plate_flexible-resin.3mf", "predicted-curve.csv", "predicted-curve.png",
+                     "protocol.md"]
     assert "uncalibrated" in res.stdout
     mesh = load_mesh(out / "coupon.stl")
     results = check_mesh(mesh)

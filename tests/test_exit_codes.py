@@ -1,6 +1,7 @@
 """Exit codes by error kind, the same in every command (dasper/errors.py): 2 bad input, 3 a
-numerical failure, 74 the environment, 130 Ctrl-C, 70 only a bug; every number checked at the
-boundary against one table of ranges shared by the spec and the CLI."""
+numerical failure, 74 the environment, 130 Ctrl-C (143 SIGTERM, 129 SIGHUP), 70 only a bug;
+every number checked at the boundary against one table of ranges shared by the spec and the
+CLI."""
 
 from __future__ import annotations
 
@@ -142,7 +143,8 @@ def test_a_name_too_long_exits_74_naming_it(tmp_path):
 # --- Ctrl-C: within a second, nothing left, exit 130
 
 
-def _interrupt_at(marker: str, tmp_path: Path) -> tuple[int, float, str]:
+def _interrupt_at(marker: str, tmp_path: Path, signum: int = signal.SIGINT
+                  ) -> tuple[int, float, str]:
     out = tmp_path / "out"
     with subprocess.Popen(
             [sys.executable, "-c", "from dasper.cli import main; main()", "design", "-o",
@@ -154,7 +156,7 @@ def _interrupt_at(marker: str, tmp_path: Path) -> tuple[int, float, str]:
             assert line, f"ended before {marker!r}: {seen}"
             seen += line
         t0 = time.monotonic()
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(signum)
         rest = proc.stderr.read()
         proc.wait(timeout=60)
     return proc.returncode, time.monotonic() - t0, seen + rest
@@ -174,6 +176,33 @@ def test_ctrl_c_stops_at_once_leaves_nothing_exits_130(marker, tmp_path):
     # a second on a quiet machine (the repeat interval is 0.25 s); loaded CI machines are
     # slower, so only a hang or a run to the end fails here
     assert seconds < 5.0, seconds
+
+
+# SIGTERM (kill, a service manager, a batch system) and SIGHUP (the terminal closed) stop a run
+# as Ctrl-C does; the exit code is a shell's for that signal: 128 + its number
+@pytest.mark.parametrize(("signum", "marker"), [
+    (signal.SIGTERM, "[1/6] solve ..."), (signal.SIGTERM, "[4/6] mold ..."),
+    (signal.SIGHUP, "[3/6] lattice ..."), (signal.SIGHUP, "[5/6] checks ...")],
+    ids=lambda v: v.name if isinstance(v, signal.Signals) else v.split()[1])
+def test_sigterm_and_sighup_stop_leave_nothing_exit_128_plus_signum(signum, marker, tmp_path):
+    code, seconds, stderr = _interrupt_at(marker, tmp_path, signum)
+    assert code == 128 + signum, stderr
+    assert stderr.strip().splitlines()[-1] == f"error: terminated ({signum.name})"
+    assert "Traceback" not in stderr
+    assert list(tmp_path.iterdir()) == []
+    assert seconds < 5.0, seconds
+
+
+def test_a_signal_the_caller_ignores_stays_ignored():
+    """nohup ignores SIGHUP so the run outlives the terminal: dasper must not undo that."""
+    previous = signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    try:
+        with errors.interrupt_handler():
+            assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
+            assert callable(signal.getsignal(signal.SIGTERM))  # handled
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # restored
+    finally:
+        signal.signal(signal.SIGHUP, previous)
 
 
 # --- ranges: one table, the same in the spec and the CLI, checked at the boundary
