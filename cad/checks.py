@@ -1,6 +1,9 @@
 """Printability checks on any triangle mesh (ours or a user's STL): topology, self-intersection,
-build volume, wall thickness, overhangs and standing, cups, resin volume; each with its limit
-and source. One result type (`CheckResult`) serves these and the mold's checks (molds/mold.py).
+build volume, wall thickness, overhangs and standing, cups and closed cavities, resin volume;
+each with its limit, which way the limit works and its source. One result type (`CheckResult`)
+serves these and the mold's checks (molds/mold.py). `print_advice` turns a part's rows and its
+resin's rules (model.constants.PRINT_RESINS) into how to print it: the one source of the advice
+of `dasper check` and of report.md's "Printing" section.
 
 Adding a check: write a function of a `MeshContext` returning one `CheckResult` (or a list),
 decorate it with `@mesh_check("its name")`; `check_mesh` runs every registered check in
@@ -33,7 +36,15 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from cad.mesh import TriangleMesh
-from model.constants import DEFAULT_RESIN, FORM3, PRINT_CHECKS, RESINS, STRANDS, PrinterLimits
+from model.constants import (
+    DEFAULT_RESIN,
+    FORM3,
+    PRINT_CHECKS,
+    PRINT_RESINS,
+    STRANDS,
+    PrinterLimits,
+    ResinRules,
+)
 from model.geometry import LatticeGeometry
 
 if TYPE_CHECKING:
@@ -56,15 +67,29 @@ class Status(StrEnum):
 PASS, WARN, FAIL = Status.PASS, Status.WARN, Status.FAIL
 _ORDER = {PASS: 0, WARN: 1, FAIL: 2}
 
+#: how a row's value is held to its limit (CheckResult.comparison): the row passes when
+#: `value <op> limit` holds, or, for WITHIN, when |value - limit| <= its tolerance
+GE, LE, GT, EQ, WITHIN = ">=", "<=", ">", "==", "within"
+COMPARISONS = (GE, LE, GT, EQ, WITHIN, "")
+
+
+def rule_text(comparison: str, tolerance: float | None = None) -> str:
+    """A row's comparison as the tables show it: ">=", "<=", ... or "within +-0.025"."""
+    if comparison == WITHIN:
+        return f"within +-{tolerance:.2g}" if tolerance is not None else WITHIN
+    return comparison or "-"
+
 
 @dataclass(frozen=True)
 class CheckResult:
     """One check: its status, the measured value, the limit it was held to and its source.
 
     `axis` names what the value is measured along when that is not obvious ("x", "y", "z",
-    "radial", ...); `detail` says what was measured and why it passed or not. `to_dict` gives
-    the report.json row: the keys name, status, value, limit, unit, source (stable) plus detail,
-    axis and passed (the key mold.json rows had before issue 12).
+    "radial", ...); `detail` says what was measured and why it passed or not; `comparison`
+    which way the limit works (GE: the value must be at least the limit, LE: at most, ...;
+    WITHIN: within `tolerance` of it; "" for a row without a limit). `to_dict` gives the
+    report.json row: the keys name, status, value, limit, unit, source (stable) plus detail,
+    axis, passed (the key mold.json rows had before) and comparison, tolerance.
     """
 
     name: str
@@ -75,6 +100,8 @@ class CheckResult:
     source: str
     detail: str = ""
     axis: str = ""
+    comparison: str = ""
+    tolerance: float | None = None
 
     def __post_init__(self) -> None:
         try:
@@ -82,6 +109,9 @@ class CheckResult:
         except ValueError:
             raise ValueError(
                 f"status must be pass, warn or fail (got {self.status!r})") from None
+        if self.comparison not in COMPARISONS:
+            raise ValueError(f"comparison must be one of {', '.join(COMPARISONS[:-1])} or "
+                             f"empty (got {self.comparison!r})")
 
     @property
     def passed(self) -> bool:
@@ -91,7 +121,8 @@ class CheckResult:
     def to_dict(self) -> dict:
         return {"name": self.name, "status": self.status.value, "value": self.value,
                 "limit": self.limit, "unit": self.unit, "source": self.source,
-                "detail": self.detail, "axis": self.axis, "passed": self.passed}
+                "detail": self.detail, "axis": self.axis, "passed": self.passed,
+                "comparison": self.comparison, "tolerance": self.tolerance}
 
 
 def worst_status(results: Iterable[CheckResult]) -> Status:
@@ -112,7 +143,7 @@ def slit_check(geometry: LatticeGeometry) -> CheckResult:
         limit=limit, unit="mm",
         source=f"model.constants.STRANDS.min_slit_mm {STRANDS.min_slit_mm.source}",
         detail=f"h {geometry.layer_spacing_mm:.3g} mm less the strand height "
-        f"d / cos(alpha) {height:.3g} mm", axis="z",
+        f"d / cos(alpha) {height:.3g} mm", axis="z", comparison=GE,
     )
 
 
@@ -136,19 +167,19 @@ def build_volume_check(name: str, extents_mm, printer: PrinterLimits = FORM3) ->
     k = int(np.argmax(ext / box))
     if np.all(ext <= box):
         return CheckResult(name, PASS, float(ext[k]), float(box[k]), "mm", src,
-                           f"{dims}; nearest its limit on {AXES[k]}", AXES[k])
+                           f"{dims}; nearest its limit on {AXES[k]}", AXES[k], LE)
     e_sorted, b_order = np.sort(ext), np.argsort(box)
     if np.all(e_sorted <= box[b_order]):
         turned = ", ".join(f"{e:.1f} mm on {AXES[b]}" for e, b in zip(
             e_sorted, b_order, strict=True))
         return CheckResult(name, WARN, float(ext[k]), float(box[k]), "mm", src,
                            f"{dims}: over the {AXES[k]} limit as it stands; fits turned "
-                           f"({turned})", AXES[k])
+                           f"({turned})", AXES[k], LE)
     j = int(np.argmax(e_sorted / box[b_order]))
     return CheckResult(name, FAIL, float(e_sorted[j]), float(box[b_order[j]]), "mm", src,
                        f"{dims}: no axis-aligned orientation fits; even turned, "
                        f"{e_sorted[j]:.1f} mm exceeds the {AXES[b_order[j]]} limit",
-                       AXES[b_order[j]])
+                       AXES[b_order[j]], LE)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -383,14 +414,26 @@ def trapped_cells(occupied: np.ndarray, bottom_open: bool) -> np.ndarray:
     return trapped
 
 
-def _cups(mesh: Mesh, pitch: float) -> tuple[float, float]:
-    """(cup volume with nothing below, cup volume with the base sealed by the platform), mm^3."""
+def closed_cells(occupied: np.ndarray) -> np.ndarray:
+    """Outside cells with no path to the grid's boundary at all: closed cavities (6-connected
+    through the faces of the cells, as the flood of `trapped_cells`)."""
+    lab, _ = ndimage.label(~occupied)
+    border = np.unique(np.concatenate([
+        lab[0].ravel(), lab[-1].ravel(), lab[:, 0].ravel(), lab[:, -1].ravel(),
+        lab[:, :, 0].ravel(), lab[:, :, -1].ravel()]))
+    return (lab > 0) & ~np.isin(lab, border)
+
+
+def _cups(mesh: Mesh, pitch: float) -> tuple[float, float, float]:
+    """(cup volume with nothing below, cup volume with the base sealed by the platform, the
+    volume of closed cavities, which both include), mm^3."""
     occ, _ = voxelize(mesh, pitch, pad=1)
     own = trapped_cells(occ, bottom_open=True)
     # on the platform: drop the padding layer under the part so its base seals the bottom
     plat = trapped_cells(occ[:, :, 1:], bottom_open=False)
     cell = pitch**3
-    return float(own.sum() * cell), float(plat.sum() * cell)
+    return (float(own.sum() * cell), float(plat.sum() * cell),
+            float(closed_cells(occ).sum() * cell))
 
 
 def _unsupported_minima(mesh: Mesh, z_base: float, tol: float) -> int:
@@ -546,6 +589,11 @@ class MeshContext:
         self.mesh, self.material, self.printer = mesh, material, printer
         self.samples, self.seed, self.voxel_pitch_mm = samples, seed, voxel_pitch_mm
 
+    @property
+    def rules(self) -> ResinRules:
+        """The rules of the resin the part prints in (model.constants.PRINT_RESINS)."""
+        return PRINT_RESINS[self.material]
+
     @cached_property
     def triangles(self) -> np.ndarray:
         return self.mesh.triangles
@@ -613,7 +661,7 @@ CM = "model.constants"
 def _edge_rule(name: str, edges: int, rule: str, counted: str) -> CheckResult:
     """A topology rule no edge may break: fails on the first."""
     return CheckResult(name, PASS if edges == 0 else FAIL, edges, 0, "edges",
-                       f"[guide] {rule}", counted)
+                       f"[guide] {rule}", counted, comparison=LE)
 
 
 @mesh_check("watertight")
@@ -637,8 +685,9 @@ def one_body(c: MeshContext) -> CheckResult:
     voids = int(np.sum(vols < -c.volume_eps))
     return CheckResult(
         "one body", PASS if bodies == 1 else FAIL, bodies, 1, "bodies",
-        "[choice] the lattice is one printed part; separate shells print as loose pieces",
-        f"{len(vols)} shells, {voids} with inward orientation (cavities or flipped shells)")
+        "[choice] each printed part is one piece; separate shells print as loose pieces",
+        f"{len(vols)} shells, {voids} with inward orientation (cavities or flipped shells)",
+        comparison=EQ)
 
 
 @mesh_check("positive volume")
@@ -647,7 +696,7 @@ def positive_volume(c: MeshContext) -> CheckResult:
     return CheckResult(
         "positive volume", PASS if ok else FAIL, c.volume, 0.0, "mm3",
         "[guide] a closed outward-wound surface encloses positive volume",
-        "" if c.closed else "not closed: the enclosed volume is undefined")
+        "" if c.closed else "not closed: the enclosed volume is undefined", comparison=GT)
 
 
 @mesh_check("degenerate faces")
@@ -657,7 +706,7 @@ def degenerate_faces(c: MeshContext) -> CheckResult:
     return CheckResult(
         "degenerate faces", PASS if n == 0 else WARN, n, 0, "faces",
         f"{CM}.PRINT_CHECKS.degenerate_area_mm2 {lim.source}",
-        f"faces with area below {lim.value:g} mm2")
+        f"faces with area below {lim.value:g} mm2", comparison=LE)
 
 
 @mesh_check("self-intersection")
@@ -669,7 +718,7 @@ def self_intersection(c: MeshContext) -> CheckResult:
         f"{CM}.FORM3.xy_resolution_mm {res.source}: a crossing shallower than the printer "
         "resolves cannot change the print (float32 rounding at fused joints: ~1e-6 mm); a "
         "deeper one is an overlap of surfaces the slicer must guess at",
-        f"{n} faces cross another; value: the deepest crossing")
+        f"{n} faces cross another; value: the deepest crossing", comparison=LE)
 
 
 @mesh_check("build volume")
@@ -700,7 +749,7 @@ def wall_thickness(c: MeshContext) -> CheckResult:
         f"(FORM3.unsupported_wall_mm, STRANDS.min_diameter_mm)",
         f"min over {c.samples} inward rays (1 % quantile {q01:.3f} mm; "
         f"{int(np.sum(~np.isfinite(th)))} rays still inside after {cap:g} mm: thicker)",
-        "inward normal")
+        "inward normal", GE)
 
 
 @mesh_check("stands upright")
@@ -727,21 +776,32 @@ def stands_upright(c: MeshContext) -> CheckResult:
         "stands upright", PASS if margin > 0 else WARN, margin if np.isfinite(margin) else None,
         0.0, "mm", "[paper] the structure must stand on its own for single-step molding",
         f"centre of mass {'inside' if margin > 0 else 'outside'} the base footprint "
-        f"({foot:.3g} mm2 at z = {zb:.3g} mm); value: distance inside its edge", "xy")
+        f"({foot:.3g} mm2 at z = {zb:.3g} mm); value: distance inside its edge", "xy", GT)
 
 
 @mesh_check("overhangs")
-def overhangs(c: MeshContext) -> CheckResult:
+def overhangs(c: MeshContext) -> list[CheckResult]:
+    """The down-facing area flatter than the printer's self-supporting angle, and the
+    islands that start in mid-air (a row each: print_advice reads both)."""
     ang = c.printer.overhang_min_angle_deg
     zb, base_face = c.base
     over = (c.mesh.face_normals[:, 2] < -math.cos(math.radians(ang.value))) & ~base_face
     area = float(c.areas[over].sum())
     minima = _unsupported_minima(c.mesh, zb, PRINT_CHECKS.base_tolerance_mm.value)
-    return CheckResult(
-        "overhangs", PASS if area == 0 and minima == 0 else WARN, area, 0.0, "mm2",
-        f"{CM}.FORM3.overhang_min_angle_deg {ang.source}",
-        f"down-facing area flatter than {ang.value:g} deg from level; {minima} unsupported "
-        f"minima (islands that start in mid-air): print on supports", "z (print direction)")
+    return [
+        CheckResult(
+            "overhangs", PASS if area == 0 and minima == 0 else WARN, area, 0.0, "mm2",
+            f"{CM}.FORM3.overhang_min_angle_deg {ang.source}",
+            f"down-facing area flatter than {ang.value:g} deg from level, the base excluded; "
+            f"{minima} unsupported minima (row 'unsupported minima')", "z (print direction)",
+            LE),
+        CheckResult(
+            "unsupported minima", PASS if minima == 0 else WARN, minima, 0, "islands",
+            "[guide] a region that starts in mid-air has nothing to be built on: it needs a "
+            "support (PreForm's unsupported minima)",
+            "down-facing vertex plateaus lower than all their neighbours, above the base: "
+            "islands that start in mid-air", "z (print direction)", LE),
+    ]
 
 
 @mesh_check("cups")
@@ -750,27 +810,46 @@ def cups(c: MeshContext) -> list[CheckResult]:
     src = f"{CM}.PRINT_CHECKS.max_cup_volume_mm3 {lim.source}"
     if not c.closed:
         return [CheckResult("cups", FAIL, None, lim.value, "mm3", src,
-                            "not evaluated: the mesh is not closed", "z (print direction)")]
+                            "not evaluated: the mesh is not closed", "z (print direction)",
+                            LE)]
     pitch = c.voxel_pitch_mm or max(0.2, float(c.extents.max()) / 200.0)
-    own, plat = _cups(c.mesh, pitch)
+    own, plat, closed = _cups(c.mesh, pitch)
+    rules, key = c.rules, f"{CM}.PRINT_RESINS[{c.material!r}]"
+    held = (f"pockets and closed cavities that hold liquid in the print orientation (voxels "
+            f"of {pitch:.3g} mm), {closed:.3g} mm3 of it closed")
+    if rules.rigid:
+        status = FAIL if closed > lim.value else WARN if own > lim.value else PASS
+        held += ("; in a rigid resin an open cup is a warning (harmless once washed out), a "
+                 "closed cavity fails")
+    else:
+        status = FAIL if own > lim.value else PASS
+        held += "; in a flexible resin a cup fails"
+    on_platform = ("liquid held when the base is sealed by the build platform or a mold seat, "
+                   "the cups above included: ")
+    on_platform += ("printed flat, a rigid part holds it until it comes off the platform: "
+                    "flush it out" if rules.flat_on_platform else
+                    "print on supports, or it seals and suctions")
     return [
-        CheckResult("cups", FAIL if own > lim.value else PASS, own, lim.value, "mm3", src,
-                    f"pockets and closed cavities that hold liquid (voxels of {pitch:.3g} mm)",
-                    "z (print direction)"),
+        CheckResult("cups", status, own, lim.value, "mm3",
+                    f"{src}; {key}.cups_source {rules.cups_source}", held,
+                    "z (print direction)", LE),
         CheckResult("cups on the platform", WARN if plat > lim.value else PASS, plat,
-                    lim.value, "mm3", src,
-                    "liquid held when the base is sealed by the build platform or a mold seat: "
-                    "print on supports, or it seals and suctions", "z (print direction)"),
+                    lim.value, "mm3", f"{src}; {key}.platform_source {rules.platform_source}",
+                    on_platform, "z (print direction)", LE),
+        CheckResult("closed cavities", FAIL if closed > lim.value else PASS, closed, lim.value,
+                    "mm3", f"{src}; [guide] a cavity with no opening fills with resin that "
+                    "never drains (in any resin): it needs a drain hole",
+                    "voids with no opening to the outside", "", LE),
     ]
 
 
 @mesh_check("resin volume")
 def resin_volume(c: MeshContext) -> CheckResult:
-    resin = RESINS[c.material]
+    resin = c.rules
     ml = c.volume / 1000.0
     return CheckResult(
         "resin volume", PASS if c.volume > 0 else FAIL, ml, None, "mL",
-        f"{CM}.RESINS[{c.material!r}] density {resin.density_source}",
+        f"{CM}.PRINT_RESINS[{c.material!r}] density {resin.density_source}",
         f"{resin.name}: {ml * resin.density_kg_per_m3 / 1000.0:.3g} g "
         f"at {resin.density_kg_per_m3:g} kg/m3")
 
@@ -792,7 +871,8 @@ def check_mesh(
     mesh : cad.mesh.TriangleMesh or trimesh.Trimesh
         The part, vertices merged as a slicer would (cad.exchange.read_surface).
     material : str
-        Key of model.constants.RESINS: the resin it is printed in.
+        Key of model.constants.PRINT_RESINS (the lattice resins of RESINS and the mold's
+        grey-resin): the resin it is printed in, whose rules the cup checks apply.
     printer : PrinterLimits
         Build volume and design rules.
     samples : int
@@ -806,8 +886,9 @@ def check_mesh(
     -------
     list of CheckResult
     """
-    if material not in RESINS:
-        raise ValueError(f"material must be one of {', '.join(RESINS)} (got {material!r})")
+    if material not in PRINT_RESINS:
+        raise ValueError(f"material must be one of {', '.join(PRINT_RESINS)} (got "
+                         f"{material!r})")
     if len(mesh.faces) == 0:
         raise ValueError("mesh must have triangles (got none)")
     names = list(MESH_CHECKS) if only is None else list(only)
@@ -822,15 +903,144 @@ def check_mesh(
     return out
 
 
-def format_results(results: list[CheckResult]) -> str:
-    """A fixed-width table of the checks for the terminal."""
-    lines = [f"{'check':<22} {'status':<6} {'value':>12} {'limit':>10} {'unit':<6} axis"]
-    for r in results:
+def format_results(results: list[CheckResult], overall: bool = True) -> str:
+    """A fixed-width table of the checks for the terminal; `rule` says how the value is held to
+    the limit (value >= limit, value <= limit, ...; see CheckResult.comparison)."""
+    rules = [rule_text(r.comparison, r.tolerance) for r in results]
+    rw = max([4, *map(len, rules)])
+    lines = [f"{'check':<22} {'status':<6} {'value':>12} {'rule':<{rw}} {'limit':>10} "
+             f"{'unit':<7} axis"]
+    for r, rule in zip(results, rules, strict=True):
         val = "-" if r.value is None else f"{r.value:.4g}"
         lim = "-" if r.limit is None else f"{r.limit:.4g}"
-        lines.append(f"{r.name:<22} {r.status.value:<6} {val:>12} {lim:>10} {r.unit:<6} "
-                     f"{r.axis}".rstrip())
+        lines.append(f"{r.name:<22} {r.status.value:<6} {val:>12} {rule:<{rw}} {lim:>10} "
+                     f"{r.unit:<7} {r.axis}".rstrip())
         if r.detail:
             lines.append(f"{'':<22} {r.detail}")
-    lines.append(f"overall: {worst_status(results).value}")
+    if overall:
+        lines.append(f"overall: {worst_status(results).value}")
     return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------
+# What to do in the slicer, from the checks: the one source of the advice `dasper check` prints
+# for each part and report.md's "Printing" section gives
+
+
+@dataclass(frozen=True)
+class PrintAdvice:
+    """How to print one part, decided from its check rows and its resin's rules
+    (model.constants.PRINT_RESINS): on supports or flat on the platform, and what its
+    overhangs and cups mean in this orientation, one sentence each in `lines`."""
+
+    part: str
+    resin: str  # key of PRINT_RESINS
+    supports: bool
+    lines: tuple[str, ...]
+
+    def to_dict(self) -> dict:
+        return {"part": self.part, "resin": self.resin, "supports": self.supports,
+                "advice": list(self.lines)}
+
+
+def _mm(v: float) -> str:
+    return f"{v:.3g}"
+
+
+def print_advice(part: str, results: Iterable[CheckResult],
+                 material: str = DEFAULT_RESIN) -> PrintAdvice:
+    """The printing advice for a part from its rows of `check_mesh` (in its print orientation)
+    and the rules of its resin `material` (a key of PRINT_RESINS).
+
+    Supports: a part prints flat on the platform when its resin allows it (ResinRules.
+    flat_on_platform), it stands on a flat base ('stands upright') and no island starts in
+    mid-air ('unsupported minima'); else on supports. Cups: where it prints (raised: 'cups';
+    flat: 'cups on the platform'), a closed cavity needs a drain hole in any resin, an open
+    cup must go in a flexible part and is harmless, once washed out, in a rigid one.
+    """
+    if material not in PRINT_RESINS:
+        raise ValueError(f"material must be one of {', '.join(PRINT_RESINS)} (got "
+                         f"{material!r})")
+    rules = PRINT_RESINS[material]
+    r = {row.name: row for row in results}
+
+    def value(name: str) -> float:
+        row = r.get(name)
+        return float(row.value) if row is not None and row.value is not None else 0.0
+
+    lim = PRINT_CHECKS.max_cup_volume_mm3.value
+    minima = int(value("unsupported minima"))
+    stands = "stands upright" not in r or r["stands upright"].status is PASS
+    supports = minima > 0 or not rules.flat_on_platform or not stands
+    lines = []
+    if supports:
+        why = []
+        if not rules.flat_on_platform:
+            why.append(f"{rules.name} parts print raised on supports (the resin's rule: a soft "
+                       "first layer squashes on the platform, a base sealed on it suctions)")
+        if minima:
+            islands = "1 island starts" if minima == 1 else f"{minima} islands start"
+            why.append(f"{islands} in mid-air (check 'unsupported minima')")
+        if not stands:
+            why.append("it does not stand on a flat base (check 'stands upright')")
+        lines.append("Supports: print it raised on supports (PreForm: auto-generate, raft on): "
+                     + "; ".join(why) + ".")
+    else:
+        lines.append(f"Supports: none; it prints flat on the platform as placed: {rules.name} "
+                     "parts with a flat base may (the resin's rule), it stands on its base and "
+                     "no island starts in mid-air (checks 'stands upright', 'unsupported "
+                     "minima').")
+    area = value("overhangs")
+    ang = FORM3.overhang_min_angle_deg.value
+    if "overhangs" in r and area > 0:
+        if supports:
+            lines.append(f"Overhangs: {_mm(area)} mm2 of its surface faces down flatter than "
+                         f"{ang:g} deg from level (check 'overhangs'): give it support touch "
+                         "points.")
+        else:
+            lines.append(f"Overhangs: {_mm(area)} mm2 of its surface faces down flatter than "
+                         f"{ang:g} deg from level (check 'overhangs'); all of it grows sideways "
+                         "out of the part "
+                         "(no island starts in mid-air), so it prints without supports, maybe "
+                         "rougher there: look at it in PreForm's layer view.")
+    if "cups" not in r or r["cups"].value is None:
+        lines.append("Cups: not evaluated (check 'cups').")
+        return PrintAdvice(part, material, supports, tuple(lines))
+    own, plat, closed = value("cups"), value("cups on the platform"), value("closed cavities")
+    said = False
+    if closed > lim:
+        lines.append(f"Drain: {_mm(closed)} mm3 is sealed inside the part (check 'closed "
+                     "cavities'): it fills with resin that never drains; add a drain hole "
+                     "(dasper does not add one).")
+        said = True
+    pockets = own - closed
+    if pockets > lim:
+        if rules.rigid:
+            lines.append(f"Cups: {_mm(pockets)} mm3 of pockets open toward the tank in this "
+                         "orientation (check 'cups', a warning in a rigid resin): harmless in a "
+                         "rigid part; its walls take the peel's suction and the pockets run "
+                         "empty as the platform lifts the part out; wash them out.")
+        else:
+            lines.append(f"Cups: {_mm(pockets)} mm3 of pockets open toward the tank in this "
+                         "orientation (check 'cups' fails in a flexible resin): the peel's "
+                         "suction distorts a soft part; vent them or turn the part (the checks "
+                         "hold for this orientation only).")
+        said = True
+    sealed = plat - own
+    if sealed > lim and not supports:
+        lines.append(f"On the platform: it seals {_mm(sealed)} mm3 under the base (check 'cups "
+                     "on the platform'), held until the part comes off the platform: "
+                     "harmless in a rigid part; flush it out (IPA from a syringe) before "
+                     "post-curing, so that none cures inside.")
+        said = True
+    elif sealed > lim:
+        lines.append(f"On the platform it would seal {_mm(sealed)} mm3 under the base (check "
+                     "'cups on the platform'): a suction cup on every peel that traps uncured "
+                     "resin. Raised on supports it is open below and drains; if it must sit on "
+                     "the platform, cut drain holes through the wall that seals it (dasper does "
+                     "not add them).")
+        said = True
+    if not said:
+        lines.append("Cups: none in this orientation (checks 'cups', 'cups on the platform', "
+                     "'closed cavities').")
+    return PrintAdvice(part, material, supports, tuple(lines))

@@ -1,5 +1,5 @@
 """`dasper lattice` (build and export the printable quad-helix) and `dasper check` (printability
-checks on any STL)."""
+checks on any STL, or on each part of a 3MF build plate, with the advice for printing it)."""
 
 from __future__ import annotations
 
@@ -21,9 +21,10 @@ from dasper.options import (
     lattice_geometry,
     lattice_options,
     output_option,
+    renamed,
     tolerance_option,
 )
-from model.constants import DEFAULT_RESIN, RESINS
+from model.constants import DEFAULT_RESIN, PRINT_RESINS, RESINS, print_resin_key
 
 
 @click.command("lattice")
@@ -72,24 +73,52 @@ def lattice(d1_mm: float, d2_mm: float, radius_mm: float, angle_deg: float,
 
 @click.command("check")
 @click.argument("file", type=click.Path(path_type=Path))
-@click.option("--material", type=click.Choice(sorted(RESINS)), default=DEFAULT_RESIN,
-              show_default=True, help="Resin the part is printed in.")
+@click.option("--resin", type=click.Choice(sorted(PRINT_RESINS)), default=None,
+              help="Resin the part is printed in, whose rules the checks apply (cups; flat on "
+              "the platform or on supports). Default: for each part of a 3MF plate the resin "
+              f"the plate names, else {DEFAULT_RESIN}.")
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
+@renamed("--material", "--resin", "resin", type=click.Choice(sorted(PRINT_RESINS)))
 @reports_bad_input({"mesh file": "FILE"})
-def check(file: Path, material: str, as_json: bool) -> int:
-    """Printability checks on FILE (STL, 3MF, OBJ, PLY in mm); exit 1 if any check fails."""
-    from cad.checks import check_mesh, format_results, worst_status
-    from cad.exchange import load_mesh
+def check(file: Path, resin: str | None, as_json: bool) -> int:
+    """Printability checks on FILE (STL, 3MF, OBJ, PLY in mm) as it stands (z up: the print
+    orientation), and how to print it; a 3MF build plate part by part, each against its
+    resin's rules. Exit 1 if any check fails."""
+    from cad.checks import check_mesh, format_results, print_advice, worst_status
+    from cad.exchange import read_plate, read_surface
 
     with writing(file):  # MeshFileError (bad file, exit 2) passes; OSError is 74
-        mesh = load_mesh(file)
-    results = check_mesh(mesh, material=material)
-    overall = worst_status(results)
+        if file.suffix.lower() == ".3mf":
+            parts = [(p.name, p.resin, p.mesh) for p in read_plate(file)]
+        else:
+            parts = [(file.stem, None, read_surface(file))]
+    checked = []
+    for name, named, mesh in parts:
+        key = resin or print_resin_key(named) or DEFAULT_RESIN
+        source = ("--resin" if resin else "the plate's base material" if print_resin_key(named)
+                  else "none named: the default; --resin sets it")
+        results = check_mesh(mesh, material=key)
+        checked.append((name, key, source, results, print_advice(name, results, key)))
+    overall = worst_status(r for *_, results, _ in checked for r in results)
     if as_json:
-        click.echo(json.dumps({"file": str(file), "overall": overall,
-                               "checks": [r.to_dict() for r in results]}, indent=2))
-    else:
-        click.echo(format_results(results))
+        click.echo(json.dumps({
+            "file": str(file), "overall": overall,
+            "checks": [{"part": name, **r.to_dict()} for name, _, _, results, _ in checked
+                       for r in results],
+            "parts": [{"name": name, "resin_rules": key, "resin_from": source,
+                       "overall": worst_status(results), **advice.to_dict()}
+                      for name, key, source, results, advice in checked]}, indent=2))
+        return EXIT_CHECK_FAILED if overall == "fail" else 0
+    for i, (name, key, source, results, advice) in enumerate(checked):
+        click.echo(f"{chr(10) if i else ''}part {name}: {PRINT_RESINS[key].name} ({key} "
+                   f"rules; resin from {source})")
+        click.echo(format_results(results, overall=False))
+        click.echo("how to print it:")
+        click.echo("\n".join(f"- {line}" for line in advice.lines))
+        if len(checked) > 1:
+            click.echo(f"part {name}: {worst_status(results).value}")
+    click.echo(f"overall: {overall.value}" + (f" ({len(checked)} parts)" if len(checked) > 1
+                                               else ""))
     return EXIT_CHECK_FAILED if overall == "fail" else 0
 
 

@@ -16,10 +16,21 @@ from typing import TypeAlias
 import numpy as np
 
 from cad import kernel
-from cad.checks import FAIL, PASS, CheckResult, Status, build_volume_check
+from cad.checks import (
+    EQ,
+    FAIL,
+    GE,
+    LE,
+    PASS,
+    WITHIN,
+    CheckResult,
+    Status,
+    build_volume_check,
+)
 from cad.exchange import (
     Plate,
     PrintPart,
+    add_to_manifest,
     pack_plate,
     plate_file_name,
     staged_folder,
@@ -27,6 +38,7 @@ from cad.exchange import (
     stl_round_trip_surface,
     threemf_bytes,
     write_file_atomic,
+    write_manifest,
 )
 from cad.mesh import TriangleMesh
 from cad.tessellation import circle_sides, straddle_scale
@@ -659,11 +671,11 @@ def printed_parts(c: MoldContext) -> list[CheckResult]:
             "[guide] a printable solid is closed and outward-wound (checked on the file, "
             "as a printer reads it, not on the in-memory manifold)",
             "is_watertight and is_volume (trimesh's definitions, cad.mesh) on the re-read "
-            "STL (1 = yes)"))
+            "STL (1 = yes)", comparison=EQ))
         out.append(CheckResult(
             f"{name}: one body", _ok(mesh.body_count == 1), mesh.body_count, 1, "bodies",
             "[choice] each printed part is one piece",
-            "connected components of the re-read STL"))
+            "connected components of the re-read STL", comparison=EQ))
         ext = np.ptp(np.asarray(part.bounding_box()).reshape(2, 3), axis=0)
         out.append(build_volume_check(f"{name}: fits the {FORM3.name} build volume", ext))
     return out
@@ -684,7 +696,7 @@ def no_overlaps(c: MoldContext) -> list[CheckResult]:
                 f"{na} and {nb} do not overlap", _ok(v <= eps), v, eps, "mm^3",
                 "[choice] assembled parts touch but never interpenetrate",
                 "intersection volume of the assembled parts; limit: 1e-6 x lattice volume "
-                "(boolean round-off is ~1e-16 relative)"))
+                "(boolean round-off is ~1e-16 relative)", comparison=LE))
     return out
 
 
@@ -698,7 +710,8 @@ def cavity_dimensions(c: MoldContext) -> list[CheckResult]:
         out.append(CheckResult(
             f"cavity {key} measured on sections", _ok(err <= c.tol), cav[key], spec, "mm",
             "[choice] the cast body has the actuator's dimensions within the chordal tolerance",
-            f"spec {spec:g} mm, |error| {err:.4f} <= tolerance {c.tol:g} mm", axis))
+            f"spec {spec:g} mm, |error| {err:.4f} <= tolerance {c.tol:g} mm", axis, WITHIN,
+            c.tol))
     return out
 
 
@@ -715,11 +728,12 @@ def silicone_cover(c: MoldContext) -> list[CheckResult]:
     return [
         CheckResult("silicone cover lattice to air cavity", _ok(g_in >= c.cover_min), g_in,
                     c.cover_min, "mm", src, f"min gap lattice to center pin; nominal "
-                    f"{p.cover_mm['inner']:.3g} mm ({bound}, {s_in:.3g} mm)", "radial, inward"),
+                    f"{p.cover_mm['inner']:.3g} mm ({bound}, {s_in:.3g} mm)", "radial, inward",
+                    GE),
         CheckResult("silicone cover lattice to outer surface", _ok(g_out >= c.cover_min),
                     g_out, c.cover_min, "mm", src, f"min gap lattice to cavity wall; nominal "
                     f"{p.cover_mm['outer']:.3g} mm ({bound}, {s_out:.3g} mm)",
-                    "radial, outward"),
+                    "radial, outward", GE),
     ]
 
 
@@ -745,7 +759,7 @@ def fits(c: MoldContext) -> list[CheckResult]:
             f"collar seat gap {key}", _ok(abs(gap - c_seat) <= b_seat), gap, c_seat,
             "mm", f"model.constants.MOLD.seat_clearance_mm {MOLD.seat_clearance_mm.source}",
             f"stated clearance {c_seat:g} mm within {b_seat:.2g} mm (c x tolerance / r: "
-            "collar and seat polygons share sides and phase)", "radial"))
+            "collar and seat polygons share sides and phase)", "radial", WITHIN, b_seat))
     c_pin = p.clearances_mm["pin_in_socket"]
     b_pin = _fit_bound_mm(c_pin, tol, lay.ri)
     gap = pin_socket_gap_mm(p)
@@ -753,7 +767,7 @@ def fits(c: MoldContext) -> list[CheckResult]:
         "pin to socket gap", _ok(abs(gap - c_pin) <= b_pin), gap, c_pin, "mm",
         f"model.constants.MOLD.pin_clearance_mm {MOLD.pin_clearance_mm.source}",
         f"stated clearance {c_pin:g} mm within {b_pin:.2g} mm (c x tolerance / r: pin and "
-        "socket polygons share sides and phase)", "radial"))
+        "socket polygons share sides and phase)", "radial", WITHIN, b_pin))
     return out
 
 
@@ -779,13 +793,15 @@ def silicone_volume(c: MoldContext) -> list[CheckResult]:
             "silicone volume: assembly vs closed form", _ok(abs(v_geo - v_ana) <= bound),
             v_geo, v_ana, "mm^3", "[choice] booleans checked against the layout's closed forms",
             f"|difference| {abs(v_geo - v_ana):.1f} <= surface area x tolerance {bound:.1f} "
-            "mm3 (every surface within the tolerance of the exact one)"),
+            "mm3 (every surface within the tolerance of the exact one)", comparison=WITHIN,
+            tolerance=bound),
         CheckResult(
             "silicone volume: casting vs assembly", _ok(diff <= rel * v_sealed),
             p.silicone_volume_mm3, v_sealed, "mm^3",
             "[choice] the casting the masses come from equals the closed mold's cavity less "
             "the lattice", f"|difference| {diff:.3g} mm3 <= 1e-9 relative (boolean round-off;"
-            " key sockets, sealed by the split-plane contact, excluded)"),
+            " key sockets, sealed by the split-plane contact, excluded)", comparison=WITHIN,
+            tolerance=rel * v_sealed),
     ]
 
 
@@ -796,7 +812,8 @@ def key_sockets_sealed(c: MoldContext) -> list[CheckResult]:
     return [CheckResult(
         "key sockets sealed from the cavity", _ok(gap >= wall.value), gap, wall.value, "mm",
         f"model.constants.FORM3.supported_wall_mm {wall.source}",
-        "min gap from the silicone to a key socket: the wall between them must print")]
+        "min gap from the silicone to a key socket: the wall between them must print",
+        comparison=GE)]
 
 
 @mold_check
@@ -810,10 +827,11 @@ def worst_case_cover(c: MoldContext) -> list[CheckResult]:
         CheckResult("worst-case cover inside (pin tilt + lattice seat)", _ok(worst_in >= cmin),
                     worst_in, cmin, "mm", src,
                     "nominal cover less the worst-case offsets of pin and lattice",
-                    "radial, inward"),
+                    "radial, inward", GE),
         CheckResult("worst-case cover outside (lattice seat + parting step)",
                     _ok(worst_out >= cmin), worst_out, cmin, "mm", src,
-                    "nominal cover less the lattice offset and half shift", "radial, outward"),
+                    "nominal cover less the lattice offset and half shift", "radial, outward",
+                    GE),
     ]
 
 
@@ -949,8 +967,15 @@ def write_mold(parts: MoldParts, out_dir, checks: list[CheckResult] | None = Non
     files["summary"] = "mold.json"
     data["mold.json"] = (json.dumps(info, indent=2, default=float) + "\n").encode()
     if out.exists():
+        empty = not any(out.iterdir())
         for fname, blob in data.items():
             write_file_atomic(out / fname, blob)
+        # keep a manifest true to what dasper wrote (what a later --force may replace): a
+        # folder that was empty gets one, a folder dasper wrote has its own brought up to date
+        if empty:
+            write_manifest(out)
+        else:
+            add_to_manifest(out, list(data))
     else:
         with staged_folder(out) as work:
             for fname, blob in data.items():

@@ -436,10 +436,9 @@ def test_importing_the_renderers_changes_no_global_state():
 
 def test_report_cites_what_ships_and_formats_the_mold(design_a):
     md = (design_a / "report.md").read_text()
-    repo = Path(__file__).parent.parent
     assert "fabrication.md" not in md
-    for cited in ("docs/molds.md",):
-        assert cited in md and (repo / cited).is_file()
+    # docs/ does not ship with `pip install`: the report carries the casting steps itself
+    assert "docs/" not in md and "## Casting" in md
     mold = md.split("## Mold and casting")[1].split("\n## ")[0]
     assert "{" not in mold and "99999" not in mold and "00000" not in mold
     assert "| silicone to pour, sprues included | 11.14 cm3 |" in mold

@@ -311,7 +311,8 @@ def test_write_mold_writes_parts_plate_and_picture(mold_a, tmp_path):
     assert info["plate_fits"]
     names = sorted(p.name for p in out.iterdir())
     assert names == sorted(["center_pin.stl", "mold_half_1.stl", "mold_half_2.stl",
-                            "plate_grey-resin.3mf", "mold_section.png", "mold.json"])
+                            "plate_grey-resin.3mf", "mold_section.png", "mold.json",
+                            ".dasper-manifest.json"])  # what --force may replace
     assert [p.name for p in tmp_path.iterdir()] == ["mold"]  # no temporary folder left
     for name in PRINTED:
         mesh = trimesh.load(out / f"{name}.stl", process=False)
