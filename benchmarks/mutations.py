@@ -6,10 +6,12 @@ them (issue 11: "tests that fail when the product is wrong"). Run by hand, not i
     python -m benchmarks.mutations --check      # only: does every snippet still apply?
 
 Each mutation replaces one exact snippet (which must occur once) in a fresh copy of the
-tracked tree (git ls-files) in a temporary folder, runs its test files there with
-`python -m pytest -x -q` (the copy first on sys.path, so the mutant is what gets imported),
-and counts the mutant killed when pytest fails. Prints each outcome and the kill rate; exits 1
-if a mutation no longer applies (the code it mutates has changed: update the snippet).
+working tree as git sees it (tracked files and new ones not ignored: git ls-files --cached
+--others --exclude-standard, so a test file not yet committed runs too) in a temporary
+folder, runs its test files there with `python -m pytest -x -q` (the copy first on sys.path,
+so the mutant is what gets imported), and counts the mutant killed when pytest fails. Prints
+each outcome and the kill rate; exits 1 if a mutation no longer applies (the code it mutates
+has changed: update the snippet).
 """
 
 from __future__ import annotations
@@ -41,12 +43,15 @@ MOLD_T = ("tests/test_molds.py",)
 DESIGN_T = ("tests/test_design.py", "tests/test_cli_cad.py")
 OVERRIDE_T = ("tests/test_overrides.py",)
 EXIT_T = ("tests/test_exit_codes.py",)
+BEHAVIOUR_T = ("tests/test_behaviours.py",)
 
 MUTATIONS = [
     # issue 11's list
-    Mutation("d1 and d2 swapped where the pipeline builds the lattice", "dasper/pipeline.py",
-             "    lattice = _lattice_geometry(spec, actuator, d1, d2)\n",
-             "    lattice = _lattice_geometry(spec, actuator, d2, d1)\n",
+    # the pipeline's own lattice now holds placeholders the solve service replaces (a swap
+    # there is an equivalent mutant): the diameters are set in dasper/solve.py's solve
+    Mutation("d1 and d2 swapped where the solve service sets the diameters", "dasper/solve.py",
+             "    geometry = _with_diameters(geometry, d1, d2)\n",
+             "    geometry = _with_diameters(geometry, d2, d1)\n",
              (*OVERRIDE_T, *DESIGN_T)),
     Mutation("a target override drops the spec's whole [target] (issue 11's bug)",
              "dasper/spec.py",
@@ -85,10 +90,11 @@ MUTATIONS = [
              '"self-intersection", PASS if depth <= res.value else FAIL,',
              '"self-intersection", PASS,', CHECKS_T),
     Mutation("watertight check always passes", "cad/checks.py",
-             '"watertight", PASS if bad == 0 else FAIL,', '"watertight", PASS,', CHECKS_T),
+             'return _edge_rule("watertight", c.edge_stats[0],',
+             'return _edge_rule("watertight", 0,', CHECKS_T),
     Mutation("winding check always passes", "cad/checks.py",
-             '"consistent winding", PASS if same_dir == 0 else FAIL,',
-             '"consistent winding", PASS,', CHECKS_T),
+             'return _edge_rule("consistent winding", c.edge_stats[1],',
+             'return _edge_rule("consistent winding", 0,', CHECKS_T),
     Mutation("one-body check accepts several bodies", "cad/checks.py",
              '"one body", PASS if bodies == 1 else FAIL,', '"one body", PASS if bodies >= 1 '
              'else FAIL,', CHECKS_T),
@@ -103,7 +109,8 @@ MUTATIONS = [
              '"stands upright", PASS if margin > 0 else WARN,', '"stands upright", PASS,',
              CHECKS_T),
     Mutation("cups check always passes", "cad/checks.py",
-             '"cups", FAIL if own > lim.value else PASS,', '"cups", PASS,', CHECKS_T),
+             "        status = FAIL if own > lim.value else PASS\n",
+             "        status = PASS\n", CHECKS_T),
     Mutation("cup voxels with the winding sign flipped", "cad/checks.py",
              "sgn = -nz_sign[t_idx]", "sgn = nz_sign[t_idx]", CHECKS_T),
     Mutation("ray hits closer than 0.5 mm ignored", "cad/checks.py",
@@ -156,11 +163,46 @@ MUTATIONS = [
     Mutation("design exits 0 although a check failed", "dasper/pipeline.py",
              'c.get("status") == "fail" for c in design.checks',
              'c.get("status") == "FAIL" for c in design.checks', DESIGN_T),
+    # "Behaviours no test pins": each a wrong number or a wrong file a user would get
+    Mutation("coupon stroke at a strain interpolated from the wrong end", "model/corotational.py",
+             "        return float(s[i - 1] + (s[i] - s[i - 1]) * (strain - e[i - 1]) / "
+             "(e[i] - e[i - 1]))",
+             "        return float(s[i] - (s[i] - s[i - 1]) * (strain - e[i - 1]) / "
+             "(e[i] - e[i - 1]))", BEHAVIOUR_T),
+    Mutation("graded body's elongation leaves out its last zone", "model/profile.py",
+             "        return float(sum(s.elongation_mm for s in self.zone_states))",
+             "        return float(sum(s.elongation_mm for s in self.zone_states[:-1]))",
+             BEHAVIOUR_T),
+    Mutation("plate packer's next row overlaps the one before", "cad/exchange.py",
+             "            x, y, row = gap_mm, y + row + gap_mm, 0.0",
+             "            x, y, row = gap_mm, y + gap_mm, 0.0", BEHAVIOUR_T),
+    Mutation("coupon grip blocks' stiffness in parallel, not in series", "cad/coupon.py",
+             "    k_block = E_Pa * A / L / 2.0", "    k_block = E_Pa * A / L * 2.0", BEHAVIOUR_T),
+    Mutation("stiffness scale: side 2 gets side 1's ratio", "dasper/solve.py",
+             "        return (f1 / c1, f2 / c2)", "        return (f1 / c1, f1 / c1)",
+             BEHAVIOUR_T),
+    Mutation("CAD lattice: calibration diameter offset removed from d1 only",
+             "dasper/calibration_use.py",
+             "d2_mm=nominal_mm(lattice.d2_mm, cal, resin_key))", "d2_mm=lattice.d2_mm)",
+             BEHAVIOUR_T),
+    Mutation("design STL drawn at the solved diameters, not less the calibration's offset",
+             "dasper/pipeline.py",
+             "        mesh = build_lattice(cad_geometry(design.lattice, design.calibration,\n"
+             '                                          design.spec.get("materials", "resin")),'
+             "\n",
+             "        mesh = build_lattice(design.lattice,\n", BEHAVIOUR_T),
+    Mutation("atomic write turned into copy-then-unlink", "cad/exchange.py",
+             "        os.replace(tmp, path)\n",
+             "        shutil.copyfile(tmp, path)\n        os.unlink(tmp)\n", BEHAVIOUR_T),
+    Mutation("calibrated actuation band divides C1 by its factor", "dasper/calibration_use.py",
+             "dataclasses.replace(silicone, C1_Pa=silicone.C1_Pa * c))",
+             "dataclasses.replace(silicone, C1_Pa=silicone.C1_Pa / c))", BEHAVIOUR_T),
 ]
 
 
 def _copy_tree(dest: Path) -> None:
-    files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True,
+    files = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard"],
+                           cwd=ROOT, capture_output=True, text=True,
                            check=True).stdout.splitlines()
     for f in files:
         src = ROOT / f
