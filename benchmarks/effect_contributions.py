@@ -11,7 +11,7 @@ Adds the physics one effect at a time, for DAS-PER A (d1 1.5 / d2 2.0 mm) and B 
 and, to separate them the other way, 2 with the strands' tension and stretch (linear + strands).
 Each row: bend angle (deg, > 0 toward side 1, the softer side here), tip lateral and axial
 (mm), elongation (mm), lateral / elongation, bend radius (mm), the lattice's share of the cap
-load, the largest radial strain (the paper's assumption 1), valid (no warning).
+load, the largest radial strain (the paper's assumption 1), valid (no warning but cautions).
 """
 
 from __future__ import annotations

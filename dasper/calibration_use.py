@@ -156,7 +156,10 @@ def stiffness_band_dict(stiffness_N_per_m: float, cal: Calibration | None, resin
 
 def band_line(name: str, band: dict[str, Any], fmt: str = ".4g") -> str:
     if band["low"] is None:
-        return f"{name}: {format(band['value'], fmt)} {band['unit']} ({band['note']})"
+        # uncalibrated: the test that calibrates is said once, on the resin's own line
+        # (calibration_lines), not again on every prediction
+        note = "uncalibrated: no band" if RESIN_TEST in band["note"] else band["note"]
+        return f"{name}: {format(band['value'], fmt)} {band['unit']} ({note})"
     return (f"{name}: {format(band['value'], fmt)} {band['unit']}, band "
             f"{format(band['low'], fmt)}..{format(band['high'], fmt)} {band['unit']} "
             f"({band['note']})")
@@ -197,8 +200,8 @@ def actuation_bands(simulate: Callable[[Material, Silicone], Any], resin: Materi
 
 def actuation_band_lines(pressures_kPa: list[float], bands: list[dict[str, list[float]]] | None,
                          cal: Calibration | None) -> list[str]:
-    if cal is None:
-        return ["band: uncalibrated prediction (no band); " + RESIN_TEST]
+    if cal is None:  # the test that calibrates is on the resin's line (calibration_lines)
+        return ["band: uncalibrated prediction (no band)"]
     if bands is None:
         return [f"band: {cal.source} carries no band (one coupon / one cylinder)"]
     lines = [f"band over the calibration ({cal.source}: resin modulus and C1 at their "

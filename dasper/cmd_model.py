@@ -42,7 +42,7 @@ from dasper.spec import DEFAULT_PRESSURES_KPA
 from model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
 from model.constants import DEFAULT_SILICONE, PAPER, SILICONES
 from model.geometry import Actuator
-from model.states import CAUTION_PREFIXES
+from model.states import CAUTION_PREFIXES, group_warnings, model_state
 
 #: library parameter names -> the CLI option that sets them, for one-line error messages
 OPTION_OF = {
@@ -185,9 +185,9 @@ def state_lines(states) -> list[str]:
             f" {s.max_strain:10.3f} {'yes' if s.converged else 'NO':>5} {s.residual:9.1e}"
             f" {s.lattice_share:9.3f} {max(s.strand_strain):10.4f} {max(s.radial_strain):7.4f}"
         )
-    for s in states:
-        for w in s.warnings:
-            lines.append(f"warning: {s.pressure_kPa:g} kPa: {w}")
+    # each caution once, grouped by kind over the pressures (the table has the values); the
+    # invalid states go to stderr, one line per kind (`simulate`)
+    lines += [f"caution: {g.line()}" for g in group_warnings(states) if not g.invalid]
     return lines
 
 
@@ -251,7 +251,8 @@ def annotate_simulation(result: dict[str, Any], lines: list[str], s: Solution,
               "pull (nonlinear frame, dasper coupon), not the small-strain stiffness.")
 @diameter_options(None, None,
                   d1_help="Keep d1 fixed (mm); with a bend angle or radius target d2 is found.",
-                  d2_help="Keep d2 fixed (mm; default the paper's 2.0 for one bending target).")
+                  d2_help="Keep d2 fixed (mm; default the paper's 2.0 for one bending target).",
+                  printed=False)
 @actuator_options
 @model_options
 @calibration_option
@@ -356,7 +357,7 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
 @click.command()
 @diameter_options(None, None, d1_help="Strand diameter of side 1 (x > 0), mm.",
                   d2_help="Strand diameter of side 2 (x < 0), mm. Default: d1 (symmetric).",
-                  d1_required=True)
+                  d1_required=True, printed=False)
 @click.option("--plot", "plot_path", default=None, metavar="FILE.png",
               help="Draw the shapes at the chosen pressures, to scale, with the undeformed "
               "robot (default: the spec's [simulation].pressures_kPa, 0..80 kPa in 10 kPa "
@@ -399,6 +400,8 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
         with writing(plot_path):
             plot_shapes(res.states, solution.actuator, plot_path)
         result["plot"] = plot_path
+    # whether every state is valid, and each kind of warning once (machine-readable)
+    result["model_state"] = model_state(res.states)
     lines = [*stiffness_lines(result), *state_lines(res.states)]
     # the design's own cautions (a state's are printed with its pressure above)
     lines += [f"caution: {w}" for w in res.warnings if w.startswith(CAUTION_PREFIXES)]
@@ -408,8 +411,11 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
         lines.append(f"wrote {plot_path}")
     emit(result, as_json, lines)
     # a physically invalid state is an answer the model does not stand behind: say so in the
-    # exit code too (the states are printed all the same); a caution does not invalidate
-    return None if all(s.valid for s in res.states) else EXIT_CHECK_FAILED
+    # exit code too, and on stderr one line per kind (the states are printed all the same); a
+    # caution does not invalidate
+    for group in result["model_state"]["invalid"]:
+        click.echo(f"invalid: {group['text']}", err=True)
+    return None if result["model_state"]["valid"] else EXIT_CHECK_FAILED
 
 
 COMMANDS = [solve, simulate]

@@ -96,6 +96,7 @@ def report_dict(design: Design) -> dict[str, Any]:
         "states": states,
         "checks": design.checks,
         "notes": design.notes,
+        "model_state": model_state(design),
         "timings_s": design.timings_s,
         "versions": versions(),
     }
@@ -111,6 +112,33 @@ def report_dict(design: Design) -> dict[str, Any]:
 
     data["calibration"] = design_section(design)
     return finite_json(data)
+
+
+def graded_zones(design: Design) -> list[tuple[str, float, float]]:
+    """(name, d1, d2) of each zone of a graded lattice; [] for a uniform one."""
+    prof = design.profile
+    if prof is None or prof.length is None:
+        return []
+    return [(z.name, z.d1_mm, z.d2_mm) for z in prof.length.zones]
+
+
+def warning_groups(design: Design) -> list[Any]:
+    """Every kind of warning of the design's actuation states, each once, in order of first
+    appearance (model.states.WarningGroup)."""
+    if design.actuation is None:
+        return []
+    from model.states import group_warnings
+
+    return group_warnings(design.actuation.states)
+
+
+def model_state(design: Design) -> dict[str, Any]:
+    """report.json's "model_state": `valid` false when an actuation state is invalid (far
+    outside what the model describes: exit code 1), and each kind of warning once, the
+    invalidating ones and the cautions apart (model.states.model_state)."""
+    from model.states import model_state as of_states
+
+    return of_states(design.actuation.states if design.actuation is not None else ())
 
 
 def write_json(path: Path, data: dict[str, Any]) -> None:

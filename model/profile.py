@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from model import actuation
 from model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, MAX_PRESSURE_KPA, Material, Silicone
 from model.geometry import Actuator, alpha_for_length_deg, printable_diameter_range_mm
+from model.states import invalidating
 from model.stiffness import UnreachableTarget
 
 #: a profile point or a zone is met when its angle is within this of the target [choice]:
@@ -84,6 +85,27 @@ def piece_actuator(actuator: Actuator, length_mm: float) -> Actuator:
     alpha = actuator.lattice.alpha_deg
     return dataclasses.replace(actuator, L_mm=float(length_mm), alpha_deg=alpha,
                                cap_mm=min(actuator.cap_mm, 0.5 * float(length_mm)))
+
+
+def design_diameter_range_mm(radius_mm: float, alpha_deg: float) -> tuple[float, float]:
+    """The diameters a profile searches: printable (model.geometry) and inside the reduced
+    law's table, which the forward model uses. Raises LawRangeError when the lattice's angle
+    is outside the table or no printable strand's fill is inside it."""
+    from model.reduced_law import LawRangeError, law_diameter_range_mm, law_range
+
+    a_lo, a_hi = law_range("alpha_deg")
+    if not a_lo <= alpha_deg <= a_hi:
+        raise LawRangeError(f"alpha_deg must be in the reduced law's range {a_lo:g}..{a_hi:g} "
+                            f"deg (got {alpha_deg:g})", "alpha_deg", alpha_deg, a_lo, a_hi)
+    lo, hi = printable_diameter_range_mm(radius_mm, alpha_deg)
+    law_lo, law_hi = law_diameter_range_mm(radius_mm, alpha_deg)
+    if law_hi <= lo or law_lo >= hi:
+        u_lo, u_hi = law_range("fill")
+        d_near = lo if law_hi <= lo else hi
+        raise LawRangeError(f"the reduced law covers strands of {law_lo:.3g}..{law_hi:.3g} mm "
+                            f"here, none printable ({lo:g}..{hi:.3g} mm)", "fill",
+                            d_near * u_lo / law_lo, u_lo, u_hi)
+    return max(lo, law_lo), min(hi, law_hi)
 
 
 def _check_pressure(name: str, p: float) -> float:
@@ -233,7 +255,7 @@ def fit_pressure_profile(
     pressures = sorted({p.pressure_kPa for p in pts})
     if len(pressures) != len(pts):
         raise ValueError("profile points must have distinct pressures (got a repeated one)")
-    dmin, dmax = d_range_mm or printable_diameter_range_mm(
+    dmin, dmax = d_range_mm or design_diameter_range_mm(
         forward.actuator.lattice.radius_mm, forward.actuator.lattice.alpha_deg)
     terms = [(p, q, t, w) for p in pts for (q, t, w) in p.terms()]
     tol = {q: (tolerance_deg if q.endswith("_deg") else tolerance_mm) for _, q, _, _ in terms}
@@ -276,7 +298,7 @@ def fit_pressure_profile(
         s = bad_states[0]
         invalid_note = (f"; the closer fit d1 {pair(x[0], x[1])[0]:.3g} mm, d2 "
                         f"{pair(x[0], x[1])[1]:.3g} mm is physically invalid at "
-                        f"{s.pressure_kPa:g} kPa: {s.warnings[0]}")
+                        f"{s.pressure_kPa:g} kPa: {invalidating(s)[0]}")
         lo_t, hi_t = 0.0, 1.0
         for _ in range(BISECTIONS):
             t = 0.5 * (lo_t + hi_t)
@@ -490,6 +512,25 @@ def _valid_path_values(state_at: Callable[[float], Any], ts: NDArray, sts: Seque
     return vals
 
 
+def _just_beyond_reach(state_at: Callable[[float], Any], ts: NDArray, sts: Sequence
+                       ) -> Any | None:
+    """The first invalid state past the valid/invalid change nearest the base design (t = 0),
+    refined by bisection: what ends the reach there. None if every state is valid."""
+    changes = [k for k in range(len(ts) - 1) if sts[k].valid != sts[k + 1].valid]
+    if not changes:
+        bad = [s for s in sts if not s.valid]
+        return bad[0] if bad else None
+    k = min(changes, key=lambda k: abs(ts[k] + ts[k + 1]))
+    good, bad_t = (ts[k], ts[k + 1]) if sts[k].valid else (ts[k + 1], ts[k])
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (good + bad_t)
+        if state_at(mid).valid:
+            good = mid
+        else:
+            bad_t = mid
+    return state_at(bad_t)
+
+
 def zone_reach_deg(forward: ForwardModel, pressure_kPa: float, length_mm: float,
                    base_diameter_mm: float, d_range_mm: tuple[float, float] | None = None
                    ) -> tuple[float, float]:
@@ -497,7 +538,7 @@ def zone_reach_deg(forward: ForwardModel, pressure_kPa: float, length_mm: float,
     along the zone inverse's diameter path: (most toward side 2, most toward side 1) over
     its valid states, up to where a state turns invalid; (nan, nan) if none is valid."""
     act = forward.actuator
-    dmin, dmax = d_range_mm or printable_diameter_range_mm(act.Ris_mm, act.lattice.alpha_deg)
+    dmin, dmax = d_range_mm or design_diameter_range_mm(act.Ris_mm, act.lattice.alpha_deg)
 
     def state_at(t: float) -> Any:
         return forward.states(*_path_diameters(t, base_diameter_mm, dmin, dmax),
@@ -532,7 +573,6 @@ def _solve_zone(zone: Zone, name: str, length: float, forward: ForwardModel, P: 
         ts = np.linspace(-2.0, 2.0, 2 * PATH_POINTS - 1)
         sts = [state(*_path_diameters(t, base, dmin, dmax)) for t in ts]
         f = np.array([_zone_value(zone, s) - target for s in sts])
-        ok = np.array([s.valid for s in sts])
         # every crossing of the target, nearest the base design first; the first whose
         # state is valid is the answer (validity can change between samples, so it is
         # checked at the root, not at the bracket's ends)
@@ -550,7 +590,7 @@ def _solve_zone(zone: Zone, name: str, length: float, forward: ForwardModel, P: 
             s = state(*_path_diameters(invalid_root, base, dmin, dmax))
             raise ProfileUnreachable(
                 f"{name}: {zone.describe()} at {P:g} kPa is reached only by a physically "
-                f"invalid state: {'; '.join(s.warnings)}")
+                f"invalid state: {'; '.join(invalidating(s))}")
         if root is None:
             vals = _valid_path_values(lambda t: state(*_path_diameters(t, base, dmin, dmax)),
                                       ts, sts, lambda s: _zone_value(zone, s))
@@ -558,8 +598,9 @@ def _solve_zone(zone: Zone, name: str, length: float, forward: ForwardModel, P: 
             what = "bend angle" if zone.bend_angle_deg is not None else "curvature"
             reach = (f"{what} {min(vals):.4g}..{max(vals):.4g} {unit} (> 0 toward side 1)"
                      if vals else "no valid state")
-            invalid = [s for s, v in zip(sts, ok, strict=True) if not v]
-            note = f"; beyond it: {invalid[0].warnings[0]}" if invalid else ""
+            beyond = _just_beyond_reach(
+                lambda t: state(*_path_diameters(t, base, dmin, dmax)), ts, sts)
+            note = f"; beyond it: {invalidating(beyond)[0]}" if beyond is not None else ""
             raise ProfileUnreachable(
                 f"{name}: {zone.describe()} at {P:g} kPa is out of reach: a piece "
                 f"{length:.4g} mm long with printable d {dmin:g}..{dmax:g} mm (base "
@@ -603,7 +644,7 @@ def _solve_zone(zone: Zone, name: str, length: float, forward: ForwardModel, P: 
     s = state(d1, d2)
     if not s.valid:
         raise ProfileUnreachable(f"{name}: {zone.describe()} at {P:g} kPa is reached only by a "
-                                 f"physically invalid state: {'; '.join(s.warnings)}")
+                                 f"physically invalid state: {'; '.join(invalidating(s))}")
     return float(d1), float(d2), s
 
 
@@ -720,12 +761,21 @@ class BodyState:
                      for w in s.warnings)
 
     @property
+    def findings(self) -> tuple:
+        """The zones' warnings as data (model.states.StateWarning), each naming its zone."""
+        return tuple(dataclasses.replace(f, where=n, text=f"{n}: {f.text}")
+                     for n, s in zip(self.zone_names, self.zone_states, strict=True)
+                     for f in s.findings)
+
+    @property
     def converged(self) -> bool:
         return all(s.converged for s in self.zone_states)
 
     @property
     def valid(self) -> bool:
-        return not self.warnings
+        """Every zone's state valid (a caution, such as a mild radial strain, is not a
+        refusal: model.states.ActuationState.valid)."""
+        return all(s.valid for s in self.zone_states)
 
     def to_dict(self) -> dict[str, Any]:
         tip = self.tip_mm
@@ -739,6 +789,7 @@ class BodyState:
                 "converged": self.converged,
                 "residual": max(float(s.residual) for s in self.zone_states),
                 "warnings": list(self.warnings),
+                "valid": self.valid,
                 "zones": [{"name": n, "bend_angle_deg": float(s.bend_angle_signed_deg),
                            "elongation_mm": float(s.elongation_mm)}
                           for n, s in zip(self.zone_names, self.zone_states, strict=True)]}
@@ -877,7 +928,7 @@ def design_zones(
         raise ValueError("zones must hold at least one zone (got none)")
     names = [z.name or f"zone {i + 1}" for i, z in enumerate(zones)]
     layout = zone_layout([z.length_mm for z in zones], forward.actuator, names)
-    dmin, dmax = printable_diameter_range_mm(forward.actuator.Ris_mm, layout.alpha_used_deg)
+    dmin, dmax = design_diameter_range_mm(forward.actuator.Ris_mm, layout.alpha_used_deg)
     base = float(forward.actuator.d2_mm if base_diameter_mm is None else base_diameter_mm)
     if not (math.isfinite(base) and dmin <= base <= dmax):
         raise ValueError(f"base_diameter_mm must be a printable diameter in {dmin:g}..{dmax:.3g} "
@@ -955,7 +1006,7 @@ def design_centreline(
     tgt = _resample(prof.target, CENTRELINE_SAMPLES * len(prof.zones))
     fwd, P = prof.forward, prof.pressure_kPa
     lengths = [z.length_mm for z in prof.zones]
-    dmin, dmax = printable_diameter_range_mm(fwd.actuator.Ris_mm, lay.alpha_used_deg)
+    dmin, dmax = design_diameter_range_mm(fwd.actuator.Ris_mm, lay.alpha_used_deg)
 
     def states(x: NDArray) -> list:
         return [fwd.states(x[2 * k], x[2 * k + 1], [P], L)[0] for k, L in enumerate(lengths)]
@@ -985,7 +1036,7 @@ def design_centreline(
         # deviation says how far that is from the target
         if progress:
             bad = next(s for s in st if not s.valid)
-            progress(f"centreline shape: its best design is invalid ({bad.warnings[0]}); the "
+            progress(f"centreline shape: its best design is invalid ({invalidating(bad)[0]}); the "
                      "bends-only design is kept")
         return prof
     out = [dataclasses.replace(z, d1_mm=float(sol.x[2 * k]), d2_mm=float(sol.x[2 * k + 1]),

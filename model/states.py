@@ -1,7 +1,9 @@
 """What a solved state means: the shape (bend, elongation, tip), the strains, the warnings that
 make a state physically invalid, and the state and sweep records simulate returns.
 
-A state is valid when it carries no warning but a caution (`CAUTION_PREFIXES`).
+A state is valid when it carries no warning but a caution (`StateWarning.invalid` False): a
+caution is a mild step past an assumption, an invalid state is one far outside what the model
+describes (docs/model.md sec. 6, sec. 8.3).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from model.balance import (
 from model.constants import MAX_PRESSURE_KPA, MIN_SIDE_STRETCH
 from model.geometry import Actuator
 from model.silicone import KPA_TO_MPA
-from model.strands import MAX_RADIAL_STRAIN
+from model.strands import INVALID_RADIAL_STRAIN, MAX_RADIAL_STRAIN
 
 
 def shape_quantities(a: NDArray, b: NDArray, L: float) -> dict[str, NDArray]:
@@ -114,36 +116,158 @@ def _law_range(m: ActuationModel) -> tuple[float, float]:
     return (m.law1.lo, m.law1.hi)
 
 
-def _state_warnings(
+@dataclass(frozen=True)
+class StateWarning:
+    """One warning of one state, as data: `text` is what the state's `warnings` hold; `kind`
+    (without the state's value) and `where` (a zone's name, or "") group the same warning over
+    pressures (`group_warnings`). `invalid` False: a caution, the state stays valid."""
+
+    kind: str  # e.g. "radial strain of the strands above 0.05"
+    value: float  # the state's value of the checked quantity
+    text: str
+    invalid: bool = True
+    reason: str = ""  # why it matters ("" when the kind says it all)
+    lowest: bool = False  # a lower limit: a group's extreme is its smallest value
+    where: str = ""
+
+
+#: the reason a state's strands past INVALID_RADIAL_STRAIN make it invalid (docs/model.md sec. 6)
+INVALID_RADIAL_REASON = ("far outside the model: the section the pressure acts on has doubled "
+                         "its area while the model holds it at its reference radius, and the "
+                         "hoop load on the grown cavity would stretch the strands to their "
+                         "break (the paper's assumption 1 fails far)")
+
+
+def state_warnings(
     m: ActuationModel, pressure_kPa: float, converged: bool, residual: float,
     lam1: float, lam2: float, max_strain: float, resin_strain: float,
     radial: float = 0.0, law_stretch: tuple[float, float] = (1.0, 1.0),
-) -> list[str]:
-    w: list[str] = []
+) -> list[StateWarning]:
+    """Every warning of one state, invalidating ones and cautions, in a fixed order."""
+    w: list[StateWarning] = []
     if not converged:
-        w.append(f"not converged (relative residual {residual:.2g}): the state is not an answer")
+        w.append(StateWarning(
+            "not converged", residual,
+            f"not converged (relative residual {residual:.2g}): the state is not an answer",
+            reason="the state is not an answer"))
     inner = min(lam1, lam2)
     if inner < MIN_SIDE_STRETCH.value:
-        w.append(f"inner-side stretch {inner:.3g} is below {MIN_SIDE_STRETCH.value:g}: the body "
-                 "would buckle rather than shorten evenly (constant curvature fails)")
+        why = "the body would buckle rather than shorten evenly (constant curvature fails)"
+        w.append(StateWarning(
+            f"inner-side stretch below {MIN_SIDE_STRETCH.value:g}", inner,
+            f"inner-side stretch {inner:.3g} is below {MIN_SIDE_STRETCH.value:g}: {why}",
+            reason=why, lowest=True))
     if max_strain > m.silicone.elongation_at_break:
-        w.append(f"silicone strain {max_strain:.3g} is past its elongation at break "
-                 f"{m.silicone.elongation_at_break:g}")
+        w.append(StateWarning(
+            f"silicone strain past its elongation at break {m.silicone.elongation_at_break:g}",
+            max_strain, f"silicone strain {max_strain:.3g} is past its elongation at break "
+            f"{m.silicone.elongation_at_break:g}"))
     if resin_strain > m.resin.elongation_at_break:
-        w.append(f"resin strain {resin_strain:.3g} (strand tension + bending) is past its "
-                 f"elongation at break {m.resin.elongation_at_break:g}")
-    if radial > MAX_RADIAL_STRAIN.value:
-        w.append(f"radial strain {radial:.3g} of the strands is above "
-                 f"{MAX_RADIAL_STRAIN.value:g}: the hoop tension stretches them so far that "
-                 "they bulge between the joints (the paper's assumption 1 fails)")
+        w.append(StateWarning(
+            "resin strain (strand tension + bending) past its elongation at break "
+            f"{m.resin.elongation_at_break:g}", resin_strain,
+            f"resin strain {resin_strain:.3g} (strand tension + bending) is past its "
+            f"elongation at break {m.resin.elongation_at_break:g}"))
+    if radial > INVALID_RADIAL_STRAIN.value:
+        limit = f"{INVALID_RADIAL_STRAIN.value:.3g}"
+        w.append(StateWarning(
+            f"radial strain of the strands above {limit}", radial,
+            f"radial strain {radial:.3g} of the strands is above {limit}, "
+            f"{INVALID_RADIAL_REASON}", reason=INVALID_RADIAL_REASON))
+    elif radial > MAX_RADIAL_STRAIN.value:
+        why = ("the hoop tension stretches them so far that they bulge between the joints "
+               "(the paper's assumption 1 fails)")
+        w.append(StateWarning(
+            f"radial strain of the strands above {MAX_RADIAL_STRAIN.value:g}", radial,
+            f"radial strain {radial:.3g} of the strands is above "
+            f"{MAX_RADIAL_STRAIN.value:g}: {why}", invalid=False, reason=why))
     lo, hi = _law_range(m)
     if law_stretch[0] < lo - 1e-9 or law_stretch[1] > hi + 1e-9:
-        w.append(f"a half's flexure stretch {law_stretch[0]:.3g}..{law_stretch[1]:.3g} leaves "
-                 f"the reduced law's range {lo:g}..{hi:g} (extrapolated linearly)")
+        below = law_stretch[0] < lo - 1e-9
+        w.append(StateWarning(
+            f"a half's flexure stretch outside the reduced law's range {lo:g}..{hi:g}",
+            law_stretch[0] if below else law_stretch[1],
+            f"a half's flexure stretch {law_stretch[0]:.3g}..{law_stretch[1]:.3g} leaves "
+            f"the reduced law's range {lo:g}..{hi:g} (extrapolated linearly)",
+            reason="extrapolated linearly", lowest=below))
     if pressure_kPa > MAX_PRESSURE_KPA.value:
-        w.append(f"pressure {pressure_kPa:g} kPa is above the model's stated limit "
-                 f"{MAX_PRESSURE_KPA.value:g} kPa")
+        w.append(StateWarning(
+            f"pressure above the model's stated limit {MAX_PRESSURE_KPA.value:g} kPa",
+            pressure_kPa, f"pressure {pressure_kPa:g} kPa is above the model's stated limit "
+            f"{MAX_PRESSURE_KPA.value:g} kPa"))
     return w
+
+
+def invalidating(state: Any) -> list[str]:
+    """The warnings that make `state` invalid (its cautions left out): what a refusal names."""
+    found = getattr(state, "findings", ())
+    if len(found) != len(state.warnings):
+        return list(state.warnings)
+    return [f.text for f in found if f.invalid]
+
+
+@dataclass(frozen=True)
+class WarningGroup:
+    """One kind of warning over the pressures where a sweep's states carry it."""
+
+    kind: str
+    where: str
+    invalid: bool
+    reason: str
+    pressures_kPa: tuple[float, ...]
+    extreme: float  # the largest value (the smallest for a lower limit)
+    lowest: bool = False
+
+    @property
+    def count(self) -> int:
+        return len(self.pressures_kPa)
+
+    def line(self) -> str:
+        """One line: "radial strain of the strands above 0.05 at 2 pressures (70..80 kPa, up to
+        0.0699): the hoop tension ..."."""
+        p = self.pressures_kPa
+        lo, hi = min(p), max(p)
+        at = f"{lo:g} kPa" if lo == hi else f"{lo:g}..{hi:g} kPa"
+        extreme = f"{'down' if self.lowest else 'up'} to {self.extreme:.3g}" if len(p) > 1 \
+            else f"{self.extreme:.3g}"
+        head = f"{self.where}: " if self.where else ""
+        tail = f": {self.reason}" if self.reason else ""
+        return (f"{head}{self.kind} at {len(p)} pressure{'s' if len(p) != 1 else ''} "
+                f"({at}, {extreme}){tail}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "zone": self.where or None, "invalid": self.invalid,
+                "count": self.count, "pressures_kPa": list(self.pressures_kPa),
+                "extreme": self.extreme, "reason": self.reason, "text": self.line()}
+
+
+def model_state(states: Any) -> dict[str, Any]:
+    """The JSON of a sweep's validity (`dasper simulate --json`, report.json): `valid` false
+    when a state is invalid, and each kind of warning once, invalidating ones and cautions
+    apart."""
+    states = tuple(states)
+    groups = group_warnings(states)
+    invalid = [g.to_dict() for g in groups if g.invalid]
+    return {"valid": all(st.valid for st in states), "invalid": invalid,
+            "cautions": [g.to_dict() for g in groups if not g.invalid]}
+
+
+def group_warnings(states: Any) -> list[WarningGroup]:
+    """The warnings of a sweep's states, one group per (zone, kind), in order of first
+    appearance: what a report prints once instead of once per pressure. `states` hold
+    `pressure_kPa` and `findings` (ActuationState, or a graded body's state)."""
+    groups: dict[tuple[str, str, bool], list[tuple[float, StateWarning]]] = {}
+    for st in states:
+        for f in st.findings:
+            groups.setdefault((f.where, f.kind, f.invalid), []).append((st.pressure_kPa, f))
+    out = []
+    for (where, kind, invalid), rows in groups.items():
+        first = rows[0][1]
+        values = [f.value for _, f in rows]
+        out.append(WarningGroup(kind, where, invalid, first.reason,
+                                tuple(p for p, _ in rows),
+                                min(values) if first.lowest else max(values), first.lowest))
+    return out
 
 
 #: the reduced law's strand fill u = d / ((pi/2) R sin alpha) below which its error against
@@ -169,9 +293,11 @@ def reduced_law_cautions(m: ActuationModel) -> list[str]:
     return out
 
 
-#: Warnings that caution rather than invalidate (ActuationState.valid): the radial-strain check
-#: of the paper's assumption 1.
-CAUTION_PREFIXES = ("radial strain", "reduced law accuracy")
+#: A design's own warnings (ActuationResult.warnings, not a state's) that caution rather than
+#: invalidate: the reduced law's accuracy on thin strands. A state's cautions are the
+#: StateWarnings with `invalid` False (the strands' radial strain above MAX_RADIAL_STRAIN and
+#: up to INVALID_RADIAL_STRAIN).
+CAUTION_PREFIXES = ("reduced law accuracy",)
 
 
 def validity(m: ActuationModel, P: NDArray, d: dict[str, NDArray]) -> NDArray:
@@ -182,6 +308,7 @@ def validity(m: ActuationModel, P: NDArray, d: dict[str, NDArray]) -> NDArray:
         & (np.minimum(d["side_stretch_1"], d["side_stretch_2"]) >= MIN_SIDE_STRETCH.value)
         & (d["max_strain"] <= m.silicone.elongation_at_break)
         & (d["resin_strain"] <= m.resin.elongation_at_break)
+        & (d["radial_strain"] <= INVALID_RADIAL_STRAIN.value)
         & (d["min_law_stretch"] >= lo - 1e-9) & (d["max_law_stretch"] <= hi + 1e-9)
         & (P <= MAX_PRESSURE_KPA.value)
     )
@@ -215,17 +342,24 @@ class ActuationState:
     strand_tension_N: tuple[float, float] = (0.0, 0.0)  # hoop tension of a strand, per side
     strand_strain: tuple[float, float] = (0.0, 0.0)  # its stretch under that tension
     radial_strain: tuple[float, float] = (0.0, 0.0)  # the strands' bulge, per side (A1 check)
+    #: the warnings as data (`warnings` holds their text); not part of the state's value
+    findings: tuple[StateWarning, ...] = field(default=(), compare=False, repr=False)
 
     @property
     def valid(self) -> bool:
         """No warning that makes the state physically invalid. A caution (the strands' radial
-        strain above its limit: the paper's assumption 1 checked) stays in `warnings` and in
-        every output, but it says the model is less sure there, not that the robot fails: the
-        paper's own robots run at 80 kPa with radial strain above the limit by this model."""
-        return not [w for w in self.warnings if not w.startswith(CAUTION_PREFIXES)]
+        strain above MAX_RADIAL_STRAIN, up to INVALID_RADIAL_STRAIN: the paper's assumption 1
+        stepped past) stays in `warnings` and in every output, but it says the model is less
+        sure there, not that it fails: the paper's own robots run at 80 kPa with radial strain
+        above 0.05 by this model. A warning without its data counts as invalidating."""
+        if len(self.findings) != len(self.warnings):
+            return not self.warnings
+        return not any(f.invalid for f in self.findings)
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
+        del d["findings"]
+        d["valid"] = self.valid
         d["tip_mm"] = list(self.tip_mm)
         d["side_stretch"] = list(self.side_stretch)
         d["warnings"] = list(self.warnings)
@@ -265,6 +399,10 @@ def states_from(m: ActuationModel, p: NDArray, sol: dict[str, NDArray]) -> list[
         res = float(sol["residual"][j])
         lam1, lam2 = float(st["side_stretch_1"][j]), float(st["side_stretch_2"][j])
         radius = float(shp["bend_radius_mm"][j])
+        found = state_warnings(
+            m, float(P), conv, res, lam1, lam2, float(st["max_strain"][j]),
+            float(st["resin_strain"][j]), float(st["radial_strain"][j]),
+            (float(st["min_law_stretch"][j]), float(st["max_law_stretch"][j])))
 
         def pair(key: str, j: int = j) -> tuple[float, float]:
             return (float(st[key + "_1"][j]), float(st[key + "_2"][j]))
@@ -285,14 +423,12 @@ def states_from(m: ActuationModel, p: NDArray, sol: dict[str, NDArray]) -> list[
             converged=conv,
             residual=res,
             iterations=int(sol["iterations"][j]),
-            warnings=tuple(_state_warnings(
-                m, float(P), conv, res, lam1, lam2, float(st["max_strain"][j]),
-                float(st["resin_strain"][j]), float(st["radial_strain"][j]),
-                (float(st["min_law_stretch"][j]), float(st["max_law_stretch"][j])))),
+            warnings=tuple(f.text for f in found),
             lattice_share=float(st["lattice_share"][j]),
             strand_tension_N=pair("strand_tension_N"),
             strand_strain=pair("strand_strain"),
             radial_strain=pair("radial_strain"),
+            findings=tuple(found),
         ))
     return states
 

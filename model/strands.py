@@ -25,6 +25,21 @@ MAX_RADIAL_STRAIN = Limit(
     "'little to no observable ballooning' (Sec. V) and assumes the radial strain small (A1)"
 )
 
+#: Past this radial strain a state is invalid, not merely cautioned: the model is far outside
+#: what it describes. It holds the silicone and the cavity at their reference radius (A1) while
+#: the strands say the lattice's radius has grown by r; the terms it leaves out grow with r. At
+#: r = sqrt(2) - 1 the section the pressure acts on has doubled its area, so the cap force the
+#: model leaves out on that side, ((1 + r)^2 - 1) of the one it keeps, equals it; and the hoop
+#: load on the grown cavity (at least 1 + r times p ri) stretches the strands by as much again,
+#: from the model's ~0.41 to ~0.59, the Formlabs Flexible Resin's 60 % elongation at break.
+#: docs/model.md sec. 6 ("Assumption 1 as a checked output") argues it.
+INVALID_RADIAL_STRAIN = Limit(
+    math.sqrt(2.0) - 1.0, "-", "[choice] sqrt(2) - 1 = 0.414: the lattice's section has "
+    "doubled its area (the cap force the model leaves out equals the one it keeps) and the "
+    "hoop load on the grown cavity would stretch the strands to the Flexible Resin's 60 % "
+    "elongation at break"
+)
+
 
 def strand_angle_rad(stretch: ArrayLike, alpha_deg: float) -> NDArray:
     """Current strand angle to the horizontal when the half is stretched by `stretch` with its

@@ -253,12 +253,15 @@ def run(*args):
 def test_cli_simulate_table_json_and_plot(tmp_path):
     import json
     res = run("simulate", "--d1", "1.0", "--d2", "2.0", "--pressure-kpa", "0:80:10")
-    # DAS-PER B: the 1 mm strands' hoop stretch bulges them past the stated limit from 30 kPa
-    # on (the paper's assumption 1 fails in the model): printed as warnings; a caution, so
-    # exit 0 (docs/model.md sec. 6, "Assumption 1 as a checked output")
+    # DAS-PER B: the 1 mm strands' hoop stretch bulges them past the stated 5 % from 30 kPa
+    # on (the paper's assumption 1 fails in the model), up to 0.191 at 80 kPa: well below the
+    # invalid threshold (0.414), so a caution, printed once for all its pressures, and exit 0
+    # (docs/model.md sec. 6, "Assumption 1 as a checked output")
     assert res.exit_code == 0, res.output
-    assert "warning: 80 kPa: radial strain" in res.stdout
-    assert "warning: 20 kPa" not in res.stdout
+    assert res.stdout.count("radial strain") == 1
+    assert ("caution: radial strain of the strands above 0.05 at 6 pressures (30..80 kPa, up "
+            "to 0.191): the hoop tension") in res.stdout
+    assert "invalid" not in res.stderr
     rows = [ln for ln in res.stdout.splitlines() if ln[:6].strip().replace(".", "").isdigit()]
     assert [float(r.split()[0]) for r in rows] == list(PAPER_PRESSURES_KPA)
     plot = tmp_path / "b.png"
@@ -290,7 +293,10 @@ def test_cli_simulate_invalid_state_warns_and_exits_1(monkeypatch):
     monkeypatch.setitem(spec.RANGES, "pressure_kPa", wider)
     res = run("simulate", "--d1", "1.0", "--d2", "2.0", "--pressure-kpa", "130")
     assert res.exit_code == 1
-    assert "warning: 130 kPa: pressure 130 kPa is above" in res.stdout
+    # named on stderr, one line per kind of invalid state
+    assert ("invalid: pressure above the model's stated limit 120 kPa at 1 pressure (130 kPa, "
+            "130)") in res.stderr.splitlines()
+    assert "invalid" not in res.stdout
 
 
 def test_cli_solve_bending_targets():

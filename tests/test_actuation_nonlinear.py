@@ -16,7 +16,7 @@ from model.balance import balance, half_terms, lattice_force_moment
 from model.equilibrium import RESIDUAL_TOL
 from model.geometry import Actuator
 from model.silicone import section_force_moment_quadrature
-from model.strands import MAX_RADIAL_STRAIN, strand_tension_N
+from model.strands import INVALID_RADIAL_STRAIN, MAX_RADIAL_STRAIN, strand_tension_N
 
 FEW = settings(max_examples=10, deadline=None)
 
@@ -158,12 +158,17 @@ def test_strand_fixed_point_converges_on_thin_strands_at_high_pressure():
 
 
 def test_radial_strain_warning_trips_and_stays_quiet():
+    # past INVALID_RADIAL_STRAIN: an invalid state, not a caution
     thin = simulate(act(0.6, 0.6), [80.0]).states[0]
-    assert max(thin.radial_strain) > MAX_RADIAL_STRAIN.value
-    assert any("radial strain" in w and "assumption 1" in w for w in thin.warnings)
-    # a caution, not an invalid state: valid follows the other warnings alone
-    others = [w for w in thin.warnings if not w.startswith("radial strain")]
-    assert thin.valid == (not others)
+    assert max(thin.radial_strain) > INVALID_RADIAL_STRAIN.value
+    assert any(w.startswith("radial strain") and "far outside the model" in w
+               for w in thin.warnings) and not thin.valid
+    # between the two limits: a caution, valid follows the other warnings alone
+    mild = simulate(act(1.0, 2.0), [80.0]).states[0]
+    assert MAX_RADIAL_STRAIN.value < max(mild.radial_strain) < INVALID_RADIAL_STRAIN.value
+    assert any("radial strain" in w and "assumption 1" in w for w in mild.warnings)
+    others = [w for w in mild.warnings if not w.startswith("radial strain")]
+    assert mild.valid == (not others) and mild.valid
     low = simulate(act(2.0, 2.0), [10.0]).states[0]
     assert max(low.radial_strain) < MAX_RADIAL_STRAIN.value and low.valid
 

@@ -120,6 +120,19 @@ def test_hook_design_writes_a_graded_lattice_of_the_solved_zones(tmp_path):
     assert {"centreline.png", "actuation.png", "internal_structure.stl"} <= set(report["files"])
     md = (out / "report.md").read_text()
     assert "## Bending profile" in md and "| distal |" in md and "tip error" in md
+    # a graded design is summarised by its zones' diameters, not each side's largest
+    (prox, dist) = prof["zones"]
+    assert res.stdout.splitlines()[0].startswith(
+        f"hook: graded, 2 zones: proximal d1 {prox['d1_mm']:.4g}, d2 {prox['d2_mm']:.4g} mm; "
+        f"distal d1 {dist['d1_mm']:.4g}, d2 {dist['d2_mm']:.4g} mm; stiffness")
+    assert dist["d2_mm"] < 1.0 and f"d2 {report['solved']['d2_mm']:.4g} mm," not in res.stdout
+    assert (f"| strand diameter side 2 (x < 0), d2 | graded: proximal {prox['d2_mm']:.4g}, "
+            f"distal {dist['d2_mm']:.4g} mm (largest 2 mm) |") in md
+    # the distal zone's strand bulge: one note for all its pressures, a caution (exit 0)
+    notes = [ln for ln in res.stdout.splitlines() if ln.startswith("note: actuation:")]
+    assert len(notes) == 1 and notes[0].startswith(
+        "note: actuation: distal: radial strain of the strands above 0.05 at ")
+    assert report["model_state"]["valid"] is True
     # the strands in the written file: each zone's side-2 strand at its own diameter
     mesh = load_mesh(out / "internal_structure.stl")
     h = prof["layer_spacing_mm"]
