@@ -28,9 +28,11 @@ from cad.checks import (
     build_volume_check,
 )
 from cad.exchange import (
+    OutputExistsError,
     Plate,
     PrintPart,
     add_to_manifest,
+    foreign_entries,
     pack_plate,
     plate_file_name,
     staged_folder,
@@ -968,6 +970,14 @@ def write_mold(parts: MoldParts, out_dir, checks: list[CheckResult] | None = Non
     data["mold.json"] = (json.dumps(info, indent=2, default=float) + "\n").encode()
     if out.exists():
         empty = not any(out.iterdir())
+        # never overwrite what dasper did not write: a file of the same name is replaced only
+        # if the folder's manifest lists it unedited
+        foreign = set(foreign_entries(out))
+        clash = [f for f in data if f in foreign or f"{f} (edited)" in foreign]
+        if clash:
+            raise OutputExistsError(
+                f"output folder {out} holds {', '.join(clash[:5])}, which dasper did not write "
+                "(or which was edited since); nothing was written: choose another folder")
         for fname, blob in data.items():
             write_file_atomic(out / fname, blob)
         # keep a manifest true to what dasper wrote (what a later --force may replace): a

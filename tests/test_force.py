@@ -286,3 +286,26 @@ def test_the_partial_of_a_sigkilled_design_is_removed_by_the_next_run(tmp_path):
     assert res.exit_code == 0, res.output
     assert left[0] in res.stderr
     assert [p.name for p in tmp_path.iterdir()] == ["m"]
+
+
+def test_mold_into_a_folder_never_overwrites_a_file_dasper_did_not_write(tmp_path):
+    """`dasper mold -o DIR` writes into an existing folder, but a user's file of one of its
+    names (here mold.json) stays byte for byte, and nothing is written (exit 2)."""
+    from click.testing import CliRunner
+
+    from dasper.cli import main
+
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "mold.json").write_bytes(b'{"mine": true}\n')
+    (out / "notes.txt").write_bytes(b"keep\n")
+    res = CliRunner().invoke(main, ["mold", "-o", str(out), "--tolerance-mm", "0.2"])
+    assert res.exit_code == 2, res.output
+    assert "mold.json" in res.stderr and "dasper did not write" in res.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["mold.json", "notes.txt"]
+    assert (out / "mold.json").read_bytes() == b'{"mine": true}\n'
+    # without a clash the files join the user's folder, which keeps its own
+    (out / "mold.json").unlink()
+    res = CliRunner().invoke(main, ["mold", "-o", str(out), "--tolerance-mm", "0.2"])
+    assert res.exit_code == 0, res.output
+    assert (out / "notes.txt").read_bytes() == b"keep\n" and (out / "mold.json").is_file()
