@@ -10,8 +10,15 @@ from typing import Any
 
 import numpy as np
 
-from cad.exchange import PrintPart, pack_plate, plate_file_name, threemf_bytes, write_file_atomic
-from dasper.design_record import Design, report_dict, write_json
+from cad.exchange import (
+    BOOKKEEPING,
+    PrintPart,
+    pack_plate,
+    plate_file_name,
+    threemf_bytes,
+    write_file_atomic,
+)
+from dasper.design_record import Design, graded_zones, report_dict, write_json
 from model.geometry import printable_diameter_range_mm
 from model.stiffness import lattice_stiffness_N_per_m
 
@@ -176,8 +183,50 @@ def write_plates(design: Design, work: Path) -> list[dict[str, Any]]:
                     f"{p.name}: {p.orientation}" for p in resin_parts), **meta}))
         else:
             design.notes.append(f"3MF: {name} not written: {plate.message}")
+        record["advice"] = plate_advice(design, work / name if plate.fits else None,
+                                        resin_parts)
         plates.append(record)
     return plates
+
+
+def _results(rows: list[dict[str, Any]]) -> list[Any]:
+    """report.json check rows back as cad.checks.CheckResult."""
+    from cad.checks import CheckResult
+
+    keys = ("name", "status", "value", "limit", "unit", "source", "detail", "axis",
+            "comparison", "tolerance")
+    return [CheckResult(**{k: r[k] for k in keys if k in r}) for r in rows]
+
+
+def plate_advice(design: Design, plate_file: Path | None, parts: list[PrintPart]
+                 ) -> dict[str, dict[str, Any]]:
+    """How to print each part of a plate (cad.checks.print_advice), by part name: from the
+    checks `dasper check` runs on the plate, part by part, against the part's resin's rules.
+
+    The lattice's checks ran on its STL read back (stage 'checks'); every other part is
+    checked here as the written plate holds it (read back, as `dasper check` reads it; the
+    posed part when its plate does not fit), and its rows join the design's checks."""
+    from cad.checks import check_mesh, print_advice
+    from cad.exchange import read_plate
+    from cad.mesh import TriangleMesh
+    from model.constants import DEFAULT_RESIN, print_resin_key
+
+    on_plate = {p.name: p.mesh for p in read_plate(plate_file)} if plate_file else {}
+    out = {}
+    for part in parts:
+        if part.name == "internal_structure":
+            key = design.spec.get("materials", "resin")
+            results = _results([c for c in design.checks if c.get("part") == part.name
+                                and c.get("name") != "slit between layers"])
+        else:
+            key = print_resin_key(part.resin) or DEFAULT_RESIN
+            mesh = on_plate.get(part.name)
+            if mesh is None:
+                mesh = TriangleMesh(part.posed(), part.faces)
+            results = check_mesh(mesh, material=key)
+            design.checks += [{"part": part.name, **r.to_dict()} for r in results]
+        out[part.name] = print_advice(part.name, results, key).to_dict()
+    return out
 
 
 def write_report(design: Design, work: Path, plates: list[dict[str, Any]] | None = None
@@ -189,12 +238,16 @@ def write_report(design: Design, work: Path, plates: list[dict[str, Any]] | None
         draw_plots(design, work)
         draw_pictures(design, work, picture_inputs(design))
         plates = write_plates(design, work)
-    files = {p.name for p in work.iterdir()} | {"report.md", "report.json"}
+    files = {p.name for p in work.iterdir() if p.name not in BOOKKEEPING}
+    files |= {"report.md", "report.json", "report.html"}
     data = report_dict(design)
     data["files"] = sorted(files)
     data["plates"] = plates
     data["file_resins"] = _file_resins(design, plates)
     write_report_files(design, work, data)
+    from dasper.html_report import write_html
+
+    write_html(design, work, data)  # the parts in 3D, the pictures, the checks: one page
     return data
 
 
@@ -265,78 +318,128 @@ def _mold_table(m: dict[str, Any]) -> list[str]:
     ]
     return (["| quantity | value |", "|---|---|"] + [f"| {k} | {v} |" for k, v in rows]
             + ["", "Section of the assembled mold: `mold_section.png`; every number: "
-               "`mold.json` and report.json `mold`; the casting steps: docs/molds.md.", ""])
-
-
-def _check_value(data: dict[str, Any], name: str) -> Any:
-    return next((c.get("value") for c in data["checks"]
-                 if c.get("part") == "internal_structure" and c.get("name") == name), None)
+               "`mold.json` and report.json `mold`; the casting steps: Casting, below.", ""])
 
 
 def _printing(design: Design, data: dict[str, Any]) -> list[str]:
-    """What the user does in the slicer (PreForm), plate by plate."""
+    """What the user does in the slicer (PreForm), plate by plate and part by part: the advice
+    `dasper check` gives for each part of the plate (report.json plates[].advice)."""
     lines = ["## Printing", "",
              "A Form 3 prints one resin per job: one plate file per resin. Open each in "
-             "PreForm, keep the orientation it is placed in, and print it in its resin.", "",
+             "PreForm, keep the orientation it is placed in (the checks and the advice below "
+             "hold for that orientation only), and print it in its resin.", "",
              "| plate file | resin | parts | orientation on the plate |", "|---|---|---|---|"]
     for p in data["plates"]:
         shown = f"`{p['file']}`" if p["file"] else "not written (does not fit)"
         lines.append(f"| {shown} | "
                      f"{p['resin']} | {', '.join(p['parts'])} | "
                      f"{'; '.join(f'{k}: {v}' for k, v in p['orientation'].items())} |")
-    lines.append("")
-    if design.lattice_mesh is not None:
-        over = _check_value(data, "overhangs")
-        cups = _check_value(data, "cups")
-        plat = _check_value(data, "cups on the platform")
-        g = design.lattice
-        lines += [
-            "The lattice, as the printability checks evaluated it:",
-            "",
-            "- **Orientation**: upright, axis vertical, the proximal collar (z = 0 end) "
-            "down. Do not let PreForm re-orient it: the overhang, cup and standing checks "
-            "hold for this orientation only.",
-            f"- **Supports**: generate them (PreForm auto-generate, raft on). The strands run "
-            f"at {g.alpha_deg:.3g} deg from level, flatter than the "
-            f"{design_overhang_limit_deg():g} deg a resin print holds unsupported, so their "
-            f"undersides ({_fmt_measured(over, 'mm2')} mm2, check 'overhangs') need support "
-            "touch points; the lower collar's end face rests on supports, not on the platform.",
-            f"- **Why the 'cups on the platform' warning**: standing flat on the platform, "
-            f"the lower collar's bore is closed by the platform and holds "
-            f"{_fmt_measured(plat, 'mm3')} mm3 of resin inside the ring: a suction cup "
-            "that pulls on every peel and traps uncured resin. Raised on supports the bore "
-            f"is open below and drains ({_fmt_measured(cups, 'mm3')} mm3 held, check 'cups'). "
-            "So: print on supports. If it must sit on the platform, cut drain holes through "
-            "the lower collar (dasper does not add them) or tilt it in PreForm "
-            "(the checks then no longer describe the print); a collar of separate lugs "
-            "instead of a closed ring would remove the cup but is not what the mold seats.",
-            "",
-        ]
-    if design.mold is not None:
-        lines += ["The mold parts lie flat on the platform without supports: the halves on "
-                  "their outer face with the split face up (the sealing face and the cavity "
-                  "print without support marks), the pin standing on its foot (round in the "
-                  "XY plane, where the Form 3 is most accurate). Wash and post-cure them "
-                  "fully before casting (below).", ""]
+    lines += ["", "Each part, from its checks in this orientation against its resin's rules "
+              "(the same advice `dasper check` prints for each part of the plate file):", ""]
+    for p in data["plates"]:
+        for name in p["parts"]:
+            advice = p.get("advice", {}).get(name)
+            if advice is None:
+                continue
+            lines += [f"**{name}** ({p['resin']}; {advice['resin']} rules):", ""]
+            lines += [f"- {line}" for line in advice["advice"]] + [""]
     return lines
 
 
-def design_overhang_limit_deg() -> float:
-    from model.constants import FORM3
+def _casting(design: Design, data: dict[str, Any]) -> list[str]:
+    """This design's casting steps, with its own masses and dimensions (mold.json)."""
+    from model.constants import SILICONES
 
-    return FORM3.overhang_min_angle_deg.value
+    if design.mold is None or not data.get("mold"):
+        return []
+    m, rules, lay = data["mold"], design.mold.rules, design.mold.layout
+    sil = SILICONES[m["silicone"]]
+    ra, rb = sil.mix_ratio_by_mass
+    keys = 2 * len(lay.key_z)
+    return [
+        "## Casting", "",
+        "The numbers are this design's (`mold.json`); the silicone's pot life and cure time: "
+        f"{sil.handling_source}.", "",
+        "1. **Post-cure.** Wash the mold parts, flush the pin's air channel and the key "
+        "sockets, and fully post-cure them: an SLA print that is not fully cured can inhibit "
+        f"the cure of a platinum silicone such as {sil.name} [guide]. Before the first robot, "
+        "cast a small test piece against a post-cured print.",
+        "2. **Release.** Spray or brush mold release on the cavity, the split faces, the pin "
+        "and the collar seats.",
+        "3. **Assemble.** Lay mold_half_1 split face up, put center_pin in its half socket "
+        "and the lattice (internal_structure) around it, each end collar in its half groove "
+        "(side 1, the d1 strands, toward half 1 if the split line is to mark it). Close "
+        f"mold_half_2 over it on the {keys} keys, clamp the two outer flats with binder clips "
+        "or rubber bands, and stand the mold on its floor (proximal end down).",
+        f"4. **Mix** {m['mix_mass_g']:.2f} g of {sil.name}: {m['part_a_g']:.2f} g part A and "
+        f"{m['part_b_g']:.2f} g part B ({ra:g}:{rb:g} by mass): the "
+        f"{m['silicone_volume_mm3'] / 1000:.2f} cm3 the mold takes (of it the robot's body "
+        f"{m['body_volume_mm3'] / 1000:.2f} cm3, the sprues {m['sprue_volume_mm3'] / 1000:.2f} "
+        f"cm3) and a {m['pour_margin']:.0%} pour margin.",
+        f"5. **Degas** under vacuum only if you can pour within the pot life of about "
+        f"{sil.pot_life_min:g} min; without a vacuum chamber, pour from a little height in a "
+        "thin stream, which breaks most bubbles.",
+        f"6. **Pour** at once, in a thin stream into the {rules.spout_cup_d_mm.value:g} mm "
+        f"pour cup, until silicone stands in all {rules.vent_count} vents.",
+        f"7. **Cure** about {sil.cure_min:g} min at room temperature, the mold standing; "
+        "leave it longer for a first try.",
+        "8. **Demold with the pin.** Unclip and pry the halves apart at the notches (a "
+        "screwdriver in a notch, twisted): they come off sideways, the sprues with the "
+        f"casting. The pin's foot sticks out {lay.socket_depth:g} mm below the proximal end: "
+        "hold the casting, twist the pin to break its adhesion and pull it straight out; air "
+        "flows up its channel to the tip hole, so the cap is not sucked in. With a "
+        f"{m['metal_rod_mm']:.3g} mm metal rod in place of the printed pin, pull it slowly "
+        "while sliding a blunt needle along it to let air in.",
+        f"9. **Trim.** Cut the sprues flush with the distal face (the "
+        f"{rules.spout_neck_d_mm.value:g} mm neck and the {rules.vent_d_mm.value:g} mm vents) "
+        "and trim the flash on the split line. Leave the lattice's end collars standing "
+        f"{m['collar_proud_of_end_faces_mm']:.3g} mm proud of the end faces: they locate the "
+        "lattice, and a cut there would run through its end joints.",
+        "",
+    ]
+
+
+def invalid_line(invalid: list[dict[str, Any]]) -> str:
+    """report.md's first line when a model state is invalid: which kinds, where and why."""
+    return ("**Invalid model state** (exit code 1): " + "; ".join(g["text"] for g in invalid)
+            + " (docs/model.md sec. 6, 8.3).")
+
+
+def _diameters(d_mm: float, zones: list[tuple[str, float, float]], side: int) -> str:
+    """A side's diameter, or a graded side's per zone (and its largest)."""
+    if not zones:
+        return f"{_fmt(d_mm)} mm"
+    per_zone = ", ".join(f"{name} {_fmt(z[side - 1])}" for name, *z in zones)
+    return f"graded: {per_zone} mm (largest {_fmt(d_mm)} mm)"
+
+
+def _state_warnings(design: Design, index: int, state: dict[str, Any]) -> str:
+    """The actuation table's warnings cell: each warning short (kind and value), marked
+    caution or invalid; the reasons are said once, in the notes or the first line."""
+    states = design.actuation.states if design.actuation is not None else ()
+    found = getattr(states[index], "findings", ()) if index < len(states) else ()
+    if len(found) != len(state["warnings"]):
+        return "; ".join(state["warnings"]) or "-"
+    return "; ".join(f"{'invalid' if f.invalid else 'caution'}: "
+                     f"{f.where + ': ' if f.where else ''}{f.kind} ({f.value:.3g})"
+                     for f in found) or "-"
 
 
 def markdown(design: Design, data: dict[str, Any]) -> str:
     s = data["solved"]
     g = design.lattice
-    lines = [f"# DAS-PER design `{design.spec.name}`", "",
-             f"Spec: {design.spec.source}. Target: {s['target']}.", ""]
+    # an invalid model state is the first thing the report says (exit code 1)
+    invalid = data.get("model_state", {}).get("invalid") or []
+    lines = [invalid_line(invalid), ""] if invalid else []
+    lines += [f"# DAS-PER design `{design.spec.name}`", "",
+              f"Spec: {design.spec.source}. Target: {s['target']}.", ""]
+    zones = graded_zones(design)
+    largest = " (each side's largest strands)" if zones else ""
     lines += ["## Solved design", "",
               "| quantity | value |", "|---|---|",
-              f"| strand diameter side 1 (x > 0), d1 | {_fmt(s['d1_mm'])} mm |",
-              f"| strand diameter side 2 (x < 0), d2 | {_fmt(s['d2_mm'])} mm |",
-              f"| lattice stiffness, whole | {_fmt(s['stiffness_N_per_m'])} N/m |",
+              f"| strand diameter side 1 (x > 0), d1 | {_diameters(s['d1_mm'], zones, 1)} |",
+              f"| strand diameter side 2 (x < 0), d2 | {_diameters(s['d2_mm'], zones, 2)} |",
+              f"| lattice stiffness, whole{largest} | {_fmt(s['stiffness_N_per_m'])} N/m |",
               f"| half stiffness, side 1 / side 2 | {_fmt(s['half_stiffness_N_per_m'][0])} / "
               f"{_fmt(s['half_stiffness_N_per_m'][1])} N/m |",
               f"| lattice radius R | {_fmt(g.radius_mm)} mm |",
@@ -367,13 +470,13 @@ def markdown(design: Design, data: dict[str, Any]) -> str:
                   "| pressure kPa | bend deg | bend radius mm | elongation mm | tip lateral, axial "
                   "mm | max silicone strain | converged | residual | warnings |",
                   "|---|---|---|---|---|---|---|---|---|"]
-        for st in data["states"]:
+        for i, st in enumerate(data["states"]):
             tip = st["tip_mm"]
             lines.append(
                 f"| {st['pressure_kPa']:g} | {_fmt(st['bend_angle_deg'])} | "
                 f"{_fmt(st['bend_radius_mm'])} | {_fmt(st['elongation_mm'])} | "
                 f"{_fmt(tip[0])}, {_fmt(tip[1])} | {_fmt(st['max_strain'])} | "
-                f"{st['converged']} | {st['residual']:.1e} | {'; '.join(st['warnings']) or '-'} |")
+                f"{st['converged']} | {st['residual']:.1e} | {_state_warnings(design, i, st)} |")
         lines.append("")
     lines += ["## Stiffness", "", "![stiffness](stiffness.png)", ""]
     if data.get("calibration"):
@@ -381,30 +484,35 @@ def markdown(design: Design, data: dict[str, Any]) -> str:
 
         lines += design_markdown(data["calibration"])
     if "parts.png" in data["files"]:
-        lines += ["## Printed parts", "", "![parts](parts.png)", ""]
+        lines += ["## Printed parts", "", "![parts](parts.png)", "",
+                  "In 3D (rotate, zoom, each part on or off): `report.html`, one file that "
+                  "opens offline in a browser.", ""]
     if data.get("mold"):
         lines += ["## Mold and casting", "", *_mold_table(data["mold"])]
     if data["checks"]:
+        from cad.checks import rule_text
+
         lines += ["## Printability checks", "",
                   "Values to 4 significant digits; volumes below 0.001 mm3, areas below "
                   "0.001 mm2 and lengths below 0.0001 mm show as 0.", "",
-                  "| part | check | status | value | limit | source |", "|---|---|---|---|---|---|"]
+                  "The rule says which way a limit works: the check passes when its value "
+                  "is >= (at least) or <= (at most) the limit, or within the tolerance shown "
+                  "of it.", "",
+                  "| part | check | status | value | rule | limit | source |",
+                  "|---|---|---|---|---|---|---|"]
         for c in data["checks"]:
             unit = c.get("unit") or ""
             lines.append(f"| {c.get('part')} | {c.get('name')} | {c.get('status')} | "
                          f"{_fmt_measured(c.get('value'), unit)} {unit} | "
+                         f"{rule_text(c.get('comparison', ''), c.get('tolerance'))} | "
                          f"{_fmt_measured(c.get('limit'), unit)} {unit} | "
                          f"{c.get('source', '')} |")
         lines.append("")
     if data.get("plates"):
         lines += _printing(design, data)
+    lines += _casting(design, data)
     if data["notes"]:
         lines += ["## Notes", ""] + [f"- {n}" for n in data["notes"]] + [""]
-    if design.mold is not None:
-        lines += ["## Before you cast", "",
-                  "- SLA prints can inhibit the cure of platinum silicones such as Ecoflex: "
-                  "fully post-cure the prints and cast a test coupon first (docs/molds.md, "
-                  "Casting steps; [guide]).", ""]
     resins = data.get("file_resins", {})
     lines += ["## Files", "", "| file | resin it prints in |", "|---|---|"]
     lines += [f"| `{f}` | {resins.get(f, '-')} |" for f in data["files"]] + [""]

@@ -13,6 +13,7 @@ import numpy as np
 from cad.kernel import Manifold
 
 if TYPE_CHECKING:  # matplotlib loads only when a picture is drawn (`import molds` stays light)
+    from matplotlib.figure import Figure
     from matplotlib.patches import PathPatch
 
 #: fill colours of the section, by layer drawn bottom to top
@@ -52,6 +53,22 @@ def _patch(contours: list[np.ndarray], **kw) -> PathPatch | None:
     return PathPatch(Path(verts, codes), **kw)
 
 
+def _label_bore(ax: Any, lay: Any) -> None:
+    """Name the pin's bore where the picture shows it, the labels on mold half 2 (x < 0) with
+    a leader to the axis: the air channel in the pin's foot (in the floor's socket) and the
+    hole through its tip (the label on the block's wall, outside the cavity)."""
+    box = {"boxstyle": "square,pad=0.2", "fc": "white", "lw": 0}
+    line = {"arrowstyle": "-", "linewidth": 0.5}
+    left = -lay.half_width + 0.4
+    z_foot = -0.5 * lay.socket_depth
+    ax.annotate(f"bore Ø{2 * lay.channel_r:.2g} mm:\nair channel,\nopen at the foot",
+                xy=(0.0, z_foot), xytext=(left, z_foot), fontsize=5, va="center", ha="left",
+                bbox=box, arrowprops=line)
+    ax.annotate(f"Ø{2 * lay.tip_vent_r:.2g} mm\ntip hole", xy=(0.0, lay.pin_top - 0.2),
+                xytext=(left, lay.pin_top - 0.2), fontsize=5, va="center", ha="left",
+                bbox=box, arrowprops=line)
+
+
 @dataclass(frozen=True)
 class Section:
     """What the section picture shows, as plain data: the contours (x, z) of each layer and
@@ -86,6 +103,14 @@ def section_png(parts, title: str | None = None, compress_level: int = 6) -> byt
 
 def draw_section(sec: Section, title: str | None = None, compress_level: int = 6) -> bytes:
     """PNG bytes of a `Section` (zlib `compress_level`: 1 is faster, the file larger)."""
+    buf = io.BytesIO()
+    section_figure(sec, title).savefig(buf, format="png", bbox_inches="tight",
+                                       pil_kwargs={"compress_level": compress_level})
+    return buf.getvalue()
+
+
+def section_figure(sec: Section, title: str | None = None) -> Figure:
+    """The figure of `draw_section`."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from matplotlib.patches import Patch
@@ -108,6 +133,7 @@ def draw_section(sec: Section, title: str | None = None, compress_level: int = 6
                     bbox={"boxstyle": "square,pad=0.2", "fc": "white", "lw": 0},
                     arrowprops={"arrowstyle": "-", "linewidth": 0.5})
     w = lay.half_width
+    _label_bore(ax, lay)
     ax.set_xlim(-w - 2, w + 2)
     ax.set_ylim(lay.z_bottom - 2, lay.z_top + 2)
     ax.set_aspect("equal")
@@ -123,7 +149,4 @@ def draw_section(sec: Section, title: str | None = None, compress_level: int = 6
     ax.text(0.5, 1.0, f"silicone {sec.silicone_volume_mm3 / 1000:.2f} cm3; mix "
             f"{sec.part_a_g:.1f} g A + {sec.part_b_g:.1f} g B",
             transform=ax.transAxes, ha="center", va="bottom", fontsize=7)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", bbox_inches="tight",
-                pil_kwargs={"compress_level": compress_level})
-    return buf.getvalue()
+    return fig

@@ -15,9 +15,10 @@ EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.toml"))
 # one 3MF plate per resin: the lattice's (named by its resin key) and the mold's
 ACTUATOR_FILES = {"internal_structure.stl", "mold_half_1.stl", "mold_half_2.stl",
                   "center_pin.stl", "plate_grey-resin.3mf", "report.json", "report.md",
-                  "actuation.png", "stiffness.png", "parts.png", "mold_section.png"}
-LATTICE_FILES = {"internal_structure.stl", "report.json", "report.md", "stiffness.png",
-                 "parts.png"}
+                  "report.html", "actuation.png", "stiffness.png", "parts.png",
+                  "mold_section.png"}
+LATTICE_FILES = {"internal_structure.stl", "report.json", "report.md", "report.html",
+                 "stiffness.png", "parts.png"}
 
 
 def run(*args):
@@ -133,9 +134,9 @@ def test_default_design_is_das_per_a_and_refuses_overwrite(tmp_path):
 @pytest.mark.parametrize("args,needle", [
     (["--set", "actuator.ro_mm=4.0"], "[actuator].ro_mm must exceed ri_mm"),
     (["--set", "actuator.zz=1"], "unknown key [actuator].zz"),
-    (["--d1", "-1"], "--d1 must be >= 0.01 (got -1)"),
-    (["--set", "target.d1_mm=-1"], "[target].d1_mm must be >= 0.01 (got -1)"),
-    (["--d1", "0.3"], "d1_mm must be >= 0.6"),
+    (["--d1", "-1"], "--d1 must be >= 0.6 (got -1)"),
+    (["--set", "target.d1_mm=-1"], "[target].d1_mm must be >= 0.6 (got -1)"),
+    (["--d1", "0.3"], "--d1 must be >= 0.6 (got 0.3)"),
     (["--tolerance-mm", "0"], "--tolerance-mm must be >= 0.005"),
     (["--set", "printer.tolerance_mm=0"], "[printer].tolerance_mm must be >= 0.005"),
     (["--set", "target.stiffness_N_per_m=1e6"], "out of reach"),
