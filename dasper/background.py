@@ -1,6 +1,6 @@
 """Work beside a command's main line, in a forked child process: `dasper design` draws its
-pictures there while the parent builds, checks and writes the parts and plates (issue 12: on
-two cores the wall time is the longer of the two lines, not their sum).
+pictures there while the parent builds, checks and writes the parts and plates (on two cores
+the wall time is the longer of the two lines, not their sum).
 
 The child is forked, not spawned: it starts at once with the parent's modules and data, and
 imports matplotlib only there (the parent never does). It runs `job(inbox)`, where `inbox()`
@@ -9,7 +9,8 @@ return value or its exception comes back pickled through a pipe, and `result()` 
 one or raises the other in the parent, so an error in the child is reported exactly as the
 same error in the parent would be (one line, same exit code). The child ignores Ctrl-C: the
 parent handles it and `cancel()`s the child (killed and reaped), before the parent's clean-up
-removes the partial output, so an interrupted run still leaves nothing.
+removes the partial output, so an interrupted run still leaves nothing. SIGTERM and SIGHUP end
+the child at once; the parent handles them as Ctrl-C.
 
 Where fork is missing or only one CPU is usable, or DASPER_SERIAL=1 is set, the same job runs
 in the parent when `result()` is called, with the objects sent so far: same files, same
@@ -77,6 +78,18 @@ def _picklable(exc: BaseException) -> BaseException:
         return RuntimeError(f"{type(exc).__name__}: {exc}")
 
 
+def _child_signals() -> None:
+    """The parent handles Ctrl-C (it cancels the child). SIGTERM and SIGHUP end the child at
+    once, as any process: the handlers it inherited would stop the parent's command, and the
+    parent, which gets the same signal from a process group or a service manager, removes the
+    partial output."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for name in ("SIGTERM", "SIGHUP"):
+        signum = getattr(signal, name, None)
+        if signum is not None and callable(signal.getsignal(signum)):
+            signal.signal(signum, signal.SIG_DFL)
+
+
 class Background:
     """`job(inbox)` in a forked child (or, without one, in the parent at `result()`)."""
 
@@ -106,7 +119,7 @@ class Background:
     def _child(self, inbox_fd: int, out_fd: int) -> None:
         code = 0
         try:
-            signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+            _child_signals()
             try:
                 answer: tuple[str, Any] = ("ok", self._job(lambda: _read_message(inbox_fd)))
             except BaseException as exc:  # every failure goes to the parent
