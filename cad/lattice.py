@@ -420,12 +420,17 @@ def check_printable(
     geometry: LatticeGeometry, end_rings: bool = True, printer: PrinterLimits = FORM3
 ) -> None:
     """Refuse a lattice that would not print as designed (ValueError naming the parameter)."""
-    dmin = STRANDS.min_diameter_mm.value
+    dmin, dmax = STRANDS.min_diameter_mm.value, STRANDS.max_diameter_mm.value
     for name, d in (("d1_mm", geometry.d1_mm), ("d2_mm", geometry.d2_mm)):
         if d < dmin:
             raise ValueError(
                 f"{name} must be >= {dmin:g} mm, the resin's minimum strand "
                 f"(STRANDS.min_diameter_mm {STRANDS.min_diameter_mm.source}) (got {d:g})"
+            )
+        if d > dmax:
+            raise ValueError(
+                f"{name} must be <= {dmax:g} mm, the printable maximum strand "
+                f"(STRANDS.max_diameter_mm {STRANDS.max_diameter_mm.source}) (got {d:g})"
             )
     smin = STRANDS.merge_slit_mm.value
     for name, d in (("d1_mm", geometry.d1_mm), ("d2_mm", geometry.d2_mm)):

@@ -94,12 +94,14 @@ def diameter_options(d1_default: float | None = PAPER.d1_mm,
                      d2_default: float | None = PAPER.d2_mm,
                      d1_help: str = "Strand diameter of side 1 (x > 0), mm.",
                      d2_help: str = "Strand diameter of side 2 (x < 0), mm.",
-                     d1_required: bool = False) -> Callable:
-    """--d1 / --d2 (parameters d1_mm, d2_mm)."""
+                     d1_required: bool = False, printed: bool = True) -> Callable:
+    """--d1 / --d2 (parameters d1_mm, d2_mm): inside RANGES["printable_d_mm"] for a command
+    that prints them (`printed`), RANGES["d_mm"] for one that only analyses them."""
+    rng = "printable_d_mm" if printed else "d_mm"
     return lambda fn: _apply(fn, [
-        click.option("--d1", "d1_mm", type=Quantity("d_mm"), default=d1_default,
+        click.option("--d1", "d1_mm", type=Quantity(rng), default=d1_default,
                      required=d1_required, show_default=d1_default is not None, help=d1_help),
-        click.option("--d2", "d2_mm", type=Quantity("d_mm"), default=d2_default,
+        click.option("--d2", "d2_mm", type=Quantity(rng), default=d2_default,
                      show_default=d2_default is not None, help=d2_help),
     ])
 

@@ -14,9 +14,9 @@ from pathlib import Path
 from typing import Any
 
 from dasper.calibration_use import spec_calibration_path
-from dasper.design_record import Design
+from dasper.design_record import Design, warning_groups
 from dasper.errors import DasperError, InputError, interruptible, numerical
-from dasper.solve import Materials, Problem, Target, resolve_materials, solve
+from dasper.solve import SPEC_NAMES, Materials, Problem, Target, resolve_materials, solve
 from dasper.spec import Spec, target_kind
 from model.constants import PAPER
 from model.geometry import Actuator, LatticeGeometry
@@ -130,7 +130,8 @@ def resolve(spec: Spec) -> Design:
         lattice = _lattice_geometry(spec, actuator, d1, d2)  # its errors name the spec keys
         geometry = lattice if actuator is None else actuator
     problem = Problem(target, geometry, materials, fidelity,
-                      spec.get("simulation", "lattice_law"), fidelity_name="[simulation].fidelity")
+                      spec.get("simulation", "lattice_law"), fidelity_name="[simulation].fidelity",
+                      names=SPEC_NAMES)
     try:
         solution = solve(problem)
     except DasperError:
@@ -171,18 +172,31 @@ def stage_simulate(design: Design) -> None:
 
         design.actuation = body_actuation(design.profile,
                                           design.spec.get("simulation", "pressures_kPa"))
-        design.notes += [f"actuation: {w}" for w in design.actuation.warnings]
+        design.notes += actuation_notes(design.actuation)
         return
     result = simulate(design.actuator, design.spec.get("simulation", "pressures_kPa"),
                       design.silicone, design.resin,
                       stiffness_scale=tuple(design.solved["stiffness_scale"]),
                       lattice_law=design.spec.get("simulation", "lattice_law"))
     design.actuation = result
-    for w in result.warnings:
-        design.notes.append(f"actuation: {w}")
-    if not result.converged:
-        bad = [s.pressure_kPa for s in result.states if not s.converged]
-        design.notes.append(f"actuation: the solver did not converge at {bad} kPa")
+    design.notes += actuation_notes(result)
+
+
+def actuation_notes(result: Any) -> list[str]:
+    """The notes of a sweep: each caution once, grouped by kind with its count, pressures and
+    extreme value, then the design's own cautions. The invalid states are not notes: they are
+    `invalid_states`, printed on stderr and at the top of report.md."""
+    from model.states import group_warnings
+
+    per_state = {f"{s.pressure_kPa:g} kPa: {w}" for s in result.states for w in s.warnings}
+    groups = [g.line() for g in group_warnings(result.states) if not g.invalid]
+    own = [w for w in result.warnings if w not in per_state]
+    return [f"actuation: {w}" for w in (*groups, *own)]
+
+
+def invalid_states(design: Design) -> list[Any]:
+    """The kinds of warning that make an actuation state invalid (exit code 1)."""
+    return [g for g in warning_groups(design) if g.invalid]
 
 
 def stage_lattice(design: Design, out: Path) -> None:
@@ -273,6 +287,9 @@ def run_design(spec: Spec, out_dir: Path, force: bool = False,
     from cad.exchange import OutputExistsError, staged_folder
 
     say = progress or (lambda _msg: None)
+    note = spec.empty_note()
+    if note is not None:  # an empty spec file builds the default: said, not silent
+        say(note)
     try:
         # written in a temporary folder beside out_dir, renamed into place only when every
         # stage has succeeded; the rename is exclusive: without --force nothing is replaced,
@@ -299,6 +316,7 @@ def _timed(design: Design | None, name: str, say: Callable[[str], None], fn: Cal
 
 
 def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
+    from cad.exchange import BOOKKEEPING
     from dasper.background import Background
     from dasper.report import pictures, write_report_files
 
@@ -320,7 +338,8 @@ def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
     data["timings_s"] = dict(design.timings_s)
     write_report_files(design, work, data)
     for p in sorted(work.iterdir()):
-        design.files[p.name] = p.stat().st_size
+        if p.name not in BOOKKEEPING:  # the folder's bookkeeping (cad/exchange.py), no output
+            design.files[p.name] = p.stat().st_size
     return design
 
 
@@ -343,5 +362,7 @@ def _report(design: Design, work: Path, background: Any) -> dict[str, Any]:
 
 
 def exit_code(design: Design) -> int:
-    """0: done; 1: done, but a printability check failed (the report says which)."""
-    return 1 if any(c.get("status") == "fail" for c in design.checks) else 0
+    """0: done; 1: done, but a printability check failed or a model state is invalid (the
+    report says which)."""
+    failed = any(c.get("status") == "fail" for c in design.checks)
+    return 1 if failed or invalid_states(design) else 0

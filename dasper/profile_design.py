@@ -454,9 +454,15 @@ def solve_profile_option(text: str, actuator: Actuator, silicone: Silicone | str
 
     Raises ProfileUnreachable (a ValueError: exit 2) naming the points out of reach and the
     nearest reachable curve."""
+    from dasper.solve import law_refusal
+    from model.reduced_law import LawRangeError
+
     target = ProfileTarget("pressure", points=parse_profile_option(text),
                            stiffer_side=stiffer_side)
-    sol = solve_profile(target, actuator, silicone, resin)
+    try:
+        sol = solve_profile(target, actuator, silicone, resin)
+    except LawRangeError as exc:  # named by the options; profiles have no other law
+        raise law_refusal(exc, actuator, alternative=False) from None
     fit = sol.pressure_fit()
     if plot_path is not None:
         plot_pressure_profile(fit, sol.forward, Path(plot_path))
@@ -474,12 +480,13 @@ def plot_body_shapes(length: LengthProfile, states: Sequence[Any], path: Path) -
     the side lines at x0 = +-ro (each zone's arc offset along its normal), zone ends marked."""
     from matplotlib import colormaps
 
+    from dasper.render import draw_undeformed, shapes_legend
+
     fig = _figure((8.0, 6.5))
     ax = fig.add_subplot(1, 1, 1)
     act = length.forward.actuator
     L, ro = sum(z.length_mm for z in length.zones), act.ro_mm
-    ax.plot([-ro, -ro, ro, ro], [0, L, L, 0], color="0.45", lw=2.5, alpha=0.5,
-            label="undeformed", zorder=0)
+    undeformed = draw_undeformed(ax, L, ro)
     cm = colormaps["viridis"]
     for i, st in enumerate(states):
         c = cm(0.15 + 0.7 * i / max(len(states) - 1, 1))
@@ -501,7 +508,7 @@ def plot_body_shapes(length: LengthProfile, states: Sequence[Any], path: Path) -
     ax.set_ylabel("z (mm)")
     ax.set_title(f"graded DAS-PER, {len(length.zones)} zones (model; dots: zone ends)",
                  fontsize=10)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+    shapes_legend(ax, undeformed)
     ax.grid(True, lw=0.3)
     fig.subplots_adjust(left=0.1, right=0.6, bottom=0.08, top=0.95)
     fig.savefig(path, dpi=150)
@@ -525,10 +532,15 @@ def resolve_spec_profile(spec: Any, actuator: Actuator, silicone: Silicone | str
     """Read and solve the spec's profile target; any refusal becomes `error` (the pipeline's
     DesignError: exit 2) with its message, the key or zone first. A numerical failure (the
     centreline split not settling) stays an ArithmeticError for the caller to report."""
+    from dasper.solve import SPEC_NAMES, law_refusal
+    from model.reduced_law import LawRangeError
+
     try:
         target = profile_target_of(spec)
         return solve_profile(target, actuator, silicone, resin,
                              length_given=spec.is_given("actuator", "L_mm"), progress=progress)
+    except LawRangeError as exc:  # named by the spec's keys; profiles have no other law
+        raise error(law_refusal(exc, actuator, SPEC_NAMES, alternative=False).message) from None
     except ValueError as exc:
         text = str(exc)
         raise error(text if text.startswith("[") else f"[target]: {text}") from None
@@ -585,9 +597,9 @@ def profile_markdown(design: Any) -> list[str]:
     lines = ["## Bending profile", "", f"![profile]({pic})", ""]
     lines += sol.report_lines()
     if sol.length is not None:
-        lines += ["", "The solved-design table above gives each side's largest diameter (what "
-                  "the collars and the mold are sized for); the lattice is graded zone by "
-                  "zone as in this table."]
+        lines += ["", "The solved-design table above lists each zone's diameters; its "
+                  "stiffness is that of each side's largest strands (what the collars and the "
+                  "mold are sized for); the lattice is graded zone by zone as in this table."]
         graded = sol.graded()
         from cad.graded import transitions
 

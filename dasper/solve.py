@@ -7,9 +7,10 @@ only turn their options or spec into a `Problem` and print or write the `Solutio
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -18,6 +19,7 @@ from model.actuation import DEFAULT_LATTICE_LAW
 from model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, Material, Silicone
 from model.fidelity import (
     DEFAULT_FIDELITY,
+    MethodNotApplicable,
     StiffnessEstimate,
     closed_form_warnings,
     defect_correction,
@@ -36,6 +38,7 @@ if TYPE_CHECKING:
     from model.actuation import ActuationResult
     from model.calibration import Calibration
     from model.inverse import InverseResult
+    from model.reduced_law import LawRangeError
     from model.solid import SurfaceBuilder
 
 #: what a target can be: the pipeline's [target] kinds but "profile" (dasper/profile_design.py)
@@ -116,12 +119,33 @@ class Materials:
 
 
 @dataclass(frozen=True)
+class InputNames:
+    """What a refusal calls the inputs it points at: the CLI's options (`CLI_NAMES`) or the
+    spec's keys (`SPEC_NAMES`). `fixed_d_mm` names a bending target's fixed diameter (None:
+    the side's own name); `linear_law` is the setting that selects the linear lattice law."""
+
+    alpha_deg: str = "--angle-deg"
+    L_mm: str = "--length-mm"
+    Ris_mm: str = "--radius-mm"
+    d1_mm: str = "--d1"
+    d2_mm: str = "--d2"
+    fixed_d_mm: str | None = None
+    linear_law: str = "--lattice-law linear"
+
+
+CLI_NAMES = InputNames()
+SPEC_NAMES = InputNames("[actuator].alpha_deg", "[actuator].L_mm", "[actuator].Ris_mm",
+                        "[target].d1_mm", "[target].d2_mm", "[target].fixed_d_mm",
+                        '[simulation].lattice_law = "linear"')
+
+
+@dataclass(frozen=True)
 class Problem:
     """One solve: the target, the lattice or actuator (its diameters placeholders the solve
     replaces, or the given ones of a diameters target), the materials, the stiffness method,
     the actuation model's lattice law and the pressures to simulate (none: no actuation).
     `fidelity_name` names the method's setting in error messages ("--fidelity",
-    "[simulation].fidelity")."""
+    "[simulation].fidelity"), `names` the geometry's (CLI_NAMES or SPEC_NAMES)."""
 
     target: Target
     geometry: LatticeGeometry | Actuator
@@ -130,6 +154,7 @@ class Problem:
     lattice_law: str = DEFAULT_LATTICE_LAW
     pressures_kPa: tuple[float, ...] = ()
     fidelity_name: str = "--fidelity"
+    names: InputNames = CLI_NAMES
 
 
 def resin_with_overrides(key: str, E_MPa: float | None = None, poisson: float | None = None,
@@ -332,6 +357,134 @@ def state_json(state: Any) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------------------------------
+# the reduced law's range: the actuation's angle and strand fill, refused by name
+
+
+def _law_alternative(names: InputNames, quantity: str, alternative: bool) -> str:
+    """What covers a design outside the reduced law: the linear law (not for profiles)."""
+    if not alternative:
+        return "profile targets are solved with the reduced law only"
+    from dasper.spec import RANGES
+
+    if quantity == "alpha_deg":
+        return (f"{names.linear_law} covers {RANGES['alpha_deg'].low:g}.."
+                f"{RANGES['alpha_deg'].high:g} deg")
+    return f"{names.linear_law} covers every strand fill"
+
+
+def law_angle_refusal(actuator: Actuator, names: InputNames = CLI_NAMES,
+                      alternative: bool = True) -> InputError | None:
+    """The refusal of an actuator whose lattice angle (as built) the reduced law does not
+    cover, naming the angle's setting, the range, the value and what covers it; None inside."""
+    from model.reduced_law import law_range
+
+    lo, hi = law_range("alpha_deg")
+    used = actuator.lattice.alpha_deg
+    if lo <= used <= hi:
+        return None
+    return InputError(_angle_text(actuator.alpha_deg, used, actuator.L_mm, lo, hi, names)
+                      + "; " + _law_alternative(names, "alpha_deg", alternative))
+
+
+def _angle_text(requested: float | None, used: float, length_mm: float | None, lo: float,
+                hi: float, names: InputNames) -> str:
+    if requested is not None and abs(requested - used) > 1e-9 * max(1.0, used):
+        span = f" {names.L_mm} {length_mm:g} mm" if length_mm is not None else " the body"
+        return (f"{names.alpha_deg} {requested:g}: the lattice's strand angle as built is "
+                f"{used:.4g} deg (whole layers span{span}), outside the reduced law's range "
+                f"{lo:g}..{hi:g} deg")
+    return f"{names.alpha_deg} {used:.4g} is outside the reduced law's range {lo:g}..{hi:g} deg"
+
+
+def law_fill_refusal(actuator: Actuator, sides: list[tuple[str, float]],
+                     names: InputNames = CLI_NAMES, alternative: bool = True
+                     ) -> InputError | None:
+    """The refusal of the first strand (label, diameter the model sees) whose fill
+    d / ((pi/2) R sin alpha) the reduced law does not cover at the actuator's lattice; None
+    when every one is inside."""
+    from model.reduced_law import fill_fraction, law_diameter_range_mm, law_range
+
+    lat = actuator.lattice
+    lo, hi = law_range("fill")
+    for label, d in sides:
+        u = float(fill_fraction(d, lat.radius_mm, lat.alpha_deg))
+        if lo * (1 - 1e-9) <= u <= hi * (1 + 1e-9):
+            continue
+        d_lo, d_hi = law_diameter_range_mm(lat.radius_mm, lat.alpha_deg)
+        return InputError(
+            f"{label} is strand fill {u:.3g} at {names.Ris_mm} {lat.radius_mm:g} and strand "
+            f"angle {lat.alpha_deg:.4g} deg (fill = d / ((pi/2) R sin alpha)), outside the "
+            f"reduced law's range {lo:g}..{hi:g}, i.e. d {d_lo:.3g}..{d_hi:.3g} mm here; "
+            + _law_alternative(names, "fill", alternative))
+    return None
+
+
+def law_refusal(exc: LawRangeError, actuator: Actuator | None, names: InputNames = CLI_NAMES,
+                alternative: bool = True) -> InputError:
+    """The model's LawRangeError as a refusal naming the input (`actuator`: the geometry the
+    caller built, for the requested angle; the model may have cut a piece of it)."""
+    alt = _law_alternative(names, exc.quantity, alternative)
+    if exc.quantity == "alpha_deg":
+        requested = actuator.alpha_deg if actuator is not None else None
+        length = None  # the layers span the actuator's length, or (zones) the zones'
+        try:
+            if actuator is not None and abs(actuator.lattice.alpha_deg - exc.value) < 1e-9:
+                length = actuator.L_mm
+        except ValueError:
+            pass
+        return InputError(_angle_text(requested, exc.value, length, exc.low, exc.high, names)
+                          + "; " + alt)
+    where = ""
+    if actuator is not None:
+        lat = actuator.lattice
+        where = f" at {names.Ris_mm} {lat.radius_mm:g} and strand angle {lat.alpha_deg:.4g} deg"
+    return InputError(f"a strand fill of {exc.value:.3g}{where} (fill = d / ((pi/2) R sin alpha)) "
+                      f"is outside the reduced law's range {exc.low:g}..{exc.high:g}; {alt}")
+
+
+def _check_law_range(p: Problem, d1: float | None, d2: float | None) -> None:
+    """Refuse, before any solve, an actuation the reduced law does not cover: the lattice's
+    angle, the diameters of a diameters target, a bending target's fixed diameter, and a
+    lattice whose printable strands all lie outside the law's fill (`d1`, `d2`: the diameters
+    the model sees, None while they are to be solved)."""
+    act, t, names = p.geometry, p.target, p.names
+    if p.lattice_law != "reduced" or not isinstance(act, Actuator):
+        return
+    refusal = law_angle_refusal(act, names)
+    if refusal is None and d1 is not None and d2 is not None:
+        sides = []
+        for name, typed, seen in ((names.d1_mm, t.d1_mm, d1), (names.d2_mm, t.d2_mm, d2)):
+            shown = typed if typed is not None else seen
+            label = f"{name} {shown:g} mm"
+            if abs(seen - shown) > 1e-12:
+                label += f" ({seen:.4g} mm as printed)"
+            sides.append((label, seen))
+        refusal = law_fill_refusal(act, sides, names)
+    elif refusal is None and t.kind == "bending":
+        from model.geometry import printable_diameter_range_mm
+        from model.reduced_law import law_diameter_range_mm
+
+        lat = act.lattice
+        lo, hi = printable_diameter_range_mm(lat.radius_mm, lat.alpha_deg)
+        law_lo, law_hi = law_diameter_range_mm(lat.radius_mm, lat.alpha_deg)
+        if law_hi <= lo or law_lo >= hi:
+            refusal = InputError(
+                f"at {names.Ris_mm} {lat.radius_mm:g} and strand angle {lat.alpha_deg:.4g} deg "
+                f"the reduced law covers strands of {law_lo:.3g}..{law_hi:.3g} mm, none "
+                f"printable ({lo:g}..{hi:.3g} mm); " + _law_alternative(names, "fill", True))
+        elif t.tip_mm is None and t.elongation_mm is None:  # one diameter fixed
+            side = 1 if t.d1_mm is not None else 2
+            d = t.d1_mm if side == 1 else (t.d2_mm if t.d2_mm is not None else act.d2_mm)
+            name = names.fixed_d_mm or (names.d1_mm if side == 1 else names.d2_mm)
+            assert d is not None
+            whose = "" if t.d1_mm is not None or t.d2_mm is not None else "'s default"
+            refusal = law_fill_refusal(
+                act, [(f"{name} {d:g} mm (the fixed side {side}{whose})", d)], names)
+    if refusal is not None:
+        raise refusal
+
+
+# ---------------------------------------------------------------------------------------------
 # solving
 
 
@@ -415,14 +568,23 @@ def solve(p: Problem, progress: Callable[[str], None] | None = None) -> Solution
         d1, d2 = t.d1_mm, t.d2_mm
         if t.cad_diameters:  # the model sees the strands the printer makes
             d1, d2 = (printed_mm(d, cal, p.materials.resin) for d in (d1, d2))
+        _check_law_range(p, d1, d2)
     else:
+        _check_law_range(p, None, None)
         inverse = (_bending_inverse(p, resin, silicone, found) if t.kind == "bending"
                    else _stiffness_inverse(t, _lattice(geometry), resin))
-        with numerical(f"{method} defect correction", ArithmeticError):
+        with numerical(f"{method} defect correction", ArithmeticError), _law_named(p), \
+                _method_named(p):
             fixed = defect_correction(inverse, lattice_of, resin, fidelity, surface=surface)
         d1, d2, iterations = fixed.d1_mm, fixed.d2_mm, fixed.iterations
         if t.kind == "bending":
             d1, d2 = found["inv"].d1_mm, found["inv"].d2_mm
+        elif p.lattice_law == "reduced" and isinstance(geometry, Actuator):
+            # a stiffness target solved on an actuator (a design): its actuation follows
+            refusal = law_fill_refusal(geometry, [(f"the solved d1 {d1:.4g} mm", d1),
+                                                  (f"the solved d2 {d2:.4g} mm", d2)], p.names)
+            if refusal is not None:
+                raise refusal
     geometry = _with_diameters(geometry, d1, d2)
     at_stroke = None
     if t.at_stroke_mm is not None:  # K is the secant at that stroke of the coupon pull
@@ -434,7 +596,7 @@ def solve(p: Problem, progress: Callable[[str], None] | None = None) -> Solution
     lattice = _lattice(geometry)
     # the frame and solid methods' failures are numerical (their own types, and the solid's
     # ArithmeticError when no interior is usable); the model's limits, not the input's
-    with numerical(method, ArithmeticError):
+    with numerical(method, ArithmeticError), _method_named(p):
         stiff = estimate_stiffness(lattice, resin, fidelity, surface=surface)
     closed = lattice_stiffness(lattice.d1_mm, lattice.d2_mm, lattice.radius_mm,
                                lattice.alpha_deg, lattice.layers, resin)
@@ -447,8 +609,35 @@ def solve(p: Problem, progress: Callable[[str], None] | None = None) -> Solution
         band_N_per_m=stiffness_band(lattice, resin), warnings=warnings,
         defect_iterations=iterations, inverse=found.get("inv"), at_stroke=at_stroke)
     if p.pressures_kPa:
-        solution = dataclasses.replace(solution, actuation=simulate(solution, resin, silicone))
+        with _law_named(p):
+            solution = dataclasses.replace(solution, actuation=simulate(solution, resin, silicone))
     return solution
+
+
+@contextlib.contextmanager
+def _method_named(p: Problem) -> Iterator[None]:
+    """Around a stiffness method: a lattice the method has no model of (MethodNotApplicable,
+    the corrected form's meeting joint cores) is refused naming the method's setting."""
+    try:
+        yield
+    except MethodNotApplicable as exc:
+        text = str(exc)
+        if text.startswith("fidelity "):
+            text = text[len("fidelity "):]
+        raise InputError(f"{p.fidelity_name} {text}") from None
+
+
+@contextlib.contextmanager
+def _law_named(p: Problem) -> Iterator[None]:
+    """Around the model's use of the reduced law: its LawRangeError, should a design reach it
+    past the checks before the solve, is refused naming the problem's inputs."""
+    from model.reduced_law import LawRangeError
+
+    try:
+        yield
+    except LawRangeError as exc:
+        act = p.geometry if isinstance(p.geometry, Actuator) else None
+        raise law_refusal(exc, act, p.names) from None
 
 
 def simulate(s: Solution, resin: Material | None = None, silicone: Silicone | None = None,
@@ -480,8 +669,8 @@ def with_diameter_band(s: Solution, progress: Callable[[str], None] | None = Non
             inverse, lambda d1, d2: dataclasses.replace(s.lattice, d1_mm=d1, d2_mm=d2), s.resin,
             other)
         band[other] = [alt.d1_mm, alt.d2_mm]
-    except (UnreachableTarget, ArithmeticError) as exc:  # the other form's answer, or why not
-        band[other] = str(exc)
+    except (UnreachableTarget, ArithmeticError, MethodNotApplicable) as exc:
+        band[other] = str(exc)  # the other form's answer, or why it has none
     if s.at_stroke is not None and isinstance(band[other], list):
         assert p.target.stiffness_N_per_m is not None and p.target.at_stroke_mm is not None
         d = band[other][0]  # the band at the same stroke

@@ -6,6 +6,7 @@ Every error names the key's path: "[actuator].ro_mm must exceed ri_mm (got 4 <= 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import tomllib
@@ -27,6 +28,7 @@ from model.constants import (
     PAPER_PRESSURES_KPA,
     RESINS,
     SILICONES,
+    STRANDS,
 )
 from model.fidelity import DEFAULT_FIDELITY, FIDELITIES
 
@@ -79,8 +81,14 @@ _HEIGHT_MM = FORM3.build_z_mm.value
 #: One table of ranges for every numeric input: spec keys and CLI options both check against
 #: it (docs/spec.md "Ranges"). Cross-key rules (ro > ri, R > d/2, printable diameters) follow.
 RANGES: dict[str, Range] = {
-    "d_mm": Range(0.01, 10.0, "mm", "strand diameter, from a tenth of the laser spot; "
-                  "printable 0.6..2.4 mm is checked with the geometry"),
+    "d_mm": Range(0.01, 10.0, "mm", "strand diameter for analysis only (`simulate`, `solve`), "
+                  "from a tenth of the laser spot; what is printed is `printable_d_mm`"),
+    "printable_d_mm": Range(STRANDS.min_diameter_mm.value, STRANDS.max_diameter_mm.value, "mm",
+                            "strand diameter of a part that is printed (`design` and its spec, "
+                            "`lattice`, `mold`, `coupon`): the resin's thinnest strand to the "
+                            "thickest that keeps a slit at the paper's geometry "
+                            "(model.constants.STRANDS); the slit is then checked with the "
+                            "geometry"),
     "radius_mm": Range(0.1, _PLATE_MM, "mm", "a radius or wall from 0.1 mm to half the "
                        "Form 3's 145 mm plate"),
     "alpha_deg": Range(1, 89, "deg", "strand angle to the horizontal; flatter strands fuse "
@@ -164,9 +172,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "target": {
         "d1_mm": Key("float", None, "mm", "Strand diameter of side 1 (x > 0); when not given "
-                     f"(and no other target is), DAS-PER A's {PAPER.d1_mm:g}.", range="d_mm"),
+                     f"(and no other target is), DAS-PER A's {PAPER.d1_mm:g}.",
+                     range="printable_d_mm"),
         "d2_mm": Key("float", None, "mm", "Strand diameter of side 2 (x < 0); when not given "
-                     f"(and no other target is), DAS-PER A's {PAPER.d2_mm:g}.", range="d_mm"),
+                     f"(and no other target is), DAS-PER A's {PAPER.d2_mm:g}.",
+                     range="printable_d_mm"),
         "stiffness_N_per_m": Key("float", None, "N/m", "Target axial stiffness of the whole "
                                  "symmetric lattice: solves d1 = d2.", range="stiffness_N_per_m"),
         "half_stiffness_N_per_m": Key("floats", None, "N/m", "Target stiffness of side 1 and "
@@ -185,7 +195,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "fixed_side": Key("int", 2, "-", "For a single bend target: the side whose diameter "
                           "stays fixed (1 or 2).", range="fixed_side"),
         "fixed_d_mm": Key("float", PAPER.d2_mm, "mm", "For a single bend target: the fixed "
-                          "side's diameter.", range="d_mm"),
+                          "side's diameter.", range="printable_d_mm"),
         **PROFILE_KEYS,
     },
     "actuator": {
@@ -331,6 +341,17 @@ class Spec:
     values: dict[str, dict[str, Any]]
     given: frozenset[str] = field(default_factory=frozenset)
     source: str = "built-in default (DAS-PER A)"
+    #: the path of a spec file that held no keys (empty, comments or empty tables only): the
+    #: design is then the built-in default, which the design command says (`empty_note`)
+    empty_file: str | None = None
+
+    def empty_note(self) -> str | None:
+        """The one line that says an empty spec file was read, or None."""
+        if self.empty_file is None:
+            return None
+        with_overrides = " with the command-line overrides" if self.given else ""
+        return (f"note: {self.empty_file} holds no keys: the built-in default (DAS-PER A) is "
+                f"used{with_overrides}")
 
     def get(self, section: str, key: str) -> Any:
         return self.values[section][key]
@@ -433,7 +454,8 @@ def read(path: str | Path) -> Spec:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"spec file {p} is not valid TOML: {exc}") from None
-    return parse(data, source=str(p))
+    spec = parse(data, source=str(p))
+    return dataclasses.replace(spec, empty_file=str(p)) if not spec.given else spec
 
 
 def _split_key(dotted: str) -> tuple[str, str]:
@@ -483,7 +505,8 @@ def with_overrides(spec: Spec,
     for (section, key), value in merged.items():
         table = data.setdefault(section, {}) if section else data
         table[key] = value
-    return parse(data, source=spec.source + " + command-line overrides")
+    merged_spec = parse(data, source=spec.source + " + command-line overrides")
+    return dataclasses.replace(merged_spec, empty_file=spec.empty_file)
 
 
 def parse_assignment(text: str) -> tuple[str, Any]:
@@ -496,6 +519,58 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     except tomllib.TOMLDecodeError:
         value = raw
     return dotted.strip(), value
+
+
+def _range_notes() -> list[str]:
+    """docs/spec.md "Ranges": which diameter range each command takes, and the narrower range
+    of the reduced lattice law (numbers from the tables, so the text cannot drift)."""
+    from dasper.solve import law_angle_refusal
+    from model.geometry import Actuator
+    from model.reduced_law import law_range
+
+    d, dp, a = RANGES["d_mm"], RANGES["printable_d_mm"], RANGES["alpha_deg"]
+    (a_lo, a_hi), (u_lo, u_hi) = law_range("alpha_deg"), law_range("fill")
+    built = Actuator(alpha_deg=a_hi).alpha_used_deg  # the paper's body at the table's end
+    example = law_angle_refusal(Actuator(alpha_deg=5.0))
+    assert example is not None  # 5 deg is outside the table
+    words = f"error: {example.message}".split()
+    cut = len(words) // 2
+    return [
+        "**Strand diameters.** The commands that write a print file take `printable_d_mm`, "
+        f"{dp.low:g}..{dp.high:g} mm: `design`",
+        "(`--d1`, `--d2` and the spec's `[target]` `d1_mm`, `d2_mm`, `fixed_d_mm`), `lattice`, "
+        "`mold` and `coupon`",
+        "(`--d`, `--d1`, `--d2`); the slit between layers (and, in `design` and `mold`, the fit "
+        "in the body) is then",
+        "checked with the geometry, exit 2 naming the diameter. The analysis-only `simulate` and "
+        "`solve` take `d_mm`,",
+        f"{d.low:g}..{d.high:g} mm (`solve` still answers with printable diameters only); there "
+        "the solid FE reference",
+        "(`--fidelity solid`) is built without the printable check, so it reaches past "
+        f"{dp.high:g} mm (docs/solid.md).",
+        "",
+        "**The reduced lattice law.** The actuation's default half-lattice law "
+        "(`--lattice-law reduced`,",
+        "`[simulation].lattice_law = \"reduced\"`; docs/model.md sec. 7) is a table over the "
+        "lattice's strand angle",
+        f"{a_lo:g}..{a_hi:g} deg and the strand fill d / ((pi/2) R sin alpha) {u_lo:g}..{u_hi:g}, "
+        f"narrower than `alpha_deg`'s {a.low:g}..{a.high:g}. The angle is",
+        "the one the lattice is built with: whole layers span the length, so "
+        f"`--angle-deg {a_hi:g}` on the {PAPER.L_mm:g} mm body",
+        f"builds {built:.3g} deg. An actuation outside the table (`simulate` with `--pressure-kpa` "
+        "or `--plot`, a `solve`",
+        "bending or profile target, a `design` with an actuator) exits 2 in one line naming the "
+        "option or key, the",
+        "table's range and the value, e.g.",
+        "`" + " ".join(words[:cut]),
+        " ".join(words[cut:]) + "`.",
+        "The linear law (`--lattice-law linear`, `[simulation].lattice_law = \"linear\"`) covers "
+        "the whole `alpha_deg`",
+        "range and every fill. Profile targets are solved with the reduced law only: for them "
+        "the angle as built must",
+        f"lie in {a_lo:g}..{a_hi:g} deg, and their diameters are searched where the table and "
+        "the printer overlap.",
+    ]
 
 
 def markdown() -> str:
@@ -528,7 +603,11 @@ def markdown() -> str:
         "target at `pressure_kPa` (exactly one of `bend_angle_deg`, `bend_radius_mm`, `tip_mm`;",
         "`elongation_mm` may join `bend_angle_deg`). With no target the design is DAS-PER A",
         f"(d1 {PAPER.d1_mm:g} mm, d2 {PAPER.d2_mm:g} mm); a diameter not given keeps DAS-PER A's "
-        f"value (`d1_mm = 1.0` alone builds 1.0 / {PAPER.d2_mm:g}).",
+        f"value (`d1_mm = 1.0` alone builds 1.0 / {PAPER.d2_mm:g}). A spec file that holds no "
+        "keys at all",
+        "(empty, or comments and empty tables only) builds DAS-PER A too, and `dasper design` "
+        "says so in one",
+        "`note:` line on stderr (not under `--quiet`).",
         "",
         "## Bending profiles",
         "",
@@ -594,9 +673,8 @@ def markdown() -> str:
     ]
     for name, rng in RANGES.items():
         lines.append(f"| `{name}` | {rng.unit} | {rng.text()} | {rng.why} |")
+    lines += ["", *_range_notes(), "", "## Exit codes"]
     lines += [
-        "",
-        "## Exit codes",
         "",
         "The same in every command (`dasper/errors.py`):",
         "",

@@ -77,7 +77,8 @@ def simulate(
     Returns
     -------
     ActuationResult whose `states` follow the order of `pressures_kPa`; every state carries
-    its convergence flag, residual and the warnings that make it physically invalid.
+    its convergence flag, residual and its warnings (those that make it physically invalid
+    and the cautions, `ActuationState.valid`).
     """
     act = actuator if actuator is not None else Actuator()
     p = check_pressures(pressures_kPa)
@@ -114,7 +115,8 @@ def sweep(
     `options`: silicone, resin, stiffness_scale, lattice_law, strand_model as in `simulate`.
     Keys: those of `solve_equilibrium`, of the shape (bend_angle_deg, bend_angle_signed_deg,
     bend_radius_mm (inf when straight), elongation_mm, tip_x_mm, tip_z_mm), the strains
-    (side_stretch_1/2, max_strain, resin_strain), ``valid`` (no warning), ``pressure_kPa``.
+    (side_stretch_1/2, max_strain, resin_strain), ``valid`` (no warning but a caution),
+    ``pressure_kPa``.
     """
     p = check_pressures(pressures_kPa)
     m = ActuationModel.of(actuator, d1_mm, d2_mm, **options)

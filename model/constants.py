@@ -369,3 +369,60 @@ class PrintChecks:
 
 
 PRINT_CHECKS = PrintChecks()
+
+
+@dataclass(frozen=True)
+class ResinRules:
+    """What the printability checks need to know of a resin a part prints in: whether the
+    part is rigid, which decides what a cup (resin held in a pocket in the print orientation)
+    means for it, and whether a part with a flat base may print directly on the platform.
+
+    The decisions (cad.checks.print_advice): a closed cavity (no opening) fails in every
+    resin, it fills with resin that never drains; an open cup fails in a flexible part and is
+    a warning in a rigid one (`cups_source`); a part that may not print flat, or has islands
+    that start in mid-air, prints on supports.
+    """
+
+    name: str  # as the report and a 3MF base material name it
+    rigid: bool
+    flat_on_platform: bool
+    density_kg_per_m3: float
+    density_source: str
+    cups_source: str
+    platform_source: str
+
+
+_FLEXIBLE_CUPS = (
+    "[choice] a cup (a pocket open toward the tank, up in the print orientation) seals on the "
+    "tank's film at every layer and pulls on each peel; a flexible part gives under that "
+    "suction and prints distorted or tears: its cups must be vented or oriented away")
+_RIGID_CUPS = (
+    "[choice] a rigid wall does not give under a cup's peel suction, and the part hangs from "
+    "the platform with the cup's opening down, so the cup runs empty as the platform lifts it "
+    "out of the tank: an open cup is harmless once washed out; a closed cavity is not")
+_FLEXIBLE_PLATFORM = (
+    "[choice] a soft first layer squashes on the platform, and a base sealed on it holds resin "
+    "under suction: flexible parts print raised on supports")
+_RIGID_PLATFORM = (
+    "[choice] a rigid part with a flat base prints directly on the platform without supports "
+    "(PreForm offers it for rigid resins [unverified])")
+
+#: the rules of every resin the project prints in: the lattice resins (RESINS) and the mold's
+#: rigid resin (MOLD.resin), by the key `dasper check --resin` takes
+PRINT_RESINS: dict[str, ResinRules] = {
+    **{key: ResinRules(m.name, False, False, m.density_kg_per_m3, m.density_source,
+                       _FLEXIBLE_CUPS, _FLEXIBLE_PLATFORM) for key, m in RESINS.items()},
+    "grey-resin": ResinRules(MOLD.resin, True, True, 1100.0,
+                             "[unverified] typical cured photopolymer", _RIGID_CUPS,
+                             _RIGID_PLATFORM),
+}
+
+
+def print_resin_key(name: str | None) -> str | None:
+    """The PRINT_RESINS key of a resin given by its key or its name (a 3MF base material's),
+    or None if it is neither."""
+    if name is None:
+        return None
+    if name in PRINT_RESINS:
+        return name
+    return next((k for k, r in PRINT_RESINS.items() if r.name == name), None)

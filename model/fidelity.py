@@ -30,6 +30,14 @@ if TYPE_CHECKING:  # model.solid loads nothing heavy either, but only the solid 
     from model.solid import SurfaceBuilder
 
 FIDELITIES = ("closed-form", "corrected", "frame", "solid")
+
+
+class MethodNotApplicable(ValueError):
+    """A stiffness method with no model of this lattice (the corrected closed form where the
+    rigid joint cores meet): the input is outside that method's reach, which is no bug; the
+    message names the method that reaches it."""
+
+
 #: The design basis unless asked otherwise: the paper's model class, until prints say otherwise
 #: (../shared/design/quad-helix.md sec. 4); the finer ones are reported beside it as a band.
 DEFAULT_FIDELITY = "closed-form"
@@ -207,7 +215,7 @@ def _estimate_cached(geometry: LatticeGeometry, material: Material, fidelity: st
 
         for d in (g.d1_mm, g.d2_mm):
             if bool(joint_cores_meet(d, g.radius_mm, g.alpha_deg)):
-                raise ValueError(
+                raise MethodNotApplicable(
                     f"fidelity corrected: the rigid joint cores of a {d:g} mm strand meet within "
                     f"a segment at radius_mm {g.radius_mm:g}, alpha_deg {g.alpha_deg:.4g}: no "
                     "beam is left to bend; use --fidelity solid")

@@ -26,7 +26,7 @@ from model.constants import (
 )
 from model.equilibrium import RESIDUAL_TOL, check_pressures, newton, solve_equilibrium
 from model.geometry import Actuator
-from model.states import ActuationState, shape_quantities, strains, validity
+from model.states import ActuationState, invalidating, shape_quantities, strains, validity
 
 
 class _Forward:
@@ -173,22 +173,32 @@ def inverse_design(
         raise ValueError("two targets need both diameters free: do not fix d1_mm or d2_mm")
 
     if lattice_law == "reduced":
-        # the law's table ends at strand fill 0.97 (strands of adjacent layers all but touching,
-        # past the printable slit): search only the diameters it covers
-        from model.reduced_law import FILL_NODES
+        # the law's table spans strand fill 0.06..0.97 (0.97: strands of adjacent layers all
+        # but touching, past the printable slit): search only the diameters it covers
+        from model.reduced_law import LawRangeError, law_diameter_range_mm, law_range
 
         lat = act.lattice
-        d_law = FILL_NODES[-1] * 0.5 * math.pi * lat.radius_mm * math.sin(
-            math.radians(lat.alpha_deg))
-        if d_law < d_max_mm:
-            if d_law <= d_min_mm:
-                raise ValueError(f"the reduced law covers strands up to {d_law:.3g} mm at this "
-                                 f"lattice, below d_min_mm {d_min_mm:g}")
-            d_max_mm = d_law
-            for name, d in (("d1_mm", d1_mm), ("d2_mm", d2_mm)):
-                if d is not None and d > d_max_mm:
-                    raise ValueError(f"{name} must be at most {d_max_mm:.4g} mm, where the "
-                                     f"reduced law's table ends (got {d:g})")
+        a_lo, a_hi = law_range("alpha_deg")
+        if not a_lo <= lat.alpha_deg <= a_hi:
+            raise LawRangeError(f"alpha_deg must be in the reduced law's range {a_lo:g}..{a_hi:g}"
+                                f" deg (got {lat.alpha_deg:g})", "alpha_deg", lat.alpha_deg,
+                                a_lo, a_hi)
+        law_lo, law_hi = law_diameter_range_mm(lat.radius_mm, lat.alpha_deg)
+        if law_hi <= d_min_mm or law_lo >= d_max_mm:
+            u_lo, u_hi = law_range("fill")
+            # the fill of the printable strand nearest the table: even it is outside
+            d_near = d_min_mm if law_hi <= d_min_mm else d_max_mm
+            raise LawRangeError(f"the reduced law covers strands of {law_lo:.3g}..{law_hi:.3g} mm "
+                                f"at this lattice, none in d_min_mm..d_max_mm {d_min_mm:g}.."
+                                f"{d_max_mm:g}", "fill", d_near * u_lo / law_lo, u_lo, u_hi)
+        for name, d in (("d1_mm", d1_mm), ("d2_mm", d2_mm)):
+            if d is not None and d > law_hi * (1 + 1e-9):
+                raise ValueError(f"{name} must be at most {law_hi:.4g} mm, where the reduced "
+                                 f"law's table ends (got {d:g})")
+            if d is not None and d < law_lo * (1 - 1e-9):
+                raise ValueError(f"{name} must be at least {law_lo:.4g} mm, where the reduced "
+                                 f"law's table starts (got {d:g})")
+        d_min_mm, d_max_mm = max(d_min_mm, law_lo), min(d_max_mm, law_hi)
     fwd = _Forward(act, P, silicone, resin, stiffness_scale, lattice_law, strand_model)
     targets: dict[str, Any] = {}
     if bend_angle_deg is not None:
@@ -220,7 +230,7 @@ def inverse_design(
     if not state.valid:
         raise UnreachableTarget(
             f"{_describe(targets, P)} is reached only by a physically invalid state "
-            f"(d1 {d1:.4g} mm, d2 {d2:.4g} mm): {'; '.join(state.warnings)}"
+            f"(d1 {d1:.4g} mm, d2 {d2:.4g} mm): {'; '.join(invalidating(state))}"
         )
     return InverseResult(pressure_kPa=P, targets=targets, d1_mm=d1, d2_mm=d2, state=state,
                          residual=float(max(mism)))

@@ -49,6 +49,30 @@ def fill_fraction(d_mm: ArrayLike, R_mm: float, alpha_deg: ArrayLike) -> NDArray
     return np.asarray(d_mm, float) / (0.5 * math.pi * R_mm * np.sin(np.radians(alpha_deg)))
 
 
+class LawRangeError(ValueError):
+    """A design outside the reduced law's table: its strand angle (`quantity` "alpha_deg") or
+    a strand fill ("fill") is not in `low`..`high`. A ValueError, so callers that name the
+    input (the CLI options, the spec keys) can say which one and what covers it instead."""
+
+    def __init__(self, message: str, quantity: str, value: float, low: float, high: float):
+        super().__init__(message)
+        self.quantity, self.value, self.low, self.high = quantity, value, low, high
+
+
+def law_range(quantity: str) -> tuple[float, float]:
+    """The table's range of "alpha_deg" (deg, the lattice's angle as built) or "fill"."""
+    tab = _table()
+    key = {"alpha_deg": "alpha_deg", "fill": "fill"}[quantity]
+    return float(tab[key][0]), float(tab[key][-1])
+
+
+def law_diameter_range_mm(R_mm: float, alpha_deg: float) -> tuple[float, float]:
+    """The strand diameters whose fill the table covers at radius R and angle alpha (mm)."""
+    lo, hi = law_range("fill")
+    scale = 0.5 * math.pi * R_mm * math.sin(math.radians(alpha_deg))
+    return lo * scale, hi * scale
+
+
 def force_scale_N(d_mm: ArrayLike, R_mm: float, E_MPa: float) -> NDArray:
     """E I / R^2 (N) of a strand of diameter d on radius R: the law's unit of force."""
     d = np.asarray(d_mm, float)
@@ -318,12 +342,13 @@ def dimensionless_law(case: str, alpha_deg: ArrayLike, fill: ArrayLike) -> tuple
     lo_u, hi_u = tab["fill"][0], tab["fill"][-1]
     bad = ~((a >= lo_a) & (a <= hi_a))
     if bad.any():
-        raise ValueError(f"alpha_deg must be in the reduced law's range {lo_a:g}..{hi_a:g} deg "
-                         f"(got {a[bad][0]:g})")
+        raise LawRangeError(f"alpha_deg must be in the reduced law's range {lo_a:g}..{hi_a:g} "
+                            f"deg (got {a[bad][0]:g})", "alpha_deg", float(a[bad][0]), lo_a, hi_a)
     bad = ~((u >= lo_u * (1 - 1e-9)) & (u <= hi_u * (1 + 1e-9)))
     if bad.any():
-        raise ValueError(f"strand fill d / ((pi/2) R sin alpha) must be in the reduced law's "
-                         f"range {lo_u:g}..{hi_u:g} (got {u[bad][0]:.3g})")
+        raise LawRangeError(f"strand fill d / ((pi/2) R sin alpha) must be in the reduced law's "
+                            f"range {lo_u:g}..{hi_u:g} (got {u[bad][0]:.3g})", "fill",
+                            float(u[bad][0]), lo_u, hi_u)
     u = np.clip(u, lo_u, hi_u)
     secant, strain = _interpolators(case)
     pts = np.column_stack([a, np.log(u)])

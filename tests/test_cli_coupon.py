@@ -144,8 +144,8 @@ def test_plot_is_written(tmp_path) -> None:
 #: a bad command line (after `dasper coupon`, which adds --stroke-mm 30 unless the row has one)
 #: | what its one-line error must say
 BAD_INPUT = """
---d 0                               | --d must be >= 0.01
---d -1                              | --d must be >= 0.01
+--d 0                               | --d must be >= 0.6
+--d -1                              | --d must be >= 0.6
                                     | give the strand diameter
 --d1 1.0                            | give the strand diameter
 --d 1 --d1 1                        | not both
@@ -158,7 +158,7 @@ BAD_INPUT = """
 --d 1 --linear-region first-9       | first-N needs 1 <= N <= 6
 --d 1 --linearity-tol 0             | --linearity-tol': 0.0 is not in the range 0<x<1
 --d 1 --layers 4 --length-mm 20     | --layers or --length-mm
---d 3 --radius-mm 1                 | --radius-mm: radius_mm must exceed d/2
+--d 2 --radius-mm 0.9               | --radius-mm: radius_mm must exceed d/2
 --d 1 --angle-deg 95                | --angle-deg must be <= 89
 --d 1 --layers 0                    | --layers
 --d 1 --elements-per-segment 1      | --elements-per-segment

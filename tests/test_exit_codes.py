@@ -313,8 +313,8 @@ def test_lattice_length_error_blames_the_length(tmp_path):
     # length of too many layers names both
     res = run("lattice", "--length-mm", "1e308", "-o", tmp_path / "x.stl")
     assert one_line_error(res).startswith("error: --length-mm must be <= 185")
-    res = run("lattice", "--length-mm", 184, "--angle-deg", 1, "--radius-mm", 0.2, "--d1", 0.1,
-              "--d2", 0.1, "-o", tmp_path / "x.stl")
+    res = run("lattice", "--length-mm", 184, "--angle-deg", 1, "--radius-mm", 5, "--d1", 0.6,
+              "--d2", 0.6, "-o", tmp_path / "x.stl")
     assert res.exit_code == 2
     assert one_line_error(res).startswith("error: --length-mm/--angle-deg: layers must be")
 

@@ -124,8 +124,11 @@ def test_unprintable_zones_are_refused_naming_the_zone():
     with pytest.raises(ValueError, match=r"tip: d2_mm must be >= 0\.6 mm"):
         build_graded_lattice(GradedLattice(R, ALPHA, (3, 3), (1.0, 1.0), (1.0, 0.5),
                                            ("base", "tip")))
-    with pytest.raises(ValueError, match=r"tip: d1_mm 3 leaves a slit"):
+    with pytest.raises(ValueError, match=r"tip: d1_mm must be <= 2\.4 mm, the printable maximum"):
         build_graded_lattice(GradedLattice(R, ALPHA, (3, 3), (1.0, 3.0), (1.0, 1.0),
+                                           ("base", "tip")))
+    with pytest.raises(ValueError, match=r"tip: d1_mm 1\.7 leaves a slit"):  # at 8 deg
+        build_graded_lattice(GradedLattice(R, 8.0, (3, 3), (1.0, 1.7), (1.0, 1.0),
                                            ("base", "tip")))
     with pytest.raises(ValueError, match=r"zone 2: layers must be a whole number >= 1"):
         GradedLattice(R, ALPHA, (3, 0), (1.0, 1.0), (1.0, 1.0))
