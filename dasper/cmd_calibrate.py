@@ -18,6 +18,7 @@ from dasper.calibration_io import (
     resin_fit_fields,
     silicone_fit_fields,
 )
+from dasper.console import Console
 from dasper.errors import InputError, numerical, one_line, reports_bad_input, writing
 from model.calibration import (
     DEFAULT_PREDICTOR,
@@ -31,6 +32,7 @@ from model.calibration import (
     fit_silicone,
     predictor_named,
 )
+from model.progress import reporting
 
 
 def _pct(v: float | None) -> str:
@@ -162,7 +164,7 @@ def calibrate(samples_file, out, model_name, plot_path, force, allow_wide_band, 
     Exit codes: 0 fitted; 2 bad input or a fit refused as ill-posed or unphysical (stiffness
     not rising with d, a band too wide to serve): nothing is written.
     """
-    say = (lambda _m: None) if (quiet or as_json) else (lambda m: click.echo(m, err=True))
+    say = Console(quiet or as_json)
     out_path = Path(out)
     if out_path.exists() and not force:
         raise InputError(f"-o: {out} exists; pass --force to replace it")
@@ -177,7 +179,8 @@ def calibrate(samples_file, out, model_name, plot_path, force, allow_wide_band, 
         resin = silicone = None
         if coupons:
             say(f"fitting the resin to {len(coupons)} coupons ({model_name} model)")
-            with numerical(f"the {model_name} coupon model", ArithmeticError):
+            with numerical(f"the {model_name} coupon model", ArithmeticError), say, \
+                    reporting(say):
                 resin = fit_resin(coupons, predictor_named(model_name, progress=say),
                                   diameter_offset=options.get("diameter_offset", "auto"),
                                   allow_wide_band=wide)

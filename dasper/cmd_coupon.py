@@ -16,6 +16,7 @@ from typing import Any
 import click
 import numpy as np
 
+from dasper.console import Console
 from dasper.design_record import finite_json  # a diverged, flagged state's NaN -> null
 from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input, user_parameters
 from dasper.options import Quantity, lattice_geometry, resolve_resin
@@ -28,6 +29,7 @@ from model.corotational import (
     coupon_test,
 )
 from model.geometry import layer_spacing_mm
+from model.progress import Step
 from model.stiffness import lattice_stiffness
 
 OPTION_OF = {
@@ -321,14 +323,10 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
             raise InputError(f"--plot: the folder {folder} does not exist")
     show = not (as_json or quiet)
     t0 = time.perf_counter()
-    last = [t0]
+    bar = Console(quiet=not show)
 
     def progress(lam: float, lam_end: float) -> None:
-        now = time.perf_counter()
-        if show and now - last[0] > 1.0:
-            last[0] = now
-            click.echo(f"coupon: {lam * 1e3:.2f} / {lam_end * 1e3:g} mm ({now - t0:.0f} s)",
-                       err=True)
+        bar(Step(f"coupon pull to {lam_end * 1e3:g} mm", lam, lam_end))
 
     try:
         with user_parameters(OPTION_OF):

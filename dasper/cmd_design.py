@@ -7,11 +7,13 @@ from pathlib import Path
 import click
 
 from dasper.calibration_use import calibration_option, design_lines, design_section
+from dasper.console import Console
 from dasper.design_record import Design, graded_zones
 from dasper.errors import EXIT_CHECK_FAILED, EXIT_OK, writing
 from dasper.options import diameter_options, fidelity_option, output_option, tolerance_option
 from dasper.pipeline import exit_code, invalid_states, run_design
 from dasper.spec import parse, parse_assignment, read, with_overrides
+from model.progress import reporting
 
 
 @click.command()
@@ -53,8 +55,7 @@ def design(spec_file, output, force, quiet, d1_mm, d2_mm, tolerance_mm, fidelity
     if overrides:
         spec = with_overrides(spec, overrides)
     out_dir = Path(output) if output else Path("outputs") / spec.name
-    say = (lambda _m: None) if quiet else (lambda m: click.echo(m, err=True))
-    with writing(out_dir):
+    with Console(quiet) as say, reporting(say), writing(out_dir):
         result = run_design(spec, out_dir, force=force, progress=say)
     failed = [c for c in result.checks if c.get("status") == "fail"]
     warned = [c for c in result.checks if c.get("status") == "warn"]

@@ -15,6 +15,7 @@ from dasper.calibration_use import (
     calibration_option,
     calibration_section,
 )
+from dasper.console import Console
 from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input, user_parameters, writing
 from dasper.options import OPTION_OF as SHARED_OPTION_OF
 from dasper.options import (
@@ -42,6 +43,7 @@ from dasper.spec import DEFAULT_PRESSURES_KPA
 from model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
 from model.constants import DEFAULT_SILICONE, PAPER, SILICONES
 from model.geometry import Actuator
+from model.progress import reporting
 from model.states import CAUTION_PREFIXES, group_warnings, model_state
 
 #: library parameter names -> the CLI option that sets them, for one-line error messages
@@ -304,9 +306,9 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
         target = Target("half-stiffness", half_stiffness_N_per_m=(k[0], k[-1]))
     # the geometry is validated with a placeholder diameter; the solved one replaces it
     geo = lattice_geometry(radius_mm, angle_deg, layers, length_mm, 1e-3, 1e-3)
-    say = None if as_json else (lambda m: click.echo(m, err=True))
     problem = Problem(target, geo, mats, fidelity)
-    solution = with_diameter_band(solve_problem(problem, progress=say), progress=say)
+    with Console(quiet=as_json) as say, reporting(say):
+        solution = with_diameter_band(solve_problem(problem, progress=say), progress=say)
     result = solution.to_json()
     lines = stiffness_lines(result)
     if solution.at_stroke is not None:
@@ -389,7 +391,9 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
                  else list(DEFAULT_PRESSURES_KPA))
     act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
                            d1_mm, d2_mm)
-    solution = solve_problem(Problem(target, act, mats, fidelity, lattice_law, tuple(pressures)))
+    with Console(quiet=as_json) as say, reporting(say):
+        solution = solve_problem(Problem(target, act, mats, fidelity, lattice_law,
+                                         tuple(pressures)), progress=say)
     res = solution.actuation
     assert res is not None
     result = solution.to_json()

@@ -180,10 +180,10 @@ def _states(data: dict[str, Any]) -> str:
 
 
 def _checks(data: dict[str, Any]) -> str:
-    from dasper.report import _fmt_measured  # the same rounding as report.md's table
+    from dasper.report import fmt_measured  # the same rounding as report.md's table
 
     def shown(v: Any, unit: str) -> str:
-        return _e(f"{_fmt_measured(v, unit)} {unit if unit != '-' else ''}".strip())
+        return _e(f"{fmt_measured(v, unit)} {unit if unit != '-' else ''}".strip())
 
     rows = []
     for c in data["checks"]:

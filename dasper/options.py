@@ -1,5 +1,5 @@
 """The CLI's shared option blocks: one name per quantity across commands, each number checked
-against its range in `dasper.spec.RANGES` (the spec keys use the same table).
+against its range in `dasper.ranges.RANGES` (the spec keys use the same table).
 
 Renamed options stay as hidden aliases that warn on stderr (README "Options").
 """
@@ -14,7 +14,7 @@ from typing import Any
 import click
 
 from dasper.errors import InputError, user_parameters
-from dasper.spec import RANGES
+from dasper.ranges import RANGES
 from model.constants import DEFAULT_RESIN, DEFAULT_TOLERANCE_MM, PAPER, RESINS, Material
 from model.fidelity import DEFAULT_FIDELITY, FIDELITIES
 from model.geometry import LatticeGeometry, lattice_for_length

@@ -16,7 +16,8 @@ from typing import Any
 from dasper.calibration_use import spec_calibration_path
 from dasper.design_record import Design, warning_groups
 from dasper.errors import DasperError, InputError, interruptible, numerical
-from dasper.solve import SPEC_NAMES, Materials, Problem, Target, resolve_materials, solve
+from dasper.law_range import SPEC_NAMES
+from dasper.solve import Materials, Problem, Target, resolve_materials, solve
 from dasper.spec import Spec, target_kind
 from model.constants import PAPER
 from model.geometry import Actuator, LatticeGeometry
@@ -353,12 +354,15 @@ def _mold_then_pictures(design: Design, work: Path, background: Any) -> None:
 def _report(design: Design, work: Path, background: Any) -> dict[str, Any]:
     """The plates (here: the child has the longer line), then wait for the pictures (their
     error, if any, is raised here), then report.md and report.json."""
+    from dasper.html_report import write_html
     from dasper.report import write_plates, write_report
 
     plates = write_plates(design, work)
     # the background job's own time: it ran beside lattice, mold and checks
     design.timings_s["pictures"] = background.result()
-    return write_report(design, work, plates)
+    data = write_report(design, work, plates)
+    write_html(design, work, data)  # the parts in 3D, the pictures, the checks: one page
+    return data
 
 
 def exit_code(design: Design) -> int:

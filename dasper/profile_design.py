@@ -454,7 +454,7 @@ def solve_profile_option(text: str, actuator: Actuator, silicone: Silicone | str
 
     Raises ProfileUnreachable (a ValueError: exit 2) naming the points out of reach and the
     nearest reachable curve."""
-    from dasper.solve import law_refusal
+    from dasper.law_range import law_refusal
     from model.reduced_law import LawRangeError
 
     target = ProfileTarget("pressure", points=parse_profile_option(text),
@@ -532,7 +532,7 @@ def resolve_spec_profile(spec: Any, actuator: Actuator, silicone: Silicone | str
     """Read and solve the spec's profile target; any refusal becomes `error` (the pipeline's
     DesignError: exit 2) with its message, the key or zone first. A numerical failure (the
     centreline split not settling) stays an ArithmeticError for the caller to report."""
-    from dasper.solve import SPEC_NAMES, law_refusal
+    from dasper.law_range import SPEC_NAMES, law_refusal
     from model.reduced_law import LawRangeError
 
     try:

@@ -26,7 +26,7 @@ def _view_basis(elevation_deg: float, azimuth_deg: float) -> np.ndarray:
     return np.stack([right, up, toward])
 
 
-def _split_long(tri: np.ndarray, max_edge: float) -> tuple[np.ndarray, np.ndarray]:
+def split_long(tri: np.ndarray, max_edge: float) -> tuple[np.ndarray, np.ndarray]:
     """Triangles (m, 3, 3) split at the midpoint of their longest edge until no edge is longer
     than `max_edge`, and the index of the triangle each piece comes from: the painter's order
     sorts by a triangle's mean depth, which misplaces a long sliver (a cylinder's side) against
@@ -54,7 +54,7 @@ def _split_long(tri: np.ndarray, max_edge: float) -> tuple[np.ndarray, np.ndarra
     return np.concatenate([*done, tri]), np.concatenate([*origin, source])
 
 
-def _nice_length(span: float) -> float:
+def nice_length(span: float) -> float:
     """A round length (1, 2 or 5 times a power of ten) at most a fifth of `span`, for a scale
     bar."""
     target = max(span / 5.0, 1e-9)
@@ -123,7 +123,7 @@ def parts_figure(
         tri, normals = tri[keep], normals[keep] / norm[keep, None]
         facing = normals @ basis[2] > 0  # back faces are hidden by front ones of a closed mesh
         tri, normals = tri[facing], normals[facing]
-        tri, origin = _split_long(tri, max_edge_mm)  # each piece keeps its triangle's normal
+        tri, origin = split_long(tri, max_edge_mm)  # each piece keeps its triangle's normal
         normals = normals[origin]
         shade = 0.35 + 0.65 * np.clip(normals @ light, 0.0, 1.0)
         screen = tri @ basis.T
@@ -137,7 +137,7 @@ def parts_figure(
     lo, hi = xy.min(axis=0), xy.max(axis=0)
     span = hi - lo
     pad = 0.03 * span.max()
-    bar = _nice_length(min(span.max(), 5.0 * span[0]))  # a tall part: of its height
+    bar = nice_length(min(span.max(), 5.0 * span[0]))  # a tall part: of its height
     band = 0.07 * span.max()  # below the parts: the scale bar's strip, in mm
     x0, x1 = lo[0] - pad, hi[0] + pad
     y0, y1 = lo[1] - pad - band, hi[1] + pad

@@ -233,7 +233,8 @@ def write_report(design: Design, work: Path, plates: list[dict[str, Any]] | None
                  ) -> dict[str, Any]:
     """report.md and report.json into `work` (and, without `plates`, the pictures and plates
     first, here); returns the report's data (the caller writes it again with the report
-    stage's own time, `write_report_files`)."""
+    stage's own time, `write_report_files`, and report.html from it,
+    `dasper.html_report.write_html`)."""
     if plates is None:
         draw_plots(design, work)
         draw_pictures(design, work, picture_inputs(design))
@@ -245,9 +246,6 @@ def write_report(design: Design, work: Path, plates: list[dict[str, Any]] | None
     data["plates"] = plates
     data["file_resins"] = _file_resins(design, plates)
     write_report_files(design, work, data)
-    from dasper.html_report import write_html
-
-    write_html(design, work, data)  # the parts in 3D, the pictures, the checks: one page
     return data
 
 
@@ -283,7 +281,7 @@ def _fmt(v: Any, digits: int = 4) -> str:
 ROUNDING = {"mm^3": 1e-3, "mm3": 1e-3, "mm^2": 1e-3, "mm2": 1e-3, "mm": 1e-4}
 
 
-def _fmt_measured(v: Any, unit: str) -> str:
+def fmt_measured(v: Any, unit: str) -> str:
     """4 significant digits; a magnitude below the unit's ROUNDING shows as 0."""
     if isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) < ROUNDING.get(unit, 0):
         return "0"
@@ -401,8 +399,8 @@ def _casting(design: Design, data: dict[str, Any]) -> list[str]:
 
 def invalid_line(invalid: list[dict[str, Any]]) -> str:
     """report.md's first line when a model state is invalid: which kinds, where and why."""
-    return ("**Invalid model state** (exit code 1): " + "; ".join(g["text"] for g in invalid)
-            + " (docs/model.md sec. 6, 8.3).")
+    # the reasons travel in the line itself: the docs are not installed beside the report
+    return "**Invalid model state** (exit code 1): " + "; ".join(g["text"] for g in invalid) + "."
 
 
 def _diameters(d_mm: float, zones: list[tuple[str, float, float]], side: int) -> str:
@@ -503,9 +501,9 @@ def markdown(design: Design, data: dict[str, Any]) -> str:
         for c in data["checks"]:
             unit = c.get("unit") or ""
             lines.append(f"| {c.get('part')} | {c.get('name')} | {c.get('status')} | "
-                         f"{_fmt_measured(c.get('value'), unit)} {unit} | "
+                         f"{fmt_measured(c.get('value'), unit)} {unit} | "
                          f"{rule_text(c.get('comparison', ''), c.get('tolerance'))} | "
-                         f"{_fmt_measured(c.get('limit'), unit)} {unit} | "
+                         f"{fmt_measured(c.get('limit'), unit)} {unit} | "
                          f"{c.get('source', '')} |")
         lines.append("")
     if data.get("plates"):

@@ -15,6 +15,14 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from dasper.errors import InputError, numerical, user_parameters
+from dasper.law_range import (
+    CLI_NAMES,
+    InputNames,
+    law_alternative,
+    law_angle_refusal,
+    law_fill_refusal,
+    law_refusal,
+)
 from model.actuation import DEFAULT_LATTICE_LAW
 from model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, Material, Silicone
 from model.fidelity import (
@@ -38,7 +46,6 @@ if TYPE_CHECKING:
     from model.actuation import ActuationResult
     from model.calibration import Calibration
     from model.inverse import InverseResult
-    from model.reduced_law import LawRangeError
     from model.solid import SurfaceBuilder
 
 #: what a target can be: the pipeline's [target] kinds but "profile" (dasper/profile_design.py)
@@ -118,25 +125,6 @@ class Materials:
     calibration_name: str = "--calibration"
 
 
-@dataclass(frozen=True)
-class InputNames:
-    """What a refusal calls the inputs it points at: the CLI's options (`CLI_NAMES`) or the
-    spec's keys (`SPEC_NAMES`). `fixed_d_mm` names a bending target's fixed diameter (None:
-    the side's own name); `linear_law` is the setting that selects the linear lattice law."""
-
-    alpha_deg: str = "--angle-deg"
-    L_mm: str = "--length-mm"
-    Ris_mm: str = "--radius-mm"
-    d1_mm: str = "--d1"
-    d2_mm: str = "--d2"
-    fixed_d_mm: str | None = None
-    linear_law: str = "--lattice-law linear"
-
-
-CLI_NAMES = InputNames()
-SPEC_NAMES = InputNames("[actuator].alpha_deg", "[actuator].L_mm", "[actuator].Ris_mm",
-                        "[target].d1_mm", "[target].d2_mm", "[target].fixed_d_mm",
-                        '[simulation].lattice_law = "linear"')
 
 
 @dataclass(frozen=True)
@@ -356,92 +344,6 @@ def state_json(state: Any) -> dict[str, Any]:
     return {**{k: d[k] for k in first}, **{k: v for k, v in d.items() if k not in first}}
 
 
-# ---------------------------------------------------------------------------------------------
-# the reduced law's range: the actuation's angle and strand fill, refused by name
-
-
-def _law_alternative(names: InputNames, quantity: str, alternative: bool) -> str:
-    """What covers a design outside the reduced law: the linear law (not for profiles)."""
-    if not alternative:
-        return "profile targets are solved with the reduced law only"
-    from dasper.spec import RANGES
-
-    if quantity == "alpha_deg":
-        return (f"{names.linear_law} covers {RANGES['alpha_deg'].low:g}.."
-                f"{RANGES['alpha_deg'].high:g} deg")
-    return f"{names.linear_law} covers every strand fill"
-
-
-def law_angle_refusal(actuator: Actuator, names: InputNames = CLI_NAMES,
-                      alternative: bool = True) -> InputError | None:
-    """The refusal of an actuator whose lattice angle (as built) the reduced law does not
-    cover, naming the angle's setting, the range, the value and what covers it; None inside."""
-    from model.reduced_law import law_range
-
-    lo, hi = law_range("alpha_deg")
-    used = actuator.lattice.alpha_deg
-    if lo <= used <= hi:
-        return None
-    return InputError(_angle_text(actuator.alpha_deg, used, actuator.L_mm, lo, hi, names)
-                      + "; " + _law_alternative(names, "alpha_deg", alternative))
-
-
-def _angle_text(requested: float | None, used: float, length_mm: float | None, lo: float,
-                hi: float, names: InputNames) -> str:
-    if requested is not None and abs(requested - used) > 1e-9 * max(1.0, used):
-        span = f" {names.L_mm} {length_mm:g} mm" if length_mm is not None else " the body"
-        return (f"{names.alpha_deg} {requested:g}: the lattice's strand angle as built is "
-                f"{used:.4g} deg (whole layers span{span}), outside the reduced law's range "
-                f"{lo:g}..{hi:g} deg")
-    return f"{names.alpha_deg} {used:.4g} is outside the reduced law's range {lo:g}..{hi:g} deg"
-
-
-def law_fill_refusal(actuator: Actuator, sides: list[tuple[str, float]],
-                     names: InputNames = CLI_NAMES, alternative: bool = True
-                     ) -> InputError | None:
-    """The refusal of the first strand (label, diameter the model sees) whose fill
-    d / ((pi/2) R sin alpha) the reduced law does not cover at the actuator's lattice; None
-    when every one is inside."""
-    from model.reduced_law import fill_fraction, law_diameter_range_mm, law_range
-
-    lat = actuator.lattice
-    lo, hi = law_range("fill")
-    for label, d in sides:
-        u = float(fill_fraction(d, lat.radius_mm, lat.alpha_deg))
-        if lo * (1 - 1e-9) <= u <= hi * (1 + 1e-9):
-            continue
-        d_lo, d_hi = law_diameter_range_mm(lat.radius_mm, lat.alpha_deg)
-        return InputError(
-            f"{label} is strand fill {u:.3g} at {names.Ris_mm} {lat.radius_mm:g} and strand "
-            f"angle {lat.alpha_deg:.4g} deg (fill = d / ((pi/2) R sin alpha)), outside the "
-            f"reduced law's range {lo:g}..{hi:g}, i.e. d {d_lo:.3g}..{d_hi:.3g} mm here; "
-            + _law_alternative(names, "fill", alternative))
-    return None
-
-
-def law_refusal(exc: LawRangeError, actuator: Actuator | None, names: InputNames = CLI_NAMES,
-                alternative: bool = True) -> InputError:
-    """The model's LawRangeError as a refusal naming the input (`actuator`: the geometry the
-    caller built, for the requested angle; the model may have cut a piece of it)."""
-    alt = _law_alternative(names, exc.quantity, alternative)
-    if exc.quantity == "alpha_deg":
-        requested = actuator.alpha_deg if actuator is not None else None
-        length = None  # the layers span the actuator's length, or (zones) the zones'
-        try:
-            if actuator is not None and abs(actuator.lattice.alpha_deg - exc.value) < 1e-9:
-                length = actuator.L_mm
-        except ValueError:
-            pass
-        return InputError(_angle_text(requested, exc.value, length, exc.low, exc.high, names)
-                          + "; " + alt)
-    where = ""
-    if actuator is not None:
-        lat = actuator.lattice
-        where = f" at {names.Ris_mm} {lat.radius_mm:g} and strand angle {lat.alpha_deg:.4g} deg"
-    return InputError(f"a strand fill of {exc.value:.3g}{where} (fill = d / ((pi/2) R sin alpha)) "
-                      f"is outside the reduced law's range {exc.low:g}..{exc.high:g}; {alt}")
-
-
 def _check_law_range(p: Problem, d1: float | None, d2: float | None) -> None:
     """Refuse, before any solve, an actuation the reduced law does not cover: the lattice's
     angle, the diameters of a diameters target, a bending target's fixed diameter, and a
@@ -471,7 +373,7 @@ def _check_law_range(p: Problem, d1: float | None, d2: float | None) -> None:
             refusal = InputError(
                 f"at {names.Ris_mm} {lat.radius_mm:g} and strand angle {lat.alpha_deg:.4g} deg "
                 f"the reduced law covers strands of {law_lo:.3g}..{law_hi:.3g} mm, none "
-                f"printable ({lo:g}..{hi:.3g} mm); " + _law_alternative(names, "fill", True))
+                f"printable ({lo:g}..{hi:.3g} mm); " + law_alternative(names, "fill", True))
         elif t.tip_mm is None and t.elongation_mm is None:  # one diameter fixed
             side = 1 if t.d1_mm is not None else 2
             d = t.d1_mm if side == 1 else (t.d2_mm if t.d2_mm is not None else act.d2_mm)

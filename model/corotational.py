@@ -51,6 +51,7 @@ from numpy.typing import NDArray
 
 from model.constants import DEFAULT_RESIN, Material
 from model.frame import LatticeMesh, element_stiffness_global, lattice_mesh
+from model.progress import Step, emit
 from model.stiffness import MM, resolve_material
 
 #: Equilibrium is accepted when the scaled free-DOF residual, relative to the scaled internal
@@ -904,6 +905,8 @@ def solve_path(
             ti += 1
         if progress is not None:
             progress(lam, end)
+        else:  # the caller's bar, if it set one (model.progress.reporting)
+            emit(None, Step("nonlinear frame: path", lam, end))
         if iters <= 4:
             dl = min(2.0 * step, dl_max) if step >= dl else dl
     return Path(states, accepted, True, increments, cutbacks, total_iter)

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from model.constants import DEFAULT_RESIN, Material
 from model.geometry import LatticeGeometry
+from model.progress import Progress, Step, emit
 from model.stiffness import lattice_stiffness_N_per_m, resolve_material
 
 #: Builds a lattice's closed, outward-wound surface with no edge longer than the mesh size:
@@ -379,8 +380,8 @@ def _assemble_reference(mesh, element, E_MPa: float, poisson: float, order: int)
     return basis, asm(linear_elasticity(*lame_parameters(E_MPa, poisson)), basis).tocsr()
 
 
-def _amg_cg(A, b, xyz, comp, rtol: float, smooth: str, blocks: bool = True
-            ) -> tuple[NDArray, int, bool, bool]:
+def _amg_cg(A, b, xyz, comp, rtol: float, smooth: str, blocks: bool = True,
+            progress: Progress | None = None) -> tuple[NDArray, int, bool, bool]:
     """CG preconditioned by smoothed-aggregation AMG.
 
     Returns (x, iterations, reached tolerance, matrix found indefinite). CG aborts when it
@@ -409,11 +410,21 @@ def _amg_cg(A, b, xyz, comp, rtol: float, smooth: str, blocks: bool = True
     with warnings.catch_warnings(record=True) as caught:
         # pyamg warns and stops when CG meets p.A p < 0: recorded, and reported as a failure
         warnings.simplefilter("always", UserWarning)
-        x = ml.solve(b, tol=rtol, accel="cg", maxiter=_CG_MAXITER, residuals=residuals)
+        x = ml.solve(b, tol=rtol, accel="cg", maxiter=_CG_MAXITER, residuals=residuals,
+                     callback=None if progress is None else
+                     lambda _x: _cg_step(progress, residuals, rtol))
     indefinite = any("Indefinite matrix" in str(w.message) for w in caught)
     bn = float(np.linalg.norm(b))
     ok = bn == 0 or float(np.linalg.norm(b - A @ x)) <= 10 * rtol * bn
     return x, len(residuals) - 1, ok, indefinite
+
+
+def _cg_step(progress: Progress, residuals: list[float], rtol: float) -> None:
+    """CG's progress as the decades of its residual won: log(r0 / r) of log(1 / rtol)
+    (CG's iteration count is not known ahead, its convergence about geometric)."""
+    if len(residuals) >= 2 and residuals[0] > 0 and residuals[-1] > 0:
+        decades = math.log10(residuals[0] / residuals[-1])
+        progress(Step("solid FE: CG solve", decades, -math.log10(rtol)))
 
 
 def axial_stiffness_of_tets(
@@ -426,6 +437,7 @@ def axial_stiffness_of_tets(
     end_tol_mm: float | None = None,
     plate_motion: ArrayLike = (0.0, 0.0, 1.0),
     planes_z_mm: ArrayLike = (),
+    progress: Progress | None = None,
 ) -> dict:
     """Clamp the z_min face, move the z_max face by a rigid plate, return the reaction.
 
@@ -457,7 +469,9 @@ def axial_stiffness_of_tets(
     E_MPa = E_Pa * 1e-6  # mm, N, MPa inside: K in N/mm
 
     t0 = time.perf_counter()
+    emit(progress, Step("solid FE: assemble", 0, 1))
     basis, K = _assemble(mesh, element, E_MPa, poisson, order)
+    emit(progress, Step("solid FE: assemble", 1, 1))
     t_asm = time.perf_counter() - t0
 
     xyz = basis.doflocs
@@ -498,12 +512,12 @@ def axial_stiffness_of_tets(
     else:
         solver = "amg-cg"
         x, iterations, ok, indefinite = _amg_cg(A, b, xyz[:, free], comp[free], rtol,
-                                                smooth="energy")
+                                                smooth="energy", progress=progress)
         if not ok and not indefinite:
             # retry with a plainer hierarchy: point (not block) smoothing, Jacobi prolongation
             solver = "amg-cg (point, jacobi)"
             x, more, ok, indefinite = _amg_cg(A, b, xyz[:, free], comp[free], rtol,
-                                              smooth="jacobi", blocks=False)
+                                              smooth="jacobi", blocks=False, progress=progress)
             iterations += more
         if indefinite:
             # met on the d 1.66 mm Table II lattice and on R 10, alpha 10, d 2 while their
@@ -552,6 +566,18 @@ def axial_stiffness_of_tets(
     }
 
 
+#: TetGen's wall time per surface triangle, s, at the default quality bound: 1.30 s for the
+#: 2-layer test lattice (R 3, alpha 30, d 0.8, h 0.4 mm: 10.9k surface triangles, 44k tets) on
+#: a 2-core machine at load 2; only the progress bar's estimate uses it
+TETGEN_S_PER_SURFACE_TRIANGLE = 1.2e-4
+
+
+def tetgen_estimate_s(surface_triangles: int) -> float:
+    """TetGen's expected wall time for a surface of this many triangles (the surface is split
+    to the mesh size, so its triangle count already carries the mesh size)."""
+    return TETGEN_S_PER_SURFACE_TRIANGLE * surface_triangles
+
+
 def solid_stiffness_of_surface(
     vertices: ArrayLike,
     faces: ArrayLike,
@@ -562,6 +588,7 @@ def solid_stiffness_of_surface(
     label: str = "solid",
     check: bool = False,
     planes_z_mm: ArrayLike = (),
+    progress: Progress | None = None,
 ) -> SolidResult:
     """Axial stiffness (clamped base, rigid plate on top) of a closed surface, in N/m.
 
@@ -574,10 +601,14 @@ def solid_stiffness_of_surface(
         start = time.perf_counter()
         t0 = time.perf_counter()
         meshed: dict = {}
+        # TetGen reports nothing while it works: the bar says how long it should take
+        estimate = tetgen_estimate_s(int(np.shape(faces)[0]))
+        emit(progress, Step("solid FE: TetGen mesh", 0, 1, estimate))
         nodes, tets = tet_mesh(vertices, faces, mesh_size_mm, label=label, report=meshed)
+        emit(progress, Step("solid FE: TetGen mesh", 1, 1, estimate))
         t_mesh = time.perf_counter() - t0
         out = axial_stiffness_of_tets(nodes, tets, mat.E_Pa, mat.poisson, order, rtol,
-                                      planes_z_mm=planes_z_mm)
+                                      planes_z_mm=planes_z_mm, progress=progress)
         runtime = time.perf_counter() - start
     result = SolidResult(
         stiffness_N_per_m=out["stiffness_N_per_m"],
@@ -634,6 +665,7 @@ def solid_stiffness_N_per_m(
     rtol: float = 1e-8,
     check: bool = False,
     layer_compliances: bool = True,
+    progress: Progress | None = None,
 ) -> SolidResult:
     """Solid FE axial stiffness of the printed lattice (the surface `surface` builds for it).
 
@@ -651,6 +683,7 @@ def solid_stiffness_N_per_m(
     layer_compliances : bool             also partition the strain energy by layer gap: a second
                                          pass over the element matrices, about the assembly's
                                          cost (the assembly took 4..14 % of the six-layer solves)
+    progress : Progress, optional        hears a Step per stage (mesh, assemble, CG decades)
 
     Returns
     -------
@@ -660,13 +693,14 @@ def solid_stiffness_N_per_m(
     if not h > 0:
         raise ValueError(f"mesh_size_mm must be > 0 (got {mesh_size_mm!r})")
     start = time.perf_counter()
+    emit(progress, f"solid FE of {_describe(geometry)}, mesh size {h:g} mm, P{order}")
     v, f = surface(geometry, h)
     t_cad = time.perf_counter() - start
     # the joint planes z = k h bound the layer gaps; the collars' outer halves lie outside
     planes = geometry.layer_spacing_mm * np.arange(geometry.layers + 1) if layer_compliances else ()
     res = solid_stiffness_of_surface(
         v, f, material, h, order, rtol, label=_describe(geometry), check=check,
-        planes_z_mm=planes,
+        planes_z_mm=planes, progress=progress,
     )
     timings = {"cad": t_cad, **res.timings_s}
     return SolidResult(**{**res.__dict__, "runtime_s": res.runtime_s + t_cad, "timings_s": timings})

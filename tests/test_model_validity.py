@@ -191,6 +191,7 @@ def test_design_past_the_threshold_exits_1_and_report_md_says_so_first(tmp_path)
     md = (out / "report.md").read_text()
     assert "| invalid: radial strain of the strands above 0.414 (0.498) |" in md
     assert md.count("far outside the model") == 1
+    assert "docs/" not in md  # the docs are not installed beside the report: no pointer there
 
 
 def test_design_with_a_caution_exits_0_and_prints_each_note_once(tmp_path):

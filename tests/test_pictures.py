@@ -9,7 +9,7 @@ import pytest
 from matplotlib.path import Path as MplPath
 from matplotlib.transforms import Bbox
 
-from dasper.render import _nice_length, _split_long, parts_figure, shapes_figure
+from dasper.render import nice_length, parts_figure, shapes_figure, split_long
 from model.actuation import simulate
 from model.geometry import Actuator
 
@@ -71,13 +71,13 @@ def test_parts_legend_and_scale_bar_are_clear_of_every_part():
 @pytest.mark.parametrize(("span", "bar"), [(230.0, 20.0), (60.0, 10.0), (25.0, 5.0),
                                             (18.0, 2.0), (1000.0, 200.0), (0.5, 0.1)])
 def test_scale_bar_is_a_round_length_up_to_a_fifth_of_the_drawing(span, bar):
-    assert _nice_length(span) == pytest.approx(bar)
+    assert nice_length(span) == pytest.approx(bar)
 
 
 def test_long_slivers_are_split_for_the_painters_order():
     v, f = _tube(4.5, 1.0, 62.0)
     tri = v[f]
-    pieces, origin = _split_long(tri, 6.0)
+    pieces, origin = split_long(tri, 6.0)
     edges = np.linalg.norm(pieces - np.roll(pieces, 1, axis=1), axis=2)
     assert edges.max() <= 6.0
     area = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
