@@ -18,7 +18,7 @@ import numpy as np
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 from benchmarks.naive_actuation import convergence_map
-from model.constants import STRANDS
+from dasper.model.constants import STRANDS
 
 
 def main() -> None:

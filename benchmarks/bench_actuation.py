@@ -36,9 +36,9 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 from benchmarks.naive_actuation import solve_naive
 from benchmarks.timing import best_time, cold_time, dasper_command, stat, warm_time
-from model.actuation import PAPER_PRESSURES_KPA, ActuationModel, simulate
-from model.geometry import Actuator
-from model.silicone import quadrature_error_table
+from dasper.model.actuation import PAPER_PRESSURES_KPA, ActuationModel, simulate
+from dasper.model.geometry import Actuator
+from dasper.model.silicone import quadrature_error_table
 
 D1_MM, D2_MM = 1.0, 2.0
 PAPER: dict[str, Any] = {"lattice_law": "linear", "strand_model": "none"}
@@ -68,7 +68,7 @@ def figures(repeats: int = 30, cold_repeats: int = 5) -> dict[str, Any]:
     out["sweep_paper"] = {"first_s": w.first_s, "warm_s": w.min_s,
                           "converged": sum(s.converged for s in w.result.states)}
 
-    from model.inverse import inverse_design  # after the sweeps: see the docstring
+    from dasper.model.inverse import inverse_design  # after the sweeps: see the docstring
 
     # the inverse's first call in a process imports scipy.optimize (Brent, least squares):
     # timed apart, so the first call's own work shows beside it (nan: imported already)

@@ -4,7 +4,7 @@
     python -m benchmarks.bench_checks --repeat 3
 
 Prints the least wall time of `--repeat` runs of: check_mesh on the lattice read back from its
-STL, each mesh check alone (by name in cad.checks.MESH_CHECKS, when that registry exists),
+STL, each mesh check alone (by name in dasper.cad.checks.MESH_CHECKS, when that registry exists),
 and check_mold on the built mold; then each check's value, so a change in speed can be seen
 not to change a result.
 """
@@ -16,18 +16,19 @@ import tempfile
 from pathlib import Path
 
 from benchmarks.timing import best_time
-from cad.exchange import export_lattice, read_surface
-from cad.lattice import build_lattice
-from model.constants import DEFAULT_TOLERANCE_MM
-from model.geometry import Actuator
-from molds.mold import build_mold, check_mold
+from dasper.cad.exchange import export_lattice, read_surface
+from dasper.cad.lattice import build_lattice
+from dasper.model.constants import DEFAULT_TOLERANCE_MM
+from dasper.model.geometry import Actuator
+from dasper.molds.checks import check_mold
+from dasper.molds.mold import build_mold
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
-    from cad import checks
+    from dasper.cad import checks, mesh_queries
 
     act = Actuator()
     lat = build_lattice(act.lattice, DEFAULT_TOLERANCE_MM, actuator=act)
@@ -44,8 +45,8 @@ def main() -> int:
     areas = mesh.area_faces
     pick = rng.choice(len(areas), size=4000, p=areas / areas.sum())
     pts = np.einsum("ij,ijk->ik", rng.dirichlet((1.0, 1.0, 1.0), 4000), mesh.triangles[pick])
-    t_ray, hits = best_time(lambda: checks.first_hits(mesh.triangles, pts,
-                                                      -mesh.face_normals[pick], 6.0),
+    t_ray, hits = best_time(lambda: mesh_queries.first_hits(mesh.triangles, pts,
+                                                            -mesh.face_normals[pick], 6.0),
                             args.repeat)
     print(f"first_hits (4000 wall-thickness rays) {t_ray:.3f} s, min {np.min(hits):.6f} mm")
     registry = getattr(checks, "MESH_CHECKS", None)

@@ -22,9 +22,9 @@ import time
 import numpy as np
 
 from benchmarks.timing import best_time, cold_line
-from model import corotational as cr
-from model.frame import lattice_frame
-from model.geometry import LatticeGeometry, lattice_for_length
+from dasper.model import coupon_pull as cp
+from dasper.model.frame import lattice_frame
+from dasper.model.geometry import LatticeGeometry, lattice_for_length
 
 #: the paper's Table II coupons (R 5, alpha 15, n 10) and DAS-PER A's lattice (L 50)
 CASES = {
@@ -54,17 +54,17 @@ def cost(repeat: int) -> None:
     for name, (d1, d2, R, a, n) in cases.items():
         runs = []
         for _ in range(repeat):
-            runs.append(_cpu_and_wall(lambda d1=d1, d2=d2, R=R, a=a, n=n: cr.coupon_test(
+            runs.append(_cpu_and_wall(lambda d1=d1, d2=d2, R=R, a=a, n=n: cp.coupon_test(
                 d1, d2, R, a, n)))
         cpu, wall, curve = min(runs, key=lambda r: r[1])
         geo = LatticeGeometry(R, a, n, d1, d2)
         t_lin, _ = best_time(lambda geo=geo: lattice_frame(
-            geo, elements_per_segment=cr.DEFAULT_COUPON_ELEMENTS, estimate_condition=False),
+            geo, elements_per_segment=cp.DEFAULT_COUPON_ELEMENTS, estimate_condition=False),
             repeat)
         p = curve.path
         print(f"| {name} | {curve.elements} | {wall:.2f} ({cpu:.2f}) | {p.increments} | "
               f"{p.newton_iterations} | {t_lin:.4f} | {wall / t_lin:.0f} |")
-    print("\n" + cold_line("from model.corotational import coupon_test",
+    print("\n" + cold_line("from dasper.model.coupon_pull import coupon_test",
                             "coupon_test(1.11, 1.11, 5.0, 15.0, 10)", repeat))
 
 
@@ -79,9 +79,9 @@ def convergence(N_list: list[int]) -> dict:
         rows = []
         for N in N_list:
             t0 = time.perf_counter()
-            c = cr.coupon_test(d1, d2, R, a, n, stroke_mm=30.0, step_mm=30.0,
+            c = cp.coupon_test(d1, d2, R, a, n, stroke_mm=30.0, step_mm=30.0,
                                elements_per_segment=N)
-            mid = cr.coupon_test(d1, d2, R, a, n, stroke_mm=strokes[0], step_mm=strokes[0],
+            mid = cp.coupon_test(d1, d2, R, a, n, stroke_mm=strokes[0], step_mm=strokes[0],
                                  elements_per_segment=N)
             rows.append((N, c.elements, c.small_strain_stiffness_N_per_m, mid.force_N[-1],
                          c.force_N[-1], c.max_surface_strain[-1], time.perf_counter() - t0))
@@ -136,7 +136,7 @@ def plot_curves(out_dir: str) -> None:
     cases["DAS-PER A 1.5/2.0"] = _das_per_a()
     fig, ax = plt.subplots(figsize=(6, 4))
     for name, (d1, d2, R, a, n) in cases.items():
-        c = cr.coupon_test(d1, d2, R, a, n, stroke_mm=30.0, step_mm=2.5)
+        c = cp.coupon_test(d1, d2, R, a, n, stroke_mm=30.0, step_mm=2.5)
         line, = ax.semilogy(c.stroke_mm[1:], c.force_N[1:], "o-", ms=3, label=name)
         ax.semilogy(c.stroke_mm[1:], c.small_strain_stiffness_N_per_m * c.stroke_mm[1:] * 1e-3,
                     "--", color=line.get_color(), lw=0.8)
@@ -154,8 +154,8 @@ def sweep(count: int = 24, seed: int = 11) -> None:
     n 4..15, d1 and d2 anywhere in the printable range) pulled to twice their length or 30 mm,
     in six steps, default mesh. Prints each design and the count of failures, cut-backs,
     contacts and strains past the resin's elongation at break."""
-    from model.constants import DEFAULT_RESIN, RESINS
-    from model.geometry import printable_diameter_range_mm
+    from dasper.model.constants import DEFAULT_RESIN, RESINS
+    from dasper.model.geometry import printable_diameter_range_mm
 
     rng = np.random.default_rng(seed)
     limit = RESINS[DEFAULT_RESIN].elongation_at_break
@@ -167,7 +167,7 @@ def sweep(count: int = 24, seed: int = 11) -> None:
         L = n * 0.5 * math.pi * R * math.tan(math.radians(a))
         stroke = min(30.0, L)
         t0 = time.process_time()
-        c = cr.coupon_test(d1, d2, R, a, n, stroke_mm=stroke, step_mm=stroke / 6,
+        c = cp.coupon_test(d1, d2, R, a, n, stroke_mm=stroke, step_mm=stroke / 6,
                            raise_on_failure=False)
         fails += not c.completed
         cutbacks += c.path.cutbacks > 0
@@ -187,7 +187,7 @@ def scaling(layers_list: list[int]) -> None:
     print("| layers | elements | DOFs | s (CPU s) | s per increment | Newton iterations |")
     print("|---|---|---|---|---|---|")
     for n in layers_list:
-        cpu, wall, c = _cpu_and_wall(lambda n=n: cr.coupon_test(1.11, 1.11, 5.0, 15.0, n,
+        cpu, wall, c = _cpu_and_wall(lambda n=n: cp.coupon_test(1.11, 1.11, 5.0, 15.0, n,
                                                                  stroke_mm=30.0, step_mm=5.0))
         nodes = c.path.states[0].positions_m.shape[0]
         print(f"| {n} | {c.elements} | {6 * nodes} | {wall:.2f} ({cpu:.2f}) | "

@@ -22,11 +22,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import numpy as np
 
 from benchmarks.timing import best_time, cold_time, python_code, stat
-from cad.checks import check_mesh
-from cad.exchange import export_lattice, load_mesh
-from cad.lattice import build_lattice, measure_deviation
-from model.constants import DEFAULT_TOLERANCE_MM
-from model.geometry import Actuator, LatticeGeometry
+from dasper.cad.checks import check_mesh
+from dasper.cad.exchange import export_lattice, load_mesh
+from dasper.cad.lattice import build_lattice, measure_deviation
+from dasper.model.constants import DEFAULT_TOLERANCE_MM
+from dasper.model.geometry import Actuator, LatticeGeometry
 
 DASPER_A = Actuator(Ris_mm=7.5, alpha_deg=15.0, L_mm=50.0, d1_mm=1.5, d2_mm=2.0).lattice
 
@@ -80,8 +80,8 @@ def layer_sweep(layers=(5, 10, 20, 50, 100, 200), repeat: int = 3) -> list[dict]
 
 #: a fresh process that builds DAS-PER A at the default tolerance and writes its STL
 COLD_CODE = (
-    "import sys, tempfile, pathlib; from cad.exchange import export_lattice; "
-    "from cad.lattice import build_lattice; from model.geometry import Actuator; "
+    "import sys, tempfile, pathlib; from dasper.cad.exchange import export_lattice; "
+    "from dasper.cad.lattice import build_lattice; from dasper.model.geometry import Actuator; "
     "g = Actuator(Ris_mm=7.5, alpha_deg=15.0, L_mm=50.0, d1_mm=1.5, d2_mm=2.0).lattice; "
     "d = tempfile.mkdtemp(); export_lattice(pathlib.Path(d) / 'a.stl', build_lattice(g))"
 )
@@ -147,8 +147,8 @@ def thickness_error(diameters=(0.6, 1.0, 1.5, 2.0), samples: int = 4000) -> list
     it (straddled polygon at half the default tolerance), and the symmetric lattice's strands."""
     import trimesh
 
-    from cad import kernel
-    from cad.tessellation import circle_sides, straddle_scale
+    from dasper.cad import kernel
+    from dasper.cad.tessellation import circle_sides, straddle_scale
 
     rows = []
     for d in diameters:

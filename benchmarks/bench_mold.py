@@ -12,10 +12,11 @@ from __future__ import annotations
 import argparse
 
 from benchmarks.timing import best_time
-from cad.lattice import build_lattice
-from model.constants import DEFAULT_TOLERANCE_MM
-from model.geometry import Actuator
-from molds.mold import build_mold, check_mold
+from dasper.cad.lattice import build_lattice
+from dasper.model.constants import DEFAULT_TOLERANCE_MM
+from dasper.model.geometry import Actuator
+from dasper.molds.checks import check_mold
+from dasper.molds.mold import build_mold
 
 DESIGNS = {"DAS-PER A": (1.5, 2.0), "DAS-PER B": (1.0, 2.0)}
 AIM_S = 1.0

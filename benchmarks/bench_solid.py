@@ -18,18 +18,18 @@ from pathlib import Path
 
 import numpy as np
 
-from cad.lattice import refined_surface, solid_surface
-from model.constants import DEFAULT_RESIN, DEFAULT_TOLERANCE_MM, RESINS
-from model.correction import corrected_segment_compliance_m_per_N, joint_cores_meet
-from model.geometry import Actuator, LatticeGeometry
-from model.solid import (
+from dasper.cad.lattice import refined_surface, solid_surface
+from dasper.model.constants import DEFAULT_RESIN, DEFAULT_TOLERANCE_MM, RESINS
+from dasper.model.correction import corrected_segment_compliance_m_per_N, joint_cores_meet
+from dasper.model.geometry import Actuator, LatticeGeometry
+from dasper.model.solid import (
     axial_stiffness_of_tets,
     fit_layers,
     interior_segment_compliance_m_per_N,
     solid_stiffness_N_per_m,
     tet_mesh,
 )
-from model.stiffness import segment_compliance_m_per_N
+from dasper.model.stiffness import segment_compliance_m_per_N
 
 MAT = RESINS[DEFAULT_RESIN]
 TABLE_II = [LatticeGeometry(5.0, 15.0, 10, d, d) for d in (0.74, 1.11, 1.66)]
@@ -273,7 +273,7 @@ def validation_table(out: list[dict]) -> str:
     """The closed forms against the solid reference, per design and over the design space:
     per-segment compliance, and whole-lattice K at TABLE_LAYERS (collars included in the
     solid, absent from the closed forms). Markdown, with the failures listed under it."""
-    from model.fidelity import joint_fraction
+    from dasper.model.fidelity import joint_fraction
 
     fits = {(r["R_mm"], r["alpha_deg"], r["d_mm"]): r for r in out
             if r.get("part") == "fit-summary"}
@@ -387,7 +387,7 @@ def plots(out: list[dict]) -> None:
                       "lattice):\n\n" + asymmetric_table(out))
         print("\n" + table)
         (OUT / "solid_validation.md").write_text(table)
-        from model.fidelity import joint_fraction
+        from dasper.model.fidelity import joint_fraction
 
         fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
         ints = interior_records(out)

@@ -18,15 +18,19 @@ from typing import Any
 import numpy as np
 
 from benchmarks.timing import Warm, best_time, cold_time, python_code, stat, warm_time
-from model.constants import DEFAULT_RESIN, RESINS
-from model.frame import (
+from dasper.model.constants import DEFAULT_RESIN, RESINS
+from dasper.model.frame import (
     DEFAULT_ELEMENTS_PER_SEGMENT,
     lattice_frame,
     richardson_stiffness,
     segment_frame,
 )
-from model.geometry import Actuator, LatticeGeometry, alpha_for_length_deg
-from model.stiffness import lattice_stiffness, lattice_stiffness_N_per_m, segment_compliance_m_per_N
+from dasper.model.geometry import Actuator, LatticeGeometry, alpha_for_length_deg
+from dasper.model.stiffness import (
+    lattice_stiffness,
+    lattice_stiffness_N_per_m,
+    segment_compliance_m_per_N,
+)
 
 #: the frame benchmark case of issue 2: the paper's 25 N/m stiffness sample
 CASE = {"d_mm": 1.11, "radius_mm": 5.0, "alpha_deg": 15.0, "layers": 10}
@@ -35,7 +39,7 @@ AIM_US_PER_DESIGN = 20.0
 #: the vectorised batch's per-design figure is shown beside it, never in the ratio
 AIM_SPEEDUP = 1.0e4
 #: a fresh process that imports the closed form and evaluates the case once
-COLD_CODE = ("from model.stiffness import lattice_stiffness_N_per_m as k; "
+COLD_CODE = ("from dasper.model.stiffness import lattice_stiffness_N_per_m as k; "
              f"k({CASE['d_mm']}, {CASE['radius_mm']}, {CASE['alpha_deg']}, {CASE['layers']})")
 
 
@@ -119,7 +123,7 @@ def speed_report(f: dict[str, Any] | None = None) -> str:
     lines = [
         f"case: d {c['d_mm']} mm, R {c['radius_mm']} mm, alpha {c['alpha_deg']} deg, "
         f"n {c['layers']}, Flexible Resin; every time the {stat(f['repeat'])} runs",
-        f"cold, a fresh process importing model.stiffness and evaluating it once: "
+        f"cold, a fresh process importing dasper.model.stiffness and evaluating it once: "
         f"{f['cold_s'] * 1e3:.0f} ms ({stat(f['cold_repeat'])} processes)",
         f"closed form, one design per call: first call {f['first_call_s'] * 1e6:.1f} us, then "
         f"{one_us:.1f} us (aim < {AIM_US_PER_DESIGN:g} us: "
@@ -185,7 +189,7 @@ def actuator_table(n_el: int = DEFAULT_ELEMENTS_PER_SEGMENT) -> str:
     rows = [head]
     cases = [
         ("sym 1.5", Actuator(d1_mm=1.5, d2_mm=1.5).lattice, ("clamped",)),
-        ("DAS-PER A", Actuator().lattice, ("clamped", "guided")),  # model.constants.PAPER
+        ("DAS-PER A", Actuator().lattice, ("clamped", "guided")),  # dasper.model.constants.PAPER
         ("DAS-PER B", Actuator(d1_mm=1.0, d2_mm=2.0).lattice, ("clamped",)),
         # an odd layer count: the end joints sit on x = 0 and the plate wants to slide
         ("A, n 15", LatticeGeometry(7.5, alpha_for_length_deg(7.5, 15, 50.0), 15, 1.5, 2.0),

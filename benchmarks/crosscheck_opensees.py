@@ -21,10 +21,11 @@ import time
 
 import numpy as np
 
-from model import corotational as cr
-from model.constants import DEFAULT_RESIN
-from model.frame import lattice_mesh
-from model.stiffness import MM, resolve_material
+from dasper.model import corotational as cr
+from dasper.model.constants import DEFAULT_RESIN
+from dasper.model.coupon_pull import coupon_boundary
+from dasper.model.frame import lattice_mesh
+from dasper.model.stiffness import MM, resolve_material
 
 #: the issue's bar for an independent implementation over the whole stroke
 TOLERANCE = 0.02
@@ -85,7 +86,7 @@ def ours(mesh, material, strokes_mm: list[float]) -> np.ndarray:
     mat = resolve_material(material)
     model = cr.FrameModel(mesh.nodes, mesh.elements, mesh.diameter_m, mat.E_Pa, mat.poisson,
                           shear_flexible=False)
-    path = cr.solve_path(model, cr.coupon_boundary(mesh), [s * MM for s in strokes_mm],
+    path = cr.solve_path(model, coupon_boundary(mesh), [s * MM for s in strokes_mm],
                          first_increment=0.2 * MM, max_increment=min(strokes_mm[0], 2.0) * MM)
     if not all(s.converged for s in path.states):
         raise RuntimeError(f"our solve did not converge: {path.message}")

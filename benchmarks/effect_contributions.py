@@ -22,8 +22,8 @@ import sys
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 from benchmarks.pressure_table import print_table_unless_json
-from model.actuation import simulate
-from model.geometry import Actuator
+from dasper.model.actuation import simulate
+from dasper.model.geometry import Actuator
 
 ROBOTS = {"A": (1.5, 2.0), "B": (1.0, 2.0)}
 STEPS = (

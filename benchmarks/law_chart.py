@@ -19,10 +19,10 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
 import numpy as np
 
-from model.constants import DEFAULT_RESIN
-from model.geometry import Actuator
-from model.reduced_law import fill_fraction, frame_curve, half_law
-from model.stiffness import lattice_stiffness_N_per_m, resolve_material
+from dasper.model.constants import DEFAULT_RESIN
+from dasper.model.geometry import Actuator
+from dasper.model.reduced_law import fill_fraction, frame_curve, half_law
+from dasper.model.stiffness import lattice_stiffness_N_per_m, resolve_material
 
 STRETCH = tuple(round(1.0 + 0.1 * i, 2) for i in range(11))
 DIAMETERS_MM = (1.0, 1.5, 2.0)

@@ -12,14 +12,14 @@ import warnings
 import numpy as np
 from numpy.typing import ArrayLike
 
-from model.actuation import ActuationModel, sweep
-from model.balance import balance
-from model.equilibrium import (
+from dasper.model.actuation import ActuationModel, sweep
+from dasper.model.balance import balance
+from dasper.model.equilibrium import (
     RESIDUAL_TOL,  # noqa: F401  (the tolerance the map's "converged" refers to)
     check_pressures,
 )
-from model.geometry import Actuator
-from model.silicone import KPA_TO_MPA
+from dasper.model.geometry import Actuator
+from dasper.model.silicone import KPA_TO_MPA
 
 # ---------------------------------------------------------------------------------------------
 # the naive alternative: fsolve on (bend radius, bend angle) from a fixed start

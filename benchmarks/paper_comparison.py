@@ -14,11 +14,11 @@ import sys
 
 import numpy as np
 
-from model.castigliano_quadrature import segment_compliance_quadrature_m_per_N
-from model.constants import DEFAULT_RESIN, RESINS
-from model.fidelity import defect_correction, estimate_stiffness
-from model.geometry import LatticeGeometry, layer_spacing_mm, printable_diameter_range_mm
-from model.stiffness import (
+from dasper.model.castigliano_quadrature import segment_compliance_quadrature_m_per_N
+from dasper.model.constants import DEFAULT_RESIN, RESINS
+from dasper.model.fidelity import defect_correction, estimate_stiffness
+from dasper.model.geometry import LatticeGeometry, layer_spacing_mm, printable_diameter_range_mm
+from dasper.model.stiffness import (
     diameter_for_stiffness_mm,
     lattice_stiffness_N_per_m,
     segment_compliance_parts_m_per_N,
@@ -113,8 +113,8 @@ def main() -> None:
 
 def coupon_rows() -> list[dict]:
     """The paper's protocol (5 mm steps to 30 mm) on the nonlinear frame, at the paper's Dm."""
-    from dasper.cmd_coupon import DEFAULT_LINEARITY_TOL, linear_region
-    from model.corotational import coupon_test
+    from dasper.cli.cmd_coupon import DEFAULT_LINEARITY_TOL, linear_region
+    from dasper.model.coupon_pull import coupon_test
 
     out = []
     for kd, dm in TABLE_II:

@@ -93,7 +93,7 @@ def stiffness_row(repeat: int) -> str:
     f = bench_stiffness.figures(repeat)
     return row(
         "closed-form stiffness, one design (the paper's 25 N/m sample)",
-        f"{_ms(f['cold_s'])} (`python -c` importing model.stiffness, one design; "
+        f"{_ms(f['cold_s'])} (`python -c` importing dasper.model.stiffness, one design; "
         f"{stat(f['cold_repeat'])})",
         f"{f['one_design_s'] * 1e6:.1f} us per design, one per call ({stat(f['repeat'])}; first "
         f"call {f['first_call_s'] * 1e6:.0f} us); the frame model on the same design "
@@ -119,9 +119,10 @@ def lattice_row(repeat: int) -> str:
 
 def mold_row(repeat: int) -> str:
     """DAS-PER A's mold: build and checks warm, `dasper mold` (build, checks, files) cold."""
-    from cad.lattice import build_lattice
-    from model.geometry import Actuator
-    from molds.mold import build_mold, check_mold
+    from dasper.cad.lattice import build_lattice
+    from dasper.model.geometry import Actuator
+    from dasper.molds.checks import check_mold
+    from dasper.molds.mold import build_mold
 
     load = load_average()
     act = Actuator(d1_mm=1.5, d2_mm=2.0)
@@ -215,7 +216,7 @@ def corotational_row(stored: dict[str, Any]) -> str:
     a = [r for r in rows if r["lattice"].startswith("DAS-PER A")]
     return row(
         "nonlinear frame, 30 mm coupon pull",
-        f"{stored['cold_s']:.2f} s (`python -c` importing model.corotational, pulling the "
+        f"{stored['cold_s']:.2f} s (`python -c` importing dasper.model.coupon_pull, pulling the "
         f"Table II d 1.11 coupon; {stat(stored['cold_repeat'])})",
         f"{_range([r['wall_s'] for r in t2], '.2f')} s on Table II, "
         f"{_range([r['wall_s'] for r in a], '.2f')} s on DAS-PER A ({stat(stored['repeat'])}, "

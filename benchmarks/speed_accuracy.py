@@ -25,10 +25,10 @@ import numpy as np
 
 from benchmarks.pressure_table import markdown_table
 from benchmarks.timing import best_time
-from model.constants import DEFAULT_RESIN, RESINS
-from model.fidelity import estimate_stiffness_uncached
-from model.frame import lattice_frame
-from model.geometry import LatticeGeometry
+from dasper.model.constants import DEFAULT_RESIN, RESINS
+from dasper.model.fidelity import estimate_stiffness_uncached
+from dasper.model.frame import lattice_frame
+from dasper.model.geometry import LatticeGeometry
 
 RECORDS = Path(__file__).parent / "results" / "results.json"
 MAT = RESINS[DEFAULT_RESIN]
@@ -176,7 +176,7 @@ def plot_geometry(rows: list[dict], path: Path) -> None:
 
 
 def actuation_points() -> list[dict]:
-    from model.silicone import quadrature_error_table
+    from dasper.model.silicone import quadrature_error_table
 
     return quadrature_error_table()
 

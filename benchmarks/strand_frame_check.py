@@ -27,11 +27,11 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 import numpy as np
 
 from benchmarks.pressure_table import print_table_unless_json
-from model.balance import ActuationModel, half_terms
-from model.corotational import Boundary, FrameModel, solve_path
-from model.frame import lattice_mesh
-from model.geometry import Actuator
-from model.reduced_law import gap_force_N
+from dasper.model.balance import ActuationModel, half_terms
+from dasper.model.corotational import Boundary, FrameModel, solve_path
+from dasper.model.frame import lattice_mesh
+from dasper.model.geometry import Actuator
+from dasper.model.reduced_law import gap_force_N
 
 LAYERS, ELEMENTS = 6, 8
 STRETCH = (1.2, 1.5, 2.0)

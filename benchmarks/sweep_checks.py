@@ -25,12 +25,13 @@ from pathlib import Path
 
 import numpy as np
 
-from cad.checks import FAIL, check_mesh
-from cad.export import export_lattice, load_mesh
-from cad.lattice import build_lattice
-from model.constants import DEFAULT_TOLERANCE_MM, MIN_SILICONE_COVER_MM
-from model.geometry import Actuator
-from molds.mold import build_mold, check_mold
+from dasper.cad.checks import FAIL, check_mesh
+from dasper.cad.export import export_lattice, load_mesh
+from dasper.cad.lattice import build_lattice
+from dasper.model.constants import DEFAULT_TOLERANCE_MM, MIN_SILICONE_COVER_MM
+from dasper.model.geometry import Actuator
+from dasper.molds.checks import check_mold
+from dasper.molds.mold import build_mold
 
 GENUINE = ("worst-case cover inside (pin tilt + lattice seat)",
            "worst-case cover outside (lattice seat + parting step)")

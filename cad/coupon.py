@@ -11,11 +11,11 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from cad import kernel
-from cad.lattice import LatticeBuildError, build_lattice, end_planes_mm
-from cad.tessellation import circle_sides, straddle_scale
-from model.constants import DEFAULT_TOLERANCE_MM, Limit
-from model.geometry import LatticeGeometry
+from dasper.cad import kernel
+from dasper.cad.lattice import LatticeBuildError, build_lattice, end_planes_mm
+from dasper.cad.tessellation import circle_sides, straddle_scale
+from dasper.model.constants import DEFAULT_TOLERANCE_MM, Limit
+from dasper.model.geometry import LatticeGeometry
 
 
 class GripRules:
@@ -103,7 +103,7 @@ def build_coupon(geometry: LatticeGeometry, tolerance_mm: float = DEFAULT_TOLERA
     Raises
     ------
     ValueError
-        A lattice that would not print (cad.lattice.check_printable), named parameter.
+        A lattice that would not print (dasper.cad.lattice.check_printable), named parameter.
     LatticeBuildError
         The union is not one body of the expected genus.
     """

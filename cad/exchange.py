@@ -31,8 +31,8 @@ from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
-from cad.mesh import TriangleMesh
-from model.constants import FORM3, PrinterLimits
+from dasper.cad.mesh import TriangleMesh
+from dasper.model.constants import FORM3, PrinterLimits
 
 SUFFIXES = (".stl", ".3mf")
 
@@ -193,7 +193,7 @@ def read_mesh(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
 
 def read_surface(path: str | os.PathLike) -> TriangleMesh:
     """The mesh of a file as a printer reads it (`read_mesh`), as the checks read it (a
-    cad.mesh.TriangleMesh: no trimesh import on the design path)."""
+    dasper.cad.mesh.TriangleMesh: no trimesh import on the design path)."""
     return TriangleMesh(*read_mesh(path))
 
 
@@ -225,8 +225,9 @@ def resin_slug(name: str) -> str:
 
 def plate_file_name(resin: str) -> str:
     """One plate per resin (a Form 3 prints one resin per job), named for its resin: the
-    project's resin key where the name is one of model.constants.RESINS, else a slug of it."""
-    from model.constants import RESINS
+    project's resin key where the name is one of dasper.model.constants.RESINS, else a slug of
+    it."""
+    from dasper.model.constants import RESINS
 
     key = next((k for k, m in RESINS.items() if m.name == resin), None)
     return f"plate_{key or resin_slug(resin)}.3mf"
@@ -570,8 +571,8 @@ def export_mesh(path: str | os.PathLike, vertices: np.ndarray, faces: np.ndarray
 
 def export_lattice(path: str | os.PathLike, lattice, resin: str | None = None) -> Path:
     """Write a built `LatticeMesh` with its design parameters (a 3MF stands it upright on its
-    proximal collar, the orientation cad.checks evaluates)."""
-    from model.constants import DEFAULT_RESIN, RESINS
+    proximal collar, the orientation dasper.cad.checks evaluates)."""
+    from dasper.model.constants import DEFAULT_RESIN, RESINS
 
     g = lattice.geometry
     meta = lattice.metadata()

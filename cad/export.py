@@ -1,6 +1,6 @@
-"""Kept for old imports: every writer and reader lives in cad.exchange."""
+"""Kept for old imports: every writer and reader lives in dasper.cad.exchange."""
 
-from cad.exchange import (
+from dasper.cad.exchange import (
     SUFFIXES,
     export_lattice,
     export_mesh,

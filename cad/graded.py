@@ -1,9 +1,9 @@
 """The graded lattice: one continuous quad-helix whose strand diameters change from zone to
-zone (a bending profile along the length, model/profile.py), built and checked as one body.
+zone (a bending profile along the length, model/zones.py), built and checked as one body.
 
 Each zone holds whole layers; at a zone boundary a strand's radius changes along the same
 smoothstep taper the uniform lattice uses where a strand passes from side 1 to side 2
-(cad.lattice.Strand.base_radius_mm), so a transition spans less than one layer.
+(dasper.cad.lattice.Strand.base_radius_mm), so a transition spans less than one layer.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from cad.lattice import (
+from dasper.cad.lattice import (
     QUARTER,
     LatticeMesh,
     build_lattice,
@@ -21,8 +21,8 @@ from cad.lattice import (
     check_printable,
     lattice_strands,
 )
-from model.constants import DEFAULT_TOLERANCE_MM, FORM3, Limit
-from model.geometry import Actuator, LatticeGeometry
+from dasper.model.constants import DEFAULT_TOLERANCE_MM, FORM3, Limit
+from dasper.model.geometry import Actuator, LatticeGeometry
 
 #: at a joint the crossing tubes' radii must differ by at least this, or their surfaces are
 #: near tangent (fabrication.md): closer than the printer resolves they print as one, with a
@@ -172,7 +172,7 @@ def build_graded_lattice(
     end_rings: bool = True,
     actuator: Actuator | None = None,
 ) -> GradedLatticeMesh:
-    """Build the graded lattice as one watertight body (cad.lattice.build_lattice with the
+    """Build the graded lattice as one watertight body (dasper.cad.lattice.build_lattice with the
     per-layer diameters). A graded lattice of one zone is today's uniform lattice, built by
     the same call; facets are sized for the largest strand."""
     check_graded_printable(graded, end_rings)

@@ -54,7 +54,7 @@ def cylinder(height_mm: float, radius_low_mm: float, radius_high_mm: float = -1.
     """A z-axis cylinder (a frustum with two radii) with exactly `segments` sides.
 
     `segments` 0 leaves the count to manifold3d's default quality; a positive count is always
-    passed through, since the straddled radii (cad.tessellation.straddle_scale) assume it.
+    passed through, since the straddled radii (dasper.cad.tessellation.straddle_scale) assume it.
     """
     kw = {_SEGMENTS_KW: int(segments)} if segments > 0 else {}
     return Manifold.cylinder(height_mm, radius_low_mm, radius_high_mm, center=center, **kw)

@@ -2,7 +2,7 @@
 the joints and tied by end collars, unioned into one watertight manifold3d body.
 
 Geometry and conventions: ../shared/design/quad-helix.md sec. 2; shape choices (joint bulge,
-boundary taper, collars) in model.constants.LATTICE_SHAPE, argued in docs/geometry.md.
+boundary taper, collars) in dasper.model.constants.LATTICE_SHAPE, argued in docs/geometry.md.
 """
 
 from __future__ import annotations
@@ -13,10 +13,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cad import kernel
-from cad.refine import split_edges_to_length
-from cad.tessellation import TubeTessellation, revolve_sides, straddle_scale, tube_tessellation
-from model.constants import (
+from dasper.cad import kernel
+from dasper.cad.refine import split_edges_to_length
+from dasper.cad.tessellation import (
+    TubeTessellation,
+    revolve_sides,
+    straddle_scale,
+    tube_tessellation,
+)
+from dasper.model.constants import (
     DEFAULT_TOLERANCE_MM,
     FORM3,
     LATTICE_SHAPE,
@@ -24,7 +29,7 @@ from model.constants import (
     STRANDS,
     PrinterLimits,
 )
-from model.geometry import Actuator, LatticeGeometry
+from dasper.model.geometry import Actuator, LatticeGeometry
 
 if TYPE_CHECKING:  # trimesh costs ~0.5 s to import and only the mesh checks need it
     import trimesh
@@ -362,7 +367,7 @@ class LatticeMesh:
     @property
     def predicted_deviation_mm(self) -> float:
         """The tessellation's bound on the distance to the exact surface (away from creases)."""
-        from cad.tessellation import polygon_deviation_mm
+        from dasper.cad.tessellation import polygon_deviation_mm
 
         devs = [t.predicted_deviation_mm for t in self.tube_tessellations]
         if self.rings:
@@ -606,14 +611,14 @@ def _float32_distinct(body: kernel.Manifold
 
 
 # ---------------------------------------------------------------------------------------------
-# The surface the solid finite elements mesh (model.solid takes it as arrays)
+# The surface the solid finite elements mesh (dasper.model.solid takes it as arrays)
 
 
 def refined_surface(manifold: kernel.Manifold,
                     mesh_size_mm: float) -> tuple[np.ndarray, np.ndarray]:
     """A manifold's triangles with every edge split to at most mesh_size_mm (flat splits: the
     geometry is unchanged), so TetGen's quality refinement leaves no long surface edge. The
-    split is cad.refine's, so the FE mesh does not change with manifold3d's release.
+    split is dasper.cad.refine's, so the FE mesh does not change with manifold3d's release.
 
     Returns vertices (nv, 3) float mm and faces (nf, 3) int64, outward-wound.
     """
@@ -626,7 +631,7 @@ def solid_surface(geometry: LatticeGeometry, mesh_size_mm: float,
                   tolerance_mm: float = DEFAULT_TOLERANCE_MM,
                   end_rings: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """The printed lattice's closed surface (end rings included), split to mesh_size_mm: what
-    `model.solid.solid_stiffness_N_per_m` meshes (its `surface` argument).
+    `dasper.model.solid.solid_stiffness_N_per_m` meshes (its `surface` argument).
 
     refuse_unprintable is off: the reference must reach the whole design space of issue 7
     (d up to 2.5 mm), beyond the printable range the CAD checks guard.

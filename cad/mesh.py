@@ -1,6 +1,6 @@
 """A triangle mesh with the derived quantities the printability checks read, in numpy alone.
 
-`TriangleMesh` holds the attributes of `trimesh.Trimesh` that cad.checks and the mold's STL
+`TriangleMesh` holds the attributes of `trimesh.Trimesh` that dasper.cad.checks and the mold's STL
 round trip use, with trimesh's definitions (face normals, angle-weighted vertex normals, face
 adjacency over edges shared by exactly two faces, the centre of mass by the same surface
 integral), so a check gives the same value on either. Why not trimesh itself: importing it
@@ -28,7 +28,7 @@ def _unit_rows(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 class TriangleMesh:
     """Vertices (n, 3) float64 mm and faces (m, 3) int64, used as given (nothing merged or
-    repaired: read files with cad.exchange.read_surface, which merges as a slicer does)."""
+    repaired: read files with dasper.cad.exchange.read_surface, which merges as a slicer does)."""
 
     def __init__(self, vertices: np.ndarray, faces: np.ndarray) -> None:
         self.vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from model.constants import DEFAULT_TOLERANCE_MM
+from dasper.model.constants import DEFAULT_TOLERANCE_MM
 
 # Share of the tolerance given to the circumferential facets; the rest goes to the ring spacing.
 # Both errors fall as 1/count^2 and the triangle count is their product, so an equal split

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from model.calibration import (
+from dasper.model.calibration import (
     Calibration,
     CalibrationError,
     Coupon,
@@ -28,7 +28,7 @@ from model.calibration import (
     ResinFit,
     SiliconeFit,
 )
-from model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, RESINS, SILICONES
+from dasper.model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, RESINS, SILICONES
 
 CALIBRATION_FORMAT = 1
 

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any, TypeGuard
 
 from dasper.calibration_io import read_calibration
 from dasper.errors import InputError, user_parameters
-from model.calibration import (
+from dasper.model.calibration import (
     RESIN_TEST,
     SILICONE_TEST,
     Calibration,
@@ -20,15 +20,11 @@ from model.calibration import (
     nominal_for_mm,
     stiffness_band,
 )
-from model.constants import Material, Silicone
-from model.geometry import LatticeGeometry
+from dasper.model.constants import Material, Silicone
+from dasper.model.geometry import LatticeGeometry
 
 if TYPE_CHECKING:
     from dasper.spec import Spec
-
-CALIBRATION_HELP = ("A calibration file from dasper calibrate: the fitted resin modulus, the "
-                    "as-printed diameter offset, the silicone's C1, and the band every "
-                    "prediction then carries.")
 
 
 def load(path: str | None, name: str = "--calibration") -> Calibration | None:
@@ -178,7 +174,7 @@ def actuation_bands(simulate: Callable[[Material, Silicone], Any], resin: Materi
                     silicone: Silicone, cal: Calibration | None, resin_key: str,
                     silicone_key: str) -> list[dict[str, list[float]]] | None:
     """Per pressure, the band of bend, elongation and tip over the calibration's corners
-    (model.calibration.corner_band): `simulate(resin, silicone)` returns an ActuationResult;
+    (dasper.model.calibration.corner_band): `simulate(resin, silicone)` returns an ActuationResult;
     the resin's modulus and the C1 are moved by their bands. None without a band."""
     use = dataclasses.replace(cal, resin_scale=cal.resin_scale if applies(cal, resin_key)
                               else None,
@@ -244,7 +240,7 @@ def design_section(design: Any) -> dict[str, Any]:
         section["cad_d_mm"] = [g.d1_mm, g.d2_mm]
     section["states_band"] = None
     if design.actuation is not None and cal is not None:
-        from model.actuation import simulate
+        from dasper.model.actuation import simulate
 
         pressures = [st.pressure_kPa for st in design.actuation.states]
         bands = actuation_bands(
@@ -278,14 +274,6 @@ def design_markdown(section: dict[str, Any]) -> list[str]:
 
 # ---------------------------------------------------------------------------------------------
 # dasper solve / simulate: a few lines each call these
-
-
-def calibration_option(fn: Callable) -> Callable:
-    """`--calibration FILE` (parameter calibration_file)."""
-    import click
-
-    return click.option("--calibration", "calibration_file", default=None,
-                        metavar="FILE.toml", help=CALIBRATION_HELP)(fn)
 
 
 def annotate_stiffness(result: dict[str, Any], lines: list[str], cal: Calibration | None,

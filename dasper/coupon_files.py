@@ -13,9 +13,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cad.checks import FAIL, check_mesh, format_results, worst_status
-from cad.coupon import GRIPS, CouponMesh, block_compliance_ratio, build_coupon
-from cad.exchange import (
+from dasper.cad.checks import FAIL, check_mesh, format_results, worst_status
+from dasper.cad.coupon import GRIPS, CouponMesh, block_compliance_ratio, build_coupon
+from dasper.cad.exchange import (
     BOOKKEEPING,
     OutputExistsError,
     PrintPart,
@@ -31,7 +31,7 @@ from cad.exchange import (
 from dasper.calibration_io import read_calibration
 from dasper.calibration_use import applies, printed_mm
 from dasper.errors import InputError, user_parameters, writing
-from model.calibration import (
+from dasper.model.calibration import (
     Band,
     Calibration,
     Protocol,
@@ -39,8 +39,8 @@ from model.calibration import (
     stiffness_band,
     uncalibrated_note,
 )
-from model.constants import FORM3, RESINS, Material
-from model.geometry import LatticeGeometry
+from dasper.model.constants import FORM3, RESINS, Material
+from dasper.model.geometry import LatticeGeometry
 
 
 @dataclass
@@ -139,7 +139,7 @@ def protocol_markdown(coupon_mesh: CouponMesh, resin: str, protocol: Protocol,
                       curve: PredictedCurve, block_ratio: float, checks_text: str,
                       cal: Calibration | None, command: str, plate_name: str) -> str:
     """The one-page protocol: print, mount, pull, record, fit. `block_ratio`: the grip blocks'
-    stretch over the lattice's (cad.coupon.block_compliance_ratio)."""
+    stretch over the lattice's (dasper.cad.coupon.block_compliance_ratio)."""
     g = coupon_mesh.geometry
     band = curve.band
     model = curve.model

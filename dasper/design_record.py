@@ -14,16 +14,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from dasper.model.constants import FORM3, Material, Silicone
+from dasper.model.geometry import Actuator, LatticeGeometry
 from dasper.spec import Spec
-from model.constants import FORM3, Material, Silicone
-from model.geometry import Actuator, LatticeGeometry
 
 if TYPE_CHECKING:  # the stages' results; their modules load only where a stage runs
-    from cad.lattice import LatticeMesh
-    from dasper.profile_design import BodyActuation, ProfileSolution
-    from model.actuation import ActuationResult
-    from model.calibration import Calibration
-    from molds.mold import MoldParts
+    from dasper.cad.lattice import LatticeMesh
+    from dasper.model.actuation import ActuationResult
+    from dasper.model.calibration import Calibration
+    from dasper.molds.mold import MoldParts
+    from dasper.profile_solve import BodyActuation, ProfileSolution
 
 
 @dataclass
@@ -124,10 +124,10 @@ def graded_zones(design: Design) -> list[tuple[str, float, float]]:
 
 def warning_groups(design: Design) -> list[Any]:
     """Every kind of warning of the design's actuation states, each once, in order of first
-    appearance (model.states.WarningGroup)."""
+    appearance (dasper.model.states.WarningGroup)."""
     if design.actuation is None:
         return []
-    from model.states import group_warnings
+    from dasper.model.states import group_warnings
 
     return group_warnings(design.actuation.states)
 
@@ -135,8 +135,8 @@ def warning_groups(design: Design) -> list[Any]:
 def model_state(design: Design) -> dict[str, Any]:
     """report.json's "model_state": `valid` false when an actuation state is invalid (far
     outside what the model describes: exit code 1), and each kind of warning once, the
-    invalidating ones and the cautions apart (model.states.model_state)."""
-    from model.states import model_state as of_states
+    invalidating ones and the cautions apart (dasper.model.states.model_state)."""
+    from dasper.model.states import model_state as of_states
 
     return of_states(design.actuation.states if design.actuation is not None else ())
 

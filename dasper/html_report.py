@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from cad.exchange import write_file_atomic
+from dasper.cad.exchange import write_file_atomic
 
 #: more triangles than this in one part are thinned for the view (the default lattice has
 #: some 40 000; the finest tolerance gives a few 100 000)

@@ -11,8 +11,8 @@ from dasper.errors import InputError
 from dasper.ranges import RANGES
 
 if TYPE_CHECKING:
-    from model.geometry import Actuator
-    from model.reduced_law import LawRangeError
+    from dasper.model.geometry import Actuator
+    from dasper.model.reduced_law import LawRangeError
 
 
 @dataclass(frozen=True)
@@ -52,7 +52,7 @@ def law_angle_refusal(actuator: Actuator, names: InputNames = CLI_NAMES,
                       alternative: bool = True) -> InputError | None:
     """The refusal of an actuator whose lattice angle (as built) the reduced law does not
     cover, naming the angle's setting, the range, the value and what covers it; None inside."""
-    from model.reduced_law import law_range
+    from dasper.model.reduced_law import law_range
 
     lo, hi = law_range("alpha_deg")
     used = actuator.lattice.alpha_deg
@@ -78,7 +78,7 @@ def law_fill_refusal(actuator: Actuator, sides: list[tuple[str, float]],
     """The refusal of the first strand (label, diameter the model sees) whose fill
     d / ((pi/2) R sin alpha) the reduced law does not cover at the actuator's lattice; None
     when every one is inside."""
-    from model.reduced_law import fill_fraction, law_diameter_range_mm, law_range
+    from dasper.model.reduced_law import fill_fraction, law_diameter_range_mm, law_range
 
     lat = actuator.lattice
     lo, hi = law_range("fill")

@@ -17,10 +17,10 @@ from dasper.calibration_use import spec_calibration_path
 from dasper.design_record import Design, warning_groups
 from dasper.errors import DasperError, InputError, interruptible, numerical
 from dasper.law_range import SPEC_NAMES
+from dasper.model.constants import PAPER
+from dasper.model.geometry import Actuator, LatticeGeometry
 from dasper.solve import Materials, Problem, Target, resolve_materials, solve
 from dasper.spec import Spec, target_kind
-from model.constants import PAPER
-from model.geometry import Actuator, LatticeGeometry
 
 
 class DesignError(InputError):
@@ -110,7 +110,7 @@ def resolve(spec: Spec) -> Design:
     materials = _materials(spec)
     profile = None
     if kind == "profile":  # issue 15: a bend over pressure or a shape along the length
-        from dasper.profile_design import resolve_spec_profile
+        from dasper.profile_solve import resolve_spec_profile
 
         _, resin, silicone = resolve_materials(materials)
         with numerical("[target] profile", ArithmeticError):
@@ -166,10 +166,10 @@ def stage_simulate(design: Design) -> None:
     if design.actuator is None:
         design.notes.append("lattice-only design: no actuation model (no silicone body)")
         return
-    from model.actuation import simulate
+    from dasper.model.actuation import simulate
 
     if design.profile is not None and design.profile.length is not None:
-        from dasper.profile_design import body_actuation
+        from dasper.profile_solve import body_actuation
 
         design.actuation = body_actuation(design.profile,
                                           design.spec.get("simulation", "pressures_kPa"))
@@ -187,7 +187,7 @@ def actuation_notes(result: Any) -> list[str]:
     """The notes of a sweep: each caution once, grouped by kind with its count, pressures and
     extreme value, then the design's own cautions. The invalid states are not notes: they are
     `invalid_states`, printed on stderr and at the top of report.md."""
-    from model.states import group_warnings
+    from dasper.model.states import group_warnings
 
     per_state = {f"{s.pressure_kPa:g} kPa: {w}" for s in result.states for w in s.warnings}
     groups = [g.line() for g in group_warnings(result.states) if not g.invalid]
@@ -204,9 +204,9 @@ def stage_lattice(design: Design, out: Path) -> None:
     """Build, check and export the internal structure."""
     if "lattice" not in design.parts:
         return
-    from cad.checks import slit_check
-    from cad.exchange import export_lattice
-    from cad.lattice import build_lattice, check_fits_actuator, check_printable
+    from dasper.cad.checks import slit_check
+    from dasper.cad.exchange import export_lattice
+    from dasper.cad.lattice import build_lattice, check_fits_actuator, check_printable
 
     end_rings = design.spec.get("lattice", "end_rings")
     try:
@@ -216,7 +216,7 @@ def stage_lattice(design: Design, out: Path) -> None:
     except ValueError as exc:
         raise DesignError(f"lattice: {exc}") from None
     if design.profile is not None:  # a graded lattice for zones, None otherwise
-        from dasper.profile_design import build_profile_lattice
+        from dasper.profile_solve import build_profile_lattice
 
         try:
             mesh = build_profile_lattice(design.profile, design.tolerance_mm, end_rings)
@@ -241,8 +241,8 @@ def stage_checks(design: Design) -> None:
     coincident vertices merge (the mold's own checks ran with its build)."""
     if design.lattice_file is None:
         return
-    from cad.checks import check_mesh
-    from cad.exchange import read_surface
+    from dasper.cad.checks import check_mesh
+    from dasper.cad.exchange import read_surface
 
     material = design.spec.get("materials", "resin")
     for c in check_mesh(read_surface(design.lattice_file), material=material):
@@ -252,7 +252,9 @@ def stage_checks(design: Design) -> None:
 def stage_mold(design: Design, out: Path) -> None:
     if "mold" not in design.parts or design.actuator is None:
         return
-    from molds.mold import build_mold, check_mold, summary, write_mold
+    from dasper.molds.checks import check_mold
+    from dasper.molds.files import summary, write_mold
+    from dasper.molds.mold import build_mold
 
     try:
         parts = build_mold(design.actuator, tolerance_mm=design.tolerance_mm,
@@ -271,7 +273,8 @@ def stage_mold(design: Design, out: Path) -> None:
 
 def _check_dict(c: Any) -> dict[str, Any]:
     """A report.json check row: part, name, status ("pass" | "warn" | "fail"), value, limit,
-    unit, source, detail, axis (cad.checks.CheckResult.to_dict; the first seven keys stable)."""
+    unit, source, detail, axis (dasper.cad.checks.CheckResult.to_dict; the first seven keys
+    stable)."""
     return c.to_dict()
 
 
@@ -285,7 +288,7 @@ STAGES = ("solve", "simulate", "lattice", "mold", "checks", "report")
 def run_design(spec: Spec, out_dir: Path, force: bool = False,
                progress: Callable[[str], None] | None = None) -> Design:
     """Run every stage and move the finished folder to `out_dir`; return the design."""
-    from cad.exchange import OutputExistsError, staged_folder
+    from dasper.cad.exchange import OutputExistsError, staged_folder
 
     say = progress or (lambda _msg: None)
     note = spec.empty_note()
@@ -317,8 +320,8 @@ def _timed(design: Design | None, name: str, say: Callable[[str], None], fn: Cal
 
 
 def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
-    from cad.exchange import BOOKKEEPING
     from dasper.background import Background
+    from dasper.cad.exchange import BOOKKEEPING
     from dasper.report import pictures, write_report_files
 
     design = _timed(None, "solve", say, resolve, spec)

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from model.constants import FORM3, MAX_LAYERS, MAX_PRESSURE_KPA, STRANDS
+from dasper.model.constants import FORM3, MAX_LAYERS, MAX_PRESSURE_KPA, STRANDS
 
 
 @dataclass(frozen=True)
@@ -61,7 +61,7 @@ RANGES: dict[str, Range] = {
                             "strand diameter of a part that is printed (`design` and its spec, "
                             "`lattice`, `mold`, `coupon`): the resin's thinnest strand to the "
                             "thickest that keeps a slit at the paper's geometry "
-                            "(model.constants.STRANDS); the slit is then checked with the "
+                            "(dasper.model.constants.STRANDS); the slit is then checked with the "
                             "geometry"),
     "radius_mm": Range(0.1, _PLATE_MM, "mm", "a radius or wall from 0.1 mm to half the "
                        "Form 3's 145 mm plate"),
@@ -69,11 +69,11 @@ RANGES: dict[str, Range] = {
                        "into rings, steeper ones leave no joint in a printable length"),
     "length_mm": Range(0.1, _HEIGHT_MM, "mm", "from 0.1 mm to the Form 3's 185 mm build "
                        "height"),
-    "layers": Range(1, MAX_LAYERS, "-", "layer gaps in series (model.constants.MAX_LAYERS)"),
+    "layers": Range(1, MAX_LAYERS, "-", "layer gaps in series (dasper.model.constants.MAX_LAYERS)"),
     "tolerance_mm": Range(0.005, 0.5, "mm", "chordal tolerance: 5 um (finer than the laser "
                           "spot; meshes grow as 1/tolerance) to 0.5 mm (a quarter of a strand)"),
     "pressure_kPa": Range(0, MAX_PRESSURE_KPA.value, "kPa", "gauge pressure, up to the model's "
-                          "stated limit (model.constants.MAX_PRESSURE_KPA)"),
+                          "stated limit (dasper.model.constants.MAX_PRESSURE_KPA)"),
     "E_MPa": Range(0.1, 5000.0, "MPa", "resin modulus: soft elastomers (0.1 MPa) to rigid "
                    "photopolymers (a few GPa)"),
     "poisson": Range(0, 0.5, "-", "isotropic, compressible", high_open=True),

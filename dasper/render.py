@@ -12,8 +12,8 @@ import numpy as np
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from model.geometry import Actuator
-    from model.states import ActuationState
+    from dasper.model.geometry import Actuator
+    from dasper.model.states import ActuationState
 
 
 def _view_basis(elevation_deg: float, azimuth_deg: float) -> np.ndarray:
@@ -188,7 +188,7 @@ def shapes_figure(states: Sequence[ActuationState], actuator: Actuator) -> Figur
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from model.states import centreline_and_sides
+    from dasper.model.states import centreline_and_sides
 
     fig = Figure(figsize=(8.0, 6.5))
     FigureCanvasAgg(fig)

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from cad.exchange import (
+from dasper.cad.exchange import (
     BOOKKEEPING,
     PrintPart,
     pack_plate,
@@ -19,8 +19,8 @@ from cad.exchange import (
     write_file_atomic,
 )
 from dasper.design_record import Design, graded_zones, report_dict, write_json
-from model.geometry import printable_diameter_range_mm
-from model.stiffness import lattice_stiffness_N_per_m
+from dasper.model.geometry import printable_diameter_range_mm
+from dasper.model.stiffness import lattice_stiffness_N_per_m
 
 
 def plot_stiffness(design: Design, path: Path) -> None:
@@ -40,7 +40,7 @@ def plot_stiffness(design: Design, path: Path) -> None:
     ax.semilogy(d, whole, color="tab:blue", label="whole lattice, d1 = d2 (q = 4)")
     ax.semilogy(d, half, color="tab:green", label="one half (q = 2)")
     # the band: the joint-core corrected closed form (docs/solid.md), where its cores stay apart
-    from model.correction import corrected_lattice_stiffness_N_per_m, joint_cores_meet
+    from dasper.model.correction import corrected_lattice_stiffness_N_per_m, joint_cores_meet
 
     dc = np.linspace(d[0], d[-1], 15)  # smooth; each point is a 48-point quadrature
     dc = dc[~np.asarray(joint_cores_meet(dc, g.radius_mm, g.alpha_deg), dtype=bool)]
@@ -70,7 +70,7 @@ def plot_stiffness(design: Design, path: Path) -> None:
     fig.savefig(path, dpi=130, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
 
 
-#: the lattice's print orientation: the one cad.checks evaluates (z up as built)
+#: the lattice's print orientation: the one dasper.cad.checks evaluates (z up as built)
 LATTICE_ORIENTATION = ("upright as modelled: axis vertical, proximal collar (the z = 0 end) "
                        "down, raised on supports")
 
@@ -83,7 +83,7 @@ def printed_parts(design: Design) -> list[PrintPart]:
         parts.append(PrintPart("internal_structure", m.vertices, m.faces, design.resin.name,
                                orientation=LATTICE_ORIENTATION))
     if design.mold is not None:
-        from molds.mold import print_parts
+        from dasper.molds.plates import print_parts
 
         parts += print_parts(design.mold)
     return parts
@@ -111,7 +111,7 @@ def picture_inputs(design: Design) -> dict[str, Any]:
                        part.name.replace("_", " ")))
     section = None
     if design.mold is not None:
-        from molds.render import section_of
+        from dasper.molds.render import section_of
 
         section = section_of(design.mold)
     return {"meshes": meshes, "section": section}
@@ -120,7 +120,7 @@ def picture_inputs(design: Design) -> dict[str, Any]:
 def draw_plots(design: Design, work: Path) -> None:
     """The pictures of the solved design: stiffness.png, actuation.png (and a profile's)."""
     if design.profile is not None:
-        from dasper.profile_design import profile_pictures
+        from dasper.profile_report import profile_pictures
 
         profile_pictures(design, work)  # for zones also actuation.png, the graded body
     if (design.actuation is not None and design.actuator is not None
@@ -140,7 +140,7 @@ def draw_pictures(design: Design, work: Path, inputs: dict[str, Any]) -> None:
                           title=f"{design.spec.name}: printed parts (print orientation)",
                           compress_level=PNG_COMPRESS_LEVEL)
     if inputs["section"] is not None:
-        from molds.render import draw_section
+        from dasper.molds.render import draw_section
 
         write_file_atomic(work / "mold_section.png",
                           draw_section(inputs["section"], compress_level=PNG_COMPRESS_LEVEL))
@@ -190,8 +190,8 @@ def write_plates(design: Design, work: Path) -> list[dict[str, Any]]:
 
 
 def _results(rows: list[dict[str, Any]]) -> list[Any]:
-    """report.json check rows back as cad.checks.CheckResult."""
-    from cad.checks import CheckResult
+    """report.json check rows back as dasper.cad.checks.CheckResult."""
+    from dasper.cad.checks import CheckResult
 
     keys = ("name", "status", "value", "limit", "unit", "source", "detail", "axis",
             "comparison", "tolerance")
@@ -200,16 +200,16 @@ def _results(rows: list[dict[str, Any]]) -> list[Any]:
 
 def plate_advice(design: Design, plate_file: Path | None, parts: list[PrintPart]
                  ) -> dict[str, dict[str, Any]]:
-    """How to print each part of a plate (cad.checks.print_advice), by part name: from the
+    """How to print each part of a plate (dasper.cad.checks.print_advice), by part name: from the
     checks `dasper check` runs on the plate, part by part, against the part's resin's rules.
 
     The lattice's checks ran on its STL read back (stage 'checks'); every other part is
     checked here as the written plate holds it (read back, as `dasper check` reads it; the
     posed part when its plate does not fit), and its rows join the design's checks."""
-    from cad.checks import check_mesh, print_advice
-    from cad.exchange import read_plate
-    from cad.mesh import TriangleMesh
-    from model.constants import DEFAULT_RESIN, print_resin_key
+    from dasper.cad.checks import check_mesh, print_advice
+    from dasper.cad.exchange import read_plate
+    from dasper.cad.mesh import TriangleMesh
+    from dasper.model.constants import DEFAULT_RESIN, print_resin_key
 
     on_plate = {p.name: p.mesh for p in read_plate(plate_file)} if plate_file else {}
     out = {}
@@ -261,7 +261,7 @@ def _file_resins(design: Design, plates: list[dict[str, Any]]) -> dict[str, str]
     if design.lattice_file is not None:
         out[Path(design.lattice_file).name] = design.resin.name
     if design.mold is not None:
-        from molds.mold import PRINTED
+        from dasper.molds.mold import PRINTED
 
         out.update({f"{n}.stl": design.mold.rules.resin for n in PRINTED})
     out.update({p["file"]: p["resin"] for p in plates if p["file"]})
@@ -289,7 +289,8 @@ def fmt_measured(v: Any, unit: str) -> str:
 
 
 def _mold_table(m: dict[str, Any]) -> list[str]:
-    """The mold summary (molds.mold.summary) as a table of what a user reads before casting."""
+    """The mold summary (dasper.molds.files.summary) as a table of what a user reads before
+    casting."""
     c, cov, e = m["clearances_mm"], m["cover_mm"], m["concentricity_mm"]
     rows = [
         ("mold resin (halves and pin)", m["mold_resin"]),
@@ -346,7 +347,7 @@ def _printing(design: Design, data: dict[str, Any]) -> list[str]:
 
 def _casting(design: Design, data: dict[str, Any]) -> list[str]:
     """This design's casting steps, with its own masses and dimensions (mold.json)."""
-    from model.constants import SILICONES
+    from dasper.model.constants import SILICONES
 
     if design.mold is None or not data.get("mold"):
         return []
@@ -460,7 +461,7 @@ def markdown(design: Design, data: dict[str, Any]) -> str:
                   f"{_fmt(inv['elongation_mm'])} mm, relative residual {inv['residual']:.2e}.",
                   ""]
     if design.profile is not None:
-        from dasper.profile_design import profile_markdown
+        from dasper.profile_report import profile_markdown
 
         lines += profile_markdown(design)
     if data["states"]:
@@ -488,7 +489,7 @@ def markdown(design: Design, data: dict[str, Any]) -> str:
     if data.get("mold"):
         lines += ["## Mold and casting", "", *_mold_table(data["mold"])]
     if data["checks"]:
-        from cad.checks import rule_text
+        from dasper.cad.checks import rule_text
 
         lines += ["## Printability checks", "",
                   "Values to 4 significant digits; volumes below 0.001 mm3, areas below "

@@ -23,9 +23,9 @@ from dasper.law_range import (
     law_fill_refusal,
     law_refusal,
 )
-from model.actuation import DEFAULT_LATTICE_LAW
-from model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, Material, Silicone
-from model.fidelity import (
+from dasper.model.actuation import DEFAULT_LATTICE_LAW
+from dasper.model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, Material, Silicone
+from dasper.model.fidelity import (
     DEFAULT_FIDELITY,
     MethodNotApplicable,
     StiffnessEstimate,
@@ -34,8 +34,8 @@ from model.fidelity import (
     estimate_stiffness,
     stiffness_band,
 )
-from model.geometry import Actuator, LatticeGeometry
-from model.stiffness import (
+from dasper.model.geometry import Actuator, LatticeGeometry
+from dasper.model.stiffness import (
     LatticeStiffness,
     UnreachableTarget,
     diameter_for_stiffness_mm,
@@ -43,12 +43,12 @@ from model.stiffness import (
 )
 
 if TYPE_CHECKING:
-    from model.actuation import ActuationResult
-    from model.calibration import Calibration
-    from model.inverse import InverseResult
-    from model.solid import SurfaceBuilder
+    from dasper.model.actuation import ActuationResult
+    from dasper.model.calibration import Calibration
+    from dasper.model.inverse import InverseResult
+    from dasper.model.solid import SurfaceBuilder
 
-#: what a target can be: the pipeline's [target] kinds but "profile" (dasper/profile_design.py)
+#: what a target can be: the pipeline's [target] kinds but "profile" (dasper/profile_solve.py)
 TARGET_KINDS = ("stiffness", "half-stiffness", "bending", "diameters")
 #: fidelities whose small-strain stiffness `solve --at-stroke-mm` can carry to a stroke: the
 #: solid one takes minutes per design and the carry needs several designs
@@ -60,7 +60,7 @@ def surface_builder(fidelity: str) -> SurfaceBuilder | None:
     for the others: only the solid method imports the geometry library (manifold3d)."""
     if fidelity != "solid":
         return None
-    from cad.lattice import solid_surface
+    from dasper.cad.lattice import solid_surface
 
     return solid_surface
 
@@ -149,7 +149,7 @@ def resin_with_overrides(key: str, E_MPa: float | None = None, poisson: float | 
                          source: str = "user override") -> Material:
     """The resin `key` with its modulus and Poisson ratio overridden where given (the one place
     overrides are applied; the Material checks them: ValueError "material E_Pa ...")."""
-    from model.stiffness import resolve_material
+    from dasper.model.stiffness import resolve_material
 
     resin = resolve_material(key)
     changes: dict[str, Any] = {}
@@ -164,7 +164,7 @@ def resolve_materials(m: Materials) -> tuple[Calibration | None, Material, Silic
     """The calibration and the resin and silicone a prediction uses: the tables' materials, the
     overrides, then the calibration (both setting one constant is refused: InputError)."""
     from dasper.calibration_use import calibrate_materials, load
-    from model.silicone import resolve_silicone
+    from dasper.model.silicone import resolve_silicone
 
     names = dict(zip(("material E_Pa", "material poisson"), m.override_names, strict=True))
     with user_parameters(names):
@@ -223,7 +223,7 @@ class Solution:
     calibration: Calibration | None
     stiffness: StiffnessEstimate
     closed_form: LatticeStiffness
-    #: the plain and joint-core corrected closed forms (model.fidelity.stiffness_band)
+    #: the plain and joint-core corrected closed forms (dasper.model.fidelity.stiffness_band)
     band_N_per_m: dict[str, float | None]
     #: the closed form's validity notes, or the finer method's own warnings
     warnings: tuple[str, ...]
@@ -363,8 +363,8 @@ def _check_law_range(p: Problem, d1: float | None, d2: float | None) -> None:
             sides.append((label, seen))
         refusal = law_fill_refusal(act, sides, names)
     elif refusal is None and t.kind == "bending":
-        from model.geometry import printable_diameter_range_mm
-        from model.reduced_law import law_diameter_range_mm
+        from dasper.model.geometry import printable_diameter_range_mm
+        from dasper.model.reduced_law import law_diameter_range_mm
 
         lat = act.lattice
         lo, hi = printable_diameter_range_mm(lat.radius_mm, lat.alpha_deg)
@@ -424,7 +424,7 @@ def _stiffness_inverse(target: Target, geo: LatticeGeometry, resin: Material
 
 def _bending_inverse(p: Problem, resin: Material, silicone: Silicone, found: dict[str, Any]
                      ) -> Callable[[tuple[float, float]], tuple[float, float]]:
-    from model.inverse import inverse_design
+    from dasper.model.inverse import inverse_design
 
     t, act, pressure = p.target, p.geometry, p.target.pressure_kPa
     if not isinstance(act, Actuator):
@@ -533,7 +533,7 @@ def _method_named(p: Problem) -> Iterator[None]:
 def _law_named(p: Problem) -> Iterator[None]:
     """Around the model's use of the reduced law: its LawRangeError, should a design reach it
     past the checks before the solve, is refused naming the problem's inputs."""
-    from model.reduced_law import LawRangeError
+    from dasper.model.reduced_law import LawRangeError
 
     try:
         yield
@@ -546,7 +546,7 @@ def simulate(s: Solution, resin: Material | None = None, silicone: Silicone | No
              pressures_kPa: list[float] | None = None) -> ActuationResult:
     """The actuation of the solved actuator over the problem's pressures (or these), with its
     materials or the ones given (a calibration band re-runs it with the modulus moved)."""
-    from model.actuation import simulate as run_model
+    from dasper.model.actuation import simulate as run_model
 
     if s.actuator is None:
         raise InputError("the actuation model needs an actuator (a silicone body), not a lattice")
@@ -611,7 +611,7 @@ def diameter_at_stroke(geo: LatticeGeometry, mat: Material, fidelity: str,
     strain), from `geo`'s diameter, to 1e-4 relative. `progress` hears each step.
     """
     # the nonlinear frame (scipy.sparse) only for this target: a plain solve does not load it
-    from model.corotational import DEFAULT_COUPON_ELEMENTS, coupon_test
+    from dasper.model.coupon_pull import DEFAULT_COUPON_ELEMENTS, coupon_test
 
     elements = DEFAULT_COUPON_ELEMENTS if elements_per_segment is None else elements_per_segment
     check_at_stroke(stroke_mm, target_N_per_m, fidelity)

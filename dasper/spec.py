@@ -15,9 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from dasper.errors import EnvError, InputError
-from dasper.ranges import RANGES  # the table the schema's keys point into
-from model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
-from model.constants import (
+from dasper.model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
+from dasper.model.constants import (
     DEFAULT_RESIN,
     DEFAULT_SILICONE,
     DEFAULT_TOLERANCE_MM,
@@ -26,7 +25,8 @@ from model.constants import (
     RESINS,
     SILICONES,
 )
-from model.fidelity import DEFAULT_FIDELITY, FIDELITIES
+from dasper.model.fidelity import DEFAULT_FIDELITY, FIDELITIES
+from dasper.ranges import RANGES  # the table the schema's keys point into
 
 
 class SpecError(InputError):
@@ -51,7 +51,7 @@ class Key:
 #: steps. The one default list (spec, design, report).
 DEFAULT_PRESSURES_KPA = PAPER_PRESSURES_KPA
 
-#: bending profiles (issue 15), each read whole by dasper.profile_design (docs/model.md sec. 6)
+#: bending profiles (issue 15), each read whole by dasper.profile_spec (docs/model.md sec. 6)
 PROFILE_KEYS: dict[str, Key] = {
     "profile": Key("raw", None, "kPa, deg", "Profile over pressure: [[pressure_kPa, "
                    "bend_angle_deg], ...] (a third entry: elongation_mm) or a list of tables "
@@ -206,7 +206,7 @@ def _number(value: Any, path: str, key: Key, integer: bool) -> float | int:
 
 
 def _check_value(value: Any, path: str, key: Key) -> Any:
-    if key.kind == "raw":  # a profile's table, checked whole by dasper.profile_design
+    if key.kind == "raw":  # a profile's table, checked whole by dasper.profile_spec
         return value
     if key.kind == "float":
         return _number(value, path, key, integer=False)
@@ -303,7 +303,7 @@ def parse(data: Any, source: str = "<spec>") -> Spec:
                         f"letter or digit (got {values['']['name']!r})")
     spec = Spec(values, frozenset(given), source)
     if target_kind(spec) == "profile":  # the target's keys must make one target
-        from dasper.profile_design import profile_target_of
+        from dasper.profile_spec import profile_target_of
 
         try:
             profile_target_of(spec)
@@ -321,7 +321,7 @@ def target_kind(spec: Spec) -> str:
     'profile'."""
     given = {k for k in spec.values["target"] if spec.is_given("target", k)}
     if given & {"profile", "zones", "centreline_mm"}:  # issue 15
-        from dasper.profile_design import TARGET_KEYS
+        from dasper.profile_spec import TARGET_KEYS
 
         other = sorted(given - set(PROFILE_KEYS) - set(TARGET_KEYS))
         if other:
@@ -433,8 +433,8 @@ def _range_notes() -> list[str]:
     """docs/spec.md "Ranges": which diameter range each command takes, and the narrower range
     of the reduced lattice law (numbers from the tables, so the text cannot drift)."""
     from dasper.law_range import law_angle_refusal
-    from model.geometry import Actuator
-    from model.reduced_law import law_range
+    from dasper.model.geometry import Actuator
+    from dasper.model.reduced_law import law_range
 
     d, dp, a = RANGES["d_mm"], RANGES["printable_d_mm"], RANGES["alpha_deg"]
     (a_lo, a_hi), (u_lo, u_hi) = law_range("alpha_deg"), law_range("fill")

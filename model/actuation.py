@@ -13,7 +13,7 @@ from typing import Unpack
 
 from numpy.typing import ArrayLike, NDArray
 
-from model.balance import (
+from dasper.model.balance import (
     DEFAULT_LATTICE_LAW,
     LATTICE_LAWS,
     STRAND_MODELS,
@@ -21,16 +21,16 @@ from model.balance import (
     LawOptions,
     ModelOptions,
 )
-from model.constants import (
+from dasper.model.constants import (
     DEFAULT_RESIN,
     DEFAULT_SILICONE,
     PAPER_PRESSURES_KPA,
     Material,
     Silicone,
 )
-from model.equilibrium import check_pressures, solve_equilibrium
-from model.geometry import Actuator
-from model.states import (
+from dasper.model.equilibrium import check_pressures, solve_equilibrium
+from dasper.model.geometry import Actuator
+from dasper.model.states import (
     ActuationResult,
     ActuationState,
     reduced_law_cautions,
@@ -41,7 +41,8 @@ from model.states import (
 )
 
 # the forward model's records and law names are part of this entry's interface: callers
-# script against `from model.actuation import simulate, sweep, ActuationModel, ActuationState`
+# script against `from dasper.model.actuation import simulate, sweep, ActuationModel,
+# ActuationState`
 __all__ = [
     "DEFAULT_LATTICE_LAW",
     "LATTICE_LAWS",

@@ -19,24 +19,24 @@ from typing import TYPE_CHECKING, TypedDict
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, Material, Silicone
-from model.geometry import Actuator
-from model.silicone import (
+from dasper.model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, Material, Silicone
+from dasper.model.geometry import Actuator
+from dasper.model.silicone import (
     KPA_TO_MPA,
     SiliconeSection,
     resolve_silicone,
     section_energy_Nmm_per_mm,
     section_force_moment,
 )
-from model.stiffness import (
+from dasper.model.stiffness import (
     lattice_stiffness_N_per_m,
     resolve_material,
     segment_compliance_m_per_N,
 )
-from model.strands import strand_area_mm2
+from dasper.model.strands import strand_area_mm2
 
 if TYPE_CHECKING:
-    from model.reduced_law import HalfLaw
+    from dasper.model.reduced_law import HalfLaw
 
 #: how a half lattice's flexure carries force: "reduced" (the nonlinear frame's embedded law,
 #: model/reduced_law.py, the default: the linear spring is outside its range at working
@@ -63,7 +63,7 @@ ARC_WEIGHTS = 0.5 * _ARC_GAUSS_W
 
 class LawOptions(TypedDict, total=False):
     """How the halves carry load, keywords of `ActuationModel.of` for the functions that pass
-    them on (`model.actuation.simulate`); the defaults are `of`'s."""
+    them on (`dasper.model.actuation.simulate`); the defaults are `of`'s."""
 
     lattice_law: str
     strand_model: str
@@ -71,7 +71,7 @@ class LawOptions(TypedDict, total=False):
 
 class ModelOptions(LawOptions, total=False):
     """Every keyword of `ActuationModel.of` besides the geometry and the designs, for the
-    functions that pass them on (`model.actuation.sweep`); the defaults are `of`'s."""
+    functions that pass them on (`dasper.model.actuation.sweep`); the defaults are `of`'s."""
 
     silicone: Silicone | str
     resin: Material | str
@@ -215,7 +215,7 @@ class ActuationModel:
         k2L = s2 * K2 * 1e-3 * act.L_mm
         law1 = law2 = None
         if lattice_law == "reduced":
-            from model.reduced_law import half_law
+            from dasper.model.reduced_law import half_law
 
             law1, law2 = (half_law("embedded", d, lat.radius_mm, lat.alpha_deg,
                                    mat.E_Pa * 1e-6, s) for d, s in ((d1, s1), (d2, s2)))

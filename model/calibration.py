@@ -18,9 +18,9 @@ from typing import Protocol as TypingProtocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from model.constants import Limit, Material, Silicone
-from model.geometry import LatticeGeometry
-from model.stiffness import lattice_stiffness_N_per_m, resolve_material
+from dasper.model.constants import Limit, Material, Silicone
+from dasper.model.geometry import LatticeGeometry
+from dasper.model.stiffness import lattice_stiffness_N_per_m, resolve_material
 
 MM = 1e-3  # metres per millimetre
 
@@ -32,7 +32,7 @@ REGIONS = ("auto", "all", "first-N")
 #: region's mean slope (dasper coupon's DEFAULT_LINEARITY_TOL, the same reasoning)
 LINEAR_REGION_TOLERANCE = Limit(
     0.10, "-", "[choice] a reader of a force-elongation plot calls a part linear while its "
-    "slope changes by less than ~10 % (dasper/cmd_coupon.py DEFAULT_LINEARITY_TOL)")
+    "slope changes by less than ~10 % (dasper/cli/cmd_coupon.py DEFAULT_LINEARITY_TOL)")
 
 
 def check_region(region: str) -> str:
@@ -146,7 +146,7 @@ def linear_region(elongation_mm: ArrayLike, force_N: ArrayLike, region: str = "a
                   ) -> Region:
     """The average gradient of a curve's linear region, and which increments that is.
 
-    The rules of `dasper coupon --linear-region` (dasper/cmd_coupon.py), so a measured curve
+    The rules of `dasper coupon --linear-region` (dasper/cli/cmd_coupon.py), so a measured curve
     and a simulated one are read alike:
     - "auto": the longest run of increments from the first in which every increment's slope
       lies within LINEAR_REGION_TOLERANCE of the run's mean slope (at least the first
@@ -246,7 +246,7 @@ class LinearPredictor:
 
 
 class FramePredictor:
-    """The geometrically nonlinear frame (model/corotational.py coupon_test): the free coupon,
+    """The geometrically nonlinear frame (model/coupon_pull.py coupon_test): the free coupon,
     one end plate clamped, the other pulled, as `dasper coupon` simulates it.
 
     The path under displacement control does not depend on E (every beam stiffness is
@@ -265,7 +265,7 @@ class FramePredictor:
 
     def _solve(self, coupon: Coupon, material: Material, stroke_mm: float, step_mm: float,
                offset_mm: float) -> tuple[NDArray, NDArray]:
-        from model.corotational import DEFAULT_COUPON_ELEMENTS, coupon_test
+        from dasper.model.coupon_pull import DEFAULT_COUPON_ELEMENTS, coupon_test
 
         g = coupon.geometry(offset_mm)
         key = (round(g.d1_mm, 9), g.radius_mm, g.alpha_deg, g.layers, material.poisson,
@@ -833,7 +833,7 @@ def fit_silicone(tests: Sequence[CylinderTest],
     cylinder, each cylinder weighted alike (its points by 1 / (n F_max^2)); R^2 pooled over
     the points as the paper reports it; leave-one-out over cylinders. The band is refused as
     the resin's is (`check_band`; `allow_wide_band` keeps one above WIDE_BAND)."""
-    from model.silicone import resolve_silicone
+    from dasper.model.silicone import resolve_silicone
 
     silicone = _material_of({t.silicone for t in tests}, "no silicone cylinders to fit",
                             "cylinders of more than one silicone ({}): one calibration fits "

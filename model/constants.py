@@ -377,7 +377,7 @@ class ResinRules:
     part is rigid, which decides what a cup (resin held in a pocket in the print orientation)
     means for it, and whether a part with a flat base may print directly on the platform.
 
-    The decisions (cad.checks.print_advice): a closed cavity (no opening) fails in every
+    The decisions (dasper.cad.checks.print_advice): a closed cavity (no opening) fails in every
     resin, it fills with resin that never drains; an open cup fails in a flexible part and is
     a warning in a rigid one (`cups_source`); a part that may not print flat, or has islands
     that start in mid-air, prints on supports.

@@ -1,10 +1,11 @@
 """Castigliano closed form corrected for the fused joints of the printed lattice (docs/solid.md).
 
-The plain closed form (model.stiffness) bends the whole quarter turn between joint centres. In
+The plain closed form (dasper.model.stiffness) bends the whole quarter turn between joint centres.
+In
 the print, two strands crossing at 2 alpha share their material near the joint: a fibre of one
 strand stays inside the other until it leaves the other's surface. Here that core is rigid and
 the rest of the segment bends as in the closed form, with the CAD's own strand profile (the
-joint bulge of the right-handed strands, model.constants.LATTICE_SHAPE). Nothing is fitted.
+joint bulge of the right-handed strands, dasper.model.constants.LATTICE_SHAPE). Nothing is fitted.
 """
 
 from __future__ import annotations
@@ -14,8 +15,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from model.constants import LATTICE_SHAPE
-from model.stiffness import MM, energy_terms, shear_coefficient
+from dasper.model.constants import LATTICE_SHAPE
+from dasper.model.stiffness import MM, energy_terms, shear_coefficient
 
 #: Gauss-Legendre points over the free part of a segment: the integrands are trigonometric
 #: polynomials times the smooth bulge profile; 48 points reproduce the plain closed form's
@@ -50,7 +51,7 @@ def segment_compliance_with_cores(
 
     The moment at phi is M = P R (mu + e(phi)), e = (1 - sin phi, cos phi, 0), with mu the
     loaded joint's unknown moment; energy density (|M|^2 + nu T^2) / (2 E I(s)), T = M . t;
-    the joint's zero rotation makes mu minimize the energy (as in model.stiffness), now over
+    the joint's zero rotation makes mu minimize the energy (as in dasper.model.stiffness), now over
     the free part only and with the strand's radius profile r(s) = r (1 + b cos^2(pi s/(2 s_b))).
     """
     ca, sa = math.cos(alpha), math.sin(alpha)
@@ -101,7 +102,7 @@ def corrected_segment_compliance_m_per_N(
 ) -> NDArray:
     """Delta / P of one segment (m/N) with rigid joint cores and the CAD's joint bulge.
 
-    Same signature and meaning as model.stiffness.segment_compliance_m_per_N (K = 4 / (n c)
+    Same signature and meaning as dasper.model.stiffness.segment_compliance_m_per_N (K = 4 / (n c)
     for a symmetric lattice), plus the bulge the CAD gives right-handed strands at joints
     (bulge = 0 for a lattice of plain strands). A layer holds two right-handed segments
     (bulged, rigid over r / sin 2 alpha: the partner is plain) and two left-handed ones (plain,

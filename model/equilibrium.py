@@ -9,14 +9,14 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from model.balance import (
+from dasper.model.balance import (
     ActuationModel,
     balance,
     in_domain,
     potential_N,
     relative_residual,
 )
-from model.silicone import KPA_TO_MPA
+from dasper.model.silicone import KPA_TO_MPA
 
 #: Newton stops when the relative residual (see `ActuationState.residual`) is below this;
 #: a state is `converged` only if it is; double precision reaches ~1e-15 on this problem.

@@ -6,7 +6,8 @@ Four methods (docs/speed-accuracy.md places each on a runtime/error chart):
 - "frame": beam finite elements of the whole lattice with clamped ends (model/frame.py), ~30 ms;
 - "solid": tetrahedral finite elements of the printed part (model/solid.py, the `fem` extra),
   tens of seconds; the caller passes the part's surface (`surface=`, a
-  `model.solid.SurfaceBuilder` such as `cad.lattice.solid_surface`): model builds no geometry.
+  `dasper.model.solid.SurfaceBuilder` such as `dasper.cad.lattice.solid_surface`): model builds no
+  geometry.
 The closed form is the default ("model no more than a scene needs"); `closed_form_warnings`
 names the designs where its error against the solid reference is not within the stated bound,
 and the finer methods are offered there. Higher-fidelity stiffnesses enter the inverse problems
@@ -22,12 +23,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from model.constants import DEFAULT_RESIN, Limit, Material
-from model.geometry import LatticeGeometry
-from model.stiffness import lattice_stiffness, resolve_material
+from dasper.model.constants import DEFAULT_RESIN, Limit, Material
+from dasper.model.geometry import LatticeGeometry
+from dasper.model.stiffness import lattice_stiffness, resolve_material
 
-if TYPE_CHECKING:  # model.solid loads nothing heavy either, but only the solid path needs it
-    from model.solid import SurfaceBuilder
+if TYPE_CHECKING:  # dasper.model.solid loads nothing heavy either, but only the solid path needs it
+    from dasper.model.solid import SurfaceBuilder
 
 FIDELITIES = ("closed-form", "corrected", "frame", "solid")
 
@@ -182,7 +183,7 @@ def estimate_stiffness(geometry: LatticeGeometry, material: Material | str = DEF
     takes minutes, and the defect correction and the report ask for the same design again).
 
     `surface` builds the printed part's surface for the "solid" method (required there,
-    unused by the others): see model.solid.SurfaceBuilder.
+    unused by the others): see dasper.model.solid.SurfaceBuilder.
     """
     if fidelity not in FIDELITIES:
         raise ValueError(f"fidelity must be one of {', '.join(FIDELITIES)} (got {fidelity!r})")
@@ -211,7 +212,7 @@ def _estimate_cached(geometry: LatticeGeometry, material: Material, fidelity: st
                                  closed.half_stiffness_N_per_m, time.perf_counter() - t0,
                                  warnings, "Castigliano closed form, segments in series")
     if fidelity == "corrected":
-        from model.correction import corrected_lattice_stiffness_N_per_m, joint_cores_meet
+        from dasper.model.correction import corrected_lattice_stiffness_N_per_m, joint_cores_meet
 
         for d in (g.d1_mm, g.d2_mm):
             if bool(joint_cores_meet(d, g.radius_mm, g.alpha_deg)):
@@ -227,7 +228,7 @@ def _estimate_cached(geometry: LatticeGeometry, material: Material, fidelity: st
                                  tuple(corrected_form_warnings(g)),
                                  "closed form with rigid joint cores r / sin(2 alpha)")
     if fidelity == "frame":
-        from model.frame import lattice_frame
+        from dasper.model.frame import lattice_frame
 
         res = lattice_frame(g, mat).checked()
         h1, h2 = res.half_stiffness_N_per_m
@@ -238,7 +239,7 @@ def _estimate_cached(geometry: LatticeGeometry, material: Material, fidelity: st
     if surface is None:
         # a caller's bug, not bad input: the layer above model must hand the surface in
         raise TypeError("fidelity 'solid' needs surface=, the printed part's surface builder "
-                        "(e.g. cad.lattice.solid_surface): model builds no geometry")
+                        "(e.g. dasper.cad.lattice.solid_surface): model builds no geometry")
     k, detail = solid_stiffness(g, mat, surface)
     k1, k2 = closed.half_stiffness_N_per_m
     share = k1 / (k1 + k2)
@@ -267,7 +268,7 @@ def solid_stiffness(g: LatticeGeometry, mat: Material,
     """Whole-lattice stiffness by the solid FE (N/m) and how it was found: the whole lattice
     up to SOLID_MAX_WHOLE_LAYERS, else a shorter one (SOLID_LENGTHS in turn) with its middle
     layer gaps repeated."""
-    from model.solid import SolidMeshError, solid_stiffness_N_per_m
+    from dasper.model.solid import SolidMeshError, solid_stiffness_N_per_m
 
     if g.layers <= SOLID_MAX_WHOLE_LAYERS:
         res = solid_stiffness_N_per_m(g, mat, check=True, layer_compliances=False,

@@ -21,9 +21,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
-from model.constants import DEFAULT_RESIN, Material
-from model.geometry import LatticeGeometry
-from model.stiffness import MM, energy_terms, resolve_material, shear_coefficient
+from dasper.model.constants import DEFAULT_RESIN, Material
+from dasper.model.geometry import LatticeGeometry
+from dasper.model.stiffness import MM, energy_terms, resolve_material, shear_coefficient
 
 #: Elements per quarter-turn segment by default. docs/model.md (sec. 2) measures the chord error of
 #: one segment against the closed form: it is -0.42..-0.70 / N^2 over alpha 5..45 deg,
@@ -389,7 +389,7 @@ def segment_frame(
     Returns
     -------
     FrameResult; its compliance_m_per_N is Delta / P, comparable to
-    model.stiffness.segment_compliance_m_per_N with the same `terms`.
+    dasper.model.stiffness.segment_compliance_m_per_N with the same `terms`.
     """
     _check_geometry(radius_mm, alpha_deg, elements, d_mm)
     _check_positive(E_Pa=E_Pa)
@@ -533,7 +533,7 @@ def lattice_frame(
     geometry : LatticeGeometry   d1 (side 1, x > 0), d2 (side 2, x < 0), R, alpha, n layer gaps
     material : Material or name  resin (E, Poisson ratio)
     elements_per_segment : int   chords per quarter-turn segment
-    terms : "full" or "bending-torsion"  as model.stiffness; the latter stiffens EA by
+    terms : "full" or "bending-torsion"  as dasper.model.stiffness; the latter stiffens EA by
                                  RIGID_AXIAL_FACTOR and drops shear flexibility
     plate : "clamped" or "guided"
 

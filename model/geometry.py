@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from model.constants import MAX_LAYERS, PAPER, STRANDS
+from dasper.model.constants import MAX_LAYERS, PAPER, STRANDS
 
 
 def _finite(name: str, value: float) -> float:

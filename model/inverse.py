@@ -14,9 +14,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from model.actuation import simulate, sweep
-from model.balance import DEFAULT_LATTICE_LAW, ActuationModel
-from model.constants import (
+from dasper.model.actuation import simulate, sweep
+from dasper.model.balance import DEFAULT_LATTICE_LAW, ActuationModel
+from dasper.model.constants import (
     DEFAULT_RESIN,
     DEFAULT_SILICONE,
     MAX_PRESSURE_KPA,
@@ -24,9 +24,9 @@ from model.constants import (
     Material,
     Silicone,
 )
-from model.equilibrium import RESIDUAL_TOL, check_pressures, newton, solve_equilibrium
-from model.geometry import Actuator
-from model.states import ActuationState, invalidating, shape_quantities, strains, validity
+from dasper.model.equilibrium import RESIDUAL_TOL, check_pressures, newton, solve_equilibrium
+from dasper.model.geometry import Actuator
+from dasper.model.states import ActuationState, invalidating, shape_quantities, strains, validity
 
 
 class _Forward:
@@ -137,7 +137,7 @@ def inverse_design(
     Raises UnreachableTarget (a ValueError) naming what printable diameters reach at this
     pressure when no valid state meets the targets, ValueError for inconsistent input.
     """
-    from model.stiffness import UnreachableTarget
+    from dasper.model.stiffness import UnreachableTarget
 
     act = actuator if actuator is not None else Actuator()
     P = float(check_pressures(pressure_kPa)[0])
@@ -175,7 +175,7 @@ def inverse_design(
     if lattice_law == "reduced":
         # the law's table spans strand fill 0.06..0.97 (0.97: strands of adjacent layers all
         # but touching, past the printable slit): search only the diameters it covers
-        from model.reduced_law import LawRangeError, law_diameter_range_mm, law_range
+        from dasper.model.reduced_law import LawRangeError, law_diameter_range_mm, law_range
 
         lat = act.lattice
         a_lo, a_hi = law_range("alpha_deg")

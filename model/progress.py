@@ -2,7 +2,7 @@
 estimate), passed to the same `progress` callback that hears the stage lines (text).
 
 The model layer only emits; what a user sees (a bar on stderr, nothing under --quiet/--json)
-is the command line's to decide (dasper/console.py).
+is the command line's to decide (dasper/cli/console.py).
 """
 
 from __future__ import annotations

@@ -2,7 +2,8 @@
 nonlinear frame's dimensionless force F R^2 / (E I) over stretch, strand angle and strand fill,
 for the embedded half lattice (joints held on the cylinder, stretch imposed) and the free coupon.
 
-`python -m model.reduced_law --regenerate` rebuilds the table (model/data/reduced_law.json) from
+`python -m dasper.model.reduced_law --regenerate` rebuilds the table (model/data/reduced_law.json)
+from
 model/corotational.py; `--validate` checks it against fresh frame solves off its grid and
 `--chart FILE.png` draws that error. docs/model.md (sec. 7) states the law and its limits.
 """
@@ -22,7 +23,7 @@ from typing import TypedDict
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from model.constants import DEFAULT_RESIN
+from dasper.model.constants import DEFAULT_RESIN
 
 DATA_PATH = Path(__file__).with_name("data") / "reduced_law.json"
 
@@ -41,7 +42,7 @@ ELEMENTS_PER_SEGMENT = 8
 #: layer gaps of the embedded model; the force is read in the middle gap, away from the ends
 EMBEDDED_LAYERS = 4
 BOUNDARY_CASES = ("embedded", "coupon")
-REGENERATE = "python -m model.reduced_law --regenerate"
+REGENERATE = "python -m dasper.model.reduced_law --regenerate"
 
 
 def fill_fraction(d_mm: ArrayLike, R_mm: float, alpha_deg: ArrayLike) -> NDArray:
@@ -96,7 +97,7 @@ def embedded_boundary(mesh, hoop_free: bool = False):
     the hoop-free path bifurcate (it fails near lambda 1.1 at alpha >= 25 deg) and leaves the
     symmetric path unchanged (tested).
     """
-    from model.corotational import Boundary
+    from dasper.model.corotational import Boundary
 
     J = mesh.joints
     bottom, upper = J[0], J[1:].ravel()
@@ -117,7 +118,7 @@ def embedded_boundary(mesh, hoop_free: bool = False):
 
 def gap_force_N(mesh, model, state, gap: int) -> float:
     """Axial force through one layer gap: the z forces of its segments' first elements."""
-    from model.corotational import element_forces
+    from dasper.model.corotational import element_forces
 
     f = element_forces(model, state.positions_m, state.rotations)
     segs = np.flatnonzero(mesh.segment_gap == gap)
@@ -146,9 +147,10 @@ def frame_curve(
     strain), ``converged``. A symmetric lattice (d1 = d2) is solved; a half carries half of it.
     Raises NonlinearFrameError when the path cannot be followed.
     """
-    from model.corotational import FrameModel, coupon_boundary, solve_path
-    from model.frame import lattice_mesh
-    from model.stiffness import resolve_material
+    from dasper.model.corotational import FrameModel, solve_path
+    from dasper.model.coupon_pull import coupon_boundary
+    from dasper.model.frame import lattice_mesh
+    from dasper.model.stiffness import resolve_material
 
     mat = resolve_material(material)
     d_mm = float(fill * 0.5 * math.pi * R_mm * math.sin(math.radians(alpha_deg)))
@@ -174,7 +176,7 @@ def frame_curve(
             bc = coupon_boundary(mesh)
             per_unit = L_m  # the coupon's path parameter is the stroke in m
         if sign < 0:
-            from model.corotational import Boundary
+            from dasper.model.corotational import Boundary
 
             bc = Boundary(bc.fixed, bc.prescribed, -bc.prescribed_per_unit, bc.tied,
                           bc.radial_nodes)
@@ -486,7 +488,7 @@ def chart(rows: list[dict], path: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     import argparse
 
-    p = argparse.ArgumentParser(prog="python -m model.reduced_law", description=__doc__)
+    p = argparse.ArgumentParser(prog="python -m dasper.model.reduced_law", description=__doc__)
     p.add_argument("--regenerate", action="store_true", help="rebuild the table (minutes)")
     p.add_argument("--validate", action="store_true", help="check it against fresh solves")
     p.add_argument("--chart", metavar="FILE.png", help="with --validate: draw the error")

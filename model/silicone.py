@@ -13,14 +13,14 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from model.constants import DEFAULT_SILICONE, SILICONES, Silicone, by_name
-from model.geometry import Actuator
+from dasper.model.constants import DEFAULT_SILICONE, SILICONES, Silicone, by_name
+from dasper.model.geometry import Actuator
 
 KPA_TO_MPA = 1e-3  # MPa per kPa: the model's stress unit is N/mm^2
 
 
 def resolve_silicone(silicone: Silicone | str = DEFAULT_SILICONE) -> Silicone:
-    """`silicone` itself, or the silicone of model.constants.SILICONES it names."""
+    """`silicone` itself, or the silicone of dasper.model.constants.SILICONES it names."""
     return silicone if isinstance(silicone, Silicone) else by_name(SILICONES, silicone, "silicone")
 
 

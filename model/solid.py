@@ -3,7 +3,7 @@
 Linear-elastic tetrahedra (P1 or P2, scikit-fem) on a TetGen mesh of the printed solid, loaded
 as on the paper's test bench: the z = z_min face clamped, the z = z_max face moved by a rigid
 plate (one axial displacement, no lateral motion). The solid's surface comes in as arrays from
-the caller (a `SurfaceBuilder`, e.g. `cad.lattice.solid_surface`): model knows no geometry
+the caller (a `SurfaceBuilder`, e.g. `dasper.cad.lattice.solid_surface`): model knows no geometry
 library. Needs the optional extra ``fem``; every heavy import is inside a function, so
 ``import model`` works without it.
 """
@@ -22,14 +22,14 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from model.constants import DEFAULT_RESIN, Material
-from model.geometry import LatticeGeometry
-from model.progress import Progress, Step, emit
-from model.stiffness import lattice_stiffness_N_per_m, resolve_material
+from dasper.model.constants import DEFAULT_RESIN, Material
+from dasper.model.geometry import LatticeGeometry
+from dasper.model.progress import Progress, Step, emit
+from dasper.model.stiffness import lattice_stiffness_N_per_m, resolve_material
 
 #: Builds a lattice's closed, outward-wound surface with no edge longer than the mesh size:
 #: (geometry, mesh_size_mm) -> (vertices (nv, 3) float mm, faces (nf, 3) int). The layer above
-#: model supplies it (cad.lattice.solid_surface), so model imports no geometry library.
+#: model supplies it (dasper.cad.lattice.solid_surface), so model imports no geometry library.
 SurfaceBuilder = Callable[[LatticeGeometry, float], tuple[NDArray, NDArray]]
 
 #: regular-tetrahedron volume per cubed edge, 1 / (6 sqrt 2): turns a target edge length into
@@ -676,7 +676,7 @@ def solid_stiffness_N_per_m(
     mesh_size_mm : float, mm, optional   target tet edge; default `default_mesh_size_mm`
     order : 1 or 2                       P1 or P2 tetrahedra (P1 locks in bending: docs/solid.md)
     surface : SurfaceBuilder             the lattice's closed surface split to the mesh size
-                                         (cad.lattice.solid_surface: end rings included; bind
+                                         (dasper.cad.lattice.solid_surface: end rings included; bind
                                          its tolerance_mm or end_rings with functools.partial)
     rtol : float                         relative residual tolerance of the CG solve
     check : bool                         raise SolidSolveError instead of returning converged=False

@@ -16,17 +16,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from model.balance import (
+from dasper.model.balance import (
     DEFAULT_LATTICE_LAW,
     ActuationModel,
     arc_mean,
     arc_x,
     half_terms,
 )
-from model.constants import MAX_PRESSURE_KPA, MIN_SIDE_STRETCH
-from model.geometry import Actuator
-from model.silicone import KPA_TO_MPA
-from model.strands import INVALID_RADIAL_STRAIN, MAX_RADIAL_STRAIN
+from dasper.model.constants import MAX_PRESSURE_KPA, MIN_SIDE_STRETCH
+from dasper.model.geometry import Actuator
+from dasper.model.silicone import KPA_TO_MPA
+from dasper.model.strands import INVALID_RADIAL_STRAIN, MAX_RADIAL_STRAIN
 
 
 def shape_quantities(a: NDArray, b: NDArray, L: float) -> dict[str, NDArray]:
@@ -272,7 +272,7 @@ def group_warnings(states: Any) -> list[WarningGroup]:
 
 #: the reduced law's strand fill u = d / ((pi/2) R sin alpha) below which its error against
 #: fresh frame solves rose from at most 1.98 % to 9.16 % (embedded case; docs/model.md sec. 7,
-#: `python -m model.reduced_law --validate`): a design there gets a caution, not a refusal
+#: `python -m dasper.model.reduced_law --validate`): a design there gets a caution, not a refusal
 REDUCED_LAW_ACCURATE_FILL = 0.15
 
 
@@ -281,7 +281,7 @@ def reduced_law_cautions(m: ActuationModel) -> list[str]:
     (nothing on the linear springs). One design."""
     if m.law1 is None:
         return []
-    from model.reduced_law import fill_fraction
+    from dasper.model.reduced_law import fill_fraction
 
     out = []
     for side, d in ((1, m.d1_mm), (2, m.d2_mm)):

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from model.constants import DEFAULT_RESIN, RESINS, Material, by_name
-from model.geometry import layer_spacing_mm, printable_diameter_range_mm
+from dasper.model.constants import DEFAULT_RESIN, RESINS, Material, by_name
+from dasper.model.geometry import layer_spacing_mm, printable_diameter_range_mm
 
 MM = 1e-3  # metres per millimetre: the model works in SI, interfaces in mm
 
@@ -137,7 +137,7 @@ def lattice_stiffness_N_per_m(
 
 
 def resolve_material(material: Material | str) -> Material:
-    """`material` itself, or the resin of model.constants.RESINS it names."""
+    """`material` itself, or the resin of dasper.model.constants.RESINS it names."""
     return material if isinstance(material, Material) else by_name(RESINS, material, "material")
 
 

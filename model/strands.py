@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from model.constants import Limit
+from dasper.model.constants import Limit
 
 KPA_TO_MPA = 1e-3
 

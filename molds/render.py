@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cad.kernel import Manifold
+from dasper.cad.kernel import Manifold
 
 if TYPE_CHECKING:  # matplotlib loads only when a picture is drawn (`import molds` stays light)
     from matplotlib.figure import Figure
@@ -76,15 +76,15 @@ class Section:
     in a forked process that must not call manifold3d (dasper/background.py)."""
 
     contours: dict[str, list[np.ndarray]]
-    layout: Any  # molds.mold's layout: the mold's dimensions, mm
-    actuator: Any  # model.geometry.Actuator
+    layout: Any  # a dasper.molds.layout.MoldLayout: the mold's dimensions, mm
+    actuator: Any  # dasper.model.geometry.Actuator
     silicone_volume_mm3: float
     part_a_g: float
     part_b_g: float
 
 
 def section_of(parts) -> Section:
-    """The section y = 0 of the assembled mold (a molds.mold.MoldParts)."""
+    """The section y = 0 of the assembled mold (a dasper.molds.mold.MoldParts)."""
     layers = {
         "mold_half_1": parts.parts["mold_half_1"],
         "mold_half_2": parts.parts["mold_half_2"],
@@ -97,7 +97,7 @@ def section_of(parts) -> Section:
 
 
 def section_png(parts, title: str | None = None, compress_level: int = 6) -> bytes:
-    """PNG bytes of the half section of the assembled mold (a molds.mold.MoldParts)."""
+    """PNG bytes of the half section of the assembled mold (a dasper.molds.mold.MoldParts)."""
     return draw_section(section_of(parts), title, compress_level)
 
 

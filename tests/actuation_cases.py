@@ -3,8 +3,8 @@ diameters, and the paper's actuator with a given pair of them."""
 
 from hypothesis import strategies as st
 
-from model.constants import STRANDS
-from model.geometry import Actuator
+from dasper.model.constants import STRANDS
+from dasper.model.geometry import Actuator
 
 DMIN, DMAX = STRANDS.min_diameter_mm.value, STRANDS.max_diameter_mm.value
 diam = st.floats(DMIN, DMAX)

@@ -11,14 +11,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from benchmarks.naive_actuation import convergence_map
+from dasper.model.actuation import PAPER_PRESSURES_KPA, ActuationModel, simulate
+from dasper.model.constants import PAPER, RESINS, SILICONES
+from dasper.model.equilibrium import RESIDUAL_TOL, newton, solve_equilibrium
+from dasper.model.inverse import inverse_design
+from dasper.model.silicone import section_force_moment_quadrature
+from dasper.model.states import centreline_and_sides
+from dasper.model.stiffness import UnreachableTarget, lattice_stiffness_N_per_m
 from dasper.render import plot_shapes
-from model.actuation import PAPER_PRESSURES_KPA, ActuationModel, simulate
-from model.constants import PAPER, RESINS, SILICONES
-from model.equilibrium import RESIDUAL_TOL, newton, solve_equilibrium
-from model.inverse import inverse_design
-from model.silicone import section_force_moment_quadrature
-from model.states import centreline_and_sides
-from model.stiffness import UnreachableTarget, lattice_stiffness_N_per_m
 
 pressure = st.floats(5.0, 80.0)
 FEW = settings(max_examples=15, deadline=None)
@@ -90,16 +90,16 @@ def test_equilibrium_holds_with_an_independent_quadrature(d1, d2, p):
 
 
 def test_the_public_entry_keeps_its_names_and_imports_no_inverse():
-    import model.actuation
-    import model.balance
-    import model.states
+    import dasper.model.actuation
+    import dasper.model.balance
+    import dasper.model.states
 
-    for name in model.actuation.__all__:
-        assert hasattr(model.actuation, name), name
-    assert model.actuation.ActuationState is model.states.ActuationState
-    assert model.actuation.ActuationModel is model.balance.ActuationModel
+    for name in dasper.model.actuation.__all__:
+        assert hasattr(dasper.model.actuation, name), name
+    assert dasper.model.actuation.ActuationState is dasper.model.states.ActuationState
+    assert dasper.model.actuation.ActuationModel is dasper.model.balance.ActuationModel
     # the inverse builds on the forward model, not the other way round (tests/test_layers.py)
-    assert not hasattr(model.actuation, "inverse_design")
+    assert not hasattr(dasper.model.actuation, "inverse_design")
 
 
 def test_pressure_order_does_not_change_a_state():

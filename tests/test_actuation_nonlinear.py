@@ -10,13 +10,13 @@ from actuation_cases import act, diam
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import model.balance as B
-from model.actuation import ActuationModel, simulate, sweep
-from model.balance import balance, half_terms, lattice_force_moment
-from model.equilibrium import RESIDUAL_TOL
-from model.geometry import Actuator
-from model.silicone import section_force_moment_quadrature
-from model.strands import INVALID_RADIAL_STRAIN, MAX_RADIAL_STRAIN, strand_tension_N
+import dasper.model.balance as B
+from dasper.model.actuation import ActuationModel, simulate, sweep
+from dasper.model.balance import balance, half_terms, lattice_force_moment
+from dasper.model.equilibrium import RESIDUAL_TOL
+from dasper.model.geometry import Actuator
+from dasper.model.silicone import section_force_moment_quadrature
+from dasper.model.strands import INVALID_RADIAL_STRAIN, MAX_RADIAL_STRAIN, strand_tension_N
 
 FEW = settings(max_examples=10, deadline=None)
 
@@ -178,7 +178,7 @@ def test_law_range_warning_trips():
     # law's 0.8..2.2 is left only without it: a soft silicone and no strand load
     import dataclasses
 
-    from model.constants import SILICONES
+    from dasper.model.constants import SILICONES
 
     soft = dataclasses.replace(SILICONES["ecoflex-00-35"], C1_Pa=2e3)
     s = simulate(act(0.8, 0.8), [100.0], silicone=soft, strand_model="none").states[0]
@@ -214,7 +214,7 @@ def test_bad_law_names_raise():
 def test_inverse_searches_only_what_the_law_covers():
     # R 6 mm at alpha 10 deg: the law's table ends at d 1.57 mm (fill 0.97), below the
     # printable 2.4 mm; the inverse searches up to there instead of refusing the grid
-    from model.inverse import inverse_design
+    from dasper.model.inverse import inverse_design
 
     a = Actuator(Ris_mm=6.0, alpha_deg=10.0, d1_mm=1.0, d2_mm=1.5)
     s = simulate(dataclasses_replace(a, d1_mm=1.2), [40.0]).states[0]

@@ -36,21 +36,22 @@ from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cad.coupon import GRIPS, block_compliance_ratio, build_coupon
-from cad.exchange import PrintPart, pack_plate, write_file_atomic
 from dasper import calibration_use as cu
+from dasper.cad.coupon import GRIPS, block_compliance_ratio, build_coupon
+from dasper.cad.exchange import PrintPart, pack_plate, write_file_atomic
 from dasper.cli import main
+from dasper.model.actuation import simulate as model_simulate
+from dasper.model.calibration import Calibration
+from dasper.model.constants import FORM3, RESINS, SILICONES
+from dasper.model.correction import corrected_lattice_stiffness_N_per_m
+from dasper.model.coupon_pull import CouponCurve, coupon_test
+from dasper.model.fidelity import estimate_stiffness
+from dasper.model.frame import lattice_frame
+from dasper.model.geometry import Actuator, LatticeGeometry
+from dasper.model.profile_forward import ForwardModel
+from dasper.model.stiffness import lattice_stiffness
+from dasper.model.zones import LengthProfile, Zone, ZoneDesign, zone_layout
 from dasper.solve import Problem, Target, solve
-from model.actuation import simulate as model_simulate
-from model.calibration import Calibration
-from model.constants import FORM3, RESINS, SILICONES
-from model.corotational import CouponCurve, coupon_test
-from model.correction import corrected_lattice_stiffness_N_per_m
-from model.fidelity import estimate_stiffness
-from model.frame import lattice_frame
-from model.geometry import Actuator, LatticeGeometry
-from model.profile import ForwardModel, LengthProfile, Zone, ZoneDesign, zone_layout
-from model.stiffness import lattice_stiffness
 from tests.test_overrides import STRAND_TOL_MM, strand_sizes_mm
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -65,7 +66,7 @@ def run(*args):
 
 
 # ---------------------------------------------------------------------------------------------
-# 1. model/corotational.py CouponCurve.stroke_at_strain_mm
+# 1. model/coupon_pull.py CouponCurve.stroke_at_strain_mm
 
 
 def curve_of(stroke_mm, strain) -> CouponCurve:
@@ -153,7 +154,7 @@ def test_stroke_at_strain_on_a_real_coupon_path():
 
 
 # ---------------------------------------------------------------------------------------------
-# 2. model/profile.py: a graded body is its zones chained
+# 2. model/zones.py: a graded body is its zones chained
 
 
 def example_zones(name: str) -> list[Zone]:
@@ -569,7 +570,7 @@ def test_an_atomic_write_that_fails_at_any_call_leaves_the_old_file(tmp_path, mo
 CHILD = textwrap.dedent("""
     import os, random, signal, sys, time
     sys.path.insert(0, sys.argv[1])
-    from cad.exchange import write_file_atomic
+    from dasper.cad.exchange import write_file_atomic
 
     target, old, new, kills = sys.argv[2], open(sys.argv[3], "rb").read(), \\
         open(sys.argv[4], "rb").read(), int(sys.argv[5])
@@ -640,7 +641,7 @@ def same_corners(got, want) -> None:
 
 
 def test_the_actuation_band_runs_c1_over_one_minus_plus_the_silicone_band():
-    """Definition (model.calibration.corner_band): each state's band is the min and max over
+    """Definition (dasper.model.calibration.corner_band): each state's band is the min and max over
     the corners resin modulus x (1 -+ resin band), C1 x (1 -+ silicone band), the calibrated
     materials the centre."""
     resin = dataclasses.replace(RESINS[RESIN], E_Pa=12.0e6)

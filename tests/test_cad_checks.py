@@ -7,13 +7,14 @@ import numpy as np
 import pytest
 import trimesh
 
-from cad import kernel
-from cad.checks import MESH_CHECKS, check_mesh, first_hits, worst_status
-from cad.export import export_lattice, export_mesh, load_mesh
-from cad.lattice import build_lattice
-from cad.tessellation import circle_sides, straddle_scale
-from model.constants import FORM3, PRINT_CHECKS
-from model.geometry import LatticeGeometry
+from dasper.cad import kernel
+from dasper.cad.checks import MESH_CHECKS, check_mesh, worst_status
+from dasper.cad.export import export_lattice, export_mesh, load_mesh
+from dasper.cad.lattice import build_lattice
+from dasper.cad.mesh_queries import first_hits
+from dasper.cad.tessellation import circle_sides, straddle_scale
+from dasper.model.constants import FORM3, PRINT_CHECKS
+from dasper.model.geometry import LatticeGeometry
 
 SMALL = LatticeGeometry(radius_mm=7.5, alpha_deg=15.0, layers=2, d1_mm=1.5, d2_mm=2.0)
 
@@ -174,9 +175,9 @@ def test_limits_come_with_sources(tmp_path):
 
 
 def test_slit_check_warns_on_dense_lattices_and_refusal_only_when_strands_merge():
-    from cad.checks import slit_check
-    from cad.lattice import check_printable
-    from model.geometry import LatticeGeometry
+    from dasper.cad.checks import slit_check
+    from dasper.cad.lattice import check_printable
+    from dasper.model.geometry import LatticeGeometry
 
     # the paper's 1.66 mm Table II sample: slit 0.386 mm, printable but below the 0.5 mm rule
     dense = LatticeGeometry(5.0, 15.0, 10, 1.66, 1.66)
@@ -320,7 +321,7 @@ def test_self_intersection_depth_is_measured_against_the_printer_resolution():
 
 
 def test_self_intersections_on_the_lattice_are_float32_rounding():
-    from cad.checks import self_intersections
+    from dasper.cad.mesh_queries import self_intersections
 
     lm = build_lattice(SMALL, tolerance_mm=0.05)
     _n, depth = self_intersections(lm.to_trimesh())
@@ -343,7 +344,7 @@ def test_build_volume_row_names_the_binding_axis():
 
 
 def test_every_row_states_value_limit_unit_and_source():
-    from cad.checks import CheckResult, Status
+    from dasper.cad.checks import CheckResult, Status
 
     for r in check_mesh(_box()):
         assert isinstance(r, CheckResult) and isinstance(r.status, Status)

@@ -10,10 +10,10 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from cad.checks import check_mesh
-from cad.coupon import GRIPS, block_compliance_ratio, build_coupon, coupon_expected_genus
-from cad.lattice import build_lattice, end_planes_mm
-from model.geometry import LatticeGeometry, printable_diameter_range_mm
+from dasper.cad.checks import check_mesh
+from dasper.cad.coupon import GRIPS, block_compliance_ratio, build_coupon, coupon_expected_genus
+from dasper.cad.lattice import build_lattice, end_planes_mm
+from dasper.model.geometry import LatticeGeometry, printable_diameter_range_mm
 
 
 @st.composite
@@ -63,7 +63,7 @@ def test_paper_coupons_pass_the_checks():
 def test_without_the_vent_the_bore_is_a_cup(monkeypatch):
     """The check the vent answers trips when the vent is too narrow to drain at the voxel
     pitch: the reason for the vent is real."""
-    import cad.coupon as cc
+    import dasper.cad.coupon as cc
 
     class NoVent(cc.GripRules):
         vent_d_mm = cc.Limit(0.01, "mm", "test: effectively closed")

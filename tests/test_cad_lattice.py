@@ -11,8 +11,8 @@ import trimesh
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from cad.export import export_lattice, load_mesh
-from cad.lattice import (
+from dasper.cad.export import export_lattice, load_mesh
+from dasper.cad.lattice import (
     LATTICE_SHAPE,
     LatticeBuildError,
     build_lattice,
@@ -21,9 +21,14 @@ from cad.lattice import (
     expected_genus,
     measure_deviation,
 )
-from cad.tessellation import circle_sides, polygon_deviation_mm, straddle_scale, tube_tessellation
-from model.constants import STRANDS
-from model.geometry import Actuator, LatticeGeometry
+from dasper.cad.tessellation import (
+    circle_sides,
+    polygon_deviation_mm,
+    straddle_scale,
+    tube_tessellation,
+)
+from dasper.model.constants import STRANDS
+from dasper.model.geometry import Actuator, LatticeGeometry
 
 SMALL = LatticeGeometry(radius_mm=7.5, alpha_deg=15.0, layers=3, d1_mm=1.5, d2_mm=2.0)
 
@@ -179,7 +184,7 @@ def test_collars_enclose_the_tessellated_end_joints():
     with 14 sides an edge midpoint of the outer face sat 0.097 mm inside radius 7.7, and an end
     joint (reach 7.614 mm) came 0.008 mm through it (d 1, R 7, alpha 12, L 30); the mold's
     "collar seat gap roof_outer" then read 0.140 mm for its 0.15 mm clearance."""
-    from cad import kernel
+    from dasper.cad import kernel
 
     act = Actuator(d1_mm=1.0, d2_mm=1.0, Ris_mm=7.0, alpha_deg=12.0, L_mm=30.0)
     lm = build_lattice(act.lattice, 0.1, actuator=act)
@@ -223,7 +228,7 @@ def test_lattice_that_hits_the_tube_or_breaks_out_is_refused():
 
 
 def test_tessellation_counts_are_minimal():
-    from cad.tessellation import CIRCUMFERENTIAL_SHARE, ring_step_deviation_mm
+    from dasper.cad.tessellation import CIRCUMFERENTIAL_SHARE, ring_step_deviation_mm
 
     r, tol = 1.0, 0.0125
     n = circle_sides(r, tol)
@@ -263,7 +268,7 @@ def test_export_refuses_unknown_suffix(tmp_path):
 
 def test_vertices_that_coincide_in_float32_are_merged_within_the_limit(tmp_path):
     """d1 1.25 / d2 1.75 on 4 layers: the union leaves two vertices 1.4e-7 mm apart, one
-    float32 position. The build collapses that edge (cad.lattice.FLOAT32_MERGE_MM) and the
+    float32 position. The build collapses that edge (dasper.cad.lattice.FLOAT32_MERGE_MM) and the
     written STL reads back watertight, with as many distinct vertices as the mesh has."""
     geometry = LatticeGeometry(layers=4, d1_mm=1.25, d2_mm=1.75)
     lat = build_lattice(geometry)

@@ -1,4 +1,4 @@
-"""cad.mesh.TriangleMesh, the checks' own mesh (issue 12: no trimesh import on the design
+"""dasper.cad.mesh.TriangleMesh, the checks' own mesh (issue 12: no trimesh import on the design
 path), against trimesh: the same quantities, the same check results, on good and bad meshes."""
 
 from __future__ import annotations
@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 import trimesh
 
-from cad.checks import check_mesh, convex_hull_2d
-from cad.exchange import export_lattice, load_mesh, read_surface
-from cad.lattice import build_lattice
-from cad.mesh import TriangleMesh
-from model.geometry import LatticeGeometry
+from dasper.cad.checks import check_mesh
+from dasper.cad.exchange import export_lattice, load_mesh, read_surface
+from dasper.cad.lattice import build_lattice
+from dasper.cad.mesh import TriangleMesh
+from dasper.cad.mesh_queries import convex_hull_2d
+from dasper.model.geometry import LatticeGeometry
 from tests.test_cad_checks import EXTRA_ROWS, TRIPS, _box
 
 

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from model.calibration import (
+from dasper.model.calibration import (
     Calibration,
     CalibrationError,
     Coupon,
@@ -31,8 +31,8 @@ from model.calibration import (
     stiffness_band,
     uniaxial_nominal_stress_MPa,
 )
-from model.constants import RESINS, SILICONES
-from model.silicone import nominal_stress_MPa
+from dasper.model.constants import RESINS, SILICONES
+from dasper.model.silicone import nominal_stress_MPa
 
 RESIN = "flexible-resin"
 MAT = RESINS[RESIN]
@@ -207,8 +207,8 @@ def test_region_rules():
 
 def test_region_rule_matches_dasper_coupon():
     """The model's rule and `dasper coupon --linear-region auto` read a curve alike."""
-    from dasper.cmd_coupon import DEFAULT_LINEARITY_TOL
-    from dasper.cmd_coupon import linear_region as coupon_rule
+    from dasper.cli.cmd_coupon import DEFAULT_LINEARITY_TOL
+    from dasper.cli.cmd_coupon import linear_region as coupon_rule
 
     x = PROTOCOL.elongations_mm
     for c in (20, 40, 60, 1e9):

@@ -1,7 +1,7 @@
 """Calibrations that cannot be physical are refused: stiffness that does not rise with the strand
 diameter, a leave-one-out band too wide to serve (unless asked for) or of 100 % or more; a
 calibration of one diameter says so; a calibration of another resin is not applied to a
-coupon (model/calibration.py, dasper/cmd_calibrate.py, dasper/coupon_files.py)."""
+coupon (model/calibration.py, dasper/cli/cmd_calibrate.py, dasper/coupon_files.py)."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from click.testing import CliRunner
 
 from dasper.calibration_io import read_calibration
 from dasper.cli import main
-from model.calibration import (
+from dasper.model.calibration import (
     MAX_BAND,
     WIDE_BAND,
     Calibration,
@@ -33,7 +33,7 @@ from model.calibration import (
     stiffness_band,
     uniaxial_nominal_stress_MPa,
 )
-from model.constants import RESINS
+from dasper.model.constants import RESINS
 
 EXAMPLE = Path(__file__).parent.parent / "examples" / "calibration" / "paper-coupons.toml"
 RESIN = "flexible-resin"

@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cad.checks import check_mesh
-from cad.coupon import GRIPS, coupon_expected_genus
-from cad.export import load_mesh
+from dasper.cad.checks import check_mesh
+from dasper.cad.coupon import GRIPS, coupon_expected_genus
+from dasper.cad.export import load_mesh
 from dasper.calibration_io import read_calibration
 from dasper.cli import main
-from model.calibration import Coupon, LinearPredictor, uniaxial_nominal_stress_MPa
-from model.constants import RESINS
+from dasper.model.calibration import Coupon, LinearPredictor, uniaxial_nominal_stress_MPa
+from dasper.model.constants import RESINS
 
 EXAMPLE = Path(__file__).parent.parent / "examples" / "calibration" / "paper-coupons.toml"
 MAT = RESINS["flexible-resin"]
@@ -295,9 +295,9 @@ def test_predictions_with_a_calibration_carry_band_and_source(tmp_path):
     import dataclasses
 
     from dasper import calibration_use as cu
-    from model.actuation import simulate
-    from model.constants import SILICONES
-    from model.geometry import Actuator
+    from dasper.model.actuation import simulate
+    from dasper.model.constants import SILICONES
+    from dasper.model.geometry import Actuator
 
     path = tmp_path / "cal.toml"
     assert run("calibrate", EXAMPLE, "-o", path, "--model", "linear").exit_code == 0
@@ -449,7 +449,7 @@ def test_solve_and_simulate_with_a_calibration(tmp_path):
 
 def test_a_calibration_of_another_model_is_said_so():
     from dasper import calibration_use as cu
-    from model.calibration import Calibration
+    from dasper.model.calibration import Calibration
 
     base = {"source": "c.toml", "date": "d", "samples": "s", "sample_names": ("a",),
             "resin": "flexible-resin", "resin_scale": 3.0, "E_nominal_Pa": MAT.E_Pa}

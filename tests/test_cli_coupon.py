@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-import model.corotational as cr
+import dasper.model.corotational as cr
+import dasper.model.coupon_pull as cp
 from dasper.cli import main
-from dasper.cmd_coupon import linear_region
-from model.frame import lattice_frame
-from model.geometry import LatticeGeometry
+from dasper.cli.cmd_coupon import linear_region
+from dasper.model.frame import lattice_frame
+from dasper.model.geometry import LatticeGeometry
 
 FAST = ["--elements-per-segment", "4"]
 
@@ -193,9 +194,9 @@ def test_plot_into_a_missing_folder_is_refused(tmp_path) -> None:
 def test_diameter_at_stroke_meets_the_target_and_is_thinner() -> None:
     """A stiffness asked at 10 mm of pull needs a thinner strand than the same small-strain
     stiffness (the coupon stiffens), and the design it returns meets it when re-simulated."""
+    from dasper.model.geometry import LatticeGeometry
+    from dasper.model.stiffness import diameter_for_stiffness_mm, resolve_material
     from dasper.solve import diameter_at_stroke
-    from model.geometry import LatticeGeometry
-    from model.stiffness import diameter_for_stiffness_mm, resolve_material
 
     mat = resolve_material("flexible-resin")
     d_small = float(diameter_for_stiffness_mm(7.0, 5.0, 15.0, 4, mat))
@@ -205,7 +206,7 @@ def test_diameter_at_stroke_meets_the_target_and_is_thinner() -> None:
     assert d < d_small
     assert out.stiffness_at_stroke_N_per_m == pytest.approx(7.0, rel=2e-4)
     assert out.stiffening_factor > 1.0
-    again = cr.coupon_test(d, d, 5.0, 15.0, 4, 5.0, 5.0, mat, 4)
+    again = cp.coupon_test(d, d, 5.0, 15.0, 4, 5.0, 5.0, mat, 4)
     factor = again.force_N[-1] / 5e-3 / again.small_strain_stiffness_N_per_m
     assert factor == pytest.approx(out.stiffening_factor, rel=1e-9)
 

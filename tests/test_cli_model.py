@@ -6,7 +6,7 @@ import pytest
 from click.testing import CliRunner
 
 from dasper.cli import main
-from model.stiffness import lattice_stiffness_N_per_m
+from dasper.model.stiffness import lattice_stiffness_N_per_m
 
 
 def run(*args):

@@ -12,9 +12,10 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipeinc, ellipk, ellipkinc
 
-from model import corotational as cr
-from model.frame import lattice_frame, lattice_mesh
-from model.geometry import LatticeGeometry
+from dasper.model import corotational as cr
+from dasper.model import coupon_pull as cp
+from dasper.model.frame import lattice_frame, lattice_mesh
+from dasper.model.geometry import LatticeGeometry
 
 
 def _assembled(model: cr.FrameModel, x: np.ndarray, Q: np.ndarray) -> np.ndarray:
@@ -27,8 +28,8 @@ def _identity(model: cr.FrameModel) -> np.ndarray:
 
 
 @pytest.fixture(scope="module")
-def coupon_111() -> cr.CouponCurve:
-    return cr.coupon_test(1.11, 1.11, 5.0, 15.0, 10, stroke_mm=10.0, step_mm=5.0,
+def coupon_111() -> cp.CouponCurve:
+    return cp.coupon_test(1.11, 1.11, 5.0, 15.0, 10, stroke_mm=10.0, step_mm=5.0,
                           elements_per_segment=4)
 
 
@@ -43,7 +44,7 @@ def test_small_displacement_equals_linear_frame(d1: float, d2: float, plate: str
     n = 6
     mesh = lattice_mesh(d1, d2, 5.0, 15.0, n, 8)
     model = cr.FrameModel.from_mesh(mesh)
-    path = cr.solve_path(model, cr.coupon_boundary(mesh, plate), [1e-6])
+    path = cr.solve_path(model, cp.coupon_boundary(mesh, plate), [1e-6])
     linear = lattice_frame(LatticeGeometry(5.0, 15.0, n, d1, d2), elements_per_segment=8,
                            plate=plate)
     secant = path.states[-1].reaction / 1e-6
@@ -58,7 +59,7 @@ def test_small_displacement_field_equals_linear_frame() -> None:
     mesh = lattice_mesh(1.5, 2.0, 5.0, 15.0, 4, 8)
     model = cr.FrameModel.from_mesh(mesh)
     stroke = 1e-6
-    st = cr.solve_path(model, cr.coupon_boundary(mesh), [stroke]).states[-1]
+    st = cr.solve_path(model, cp.coupon_boundary(mesh), [stroke]).states[-1]
     linear = lattice_frame(LatticeGeometry(5.0, 15.0, 4, 1.5, 2.0), elements_per_segment=8)
     u_mm_per_N = (st.positions_m - mesh.nodes)[mesh.joints] / 1e-3 / st.reaction
     scale = np.abs(linear.joint_translation_mm_per_N).max()
@@ -86,7 +87,7 @@ def test_rigid_motion_of_reference_has_no_internal_force() -> None:
     assert np.abs(f).max() < 1e-9 * f_ref
 
 
-def test_rigid_rotation_of_deformed_state_rotates_its_forces(coupon_111: cr.CouponCurve) -> None:
+def test_rigid_rotation_of_deformed_state_rotates_its_forces(coupon_111: cp.CouponCurve) -> None:
     """Objectivity: a rigid rotation of a deformed state changes no local force; its global
     forces and moments rotate with it (and the support reactions stay in equilibrium)."""
     st = coupon_111.path.states[-1]
@@ -236,7 +237,7 @@ def test_radial_nodes_stay_on_their_cylinder() -> None:
     stretched; a free lattice's joints move inward under the same stretch."""
     mesh = lattice_mesh(1.11, 1.11, 5.0, 15.0, 4, 4)
     model = cr.FrameModel.from_mesh(mesh)
-    free_bc = cr.coupon_boundary(mesh)
+    free_bc = cp.coupon_boundary(mesh)
     inner = mesh.joints[1:-1].ravel()
     held = cr.Boundary(free_bc.fixed, free_bc.prescribed, free_bc.prescribed_per_unit,
                        radial_nodes=inner)
@@ -259,14 +260,14 @@ def test_solve_path_rejects_bad_targets() -> None:
     mesh = lattice_mesh(1.11, 1.11, 5.0, 15.0, 2, 2)
     model = cr.FrameModel.from_mesh(mesh)
     with pytest.raises(ValueError, match="targets"):
-        cr.solve_path(model, cr.coupon_boundary(mesh), [2e-3, 1e-3])
+        cr.solve_path(model, cp.coupon_boundary(mesh), [2e-3, 1e-3])
 
 
 # --------------------------------------------------------------------------------------------
 # the coupon
 
 
-def test_coupon_stiffens_with_stroke_and_reports_every_state(coupon_111: cr.CouponCurve) -> None:
+def test_coupon_stiffens_with_stroke_and_reports_every_state(coupon_111: cp.CouponCurve) -> None:
     c = coupon_111
     assert c.completed and np.all(c.converged) and np.all(c.residual < cr.RESIDUAL_TOL)
     assert list(c.stroke_mm) == pytest.approx([0.0, 5.0, 10.0])
@@ -281,9 +282,9 @@ def test_coupon_stiffens_with_stroke_and_reports_every_state(coupon_111: cr.Coup
 
 def test_coupon_force_scales_as_d4_at_small_stroke() -> None:
     """Bending-dominated: at a small stroke F grows as d^4 (within the axial/shear share)."""
-    a = cr.coupon_test(0.8, 0.8, 5.0, 15.0, 4, stroke_mm=0.1, step_mm=0.1,
+    a = cp.coupon_test(0.8, 0.8, 5.0, 15.0, 4, stroke_mm=0.1, step_mm=0.1,
                        elements_per_segment=4)
-    b = cr.coupon_test(1.6, 1.6, 5.0, 15.0, 4, stroke_mm=0.1, step_mm=0.1,
+    b = cp.coupon_test(1.6, 1.6, 5.0, 15.0, 4, stroke_mm=0.1, step_mm=0.1,
                        elements_per_segment=4)
     assert b.force_N[-1] / a.force_N[-1] == pytest.approx(16.0, rel=0.1)
 
@@ -291,9 +292,9 @@ def test_coupon_force_scales_as_d4_at_small_stroke() -> None:
 def test_contact_check_trips_when_strands_are_pressed_together() -> None:
     """Thick strands on a small radius: the coupon's strands touch before 12 mm of pull, and a
     thin one does not."""
-    thick = cr.coupon_test(1.4, 1.4, 2.5, 30.0, 4, stroke_mm=12.0, step_mm=2.0,
+    thick = cp.coupon_test(1.4, 1.4, 2.5, 30.0, 4, stroke_mm=12.0, step_mm=2.0,
                            elements_per_segment=4, raise_on_failure=False)
-    thin = cr.coupon_test(0.3, 0.3, 5.0, 15.0, 4, stroke_mm=1.0, step_mm=1.0,
+    thin = cp.coupon_test(0.3, 0.3, 5.0, 15.0, 4, stroke_mm=1.0, step_mm=1.0,
                           elements_per_segment=4)
     assert math.isnan(thin.contact_stroke_mm) and thin.contact_gap_mm[-1] > 0
     assert 4.0 < thick.contact_stroke_mm < 12.0
@@ -385,7 +386,7 @@ def test_coupon_over_the_design_space(d1: float, d2: float, radius: float, alpha
     start equal to the linear frame, the force rising and stiffening, strains positive."""
     h = 0.5 * math.pi * radius * math.tan(math.radians(alpha))
     stroke = 0.2 * layers * h
-    c = cr.coupon_test(d1, d2, radius, alpha, layers, stroke_mm=stroke, step_mm=stroke / 2,
+    c = cp.coupon_test(d1, d2, radius, alpha, layers, stroke_mm=stroke, step_mm=stroke / 2,
                        elements_per_segment=4)
     assert c.completed and np.all(c.converged)
     linear = lattice_frame(LatticeGeometry(radius, alpha, layers, d1, d2), elements_per_segment=4)
@@ -398,7 +399,7 @@ def test_coupon_over_the_design_space(d1: float, d2: float, radius: float, alpha
 def test_continuing_from_a_state_equals_one_path() -> None:
     mesh = lattice_mesh(1.11, 1.11, 5.0, 15.0, 3, 4)
     model = cr.FrameModel.from_mesh(mesh)
-    bc = cr.coupon_boundary(mesh)
+    bc = cp.coupon_boundary(mesh)
     direct = cr.solve_path(model, bc, [2e-3, 4e-3]).states[-1]
     half = cr.solve_path(model, bc, [2e-3]).states[-1]
     cont = cr.solve_path(model, bc, [4e-3], start=half).states[-1]

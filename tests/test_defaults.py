@@ -1,6 +1,6 @@
 """Defaults have one source: the default resin is named in model/constants.py only.
 
-Every signature, benchmark and command takes `model.constants.DEFAULT_RESIN` (and
+Every signature, benchmark and command takes `dasper.model.constants.DEFAULT_RESIN` (and
 `RESINS[DEFAULT_RESIN]`); a hand-spelled "flexible-resin" elsewhere would stay behind when the
 default changes. Checked on the source with `ast`, so strings in comments and prose do not count
 and a literal inside a function does.
@@ -11,7 +11,7 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-from model.constants import DEFAULT_RESIN, PAPER_PRESSURES_KPA, RESINS
+from dasper.model.constants import DEFAULT_RESIN, PAPER_PRESSURES_KPA, RESINS
 
 ROOT = Path(__file__).resolve().parents[1]
 #: project code the rule covers (tests name resins as inputs on purpose)
@@ -44,7 +44,8 @@ def test_the_default_resin_is_spelled_out_only_in_model_constants():
         lines = resin_literals((ROOT / rel).read_text(encoding="utf-8"))
         if lines and len(lines) != TABLE_KEYS.get(rel):
             found[str(rel)] = lines
-    assert not found, f"use model.constants.DEFAULT_RESIN instead of {DEFAULT_RESIN!r}: {found}"
+    assert not found, (f"use dasper.model.constants.DEFAULT_RESIN instead of {DEFAULT_RESIN!r}: "
+                       f"{found}")
     # the listed table keys are still there (else their entries must go)
     for rel, count in TABLE_KEYS.items():
         assert len(resin_literals((ROOT / rel).read_text(encoding="utf-8"))) == count, rel
@@ -57,7 +58,8 @@ def test_the_check_trips_on_a_spelled_out_default():
         "    return RESINS[f'flexible-resin'], 'flexible-resin (poisson 0.45)'\n"
     )
     assert resin_literals(source) == [1, 3]
-    assert resin_literals("from model.constants import DEFAULT_RESIN\nm = DEFAULT_RESIN\n") == []
+    assert resin_literals(
+        "from dasper.model.constants import DEFAULT_RESIN\nm = DEFAULT_RESIN\n") == []
 
 
 def test_the_home_defines_the_default_and_the_check_finds_it_there():
@@ -68,8 +70,8 @@ def test_the_home_defines_the_default_and_the_check_finds_it_there():
 
 
 def test_one_default_pressure_list():
+    from dasper.model import actuation
     from dasper.spec import DEFAULT_PRESSURES_KPA
-    from model import actuation
 
     assert actuation.PAPER_PRESSURES_KPA is PAPER_PRESSURES_KPA
     assert DEFAULT_PRESSURES_KPA is PAPER_PRESSURES_KPA
@@ -77,8 +79,8 @@ def test_one_default_pressure_list():
 
 
 def test_the_lattice_defaults_are_the_papers_actuator():
-    from model.constants import PAPER
-    from model.geometry import Actuator, LatticeGeometry
+    from dasper.model.constants import PAPER
+    from dasper.model.geometry import Actuator, LatticeGeometry
 
     g, a = LatticeGeometry(), Actuator()
     assert (g.radius_mm, g.alpha_deg, g.d1_mm, g.d2_mm) == (

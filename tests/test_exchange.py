@@ -1,4 +1,5 @@
-"""Files out and in (cad.exchange): every 3MF the project writes loads in lib3mf's strict mode
+"""Files out and in (dasper.cad.exchange): every 3MF the project writes loads in lib3mf's strict
+mode
 with unit mm, a title, named parts on the plate (z min = 0), one resin per plate; the STL
 reader names the file and its defect; folders appear whole and are never silently replaced."""
 
@@ -21,7 +22,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from cad.exchange import (
+from dasper.cad.exchange import (
     MeshFileError,
     OutputExistsError,
     PrintPart,
@@ -32,10 +33,10 @@ from cad.exchange import (
     threemf_bytes,
     write_file_atomic,
 )
-from cad.lattice import build_lattice
+from dasper.cad.lattice import build_lattice
 from dasper.cli import main
-from model.constants import FORM3, MOLD, PAPER, RESINS
-from model.geometry import LatticeGeometry
+from dasper.model.constants import FORM3, MOLD, PAPER, RESINS
+from dasper.model.geometry import LatticeGeometry
 
 SMALL = LatticeGeometry(radius_mm=7.5, alpha_deg=15.0, layers=3, d1_mm=1.5, d2_mm=2.0)
 LATTICE_ONLY = ["--set", "lattice.layers=3", "--set", 'output.parts=["lattice"]',
@@ -422,7 +423,8 @@ def test_two_dasper_processes_at_once(tmp_path):
 
 def test_importing_the_renderers_changes_no_global_state():
     code = ("import sys, matplotlib; before = dict.__getitem__(matplotlib.rcParams, 'backend');"
-            "import molds.render, molds.mold, dasper.render, dasper.report;"
+            "import dasper.molds.render, dasper.molds.mold, dasper.molds.files;"
+            "import dasper.render, dasper.report;"
             "after = dict.__getitem__(matplotlib.rcParams, 'backend');"
             "assert 'matplotlib.pyplot' not in sys.modules, 'pyplot imported';"
             "assert before == after, (before, after)")

@@ -20,8 +20,8 @@ import pytest
 from click.testing import CliRunner
 
 from dasper import errors
-from dasper.cli import all_commands, main
-from dasper.options import Quantity
+from dasper.cli import all_commands, exits, main
+from dasper.cli.options import Quantity
 from dasper.spec import RANGES, SCHEMA, SpecError, parse
 
 EXAMPLES = Path(__file__).parent.parent / "examples"
@@ -54,12 +54,12 @@ def test_the_kinds_and_their_codes():
 
 def test_a_library_value_error_that_is_not_input_is_a_bug(tmp_path, monkeypatch):
     # before: every ValueError became "bad input" (exit 2)
-    import cad.lattice
+    import dasper.cad.lattice
 
     def broken(*args, **kwargs):
         raise ValueError("an internal inconsistency")
 
-    monkeypatch.setattr(cad.lattice, "build_lattice", broken)
+    monkeypatch.setattr(dasper.cad.lattice, "build_lattice", broken)
     res = run("lattice", "--layers", 2, "-o", tmp_path / "a.stl")
     assert res.exit_code == 70
     assert one_line_error(res).startswith("internal error: ValueError")
@@ -71,7 +71,7 @@ def test_a_library_value_error_that_is_not_input_is_a_bug(tmp_path, monkeypatch)
 
 @pytest.mark.parametrize("command", ["simulate", "design"])
 def test_numerical_failure_exits_3(command, tmp_path, monkeypatch):
-    from model.frame import FrameSolveError
+    from dasper.model.frame import FrameSolveError
 
     def singular(*args, **kwargs):
         raise FrameSolveError("frame stiffness is singular")
@@ -197,7 +197,7 @@ def test_a_signal_the_caller_ignores_stays_ignored():
     """nohup ignores SIGHUP so the run outlives the terminal: dasper must not undo that."""
     previous = signal.signal(signal.SIGHUP, signal.SIG_IGN)
     try:
-        with errors.interrupt_handler():
+        with exits.interrupt_handler():
             assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
             assert callable(signal.getsignal(signal.SIGTERM))  # handled
         assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # restored

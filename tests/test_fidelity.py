@@ -7,14 +7,14 @@ import pytest
 from click.testing import CliRunner
 
 from dasper.cli import main
-from model.fidelity import (
+from dasper.model.fidelity import (
     closed_form_warnings,
     defect_correction,
     estimate_stiffness,
     stiffness_band,
 )
-from model.geometry import LatticeGeometry
-from model.stiffness import diameter_for_stiffness_mm
+from dasper.model.geometry import LatticeGeometry
+from dasper.model.stiffness import diameter_for_stiffness_mm
 
 TABLE_II = LatticeGeometry(5.0, 15.0, 10, 1.11, 1.11)
 SLENDER = LatticeGeometry(10.0, 45.0, 10, 0.6, 0.6)  # joint fraction 0.027
@@ -79,9 +79,9 @@ def test_solid_fidelity_solves_six_layers_and_repeats_the_middle_gaps(monkeypatc
     """A long lattice is solved at SOLID_MAX_WHOLE_LAYERS; the missing layers are added in
     series with the middle gaps' compliance. The FE is replaced by a record here (its own
     checks live in test_solid.py), so this checks the bookkeeping exactly."""
-    import model.solid as solid
-    from model.fidelity import SOLID_MAX_WHOLE_LAYERS, solid_stiffness
-    from model.stiffness import resolve_material
+    import dasper.model.solid as solid
+    from dasper.model.fidelity import SOLID_MAX_WHOLE_LAYERS, solid_stiffness
+    from dasper.model.stiffness import resolve_material
 
     asked = []
     gaps = (1e-3, 3e-3, 4e-3, 4e-3, 3e-3, 1e-3)  # m/N per gap, ends stiffened by the collars
@@ -106,7 +106,7 @@ def test_solid_fidelity_solves_six_layers_and_repeats_the_middle_gaps(monkeypatc
 
 
 def test_corrected_form_says_where_the_solid_found_it_off():
-    from model.fidelity import corrected_form_warnings
+    from dasper.model.fidelity import corrected_form_warnings
 
     assert "off by -13 %..+2 %" in corrected_form_warnings(SLENDER)[0]  # density 0.05
     mid = corrected_form_warnings(TABLE_II)  # density 0.55
@@ -131,8 +131,8 @@ def test_corrected_error_ranges_are_the_solid_records():
         summarize,
     )
     from benchmarks.speed_accuracy import RECORDS
-    from model.correction import corrected_segment_compliance_m_per_N
-    from model.fidelity import CORRECTED_ERROR_RANGES, corrected_band
+    from dasper.model.correction import corrected_segment_compliance_m_per_N
+    from dasper.model.fidelity import CORRECTED_ERROR_RANGES, corrected_band
 
     out = json.loads(RECORDS.read_text())
     summarize(out)
@@ -152,10 +152,10 @@ def test_corrected_error_ranges_are_the_solid_records():
 def test_solid_fidelity_tries_the_next_length_when_one_does_not_mesh(monkeypatch):
     """TetGen fails on some lattice lengths and not the next (DAS-PER A: 6 layers); the solid
     estimate moves on to 7, then 5, then 8, and says which length it used."""
-    import model.solid as solid
-    from cad.lattice import solid_surface
-    from model.fidelity import solid_stiffness
-    from model.stiffness import resolve_material
+    import dasper.model.solid as solid
+    from dasper.cad.lattice import solid_surface
+    from dasper.model.fidelity import solid_stiffness
+    from dasper.model.stiffness import resolve_material
 
     asked = []
 
@@ -186,7 +186,7 @@ def test_corrected_error_on_unequal_halves_is_the_solid_records():
 
     from benchmarks.bench_solid import asymmetric_table
     from benchmarks.speed_accuracy import RECORDS
-    from model.fidelity import CORRECTED_ASYMMETRIC_RANGE, corrected_form_warnings
+    from dasper.model.fidelity import CORRECTED_ASYMMETRIC_RANGE, corrected_form_warnings
 
     rows = [line for line in asymmetric_table(json.loads(RECORDS.read_text())).splitlines()
             if re.match(r"\| \d", line)]
@@ -202,9 +202,9 @@ def test_corrected_error_on_unequal_halves_is_the_solid_records():
 def solid_recording(monkeypatch):
     """The solid FE replaced by 1.2 x the closed form (uniform layer gaps), recording the
     surface builder each call was handed; the estimate cache emptied before and after."""
-    import model.fidelity as fidelity
-    import model.solid as solid
-    from model.stiffness import lattice_stiffness_N_per_m
+    import dasper.model.fidelity as fidelity
+    import dasper.model.solid as solid
+    from dasper.model.stiffness import lattice_stiffness_N_per_m
 
     surfaces: list = []
 
@@ -225,7 +225,7 @@ def solid_recording(monkeypatch):
 def test_dasper_hands_the_cad_surface_to_the_solid_fidelity(solid_recording):
     """model builds no geometry: `--fidelity solid` works because dasper passes cad's surface
     builder, in the CLI commands and in the design pipeline alike."""
-    from cad.lattice import solid_surface
+    from dasper.cad.lattice import solid_surface
     from dasper.pipeline import resolve
     from dasper.spec import parse
 

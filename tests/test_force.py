@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from cad.exchange import (
+from dasper.cad.exchange import (
     MANIFEST,
     OWNER_FILE,
     OutputExistsError,

@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from model.constants import RESINS
-from model.frame import (
+from dasper.model.constants import RESINS
+from dasper.model.frame import (
     DEFAULT_ELEMENTS_PER_SEGMENT,
     FrameSolveError,
     element_stiffness_global,
@@ -18,8 +18,8 @@ from model.frame import (
     richardson_stiffness,
     segment_frame,
 )
-from model.geometry import LatticeGeometry
-from model.stiffness import (
+from dasper.model.geometry import LatticeGeometry
+from dasper.model.stiffness import (
     lattice_stiffness,
     lattice_stiffness_N_per_m,
     segment_compliance_m_per_N,

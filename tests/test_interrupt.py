@@ -11,7 +11,8 @@ import time
 
 import pytest
 
-from dasper.errors import InterruptState, interrupt_handler, interruptible
+from dasper.cli.exits import interrupt_handler
+from dasper.errors import InterruptState, interruptible
 
 #: how long the swallowing "library" would run if nobody raised the interrupt again: far past
 #: REPEAT_S (0.25 s) so a loaded machine cannot blur the two outcomes

@@ -12,14 +12,14 @@ from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cad import kernel
-from cad.refine import split_edges_to_length
-from cad.tessellation import straddle_scale
+from dasper.cad import kernel
+from dasper.cad.refine import split_edges_to_length
+from dasper.cad.tessellation import straddle_scale
 
 
 @pytest.mark.parametrize("segments", [6, 7, 16, 33])
 def test_cylinder_has_exactly_the_segments_asked_for(segments):
-    # the straddled radius (cad.tessellation) is exact only for this count of sides
+    # the straddled radius (dasper.cad.tessellation) is exact only for this count of sides
     c = kernel.cylinder(2.0, 1.0, segments=segments)
     assert c.num_vert() == 2 * segments
     area = 0.5 * segments * math.sin(2 * math.pi / segments)  # regular polygon, r 1

@@ -8,10 +8,10 @@ import math
 
 import pytest
 
-from model.actuation import simulate
-from model.geometry import Actuator
-from model.reduced_law import fill_fraction
-from model.states import REDUCED_LAW_ACCURATE_FILL
+from dasper.model.actuation import simulate
+from dasper.model.geometry import Actuator
+from dasper.model.reduced_law import fill_fraction
+from dasper.model.states import REDUCED_LAW_ACCURATE_FILL
 
 PRESSURES_KPA = [0.0, 20.0]
 

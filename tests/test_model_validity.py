@@ -15,12 +15,12 @@ import pytest
 from click.testing import CliRunner
 
 from dasper.cli import main
-from model.actuation import simulate, sweep
-from model.calibration import RESIN_TEST
-from model.constants import RESINS
-from model.geometry import Actuator
-from model.states import group_warnings
-from model.strands import INVALID_RADIAL_STRAIN, MAX_RADIAL_STRAIN
+from dasper.model.actuation import simulate, sweep
+from dasper.model.calibration import RESIN_TEST
+from dasper.model.constants import RESINS
+from dasper.model.geometry import Actuator
+from dasper.model.states import group_warnings
+from dasper.model.strands import INVALID_RADIAL_STRAIN, MAX_RADIAL_STRAIN
 
 ROOT = Path(__file__).resolve().parents[1]
 #: DAS-PER A with side 1 thinned to 0.65 mm: radial strain 0.416 at 70 kPa and 0.498 at 80 kPa,
@@ -91,8 +91,8 @@ def test_a_state_past_the_threshold_is_invalid_and_a_mild_one_a_caution():
 
 
 def test_the_inverse_refuses_a_bend_reached_only_past_the_threshold():
-    from model.inverse import inverse_design
-    from model.stiffness import UnreachableTarget
+    from dasper.model.inverse import inverse_design
+    from dasper.model.stiffness import UnreachableTarget
 
     # 27 deg at 80 kPa with d2 2 mm needs d1 ~0.68 mm: radial strain 0.45
     with pytest.raises(UnreachableTarget):
@@ -117,7 +117,7 @@ def test_warnings_group_by_kind_with_count_pressures_and_extreme():
 
 
 def test_a_graded_body_is_valid_with_cautions_alone():
-    from model.profile import BodyState, chain_arcs
+    from dasper.model.zones import BodyState, chain_arcs
 
     st = simulate(Actuator(d1_mm=1.0), [80.0]).states[0]  # a caution, valid
     body = BodyState(80.0, (st,), ("distal",), chain_arcs([st.stretch_centre],
@@ -220,7 +220,7 @@ def test_summary_line_lists_a_graded_lattices_zones():
     (which is what `solved` d1, d2 hold)."""
     from types import SimpleNamespace
 
-    from dasper.cmd_design import summary_line
+    from dasper.cli.cmd_design import summary_line
 
     zones = [SimpleNamespace(name="proximal", d1_mm=2.0, d2_mm=2.0),
              SimpleNamespace(name="distal", d1_mm=2.0, d2_mm=0.7979)]

@@ -10,24 +10,28 @@ import trimesh
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from cad.lattice import build_lattice
-from model.constants import DEFAULT_TOLERANCE_MM, FORM3, MIN_SILICONE_COVER_MM, MOLD, SILICONES
-from model.geometry import Actuator
-from molds.mold import (
-    MOLD_CHECKS,
-    PRINTED,
+from dasper.cad.lattice import build_lattice
+from dasper.model.constants import (
+    DEFAULT_TOLERANCE_MM,
+    FORM3,
+    MIN_SILICONE_COVER_MM,
+    MOLD,
+    SILICONES,
+)
+from dasper.model.geometry import Actuator
+from dasper.molds.checks import MOLD_CHECKS, check_mold
+from dasper.molds.files import write_mold
+from dasper.molds.layout import mold_layout
+from dasper.molds.measure import (
     analytic_casting_volume_mm3,
-    build_mold,
-    check_mold,
-    cylinder,
     measure_cavity,
-    mold_layout,
     pin_socket_gap_mm,
-    plate_layout,
     seat_gaps_mm,
     stl_round_trip,
-    write_mold,
 )
+from dasper.molds.mold import PRINTED, build_mold
+from dasper.molds.plates import plate_layout
+from dasper.molds.primitives import cylinder
 
 TOL = 0.1  # coarse tessellation keeps the suite fast; every check scales with it
 DESIGNS = {"A": (1.5, 2.0), "B": (1.0, 2.0)}  # the paper's DAS-PER A and B
@@ -99,7 +103,8 @@ def test_lattice_has_cover_on_both_sides_and_sits_in_its_seats(mold):
     assert mold.lattice.min_gap(wall, 5.0) >= cover
     c = MOLD.seat_clearance_mm.value
     for key, gap in seat_gaps_mm(mold).items():
-        # same-sided polygons: off the clearance by at most c x tolerance / r (mold._fit_bound_mm)
+        # same-sided polygons: off the clearance by at most c x tolerance / r
+        # (dasper.molds.checks._fit_bound_mm)
         assert gap == pytest.approx(c, abs=c * TOL / lay.seat_in + 1e-6), key
     # the collars rest on the floor of their seat and clear the roof seat by the clearance
     zmin, zmax = mold.lattice.bounding_box()[2], mold.lattice.bounding_box()[5]
@@ -202,7 +207,7 @@ def test_no_check_fails_on_an_accepted_design(d1, d2, R, alpha, L):
     """Issue 11: a design the lattice and the mold accept fails no check, except the
     worst-case cover, which fails exactly when its stack-up (recomputed here from the layout)
     leaves less than the minimum cover. The wider sweep: benchmarks/sweep_checks.py."""
-    from cad.checks import check_mesh
+    from dasper.cad.checks import check_mesh
 
     try:
         act = Actuator(d1_mm=d1, d2_mm=d2, Ris_mm=R, alpha_deg=alpha, L_mm=L)
@@ -230,7 +235,7 @@ def test_symmetric_thin_designs_pass_at_the_default_tolerance(d):
 
 
 def test_every_mold_row_has_value_limit_unit_and_source(mold_a):
-    from cad.checks import CheckResult
+    from dasper.cad.checks import CheckResult
 
     rows = check_mold(mold_a)
     assert len(MOLD_CHECKS) >= 8

@@ -9,9 +9,9 @@ import pytest
 from matplotlib.path import Path as MplPath
 from matplotlib.transforms import Bbox
 
+from dasper.model.actuation import simulate
+from dasper.model.geometry import Actuator
 from dasper.render import nice_length, parts_figure, shapes_figure, split_long
-from model.actuation import simulate
-from model.geometry import Actuator
 
 
 def _box(lo, hi):
@@ -112,14 +112,14 @@ def test_undeformed_outline_is_drawn_over_every_shape():
 
 @pytest.fixture(scope="module")
 def section():
-    from molds.mold import build_mold
-    from molds.render import section_of
+    from dasper.molds.mold import build_mold
+    from dasper.molds.render import section_of
 
     return section_of(build_mold(Actuator(), tolerance_mm=0.1))
 
 
 def test_mold_section_names_the_pins_bore_where_it_is(section):
-    from molds.render import section_figure
+    from dasper.molds.render import section_figure
 
     fig = section_figure(section)
     fig.canvas.draw()

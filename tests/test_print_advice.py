@@ -1,5 +1,5 @@
 """The printing and casting advice agrees with the checks: `dasper check` reads a 3MF plate part
-by part, each against its resin's rules (model.constants.PRINT_RESINS), and report.md's
+by part, each against its resin's rules (dasper.model.constants.PRINT_RESINS), and report.md's
 "Printing" section gives, for every part of every plate, the advice `dasper check` gives for it;
 report.md carries the casting steps itself and cites no path the user does not have; every
 check row says which way its limit works."""
@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from cad.checks import COMPARISONS, check_mesh, format_results, print_advice
-from cad.exchange import (
+from dasper.cad.checks import COMPARISONS, check_mesh, format_results, print_advice
+from dasper.cad.exchange import (
     MeshFileError,
     PrintPart,
     pack_plate,
@@ -24,9 +24,9 @@ from cad.exchange import (
     threemf_bytes,
     write_file_atomic,
 )
-from cad.mesh import TriangleMesh
+from dasper.cad.mesh import TriangleMesh
 from dasper.cli import main
-from model.constants import MOLD, PRINT_RESINS, RESINS, SILICONES
+from dasper.model.constants import MOLD, PRINT_RESINS, RESINS, SILICONES
 
 
 def _run(*args):
@@ -177,7 +177,7 @@ def test_an_island_in_mid_air_needs_supports_even_in_a_rigid_resin():
 
 
 def test_check_takes_a_resin_and_the_old_material_name(tmp_path):
-    from cad.exchange import stl_bytes
+    from dasper.cad.exchange import stl_bytes
 
     cup = _cup()
     path = write_file_atomic(tmp_path / "cup.stl", stl_bytes(cup.vertices, cup.faces))

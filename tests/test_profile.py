@@ -1,6 +1,6 @@
-"""Bending profiles (model/profile.py): a one-zone profile is today's single-segment model, the
-zones do not interact, the inverses recover designs the forward model made, and targets out
-of reach are refused naming the zone or point and the limit."""
+"""Bending profiles (model/profile_fit.py, model/zones.py): a one-zone profile is today's
+single-segment model, the zones do not interact, the inverses recover designs the forward
+model made, and targets out of reach are refused naming the zone or point and the limit."""
 
 import math
 
@@ -9,26 +9,23 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from model import actuation
-from model.actuation import simulate
-from model.geometry import Actuator
-from model.inverse import inverse_design
-from model.profile import (
-    TOLERANCE_DEG,
-    ForwardModel,
-    ProfilePoint,
-    ProfileUnreachable,
+from dasper.model import actuation
+from dasper.model.actuation import simulate
+from dasper.model.geometry import Actuator
+from dasper.model.inverse import inverse_design
+from dasper.model.profile_fit import ProfilePoint, fit_pressure_profile
+from dasper.model.profile_forward import TOLERANCE_DEG, ForwardModel, ProfileUnreachable
+from dasper.model.states import centreline_and_sides
+from dasper.model.stiffness import UnreachableTarget
+from dasper.model.zones import (
     Zone,
     chain_arcs,
     design_centreline,
     design_zones,
-    fit_pressure_profile,
     zone_layout,
     zone_reach_deg,
     zones_from_centreline,
 )
-from model.states import centreline_and_sides
-from model.stiffness import UnreachableTarget
 
 FEW = settings(max_examples=4, deadline=None)
 diam = st.floats(0.7, 2.3)
@@ -341,7 +338,7 @@ def test_bad_profile_points_are_refused():
 
 
 def test_profiles_use_whatever_simulate_is_the_default(monkeypatch):
-    """The profile code reaches the physics only through model.actuation.simulate."""
+    """The profile code reaches the physics only through dasper.model.actuation.simulate."""
     calls = []
     real = actuation.simulate
     fwd = ForwardModel(Actuator())

@@ -1,20 +1,17 @@
-"""Profile targets as the spec and the CLI give them (dasper/profile_design.py): parsing with
-errors that name the key, the examples solved end to end, and their pictures."""
+"""Profile targets as the spec and the CLI give them (dasper/profile_spec.py, profile_solve.py,
+profile_report.py): parsing with errors that name the key, the examples solved end to end,
+and their pictures."""
 
 import tomllib
 from pathlib import Path
 
 import pytest
 
-from dasper.profile_design import (
-    parse_profile_option,
-    parse_profile_target,
-    profile_kind,
-    solve_profile,
-    write_pictures,
-)
-from model.constants import DEFAULT_RESIN, DEFAULT_SILICONE
-from model.geometry import Actuator
+from dasper.model.constants import DEFAULT_RESIN, DEFAULT_SILICONE
+from dasper.model.geometry import Actuator
+from dasper.profile_report import write_pictures
+from dasper.profile_solve import solve_profile
+from dasper.profile_spec import parse_profile_option, parse_profile_target, profile_kind
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -108,7 +105,7 @@ def design(spec_text: str, tmp_path: Path, *extra: str):
 def test_hook_design_writes_a_graded_lattice_of_the_solved_zones(tmp_path):
     import json
 
-    from cad.exchange import load_mesh
+    from dasper.cad.exchange import load_mesh
     from tests.test_profile_lattice import _section_areas
 
     text = (EXAMPLES / "hook.toml").read_text() + '\n[output]\nparts = ["lattice"]\n'

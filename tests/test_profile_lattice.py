@@ -11,9 +11,9 @@ import trimesh
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from cad.checks import check_mesh
-from cad.exchange import stl_bytes
-from cad.graded import (
+from dasper.cad.checks import check_mesh
+from dasper.cad.exchange import stl_bytes
+from dasper.cad.graded import (
     JOINT_RADIUS_GAP,
     GradedLattice,
     build_graded_lattice,
@@ -21,8 +21,8 @@ from cad.graded import (
     joint_gaps,
     transitions,
 )
-from cad.lattice import QUARTER, build_lattice, expected_genus, lattice_strands
-from model.geometry import LatticeGeometry
+from dasper.cad.lattice import QUARTER, build_lattice, expected_genus, lattice_strands
+from dasper.model.geometry import LatticeGeometry
 
 R, ALPHA = 7.5, 15.0
 

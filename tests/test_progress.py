@@ -1,5 +1,5 @@
 """Long work shows progress on stderr (a click bar with an estimate per task), silent under
---quiet/--json; the model layer only emits steps (model.progress)."""
+--quiet/--json; the model layer only emits steps (dasper.model.progress)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import pytest
 from click.testing import CliRunner
 
 from dasper.cli import main
-from dasper.console import Console
-from model.progress import Step, emit, reporting
+from dasper.cli.console import Console
+from dasper.model.progress import Step, emit, reporting
 
 
 def test_a_step_is_its_fraction_clamped():
@@ -56,9 +56,9 @@ def test_console_draws_each_task_once_in_a_log_and_nothing_when_quiet(monkeypatc
 def test_the_solid_fe_reports_its_stages_as_steps():
     pytest.importorskip("skfem")
     pytest.importorskip("tetgen")
-    from cad import kernel
-    from cad.refine import split_edges_to_length
-    from model import solid
+    from dasper.cad import kernel
+    from dasper.cad.refine import split_edges_to_length
+    from dasper.model import solid
 
     v, f = split_edges_to_length(*kernel.arrays(kernel.cylinder(4.0, 0.5, segments=12)), 0.5)
     steps: list = []

@@ -21,9 +21,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from dasper.cli import all_commands, main
-from dasper.options import Quantity
+from dasper.cli.options import Quantity
+from dasper.model.constants import STRANDS
 from dasper.spec import RANGES, SCHEMA, parse, read
-from model.constants import STRANDS
 
 A, D, DP = RANGES["alpha_deg"], RANGES["d_mm"], RANGES["printable_d_mm"]
 LINEAR_ANGLES = f"--lattice-law linear covers {A.low:g}..{A.high:g} deg"
@@ -305,8 +305,8 @@ def test_a_print_command_refuses_an_unprintable_diameter_by_name(args, option, t
 
 
 def test_the_printable_maximum_is_accepted_and_the_cad_check_enforces_it(tmp_path):
-    from cad.lattice import check_printable
-    from model.geometry import LatticeGeometry
+    from dasper.cad.lattice import check_printable
+    from dasper.model.geometry import LatticeGeometry
 
     res = run("lattice", "--d1", DP.high, "--d2", DP.high, "--layers", 2, "--tolerance-mm", 0.2,
               "-o", tmp_path / "x.stl")

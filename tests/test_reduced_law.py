@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from model import reduced_law as RL
+from dasper.model import reduced_law as RL
 
 TABLE = json.loads(RL.DATA_PATH.read_text())
 
@@ -23,7 +23,7 @@ def test_table_is_shipped_with_its_command_and_grid():
     from pathlib import Path
 
     py = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
-    assert "data/*.json" in py["tool"]["setuptools"]["package-data"]["model"]
+    assert "data/*.json" in py["tool"]["setuptools"]["package-data"]["dasper.model"]
 
 
 @pytest.mark.parametrize("case", sorted(TABLE["cases"]))
@@ -72,8 +72,8 @@ def test_out_of_range_geometry_is_refused():
 def test_the_held_hoop_does_not_change_the_symmetric_path():
     """The default embedded boundary also holds the joints' hoop place; by the mirror symmetry
     of the strands the hoop-free path (where it can be followed) is the same."""
-    from model.corotational import FrameModel, solve_path
-    from model.frame import lattice_mesh
+    from dasper.model.corotational import FrameModel, solve_path
+    from dasper.model.frame import lattice_mesh
 
     mesh = lattice_mesh(1.5, 1.5, 7.5, 14.856, 4, 6)
     model = FrameModel.from_mesh(mesh)

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from model.constants import SILICONES
-from model.geometry import Actuator
-from model.silicone import (
+from dasper.model.constants import SILICONES
+from dasper.model.geometry import Actuator
+from dasper.model.silicone import (
     SiliconeSection,
     cauchy_stress_MPa,
     gauss_chebyshev_rule,

@@ -1,4 +1,5 @@
-"""Solid FE reference (model.solid) and the joint-corrected closed form (model.correction).
+"""Solid FE reference (dasper.model.solid) and the joint-corrected closed form
+(dasper.model.correction).
 
 The FE is checked where closed forms exist (a straight strand in tension and as a guided
 cantilever), its assembly against scikit-fem's own, and a coarse lattice against the closed forms.
@@ -11,16 +12,16 @@ import math
 import numpy as np
 import pytest
 
-from cad.lattice import refined_surface, solid_surface
-from model.constants import RESINS
-from model.correction import (
+from dasper.cad.lattice import refined_surface, solid_surface
+from dasper.model.constants import RESINS
+from dasper.model.correction import (
     corrected_segment_compliance_m_per_N,
     joint_cores_meet,
     rigid_joint_half_length_mm,
     segment_compliance_with_cores,
 )
-from model.geometry import LatticeGeometry
-from model.stiffness import lattice_stiffness_N_per_m, segment_compliance_m_per_N
+from dasper.model.geometry import LatticeGeometry
+from dasper.model.stiffness import lattice_stiffness_N_per_m, segment_compliance_m_per_N
 
 MAT = RESINS["flexible-resin"]
 
@@ -31,7 +32,7 @@ MAT = RESINS["flexible-resin"]
 @pytest.mark.parametrize("terms", ["full", "bending-torsion"])
 @pytest.mark.parametrize("d, R, a", [(0.74, 5, 15), (1.66, 5, 15), (1.0, 7.5, 30), (2, 3, 45)])
 def test_correction_without_rigid_zone_is_the_closed_form(terms, d, R, a):
-    from model.stiffness import TERMS
+    from dasper.model.stiffness import TERMS
 
     c0 = float(segment_compliance_m_per_N(d, R, a, MAT.E_Pa, MAT.poisson, terms))
     c = segment_compliance_with_cores(d * 1e-3, R * 1e-3, math.radians(a), MAT.E_Pa, MAT.poisson,
@@ -69,7 +70,7 @@ def _fem():
     pytest.importorskip("skfem")
     pytest.importorskip("tetgen")
     pytest.importorskip("pyamg")
-    from model import solid
+    from dasper.model import solid
 
     return solid
 
@@ -87,7 +88,7 @@ def test_assembly_matches_scikit_fem(order):
 
 
 def _polygon_strand(solid, d, L, h):
-    from cad import kernel
+    from dasper.cad import kernel
 
     sides = max(8, math.ceil(math.pi * d / h))
     v, f = refined_surface(kernel.cylinder(L, d / 2, d / 2, sides), h)
@@ -136,7 +137,7 @@ def test_mesh_failure_names_the_geometry():
 
 
 def test_fit_layers_recovers_end_and_layer_compliance():
-    from model.solid import fit_layers
+    from dasper.model.solid import fit_layers
 
     a, b = 2e-3, 5e-3
     n = [3, 4, 5]
@@ -173,7 +174,7 @@ def test_coarse_solid_exceeds_the_bound_exactly_where_the_closed_form_says_so(co
     """The closed form's self-diagnosis against the solid reference: on a coarse two-layer
     lattice the plain closed form is off by more than CLOSED_FORM_BOUND, and
     closed_form_warnings flags the design (it may not stay silent where it is wrong)."""
-    from model.fidelity import CLOSED_FORM_BOUND, closed_form_warnings
+    from dasper.model.fidelity import CLOSED_FORM_BOUND, closed_form_warnings
 
     g, r = coarse_solid
     k_plain = float(lattice_stiffness_N_per_m(0.8, 3.0, 30.0, 2))
@@ -193,7 +194,7 @@ def test_indefinite_matrix_in_cg_is_reported_not_retried(monkeypatch):
     pytest.importorskip("pyamg")
     import pyamg
 
-    from model import solid
+    from dasper.model import solid
 
     class Aborting:
         def solve(self, b, **kwargs):
@@ -267,7 +268,7 @@ def test_shallow_crossing_is_meshed_by_the_surface_keeping_retry():
 def test_interior_of_unequal_halves_averages_whole_pairs_of_gaps():
     """With d1 != d2 only pairs of gaps repeat: an odd count is read as the mean of the two
     overlapping middle pairs, which cancels the alternation; with d1 = d2 the middle gap."""
-    from model.solid import SolidResult
+    from dasper.model.solid import SolidResult
 
     gaps = (1e-4, 5.0e-3, 5.4e-3, 4.6e-3, 5.4e-3, 5.0e-3, 1e-4)  # alternating about 5e-3
     r = SolidResult(1.0, 1, 1.0, 1.0, True, 0.0, 0.0, 2, 0.5, 1, 1, "direct", 0,

@@ -9,7 +9,8 @@ keys, their order, the exit codes, the text) and that no number moves by acciden
 change that moves them on purpose regenerates the file in the same commit.
 
 Tolerance: a float matches within a relative 1e-9 or an absolute 1e-9. The relative part is the
-inverse solves' own `rtol` (model.inverse): a diameter is defined to that and no closer, and a
+inverse solves' own `rtol` (dasper.model.inverse): a diameter is defined to that and no closer, and
+a
 new numpy/scipy release moves the last digits (seen: 2.5e-11 relative on a profile's d1). The
 absolute part is for values that are zero but for round-off, the residuals of converged solves
 (seen: 3.5724e-12 against 3.5727e-12 deg): 1e-9 in the target's own unit (deg, mm, N/m) is far
@@ -167,8 +168,8 @@ def test_a_target_names_what_its_kind_lacks():
 def test_the_cli_and_a_spec_override_the_resin_alike():
     """One place applies the overrides: the same --E-mpa/--poisson and [materials] keys solve
     the same diameter on the same lattice, and each says where the value came from."""
+    from dasper.model.geometry import LatticeGeometry
     from dasper.solve import Materials, Problem, Target, solve
-    from model.geometry import LatticeGeometry
 
     cli = cli_outputs(CLI_CASES["stiffness_resin_override"])["json"]
     spec = solved_section("examples/stiffness-target.toml",
@@ -191,8 +192,8 @@ def test_the_cli_and_a_spec_override_the_resin_alike():
 
 #: libraries `dasper solve --stiffness 25` must not load: meshes, the nonlinear frame's sparse
 #: solver, plotting (issue 12: solve in 0.3 s; the benchmark times it, this keeps the cause out)
-NOT_FOR_SOLVE = ("cad", "molds", "scipy", "trimesh", "manifold3d", "matplotlib",
-                 "model.corotational", "model.frame", "dasper.pipeline")
+NOT_FOR_SOLVE = ("dasper.cad", "dasper.molds", "scipy", "trimesh", "manifold3d", "matplotlib",
+                 "dasper.model.corotational", "dasper.model.frame", "dasper.pipeline")
 
 
 def loaded_by(args: list[str]) -> set[str]:
@@ -219,8 +220,8 @@ def test_solve_loads_no_mesh_frame_or_plotting_library():
 
 def test_the_import_check_trips_on_a_command_that_needs_them():
     # the coupon runs the nonlinear frame (scipy.sparse); `--help` imports every command
-    assert {"scipy", "model.corotational"} <= loaded_by(["coupon", "--help"])
-    assert {"cad", "dasper.pipeline"} <= loaded_by(["--help"])
+    assert {"scipy", "dasper.model.corotational"} <= loaded_by(["coupon", "--help"])
+    assert {"dasper.cad", "dasper.pipeline"} <= loaded_by(["--help"])
 
 
 def test_every_command_is_where_the_cli_looks_for_it():

@@ -7,10 +7,10 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from model.castigliano_quadrature import segment_compliance_quadrature_m_per_N
-from model.constants import RESINS, STRANDS
-from model.geometry import printable_diameter_range_mm
-from model.stiffness import (
+from dasper.model.castigliano_quadrature import segment_compliance_quadrature_m_per_N
+from dasper.model.constants import RESINS, STRANDS
+from dasper.model.geometry import printable_diameter_range_mm
+from dasper.model.stiffness import (
     UnreachableTarget,
     diameter_for_stiffness_mm,
     lattice_stiffness,
@@ -38,7 +38,7 @@ def test_closed_form_equals_quadrature(d, R, alpha, nu):
 def test_cowper_shear_coefficient_of_a_circle():
     # Cowper (1966), solid circle: kappa = 6 (1 + nu) / (7 + 6 nu), written out here rather
     # than imported, since the quadrature that checks the closed form imports it
-    from model.stiffness import shear_coefficient
+    from dasper.model.stiffness import shear_coefficient
 
     assert float(shear_coefficient(0.3)) == pytest.approx(0.886, abs=5e-4)
     for nu in (0.0, 0.3, 0.45, 0.5):

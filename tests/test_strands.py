@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from model.strands import (
+from dasper.model.strands import (
     MAX_RADIAL_STRAIN,
     d_net_stretch_d_strain,
     d_tension_d_stretch,

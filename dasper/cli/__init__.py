@@ -9,7 +9,7 @@ from typing import Any
 try:  # Ctrl-C while starting: nothing done yet, no traceback (exit 130, dasper/errors.py)
     import click
 
-    from dasper.errors import OneLineGroup
+    from dasper.cli.exits import OneLineGroup
 except KeyboardInterrupt:
     sys.stderr.write("error: interrupted\n")
     sys.exit(130)
@@ -18,14 +18,14 @@ except KeyboardInterrupt:
 #: is imported when that command runs, so `dasper solve` loads no mesh library, no nonlinear
 #: frame and no plotting; `dasper --help` imports them all.
 COMMAND_MODULES = {
-    "solve": "dasper.cmd_model",
-    "simulate": "dasper.cmd_model",
-    "lattice": "dasper.cmd_cad",
-    "check": "dasper.cmd_cad",
-    "mold": "dasper.cmd_mold",
-    "design": "dasper.cmd_design",
-    "coupon": "dasper.cmd_coupon",
-    "calibrate": "dasper.cmd_calibrate",
+    "solve": "dasper.cli.cmd_model",
+    "simulate": "dasper.cli.cmd_model",
+    "lattice": "dasper.cli.cmd_cad",
+    "check": "dasper.cli.cmd_cad",
+    "mold": "dasper.cli.cmd_mold",
+    "design": "dasper.cli.cmd_design",
+    "coupon": "dasper.cli.cmd_coupon",
+    "calibrate": "dasper.cli.cmd_calibrate",
 }
 
 

@@ -1,9 +1,10 @@
-"""Bending profiles: strand diameters for a target bend over pressure (one design fitted to
-several points) and for a target shape along the length (zones with their own diameters).
+"""A bending profile along the length: a graded body of zones, each a constant-curvature
+piece with its own strand diameters, solved for target bends (and elongations) or for a
+target centreline at one working pressure, and chained into the body's centreline.
 
-Both use the single-segment actuation model only through `ForwardModel`, which calls the
-public `model.actuation.simulate` (whatever law it uses by default) and reads the public
-fields of its states. docs/model.md sec. 6 states the zone model and its assumptions.
+The zones share one lattice (whole layers of one strand angle) and do not interact: the
+pressure force on the cap is the same axial force at every section and no moment is applied.
+The model is reached through dasper.model.profile_forward.ForwardModel only (docs/model.md sec. 9).
 """
 
 from __future__ import annotations
@@ -17,346 +18,22 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from model import actuation
-from model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, MAX_PRESSURE_KPA, Material, Silicone
-from model.geometry import Actuator, alpha_for_length_deg, printable_diameter_range_mm
-from model.states import invalidating
-from model.stiffness import UnreachableTarget
+from dasper.model.geometry import Actuator, alpha_for_length_deg
+from dasper.model.profile_forward import (
+    BISECTIONS,
+    TOLERANCE_DEG,
+    TOLERANCE_MM,
+    WEIGHT_PER_DEG,
+    WEIGHT_PER_MM,
+    ForwardModel,
+    ProfileUnreachable,
+    check_pressure,
+    design_diameter_range_mm,
+)
+from dasper.model.states import invalidating
 
-#: a profile point or a zone is met when its angle is within this of the target [choice]:
-#: about the repeatability of a bend measured on a photo of the robot
-TOLERANCE_DEG = 1.0
-#: and its elongation / tip coordinate within this [choice], a caliper reading on silicone
-TOLERANCE_MM = 1.0
-#: the least-squares weights: a residual of 1 deg counts as much as one of 1 mm
-WEIGHT_PER_DEG = 1.0
-WEIGHT_PER_MM = 1.0
-#: points on the diameter path (or per axis of the diameter grid) the inverses bracket on
+#: points on the diameter path the zone inverse brackets on
 PATH_POINTS = 17
-GRID_POINTS = 9
-#: bisection steps toward the nearest valid profile fit (2**-30 of the segment)
-BISECTIONS = 30
-
-
-class ProfileUnreachable(UnreachableTarget):
-    """A profile no printable design meets; `nearest` holds the best design found (or None)."""
-
-    def __init__(self, message: str, nearest: Any = None):
-        super().__init__(message)
-        self.nearest = nearest
-
-
-# ---------------------------------------------------------------------------------------------
-# the forward model behind a small interface
-
-
-@dataclass(frozen=True)
-class ForwardModel:
-    """The single-segment model of one body: states of a design (d1, d2) at pressures.
-
-    Everything here goes through `model.actuation.simulate` (looked up at call time, so a new
-    default law is used without change) and the states' public fields: stretch_centre,
-    theta_per_mm, bend_angle_deg, bend_angle_signed_deg, elongation_mm, tip_mm, tip_x_mm,
-    valid, warnings.
-    """
-
-    actuator: Actuator
-    silicone: Silicone | str = DEFAULT_SILICONE
-    resin: Material | str = DEFAULT_RESIN
-    stiffness_scale: tuple[float, float] = (1.0, 1.0)
-
-    def states(self, d1_mm: float, d2_mm: float, pressures_kPa: Sequence[float],
-               length_mm: float | None = None) -> tuple:
-        """States of the body (or of a piece `length_mm` long of the same lattice)."""
-        act = dataclasses.replace(self.actuator, d1_mm=float(d1_mm), d2_mm=float(d2_mm))
-        if length_mm is not None:
-            act = piece_actuator(act, length_mm)
-        return actuation.simulate(act, list(pressures_kPa), self.silicone, self.resin,
-                                  self.stiffness_scale).states
-
-
-def piece_actuator(actuator: Actuator, length_mm: float) -> Actuator:
-    """The actuator cut to `length_mm` of its lattice: same section, same strand angle.
-
-    The angle is set to the one `actuator.lattice` uses, so a piece of whole layers has the
-    same layer spacing as the body. The cap thickness does not enter the balance; it is only
-    kept below the piece length, which the Actuator requires.
-    """
-    alpha = actuator.lattice.alpha_deg
-    return dataclasses.replace(actuator, L_mm=float(length_mm), alpha_deg=alpha,
-                               cap_mm=min(actuator.cap_mm, 0.5 * float(length_mm)))
-
-
-def design_diameter_range_mm(radius_mm: float, alpha_deg: float) -> tuple[float, float]:
-    """The diameters a profile searches: printable (model.geometry) and inside the reduced
-    law's table, which the forward model uses. Raises LawRangeError when the lattice's angle
-    is outside the table or no printable strand's fill is inside it."""
-    from model.reduced_law import LawRangeError, law_diameter_range_mm, law_range
-
-    a_lo, a_hi = law_range("alpha_deg")
-    if not a_lo <= alpha_deg <= a_hi:
-        raise LawRangeError(f"alpha_deg must be in the reduced law's range {a_lo:g}..{a_hi:g} "
-                            f"deg (got {alpha_deg:g})", "alpha_deg", alpha_deg, a_lo, a_hi)
-    lo, hi = printable_diameter_range_mm(radius_mm, alpha_deg)
-    law_lo, law_hi = law_diameter_range_mm(radius_mm, alpha_deg)
-    if law_hi <= lo or law_lo >= hi:
-        u_lo, u_hi = law_range("fill")
-        d_near = lo if law_hi <= lo else hi
-        raise LawRangeError(f"the reduced law covers strands of {law_lo:.3g}..{law_hi:.3g} mm "
-                            f"here, none printable ({lo:g}..{hi:.3g} mm)", "fill",
-                            d_near * u_lo / law_lo, u_lo, u_hi)
-    return max(lo, law_lo), min(hi, law_hi)
-
-
-def _check_pressure(name: str, p: float) -> float:
-    p = float(p)
-    if not (math.isfinite(p) and 0 < p <= MAX_PRESSURE_KPA.value):
-        raise ValueError(f"{name} must be in (0, {MAX_PRESSURE_KPA.value:g}] kPa, the model's "
-                         f"stated range (got {p:g})")
-    return p
-
-
-# ---------------------------------------------------------------------------------------------
-# profile over pressure: one design, several (pressure, bend) points
-
-
-@dataclass(frozen=True)
-class ProfilePoint:
-    """One target point: the bend (deg, toward the stiffer side, >= 0) at a pressure, and
-    optionally the elongation of the centreline or the tip position (lateral, axial), mm."""
-
-    pressure_kPa: float
-    bend_angle_deg: float | None = None
-    elongation_mm: float | None = None
-    tip_mm: tuple[float, float] | None = None
-    weight: float = 1.0
-
-    def __post_init__(self) -> None:
-        _check_pressure("pressure_kPa", self.pressure_kPa)
-        if self.bend_angle_deg is None and self.tip_mm is None:
-            raise ValueError(f"profile point at {self.pressure_kPa:g} kPa needs bend_angle_deg "
-                             "or tip_mm")
-        if self.bend_angle_deg is not None and not (math.isfinite(self.bend_angle_deg)
-                                                    and self.bend_angle_deg >= 0):
-            raise ValueError(f"bend_angle_deg must be >= 0 (toward the stiffer side) "
-                             f"(got {self.bend_angle_deg:g} at {self.pressure_kPa:g} kPa)")
-        if self.elongation_mm is not None and not math.isfinite(self.elongation_mm):
-            raise ValueError(f"elongation_mm must be finite (got {self.elongation_mm!r})")
-        if self.tip_mm is not None:
-            tip = tuple(float(v) for v in self.tip_mm)
-            if len(tip) != 2 or not all(math.isfinite(v) for v in tip) or tip[0] < 0:
-                raise ValueError(f"tip_mm must be (lateral >= 0, axial) mm (got {self.tip_mm!r})")
-            object.__setattr__(self, "tip_mm", tip)
-        if not (math.isfinite(self.weight) and self.weight > 0):
-            raise ValueError(f"weight must be > 0 (got {self.weight:g} at "
-                             f"{self.pressure_kPa:g} kPa)")
-
-    def terms(self) -> list[tuple[str, float, float]]:
-        """(quantity, target, weight per unit) of each residual this point contributes."""
-        out = []
-        if self.bend_angle_deg is not None:
-            out.append(("bend_angle_deg", self.bend_angle_deg, self.weight * WEIGHT_PER_DEG))
-        if self.elongation_mm is not None:
-            out.append(("elongation_mm", self.elongation_mm, self.weight * WEIGHT_PER_MM))
-        if self.tip_mm is not None:
-            out.append(("tip_lateral_mm", self.tip_mm[0], self.weight * WEIGHT_PER_MM))
-            out.append(("tip_axial_mm", self.tip_mm[1], self.weight * WEIGHT_PER_MM))
-        return out
-
-
-def _quantity(state: Any, name: str) -> float:
-    if name == "tip_lateral_mm":
-        return float(state.tip_mm[0])
-    if name == "tip_axial_mm":
-        return float(state.tip_mm[1])
-    return float(getattr(state, name))
-
-
-@dataclass(frozen=True)
-class PointResidual:
-    """Predicted minus target of one quantity at one point, and its bound."""
-
-    pressure_kPa: float
-    quantity: str
-    target: float
-    predicted: float
-    residual: float
-    tolerance: float
-    reachable: tuple[float, float]  # range printable designs reach at this pressure
-
-    @property
-    def met(self) -> bool:
-        return abs(self.residual) <= self.tolerance
-
-    def to_dict(self) -> dict[str, Any]:
-        d = dataclasses.asdict(self)
-        d["reachable"] = list(self.reachable)
-        d["met"] = self.met
-        return d
-
-
-@dataclass(frozen=True)
-class PressureProfileFit:
-    """The design that fits a profile over pressure best, and its residual at every point."""
-
-    d1_mm: float
-    d2_mm: float
-    points: tuple[ProfilePoint, ...]
-    states: tuple  # the model's state at each point's pressure
-    residuals: tuple[PointResidual, ...]
-    cost: float  # sum of (weight * residual)^2, the least-squares objective
-
-    @property
-    def met(self) -> bool:
-        return all(r.met for r in self.residuals)
-
-    def curve(self, forward: ForwardModel, pressures_kPa: Sequence[float]) -> tuple:
-        """States of the fitted design at other pressures (the predicted curve)."""
-        return forward.states(self.d1_mm, self.d2_mm, pressures_kPa)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"d1_mm": self.d1_mm, "d2_mm": self.d2_mm, "cost": self.cost, "met": self.met,
-                "weights": {"per_deg": WEIGHT_PER_DEG, "per_mm": WEIGHT_PER_MM},
-                "points": [r.to_dict() for r in self.residuals]}
-
-
-def fit_pressure_profile(
-    points: Sequence[ProfilePoint],
-    forward: ForwardModel,
-    stiffer_side: int = 2,
-    tolerance_deg: float = TOLERANCE_DEG,
-    tolerance_mm: float = TOLERANCE_MM,
-    d_range_mm: tuple[float, float] | None = None,
-) -> PressureProfileFit:
-    """Strand diameters (d1, d2) whose bend over pressure fits the target points best.
-
-    Weighted least squares over the points,
-
-    .. math:: \\min_{d_1, d_2} \\sum_i \\sum_q \\left(w_i w_q (y_{iq}(d_1, d_2) - t_{iq})\\right)^2
-
-    with y the model's bend angle (deg), elongation or tip coordinates (mm) at the point's
-    pressure, w_q = WEIGHT_PER_DEG or WEIGHT_PER_MM and w_i the point's weight. The stiffer
-    side is `stiffer_side` (the bend is toward it). A coarse grid over the printable
-    triangle d_soft <= d_stiff gives the start of a bounded trust-region solve.
-
-    The fit is always a physically valid design: when the least-squares optimum is invalid
-    (past a strain limit), the nearest valid design on the way to it is taken instead.
-    Raises ProfileUnreachable when a residual exceeds its tolerance: the message names the
-    points out of reach, what valid printable designs reach at each of their pressures, and
-    the nearest valid reachable curve (the fit, kept in `.nearest`).
-    """
-    from scipy.optimize import least_squares
-
-    pts = tuple(points)
-    if not pts:
-        raise ValueError("profile must have at least one point (got none)")
-    if stiffer_side not in (1, 2):
-        raise ValueError(f"stiffer_side must be 1 or 2 (got {stiffer_side!r})")
-    pressures = sorted({p.pressure_kPa for p in pts})
-    if len(pressures) != len(pts):
-        raise ValueError("profile points must have distinct pressures (got a repeated one)")
-    dmin, dmax = d_range_mm or design_diameter_range_mm(
-        forward.actuator.lattice.radius_mm, forward.actuator.lattice.alpha_deg)
-    terms = [(p, q, t, w) for p in pts for (q, t, w) in p.terms()]
-    tol = {q: (tolerance_deg if q.endswith("_deg") else tolerance_mm) for _, q, _, _ in terms}
-
-    def pair(soft: float, stiff: float) -> tuple[float, float]:
-        return (stiff, soft) if stiffer_side == 1 else (soft, stiff)
-
-    def predicted(states: Sequence) -> NDArray:
-        by_p = {s.pressure_kPa: s for s in states}
-        return np.array([_quantity(by_p[p.pressure_kPa], q) for p, q, _, _ in terms])
-
-    target = np.array([t for _, _, t, _ in terms])
-    weight = np.array([w for _, _, _, w in terms])
-    g = np.linspace(dmin, dmax, GRID_POINTS)
-    grid = [(soft, stiff) for i, soft in enumerate(g) for stiff in g[i:]]
-    designs = [pair(*x) for x in grid]
-    rows = [forward.states(d1, d2, pressures) for d1, d2 in designs]
-    values_arr = np.array([predicted(st) for st in rows])
-    valid_arr = np.array([all(s.valid for s in st) for st in rows])
-    if not valid_arr.any():
-        raise ProfileUnreachable("no printable design gives a valid state at the profile's "
-                                 f"pressures {', '.join(f'{p:g}' for p in pressures)} kPa")
-    cost0 = np.where(valid_arr, (((values_arr - target) * weight) ** 2).sum(axis=1), np.inf)
-    x0 = np.array(grid[int(np.argmin(cost0))])
-
-    def resid(x: NDArray) -> NDArray:
-        return (predicted(forward.states(*pair(x[0], x[1]), pressures)) - target) * weight
-
-    sol = least_squares(resid, x0, bounds=([dmin, dmin], [dmax, dmax]), x_scale=0.1,
-                        diff_step=1e-6, xtol=1e-12, ftol=1e-12, gtol=1e-12)
-    x, invalid_note = sol.x, ""
-    states = forward.states(*pair(x[0], x[1]), pressures)
-    bad_states = [s for s in states if not s.valid]
-    if bad_states:
-        # The least squares does not see validity, so its optimum can lie past a strain
-        # limit. The nearest VALID curve is then looked for on the segment from the best
-        # valid grid design x0 to that optimum: bisection on validity gives the last valid
-        # point, kept if it fits better than x0 (validity may not be convex, so both ends
-        # are checked, never assumed).
-        s = bad_states[0]
-        invalid_note = (f"; the closer fit d1 {pair(x[0], x[1])[0]:.3g} mm, d2 "
-                        f"{pair(x[0], x[1])[1]:.3g} mm is physically invalid at "
-                        f"{s.pressure_kPa:g} kPa: {invalidating(s)[0]}")
-        lo_t, hi_t = 0.0, 1.0
-        for _ in range(BISECTIONS):
-            t = 0.5 * (lo_t + hi_t)
-            xt = x0 + t * (sol.x - x0)
-            if all(st.valid for st in forward.states(*pair(xt[0], xt[1]), pressures)):
-                lo_t = t
-            else:
-                hi_t = t
-        xb = x0 + lo_t * (sol.x - x0)
-        x = xb if float(np.sum(resid(xb) ** 2)) <= float(np.sum(resid(x0) ** 2)) else x0
-        states = forward.states(*pair(x[0], x[1]), pressures)
-        if not all(st.valid for st in states):
-            raise ArithmeticError("the nearest valid profile fit is not valid when evaluated "
-                                  "again (the model is not deterministic)")
-    d1, d2 = pair(float(x[0]), float(x[1]))
-    pred = predicted(states)
-    by_p = {s.pressure_kPa: s for s in states}
-    # what valid designs reach at each point: the valid grid designs and the fit (itself
-    # valid), so the range never leaves out the nearest curve it is reported with
-    lo = np.minimum(np.where(valid_arr[:, None], values_arr, np.inf).min(axis=0), pred)
-    hi = np.maximum(np.where(valid_arr[:, None], values_arr, -np.inf).max(axis=0), pred)
-    residuals = tuple(
-        PointResidual(p.pressure_kPa, q, t, float(y), float(y - t), tol[q], (float(a), float(b)))
-        for (p, q, t, _), y, a, b in zip(terms, pred, lo, hi, strict=True))
-    fit = PressureProfileFit(d1, d2, pts, tuple(by_p[p.pressure_kPa] for p in pts), residuals,
-                             float(np.sum(((pred - target) * weight) ** 2)))
-    if not fit.met:
-        raise ProfileUnreachable(_describe_miss(fit, dmin, dmax) + invalid_note, fit)
-    return fit
-
-
-def _unit(q: str) -> str:
-    return "deg" if q.endswith("_deg") else "mm"
-
-
-def _label(q: str) -> str:
-    return q.replace("_deg", "").replace("_mm", "").replace("_", " ")
-
-
-def _describe_miss(fit: PressureProfileFit, dmin: float, dmax: float) -> str:
-    parts = []
-    for r in fit.residuals:
-        if r.met:
-            continue
-        u = _unit(r.quantity)
-        alone = r.reachable[0] - r.tolerance <= r.target <= r.reachable[1] + r.tolerance
-        why = ("reachable alone, not together with the other points" if alone else
-               f"printable designs reach {r.reachable[0]:.3g}..{r.reachable[1]:.3g} {u} there")
-        parts.append(f"{_label(r.quantity)} {r.target:g} {u} at {r.pressure_kPa:g} kPa is out of "
-                     f"reach by {r.residual:+.3g} {u} (tolerance {r.tolerance:g} {u}; {why})")
-    curve = ", ".join(f"{_label(r.quantity)} {r.predicted:.3g} {_unit(r.quantity)} at "
-                      f"{r.pressure_kPa:g} kPa" for r in fit.residuals)
-    return (f"profile {'; '.join(parts)}; the nearest reachable curve (printable d "
-            f"{dmin:g}..{dmax:g} mm) is d1 {fit.d1_mm:.3g} mm, d2 {fit.d2_mm:.3g} mm: {curve}")
-
-
-# ---------------------------------------------------------------------------------------------
-# profile along the length: zones, each a constant-curvature piece of its own diameters
 
 
 @dataclass(frozen=True)
@@ -420,7 +97,7 @@ class ZoneLayout:
 def zone_layout(lengths_mm: Sequence[float], actuator: Actuator,
                 names: Sequence[str] | None = None) -> ZoneLayout:
     """Round each zone to whole layers at the requested strand angle, then adjust the angle so
-    the layers span the total length exactly (as `model.geometry.lattice_for_length` does for
+    the layers span the total length exactly (as `dasper.model.geometry.lattice_for_length` does for
     one zone). Refuses a zone shorter than one layer, naming it and the layer spacing."""
     names = list(names) if names is not None else [f"zone {i + 1}" for i in range(len(lengths_mm))]
     h0 = actuator.nominal_spacing_mm
@@ -762,7 +439,7 @@ class BodyState:
 
     @property
     def findings(self) -> tuple:
-        """The zones' warnings as data (model.states.StateWarning), each naming its zone."""
+        """The zones' warnings as data (dasper.model.states.StateWarning), each naming its zone."""
         return tuple(dataclasses.replace(f, where=n, text=f"{n}: {f.text}")
                      for n, s in zip(self.zone_names, self.zone_states, strict=True)
                      for f in s.findings)
@@ -774,7 +451,7 @@ class BodyState:
     @property
     def valid(self) -> bool:
         """Every zone's state valid (a caution, such as a mild radial strain, is not a
-        refusal: model.states.ActuationState.valid)."""
+        refusal: dasper.model.states.ActuationState.valid)."""
         return all(s.valid for s in self.zone_states)
 
     def to_dict(self) -> dict[str, Any]:
@@ -814,7 +491,7 @@ def chain_arcs(stretch: Sequence[float], theta_per_mm: Sequence[float],
     .. math:: x = x_0 + \\rho (\\cos\\varphi_0 - \\cos\\varphi), \\quad
               z = z_0 + \\rho (\\sin\\varphi - \\sin\\varphi_0), \\quad \\rho = \\lambda / \\theta
 
-    which for one zone is `model.states.centreline_and_sides`'s centreline.
+    which for one zone is `dasper.model.states.centreline_and_sides`'s centreline.
     """
     pts = [np.zeros((1, 2))]
     ends, heads = [], []
@@ -922,7 +599,7 @@ def design_zones(
     shorter than one layer or a base diameter outside the printable range. `start`: (d1, d2)
     per zone to start the least squares of zones with an elongation from.
     """
-    P = _check_pressure("pressure_kPa", pressure_kPa)
+    P = check_pressure("pressure_kPa", pressure_kPa)
     zones = list(zones)
     if not zones:
         raise ValueError("zones must hold at least one zone (got none)")

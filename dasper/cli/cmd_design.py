@@ -6,14 +6,20 @@ from pathlib import Path
 
 import click
 
-from dasper.calibration_use import calibration_option, design_lines, design_section
-from dasper.console import Console
+from dasper.calibration_use import design_lines, design_section
+from dasper.cli.console import Console
+from dasper.cli.options import (
+    calibration_option,
+    diameter_options,
+    fidelity_option,
+    output_option,
+    tolerance_option,
+)
 from dasper.design_record import Design, graded_zones
 from dasper.errors import EXIT_CHECK_FAILED, EXIT_OK, writing
-from dasper.options import diameter_options, fidelity_option, output_option, tolerance_option
+from dasper.model.progress import reporting
 from dasper.pipeline import exit_code, invalid_states, run_design
 from dasper.spec import parse, parse_assignment, read, with_overrides
-from model.progress import reporting
 
 
 @click.command()

@@ -1,5 +1,5 @@
 """`dasper coupon`: the paper's stiffness-coupon pull test, simulated with the nonlinear frame
-(model/corotational.py): force-elongation curve, small-strain and protocol stiffness, strand
+(model/coupon_pull.py): force-elongation curve, small-strain and protocol stiffness, strand
 strain against the resin's limit, and where the strands would touch."""
 
 from __future__ import annotations
@@ -16,21 +16,22 @@ from typing import Any
 import click
 import numpy as np
 
-from dasper.console import Console
+from dasper.cli.console import Console
+from dasper.cli.exits import reports_bad_input
+from dasper.cli.options import Quantity, lattice_geometry, resolve_resin
 from dasper.design_record import finite_json  # a diverged, flagged state's NaN -> null
-from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input, user_parameters
-from dasper.options import Quantity, lattice_geometry, resolve_resin
-from model.calibration import LINEAR_REGION_TOLERANCE, linear_run_length
-from model.constants import DEFAULT_RESIN, RESINS
-from model.corotational import (
+from dasper.errors import EXIT_CHECK_FAILED, InputError, user_parameters
+from dasper.model.calibration import LINEAR_REGION_TOLERANCE, linear_run_length
+from dasper.model.constants import DEFAULT_RESIN, RESINS
+from dasper.model.corotational import NonlinearFrameError
+from dasper.model.coupon_pull import (
     COUPON_PLATES,
     DEFAULT_COUPON_ELEMENTS,
-    NonlinearFrameError,
     coupon_test,
 )
-from model.geometry import layer_spacing_mm
-from model.progress import Step
-from model.stiffness import lattice_stiffness
+from dasper.model.geometry import layer_spacing_mm
+from dasper.model.progress import Step
+from dasper.model.stiffness import lattice_stiffness
 
 OPTION_OF = {
     "d1_mm": "--d1",
@@ -304,7 +305,7 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
         raise InputError(f"--linear-region: first-N needs 1 <= N <= {n_increments} increments "
                          f"(got {linear_region!r})")
     mat = resolve_resin(material, E_mpa, poisson)
-    # the print files pull in cad.checks (trimesh): imported only when a coupon runs
+    # the print files pull in dasper.cad.checks (trimesh): imported only when a coupon runs
     from dasper.coupon_files import coupon_calibration, coupon_run_outputs
 
     cal, mat, printed = coupon_calibration(calibration_file, material, mat, E_mpa, out_dir,

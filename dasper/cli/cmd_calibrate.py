@@ -11,16 +11,17 @@ from typing import Any
 
 import click
 
-from cad.exchange import write_file_atomic
+from dasper.cad.exchange import write_file_atomic
 from dasper.calibration_io import (
     calibration_toml,
     read_samples,
     resin_fit_fields,
     silicone_fit_fields,
 )
-from dasper.console import Console
-from dasper.errors import InputError, numerical, one_line, reports_bad_input, writing
-from model.calibration import (
+from dasper.cli.console import Console
+from dasper.cli.exits import reports_bad_input
+from dasper.errors import InputError, numerical, one_line, writing
+from dasper.model.calibration import (
     DEFAULT_PREDICTOR,
     MAX_BAND,
     PREDICTORS,
@@ -32,7 +33,7 @@ from model.calibration import (
     fit_silicone,
     predictor_named,
 )
-from model.progress import reporting
+from dasper.model.progress import reporting
 
 
 def _pct(v: float | None) -> str:

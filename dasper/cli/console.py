@@ -1,5 +1,5 @@
 """What a command shows on stderr while it works: stage lines, and a progress bar with an
-estimate (click's) for each long task that reports `model.progress.Step`s. Silent under
+estimate (click's) for each long task that reports `dasper.model.progress.Step`s. Silent under
 --quiet and --json. click draws the bar only on a terminal; in a log it prints the task's
 label once, so a piped run still says what it is doing."""
 
@@ -10,14 +10,14 @@ from typing import Any
 
 import click
 
-from model.progress import Step
+from dasper.model.progress import Step
 
 #: the bar's resolution (click counts whole items)
 _UNITS = 1000
 
 
 class Console:
-    """A `model.progress.Progress` callback that writes to stderr: call it with a line or a
+    """A `dasper.model.progress.Progress` callback that writes to stderr: call it with a line or a
     Step. Use as a context manager so an open bar is closed when the command ends."""
 
     def __init__(self, quiet: bool = False) -> None:

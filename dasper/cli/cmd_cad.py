@@ -8,14 +8,8 @@ from pathlib import Path
 
 import click
 
-from dasper.errors import (
-    EXIT_CHECK_FAILED,
-    InputError,
-    reports_bad_input,
-    user_parameters,
-    writing,
-)
-from dasper.options import (
+from dasper.cli.exits import reports_bad_input
+from dasper.cli.options import (
     OPTION_OF,
     diameter_options,
     lattice_geometry,
@@ -24,7 +18,13 @@ from dasper.options import (
     renamed,
     tolerance_option,
 )
-from model.constants import DEFAULT_RESIN, PRINT_RESINS, RESINS, print_resin_key
+from dasper.errors import (
+    EXIT_CHECK_FAILED,
+    InputError,
+    user_parameters,
+    writing,
+)
+from dasper.model.constants import DEFAULT_RESIN, PRINT_RESINS, RESINS, print_resin_key
 
 
 @click.command("lattice")
@@ -41,9 +41,9 @@ def lattice(d1_mm: float, d2_mm: float, radius_mm: float, angle_deg: float,
             layers: int | None, length_mm: float | None, tolerance_mm: float,
             no_end_rings: bool, material: str, output: Path) -> int:
     """Build the printable quad-helix lattice, write it and print the printability checks."""
-    from cad.checks import check_mesh, format_results, slit_check, worst_status
-    from cad.exchange import export_lattice, load_mesh
-    from cad.lattice import build_lattice, check_printable
+    from dasper.cad.checks import check_mesh, format_results, slit_check, worst_status
+    from dasper.cad.exchange import export_lattice, load_mesh
+    from dasper.cad.lattice import build_lattice, check_printable
 
     if output.suffix.lower() not in (".stl", ".3mf"):
         raise InputError(f"-o/--output must end in .stl or .3mf (got {output.name!r})")
@@ -84,8 +84,8 @@ def check(file: Path, resin: str | None, as_json: bool) -> int:
     """Printability checks on FILE (STL, 3MF, OBJ, PLY in mm) as it stands (z up: the print
     orientation), and how to print it; a 3MF build plate part by part, each against its
     resin's rules. Exit 1 if any check fails."""
-    from cad.checks import check_mesh, format_results, print_advice, worst_status
-    from cad.exchange import read_plate, read_surface
+    from dasper.cad.checks import check_mesh, format_results, print_advice, worst_status
+    from dasper.cad.exchange import read_plate, read_surface
 
     with writing(file):  # MeshFileError (bad file, exit 2) passes; OSError is 74
         if file.suffix.lower() == ".3mf":

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import click
 
-from dasper.errors import EXIT_CHECK_FAILED, reports_bad_input, user_parameters, writing
-from dasper.options import (
+from dasper.cli.exits import reports_bad_input
+from dasper.cli.options import (
     OPTION_OF,
     Quantity,
     body_options,
@@ -17,8 +17,9 @@ from dasper.options import (
     renamed,
     tolerance_option,
 )
-from model.constants import PAPER
-from model.geometry import Actuator
+from dasper.errors import EXIT_CHECK_FAILED, user_parameters, writing
+from dasper.model.constants import PAPER
+from dasper.model.geometry import Actuator
 
 #: in mold the layer count follows from the length
 _OPTION_OF = {**OPTION_OF, "layers": "--length-mm"}
@@ -41,7 +42,9 @@ def mold(d1_mm: float, d2_mm: float, radius_mm: float, angle_deg: float,
          tolerance_mm: float, output: Path | None) -> int:
     """Write the two mold halves and the center pin (STL), the build plate (3MF), a section
     picture (PNG) and mold.json with the silicone to mix. Exit 1 if a check fails."""
-    from molds.mold import build_mold, check_mold, write_mold
+    from dasper.molds.checks import check_mold
+    from dasper.molds.files import write_mold
+    from dasper.molds.mold import build_mold
 
     if output is None:
         raise click.UsageError("Missing option '-o' / '--output'.")

@@ -14,10 +14,10 @@ from typing import Any
 import click
 
 from dasper.errors import InputError, user_parameters
+from dasper.model.constants import DEFAULT_RESIN, DEFAULT_TOLERANCE_MM, PAPER, RESINS, Material
+from dasper.model.fidelity import DEFAULT_FIDELITY, FIDELITIES
+from dasper.model.geometry import LatticeGeometry, lattice_for_length
 from dasper.ranges import RANGES
-from model.constants import DEFAULT_RESIN, DEFAULT_TOLERANCE_MM, PAPER, RESINS, Material
-from model.fidelity import DEFAULT_FIDELITY, FIDELITIES
-from model.geometry import LatticeGeometry, lattice_for_length
 
 
 class Quantity(click.ParamType):
@@ -204,7 +204,7 @@ def resolve_resin(material: str, E_mpa: float | None, poisson: float | None) -> 
 def lattice_geometry(radius_mm: float, angle_deg: float, layers: int | None,
                      length_mm: float | None, d1_mm: float, d2_mm: float) -> LatticeGeometry:
     """The lattice the options describe: with --layers, n and alpha as given; otherwise the
-    whole layers nearest the length, alpha adjusted to span it (model.geometry)."""
+    whole layers nearest the length, alpha adjusted to span it (dasper.model.geometry)."""
     if layers is not None and length_mm is not None:
         raise InputError("give --layers or --length-mm, not both")
     with user_parameters(OPTION_OF):
@@ -217,3 +217,14 @@ def lattice_geometry(radius_mm: float, angle_deg: float, layers: int | None,
     length = PAPER.L_mm if length_mm is None else length_mm
     with user_parameters({"layers": "--length-mm/--angle-deg", **OPTION_OF}):
         return lattice_for_length(radius_mm, angle_deg, length, d1_mm, d2_mm)
+
+
+CALIBRATION_HELP = ("A calibration file from dasper calibrate: the fitted resin modulus, the "
+                    "as-printed diameter offset, the silicone's C1, and the band every "
+                    "prediction then carries.")
+
+
+def calibration_option(fn: Callable) -> Callable:
+    """`--calibration FILE` (parameter calibration_file)."""
+    return click.option("--calibration", "calibration_file", default=None,
+                        metavar="FILE.toml", help=CALIBRATION_HELP)(fn)

@@ -12,15 +12,15 @@ from dasper.calibration_use import (
     annotate_actuation,
     annotate_stiffness,
     calibration_lines,
-    calibration_option,
     calibration_section,
 )
-from dasper.console import Console
-from dasper.errors import EXIT_CHECK_FAILED, InputError, reports_bad_input, user_parameters, writing
-from dasper.options import OPTION_OF as SHARED_OPTION_OF
-from dasper.options import (
+from dasper.cli.console import Console
+from dasper.cli.exits import reports_bad_input
+from dasper.cli.options import OPTION_OF as SHARED_OPTION_OF
+from dasper.cli.options import (
     Quantity,
     body_options,
+    calibration_option,
     check_range,
     diameter_options,
     fidelity_option,
@@ -28,6 +28,12 @@ from dasper.options import (
     lattice_options,
     resin_options,
 )
+from dasper.errors import EXIT_CHECK_FAILED, InputError, user_parameters, writing
+from dasper.model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
+from dasper.model.constants import DEFAULT_SILICONE, PAPER, SILICONES
+from dasper.model.geometry import Actuator
+from dasper.model.progress import reporting
+from dasper.model.states import CAUTION_PREFIXES, group_warnings, model_state
 from dasper.solve import (
     Materials,
     Problem,
@@ -40,11 +46,6 @@ from dasper.solve import (
 from dasper.solve import simulate as simulate_solution
 from dasper.solve import solve as solve_problem
 from dasper.spec import DEFAULT_PRESSURES_KPA
-from model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
-from model.constants import DEFAULT_SILICONE, PAPER, SILICONES
-from model.geometry import Actuator
-from model.progress import reporting
-from model.states import CAUTION_PREFIXES, group_warnings, model_state
 
 #: library parameter names -> the CLI option that sets them, for one-line error messages
 OPTION_OF = {
@@ -271,7 +272,7 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
         if any(bending) or any(stiff) or pressure_kpa is not None or d1_mm or d2_mm:
             raise InputError("--profile is a target of its own: give it without --stiffness, "
                              "a bending target, --pressure-kpa, --d1 or --d2")
-        from dasper.profile_design import solve_profile_option
+        from dasper.profile_solve import solve_profile_option
 
         act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
                                PAPER.d1_mm, PAPER.d2_mm)
