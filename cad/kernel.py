@@ -83,8 +83,10 @@ def union(parts: Sequence[Manifold]) -> Manifold:
 def from_arrays(verts_mm: np.ndarray, faces: np.ndarray) -> Manifold:
     """A body from vertices (n, 3) float mm and faces (m, 3) int; KernelError if it is not an
     oriented 2-manifold (raised by 4.x, a status in 3.x: both end here)."""
-    mesh = manifold3d.Mesh64(np.ascontiguousarray(verts_mm, dtype=np.float64),
-                             np.ascontiguousarray(faces, dtype=np.uint64))
+    # own, writable copies: manifold3d 3.1 refuses a read-only array (as the views of another
+    # body's arrays are), whatever its dtype and order
+    mesh = manifold3d.Mesh64(np.array(verts_mm, dtype=np.float64, order="C"),
+                             np.array(faces, dtype=np.uint64, order="C"))
     try:
         body = Manifold(mesh)
     except _KernelError as exc:

@@ -38,7 +38,9 @@ def shape_quantities(a: NDArray, b: NDArray, L: float) -> dict[str, NDArray]:
     p2 = psi * psi
     tip_x = np.where(small, s * psi * (0.5 - p2 / 24.0), s * (1.0 - np.cos(ps)) / ps)
     tip_z = np.where(small, s * (1.0 - p2 / 6.0 + p2 * p2 / 120.0), s * np.sin(ps) / ps)
-    with np.errstate(divide="ignore"):
+    # a bend of a denormal angle (a pressure of 1e-302 kPa) has a radius past the largest
+    # float: inf, the straight limit, is the answer, not an error
+    with np.errstate(divide="ignore", over="ignore"):
         radius = np.where(psi == 0.0, np.inf, s / np.abs(np.where(psi == 0, 1, psi)))
     return {
         "bend_angle_signed_deg": np.degrees(psi),

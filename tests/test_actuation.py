@@ -137,6 +137,18 @@ def test_shape_quantities_are_consistent():
         assert np.sum(np.hypot(np.diff(x), np.diff(z))) == pytest.approx(lam * L, rel=1e-6)
 
 
+def test_a_denormal_bend_is_straight_not_an_overflow():
+    """A pressure of 1e-302 kPa bends by a denormal angle: the radius is inf (straight), with no
+    overflow warning (the suite turns warnings into errors; it exited 70 on numpy 1.26)."""
+    from dasper.model.states import shape_quantities
+
+    q = shape_quantities(np.array([1.0, 1.0]), np.array([1e-310, 0.0]), PAPER.L_mm)
+    assert np.all(np.isinf(q["bend_radius_mm"]))
+    assert np.all(q["tip_x_mm"] >= 0) and np.allclose(q["tip_z_mm"], PAPER.L_mm)
+    s = simulate(act(1.5, 1.0), [1.1665795231290236e-302]).states[0]
+    assert s.bend_angle_deg < 1e-290 and s.elongation_mm < 1e-290
+
+
 def test_invalid_states_are_flagged():
     base = act(0.6, 2.4)
     stiff = dataclasses.replace(RESINS["flexible-resin"], E_Pa=2e9)

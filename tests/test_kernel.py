@@ -45,6 +45,15 @@ def test_a_mesh_that_is_not_a_manifold_is_refused_by_the_kernel():
         kernel.from_arrays(v, f[:-1])  # one face missing: an open surface
 
 
+def test_a_read_only_array_makes_a_body():
+    """manifold3d 3.x refuses a read-only array (another body's arrays are views): the kernel
+    copies, so arrays from anywhere make a body."""
+    v, f = kernel.arrays(kernel.cube((1.0, 1.0, 1.0)))
+    v, f = v.copy(), f.copy()
+    v.flags.writeable = f.flags.writeable = False
+    assert kernel.is_valid(kernel.from_arrays(v, f))
+
+
 def test_union_of_overlapping_boxes():
     a = kernel.cube((2.0, 1.0, 1.0))
     b = kernel.cube((2.0, 1.0, 1.0)).translate((1.0, 0.0, 0.0))
