@@ -96,6 +96,13 @@ def from_arrays(verts_mm: np.ndarray, faces: np.ndarray) -> Manifold:
     return body
 
 
+def simplified(body: Manifold, tolerance_mm: float) -> Manifold:
+    """The body with edges shorter than the tolerance collapsed where that moves no surface by
+    more than it (manifold's simplify, 3.2 and later), on the body as one original mesh (so the
+    seams between a union's inputs may collapse too)."""
+    return body.as_original().simplify(tolerance_mm)
+
+
 def is_valid(body: Manifold) -> bool:
     """Whether the body (a lazy result included) evaluated without an error."""
     return bool(body.status() == manifold3d.Error.NoError)

@@ -602,7 +602,7 @@ def _float32_distinct(body: kernel.Manifold
             genus = body.genus()
             # as_original: simplify keeps the seams between the union's input meshes, and
             # the short edge lies on such a seam (measured: no collapse up to 1e-3 mm without)
-            body = body.as_original().simplify(FLOAT32_MERGE_MM)
+            body = kernel.simplified(body, FLOAT32_MERGE_MM)
             if not kernel.is_valid(body) or body.genus() != genus:
                 break
     raise LatticeBuildError(
