@@ -25,7 +25,8 @@ from dasper.model import corotational as cr
 from dasper.model.constants import DEFAULT_RESIN
 from dasper.model.coupon_pull import coupon_boundary
 from dasper.model.frame import lattice_mesh
-from dasper.model.stiffness import MM, resolve_material
+from dasper.model.stiffness import resolve_material
+from dasper.model.units import MM
 
 #: the issue's bar for an independent implementation over the whole stroke
 TOLERANCE = 0.02

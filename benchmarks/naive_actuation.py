@@ -19,7 +19,7 @@ from dasper.model.equilibrium import (
     check_pressures,
 )
 from dasper.model.geometry import Actuator
-from dasper.model.silicone import KPA_TO_MPA
+from dasper.model.units import KPA_TO_MPA
 
 # ---------------------------------------------------------------------------------------------
 # the naive alternative: fsolve on (bend radius, bend angle) from a fixed start

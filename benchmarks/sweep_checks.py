@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from dasper.cad.checks import FAIL, check_mesh
-from dasper.cad.export import export_lattice, load_mesh
+from dasper.cad.exchange import export_lattice, load_mesh
 from dasper.cad.lattice import build_lattice
 from dasper.model.constants import DEFAULT_TOLERANCE_MM, MIN_SILICONE_COVER_MM
 from dasper.model.geometry import Actuator

@@ -22,7 +22,6 @@ from numpy.typing import ArrayLike, NDArray
 from dasper.model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, Material, Silicone
 from dasper.model.geometry import Actuator
 from dasper.model.silicone import (
-    KPA_TO_MPA,
     SiliconeSection,
     resolve_silicone,
     section_energy_Nmm_per_mm,
@@ -34,6 +33,7 @@ from dasper.model.stiffness import (
     segment_compliance_m_per_N,
 )
 from dasper.model.strands import strand_area_mm2
+from dasper.model.units import KPA_TO_MPA
 
 if TYPE_CHECKING:
     from dasper.model.reduced_law import HalfLaw

@@ -21,8 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from dasper.model.constants import Limit, Material, Silicone
 from dasper.model.geometry import LatticeGeometry
 from dasper.model.stiffness import lattice_stiffness_N_per_m, resolve_material
-
-MM = 1e-3  # metres per millimetre
+from dasper.model.units import MM
 
 #: Region rules for the protocol stiffness ("the average gradient in the linear region",
 #: paper Sec. IV-A-1), the same as `dasper coupon --linear-region`: see `linear_region`.

@@ -18,7 +18,8 @@ import math
 import numpy as np
 from numpy.polynomial.legendre import leggauss
 
-from dasper.model.stiffness import MM, shear_coefficient
+from dasper.model.stiffness import shear_coefficient
+from dasper.model.units import MM
 
 #: redundant sets: which end loads at B are reactions of a fixed displacement
 BOUNDARY_CONDITIONS: dict[str, tuple[int, ...]] = {

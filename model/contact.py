@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 
 from dasper.model.corotational import FrameModel
 from dasper.model.frame import LatticeMesh
-from dasper.model.stiffness import MM
+from dasper.model.units import MM
 
 
 def _segment_distances(p0: NDArray, p1: NDArray, q0: NDArray, q1: NDArray) -> NDArray:

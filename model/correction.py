@@ -16,7 +16,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dasper.model.constants import LATTICE_SHAPE
-from dasper.model.stiffness import MM, energy_terms, shear_coefficient
+from dasper.model.stiffness import energy_terms, shear_coefficient
+from dasper.model.units import MM
 
 #: Gauss-Legendre points over the free part of a segment: the integrands are trigonometric
 #: polynomials times the smooth bulge profile; 48 points reproduce the plain closed form's

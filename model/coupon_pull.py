@@ -23,7 +23,8 @@ from dasper.model.constants import DEFAULT_RESIN, Material
 from dasper.model.contact import contact_tracker
 from dasper.model.corotational import Boundary, FrameModel, Path, no_values, solve_path
 from dasper.model.frame import LatticeMesh, lattice_mesh
-from dasper.model.stiffness import MM
+from dasper.model.geometry import layer_spacing_mm
+from dasper.model.units import MM
 
 #: plate conditions of the pulled end: "clamped" holds x and y (the paper's grips on a linear
 #: stage), "guided" leaves the plate free to slide sideways; the plate never rotates.
@@ -165,8 +166,7 @@ def coupon_test(
     targets_mm = [step_mm * (i + 1) for i in range(n_steps)]
     if stroke_mm - targets_mm[-1] > 1e-9 * stroke_mm:
         targets_mm.append(stroke_mm)
-    h_mm = 0.5 * math.pi * radius_mm * math.tan(math.radians(alpha_deg))
-    length_mm = layers * h_mm
+    length_mm = layers * layer_spacing_mm(radius_mm, alpha_deg)
     # increments of at most COUPON_MAX_INCREMENT of the lattice length (or the step); the
     # first is 2 % of it and grows by doubling while Newton finds it easy
     dmax_mm = max_increment_mm or min(step_mm, COUPON_MAX_INCREMENT * length_mm)

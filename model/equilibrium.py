@@ -16,7 +16,7 @@ from dasper.model.balance import (
     potential_N,
     relative_residual,
 )
-from dasper.model.silicone import KPA_TO_MPA
+from dasper.model.units import KPA_TO_MPA
 
 #: Newton stops when the relative residual (see `ActuationState.residual`) is below this;
 #: a state is `converged` only if it is; double precision reaches ~1e-15 on this problem.

@@ -23,7 +23,8 @@ from numpy.typing import NDArray
 
 from dasper.model.constants import DEFAULT_RESIN, Material
 from dasper.model.geometry import LatticeGeometry
-from dasper.model.stiffness import MM, energy_terms, resolve_material, shear_coefficient
+from dasper.model.stiffness import energy_terms, resolve_material, shear_coefficient
+from dasper.model.units import MM
 
 #: Elements per quarter-turn segment by default. docs/model.md (sec. 2) measures the chord error of
 #: one segment against the closed form: it is -0.42..-0.70 / N^2 over alpha 5..45 deg,

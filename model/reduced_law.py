@@ -24,6 +24,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dasper.model.constants import DEFAULT_RESIN
+from dasper.model.geometry import layer_spacing_mm
+from dasper.model.units import MM
 
 DATA_PATH = Path(__file__).with_name("data") / "reduced_law.json"
 
@@ -45,9 +47,15 @@ BOUNDARY_CASES = ("embedded", "coupon")
 REGENERATE = "python -m dasper.model.reduced_law --regenerate"
 
 
+def fill_scale_mm(R_mm: float, alpha_deg: ArrayLike) -> NDArray:
+    """(pi/2) R sin(alpha): the layer spacing measured across the strands, the diameter of a
+    fill of 1 (mm)."""
+    return 0.5 * math.pi * R_mm * np.sin(np.radians(alpha_deg))
+
+
 def fill_fraction(d_mm: ArrayLike, R_mm: float, alpha_deg: ArrayLike) -> NDArray:
     """u = d / ((pi/2) R sin(alpha)), the strand's share of the layer spacing."""
-    return np.asarray(d_mm, float) / (0.5 * math.pi * R_mm * np.sin(np.radians(alpha_deg)))
+    return np.asarray(d_mm, float) / fill_scale_mm(R_mm, alpha_deg)
 
 
 class LawRangeError(ValueError):
@@ -70,7 +78,7 @@ def law_range(quantity: str) -> tuple[float, float]:
 def law_diameter_range_mm(R_mm: float, alpha_deg: float) -> tuple[float, float]:
     """The strand diameters whose fill the table covers at radius R and angle alpha (mm)."""
     lo, hi = law_range("fill")
-    scale = 0.5 * math.pi * R_mm * math.sin(math.radians(alpha_deg))
+    scale = float(fill_scale_mm(R_mm, alpha_deg))
     return lo * scale, hi * scale
 
 
@@ -153,13 +161,12 @@ def frame_curve(
     from dasper.model.stiffness import resolve_material
 
     mat = resolve_material(material)
-    d_mm = float(fill * 0.5 * math.pi * R_mm * math.sin(math.radians(alpha_deg)))
+    d_mm = float(fill * fill_scale_mm(R_mm, alpha_deg))
     lam = np.asarray(stretches, float)
     layers = EMBEDDED_LAYERS if case == "embedded" else COUPON_LAYERS
     mesh = lattice_mesh(d_mm, d_mm, R_mm, alpha_deg, layers, elements)
     model = FrameModel.from_mesh(mesh, mat)
-    h_m = 0.5 * math.pi * R_mm * math.tan(math.radians(alpha_deg)) * 1e-3
-    L_m = layers * h_m
+    L_m = layers * layer_spacing_mm(R_mm, alpha_deg) * MM
     f = np.full(lam.shape, np.nan)
     surf = np.full(lam.shape, np.nan)
     conv = np.zeros(lam.shape, dtype=bool)

@@ -16,8 +16,6 @@ from numpy.typing import ArrayLike, NDArray
 from dasper.model.constants import DEFAULT_SILICONE, SILICONES, Silicone, by_name
 from dasper.model.geometry import Actuator
 
-KPA_TO_MPA = 1e-3  # MPa per kPa: the model's stress unit is N/mm^2
-
 
 def resolve_silicone(silicone: Silicone | str = DEFAULT_SILICONE) -> Silicone:
     """`silicone` itself, or the silicone of dasper.model.constants.SILICONES it names."""

@@ -25,8 +25,8 @@ from dasper.model.balance import (
 )
 from dasper.model.constants import MAX_PRESSURE_KPA, MIN_SIDE_STRETCH
 from dasper.model.geometry import Actuator
-from dasper.model.silicone import KPA_TO_MPA
 from dasper.model.strands import INVALID_RADIAL_STRAIN, MAX_RADIAL_STRAIN
+from dasper.model.units import KPA_TO_MPA
 
 
 def shape_quantities(a: NDArray, b: NDArray, L: float) -> dict[str, NDArray]:

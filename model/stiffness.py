@@ -16,8 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from dasper.model.constants import DEFAULT_RESIN, RESINS, Material, by_name
 from dasper.model.geometry import layer_spacing_mm, printable_diameter_range_mm
-
-MM = 1e-3  # metres per millimetre: the model works in SI, interfaces in mm
+from dasper.model.units import MM
 
 #: energy terms the closed form can include; "full" is the default
 TERMS = {

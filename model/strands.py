@@ -15,8 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dasper.model.constants import Limit
-
-KPA_TO_MPA = 1e-3
+from dasper.model.units import KPA_TO_MPA
 
 #: the paper's assumption 1 ("radial strain small") as a checked output: a state whose strands
 #: would grow the radius by more than this on either side is reported with a warning.

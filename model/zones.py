@@ -178,13 +178,8 @@ def _valid_path_values(state_at: Callable[[float], Any], ts: NDArray, sts: Seque
     for k in range(len(ts) - 1):
         if sts[k].valid == sts[k + 1].valid:
             continue
-        good, bad = (ts[k], ts[k + 1]) if sts[k].valid else (ts[k + 1], ts[k])
-        for _ in range(BISECTIONS):
-            mid = 0.5 * (good + bad)
-            if state_at(mid).valid:
-                good = mid
-            else:
-                bad = mid
+        good, _ = _bisect_validity(state_at, *((ts[k], ts[k + 1]) if sts[k].valid
+                                               else (ts[k + 1], ts[k])))
         vals.append(value_of(state_at(good)))
     return vals
 
@@ -198,14 +193,22 @@ def _just_beyond_reach(state_at: Callable[[float], Any], ts: NDArray, sts: Seque
         bad = [s for s in sts if not s.valid]
         return bad[0] if bad else None
     k = min(changes, key=lambda k: abs(ts[k] + ts[k + 1]))
-    good, bad_t = (ts[k], ts[k + 1]) if sts[k].valid else (ts[k + 1], ts[k])
+    _, bad_t = _bisect_validity(state_at, *((ts[k], ts[k + 1]) if sts[k].valid
+                                            else (ts[k + 1], ts[k])))
+    return state_at(bad_t)
+
+
+def _bisect_validity(state_at: Callable[[float], Any], good: float, bad: float
+                     ) -> tuple[float, float]:
+    """(valid, invalid) path parameters BISECTIONS halvings apart, from a valid `good` and an
+    invalid `bad`: where the states turn invalid."""
     for _ in range(BISECTIONS):
-        mid = 0.5 * (good + bad_t)
+        mid = 0.5 * (good + bad)
         if state_at(mid).valid:
             good = mid
         else:
-            bad_t = mid
-    return state_at(bad_t)
+            bad = mid
+    return good, bad
 
 
 def zone_reach_deg(forward: ForwardModel, pressure_kPa: float, length_mm: float,

@@ -9,7 +9,7 @@ import trimesh
 
 from dasper.cad import kernel
 from dasper.cad.checks import MESH_CHECKS, check_mesh, worst_status
-from dasper.cad.export import export_lattice, export_mesh, load_mesh
+from dasper.cad.exchange import export_lattice, export_mesh, load_mesh
 from dasper.cad.lattice import build_lattice
 from dasper.cad.mesh_queries import first_hits
 from dasper.cad.tessellation import circle_sides, straddle_scale

@@ -11,7 +11,7 @@ import trimesh
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from dasper.cad.export import export_lattice, load_mesh
+from dasper.cad.exchange import export_lattice, load_mesh
 from dasper.cad.lattice import (
     LATTICE_SHAPE,
     LatticeBuildError,

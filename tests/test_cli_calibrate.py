@@ -12,7 +12,7 @@ from click.testing import CliRunner
 
 from dasper.cad.checks import check_mesh
 from dasper.cad.coupon import GRIPS, coupon_expected_genus
-from dasper.cad.export import load_mesh
+from dasper.cad.exchange import load_mesh
 from dasper.calibration_io import read_calibration
 from dasper.cli import main
 from dasper.model.calibration import Coupon, LinearPredictor, uniaxial_nominal_stress_MPa
