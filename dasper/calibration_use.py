@@ -181,17 +181,17 @@ def actuation_bands(simulate: Callable[[Material, Silicone], Any], resin: Materi
                               C1_Pa=cal.C1_Pa if cal is not None and cal.silicone ==
                               silicone_key else None) if cal is not None else None
 
-    def predict(a: float, c: float) -> dict[str, float]:
+    def predict(a: float, c: float) -> dict[tuple[int, str], float]:
         res = simulate(dataclasses.replace(resin, E_Pa=resin.E_Pa * a),
                        dataclasses.replace(silicone, C1_Pa=silicone.C1_Pa * c))
-        return {f"{i}:{k}": fn(s) for i, s in enumerate(res.states)
+        return {(i, k): fn(s) for i, s in enumerate(res.states)
                 for k, fn in STATE_QUANTITIES.items()}
 
     corners = corner_band(predict, use)
     if corners is None:
         return None
-    n = 1 + max(int(k.split(":")[0]) for k in corners)
-    return [{k: list(corners[f"{i}:{k}"]) for k in STATE_QUANTITIES} for i in range(n)]
+    n = 1 + max(i for i, _ in corners)
+    return [{k: list(corners[i, k]) for k in STATE_QUANTITIES} for i in range(n)]
 
 
 def actuation_band_lines(pressures_kPa: list[float], bands: list[dict[str, list[float]]] | None,

@@ -11,9 +11,10 @@ import dataclasses
 import itertools
 import math
 import re
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol as TypingProtocol
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -126,6 +127,32 @@ class Region:
     slopes_N_per_m: tuple[float, ...]
 
 
+def region_increments(slopes_N_per_m: ArrayLike, region: str = "auto",
+                      tolerance: float = LINEAR_REGION_TOLERANCE.value) -> int:
+    """How many increments, from the first, the region rule takes (the rules: `linear_region`);
+    ValueError for a rule that is not one, or first-N past the curve's increments."""
+    check_region(region)
+    n = np.asarray(slopes_N_per_m, dtype=float).size
+    if region == "all":
+        return n
+    if region == "auto":
+        return linear_run_length(slopes_N_per_m, tolerance)
+    k = int(region.split("-")[1])
+    if k > n:
+        raise ValueError(f"region {region} needs {k} increments; the curve has {n}")
+    return k
+
+
+def region_how(region: str, increments: int, tolerance: float) -> str:
+    """In words, how the region rule chose its increments."""
+    if region == "all":
+        return "all increments"
+    if region == "auto":
+        return (f"auto: the longest run from the start whose increment slopes stay within "
+                f"{100 * tolerance:g} % of their mean")
+    return f"the first {increments} increment(s), as asked"
+
+
 def linear_run_length(slopes_N_per_m: ArrayLike,
                       tolerance: float = LINEAR_REGION_TOLERANCE.value) -> int:
     """Rule "auto": how many increments, from the first, make the longest run in which every
@@ -165,16 +192,34 @@ def linear_region(elongation_mm: ArrayLike, force_N: ArrayLike, region: str = "a
     if x.size < 2:
         raise ValueError("a curve needs at least one increment (two points)")
     slopes = np.diff(f) / (np.diff(x) * MM)
-    m = slopes.size
-    if region == "all":
-        k = m
-    elif region == "auto":
-        k = linear_run_length(slopes)
-    else:
-        k = int(region.split("-")[1])
-        if k > m:
-            raise ValueError(f"region {region} needs {k} increments; the curve has {m}")
+    k = region_increments(slopes, region)
     return Region(float(np.mean(slopes[:k])), 0, k - 1, tuple(float(v) for v in slopes))
+
+
+@dataclass(frozen=True)
+class ProtocolReading:
+    """A simulated pull read as the paper's protocol reads a measured one: the mean slope of
+    the linear region's increments (only converged increments count) and where that is."""
+
+    stiffness_N_per_m: float
+    increments: int
+    stroke_mm: tuple[float, float]
+    how: str
+
+
+def read_protocol(stroke_mm: ArrayLike, force_N: ArrayLike, converged: ArrayLike,
+                  region: str = "auto", tolerance: float = LINEAR_REGION_TOLERANCE.value
+                  ) -> ProtocolReading | None:
+    """The protocol stiffness of a simulated curve (points from stroke 0), None when no
+    increment converged."""
+    x = np.asarray(stroke_mm, dtype=float)
+    slopes = np.diff(np.asarray(force_N, dtype=float)) / (np.diff(x) * MM)
+    good = slopes[np.asarray(converged, dtype=bool)[1:]]
+    if good.size == 0:
+        return None
+    k = region_increments(good, region, tolerance)
+    return ProtocolReading(float(np.mean(good[:k])), k, (0.0, float(x[k])),
+                           region_how(region, k, tolerance))
 
 
 def protocol_stiffness_N_per_m(elongation_mm: ArrayLike, force_N: ArrayLike,
@@ -1025,11 +1070,16 @@ def stiffness_band(value: float, cal: Calibration | None, d_mm: float | None = N
     return Band(value, value * (1 - b), value * (1 + b), "N/m", note)
 
 
-def corner_band(predict: Callable[[float, float], Mapping[str, float]],
-                cal: Calibration | None) -> dict[str, tuple[float, float]] | None:
+#: what names a number in a band: a quantity, or (pressure index, quantity)
+BandKey = TypeVar("BandKey", bound=Hashable)
+
+
+def corner_band(predict: Callable[[float, float], Mapping[BandKey, float]],
+                cal: Calibration | None) -> dict[BandKey, tuple[float, float]] | None:
     """Band of any prediction over the calibration's corners.
 
-    `predict(resin_factor, C1_factor)` returns named numbers at the resin modulus and C1
+    `predict(resin_factor, C1_factor)` returns numbers by key (a name, or a tuple such as
+    (pressure index, quantity)) at the resin modulus and C1
     multiplied by those factors (1, 1 is the calibrated prediction). Each factor runs over
     1 -+ its band (1 when that material has no band); the band of each quantity is its min and
     max over the corners. None when the calibration carries no band at all.
@@ -1042,7 +1092,7 @@ def corner_band(predict: Callable[[float, float], Mapping[str, float]],
         return None
     rf = (1.0,) if rb is None else (1.0 - rb, 1.0 + rb)
     sf = (1.0,) if sb is None else (1.0 - sb, 1.0 + sb)
-    out: dict[str, list[float]] = {}
+    out: dict[BandKey, list[float]] = {}
     for a in rf:
         for c in sf:
             for k, v in predict(a, c).items():

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from dasper.model.constants import DEFAULT_RESIN, Limit, Material
-from dasper.model.geometry import LatticeGeometry
+from dasper.model.geometry import LatticeGeometry, segment_arc_mm
 from dasper.model.stiffness import lattice_stiffness, resolve_material
 
 if TYPE_CHECKING:  # dasper.model.solid loads nothing heavy either, but only the solid path needs it
@@ -90,8 +90,7 @@ def joint_fraction(geometry: LatticeGeometry) -> float:
     d = max(geometry.d1_mm, geometry.d2_mm)
     a = math.radians(geometry.alpha_deg)
     zone = d / math.sin(2 * a)  # both halves of a segment's two end zones together
-    arc = 0.5 * math.pi * geometry.radius_mm / math.cos(a)
-    return zone / arc
+    return zone / segment_arc_mm(geometry.radius_mm, geometry.alpha_deg)
 
 
 def density(geometry: LatticeGeometry) -> float:

@@ -25,6 +25,12 @@ def layer_spacing_mm(radius_mm: float, alpha_deg: float) -> float:
     return 0.5 * math.pi * radius_mm * math.tan(math.radians(alpha_deg))
 
 
+def segment_arc_mm(radius_mm: float, alpha_deg: float) -> float:
+    """Arc length of one strand between joint layers (a quarter turn of the helix),
+    (pi/2) R / cos(alpha): what a straightened strand spans per layer."""
+    return 0.5 * math.pi * radius_mm / math.cos(math.radians(alpha_deg))
+
+
 def alpha_for_length_deg(radius_mm: float, layers: int, length_mm: float) -> float:
     """Strand angle that makes `layers` segments span exactly `length_mm`."""
     return math.degrees(math.atan(length_mm / (layers * 0.5 * math.pi * radius_mm)))

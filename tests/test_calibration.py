@@ -206,16 +206,18 @@ def test_region_rules():
 
 
 def test_region_rule_matches_dasper_coupon():
-    """The model's rule and `dasper coupon --linear-region auto` read a curve alike."""
+    """A measured curve (linear_region) and a simulated one (read_protocol, what `dasper coupon`
+    reports) are read by the one rule alike."""
     from dasper.cli.cmd_coupon import DEFAULT_LINEARITY_TOL
-    from dasper.cli.cmd_coupon import linear_region as coupon_rule
+    from dasper.model.calibration import read_protocol
 
     x = PROTOCOL.elongations_mm
     for c in (20, 40, 60, 1e9):
         g = 0.02 * x * (1 + x / c)
-        slopes = list(np.diff(g) / 5e-3)
-        k, _ = coupon_rule(slopes, "auto", DEFAULT_LINEARITY_TOL)
-        assert linear_region(x, g, "auto").last + 1 == k
+        reading = read_protocol(x, g, np.ones(x.size, bool), "auto", DEFAULT_LINEARITY_TOL)
+        region = linear_region(x, g, "auto")
+        assert reading is not None and region.last + 1 == reading.increments
+        assert reading.stiffness_N_per_m == pytest.approx(region.stiffness_N_per_m, rel=1e-12)
 
 
 def test_silicone_law_is_the_free_uniaxial_one():

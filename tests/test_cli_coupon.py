@@ -11,7 +11,7 @@ from click.testing import CliRunner
 import dasper.model.corotational as cr
 import dasper.model.coupon_pull as cp
 from dasper.cli import main
-from dasper.cli.cmd_coupon import linear_region
+from dasper.model.calibration import read_protocol, region_increments
 from dasper.model.frame import lattice_frame
 from dasper.model.geometry import LatticeGeometry
 
@@ -63,11 +63,21 @@ def test_das_per_a_is_the_lattice_of_50_mm() -> None:
 
 def test_linear_region_rules() -> None:
     slopes = [10.0, 10.5, 11.0, 14.0, 20.0]
-    assert linear_region(slopes, "auto", 0.10)[0] == 3  # 14 is 25 % above the run's mean
-    assert linear_region(slopes, "auto", 0.01)[0] == 1  # at least the first increment
-    assert linear_region(slopes, "auto", 0.50)[0] == 4
-    assert linear_region(slopes, "all", 0.10)[0] == 5
-    assert linear_region(slopes, "first-2", 0.10)[0] == 2
+    assert region_increments(slopes, "auto", 0.10) == 3  # 14 is 25 % above the run's mean
+    assert region_increments(slopes, "auto", 0.01) == 1  # at least the first increment
+    assert region_increments(slopes, "auto", 0.50) == 4
+    assert region_increments(slopes, "all", 0.10) == 5
+    assert region_increments(slopes, "first-2", 0.10) == 2
+    with pytest.raises(ValueError, match="needs 6 increments"):
+        region_increments(slopes, "first-6")
+    # a simulated curve: only converged increments count, the region's stroke is read off it
+    stroke = [0.0, 1.0, 2.0, 3.0, 4.0]
+    force = [0.0, 0.010, 0.0205, 0.0315, 0.050]
+    reading = read_protocol(stroke, force, [True] * 5, "auto", 0.10)
+    assert reading is not None and reading.increments == 3
+    assert reading.stiffness_N_per_m == pytest.approx((10.0 + 10.5 + 11.0) / 3)
+    assert reading.stroke_mm == (0.0, 3.0)
+    assert read_protocol(stroke, force, [True, False, False, False, False]) is None
 
 
 def test_linear_region_option_changes_the_protocol_stiffness() -> None:

@@ -21,7 +21,7 @@ from dasper.cli.exits import reports_bad_input
 from dasper.cli.options import Quantity, lattice_geometry, resolve_resin
 from dasper.design_record import finite_json  # a diverged, flagged state's NaN -> null
 from dasper.errors import EXIT_CHECK_FAILED, InputError, user_parameters
-from dasper.model.calibration import LINEAR_REGION_TOLERANCE, linear_run_length
+from dasper.model.calibration import LINEAR_REGION_TOLERANCE, read_protocol
 from dasper.model.constants import DEFAULT_RESIN, RESINS
 from dasper.model.corotational import NonlinearFrameError
 from dasper.model.coupon_pull import (
@@ -29,7 +29,7 @@ from dasper.model.coupon_pull import (
     DEFAULT_COUPON_ELEMENTS,
     coupon_test,
 )
-from dasper.model.geometry import layer_spacing_mm
+from dasper.model.geometry import layer_spacing_mm, segment_arc_mm
 from dasper.model.progress import Step
 from dasper.model.stiffness import lattice_stiffness
 
@@ -49,34 +49,6 @@ OPTION_OF = {
 #: default tolerance of --linear-region auto: the slope of every increment in the region stays
 #: within this fraction of the region's mean slope
 DEFAULT_LINEARITY_TOL = LINEAR_REGION_TOLERANCE.value  # 0.10, the model's rule
-
-
-def linear_region(slopes: list[float], rule: str, tol: float) -> tuple[int, str]:
-    """How many increments, from the first, make the "linear region" of the paper's protocol.
-
-    auto: the longest run of increments from the start in which every increment's slope lies
-          within `tol` of the run's mean slope (at least the first increment). The curve of a
-          helix stiffens monotonically as it straightens, so its straightest part is the start;
-          a reader of the force-elongation plot calls a part linear while its slope changes by
-          less than about 10 %, which is the default tolerance.
-    all:  every increment (the secant over the whole stroke).
-    first-N: the first N increments.
-    """
-    n = len(slopes)
-    if rule == "all":
-        return n, "all increments"
-    m = re.fullmatch(r"first-(\d+)", rule)
-    if m:
-        k = int(m.group(1))
-        if not 1 <= k <= n:
-            raise InputError(f"--linear-region: first-N needs 1 <= N <= {n} increments "
-                             f"(got {rule!r})")
-        return k, f"the first {k} increment(s), as asked"
-    if rule != "auto":
-        raise InputError(f"--linear-region must be auto, all or first-N (got {rule!r})")
-    k = linear_run_length(slopes, tol)
-    return k, (f"auto: the longest run from the start whose increment slopes stay within "
-               f"{100 * tol:g} % of their mean")
 
 
 def coupon_result(curve, geo, mat, plate: str, rule: str, tol: float,
@@ -114,20 +86,17 @@ def coupon_result(curve, geo, mat, plate: str, rule: str, tol: float,
             geo.d1_mm, geo.d2_mm, geo.radius_mm, geo.alpha_deg, geo.layers, mat).stiffness_N_per_m),
         # every strand straight: beyond this stroke the strands themselves must stretch
         "straight_strand_stroke_mm": float(
-            geo.layers * 0.5 * math.pi * geo.radius_mm / math.cos(math.radians(geo.alpha_deg))
-            - curve.length_mm),
+            geo.layers * segment_arc_mm(geo.radius_mm, geo.alpha_deg) - curve.length_mm),
         "completed": curve.completed,
         "message": curve.message,
         "solve_time_s": seconds,
     }
-    # only converged increments enter the protocol stiffness
-    good = [s for s, r in zip(slopes, rows[1:], strict=True) if r["converged"]]
-    if good:
-        k, why = linear_region(good, rule, tol)
-        result["protocol_stiffness_N_per_m"] = float(np.mean(good[:k]))
+    reading = read_protocol(stroke, force, curve.converged, rule, tol)
+    if reading is not None:
+        result["protocol_stiffness_N_per_m"] = reading.stiffness_N_per_m
         result["linear_region"] = {"rule": rule, "tolerance": tol if rule == "auto" else None,
-                                   "increments": k, "stroke_mm": [0.0, float(stroke[k])],
-                                   "how": why}
+                                   "increments": reading.increments,
+                                   "stroke_mm": list(reading.stroke_mm), "how": reading.how}
     else:
         result["protocol_stiffness_N_per_m"] = None
         result["linear_region"] = None
