@@ -232,9 +232,9 @@ def design_section(design: Any) -> dict[str, Any]:
     resin_key = design.spec.get("materials", "resin")
     silicone_key = design.spec.get("materials", "silicone")
     section = calibration_section(cal, resin_key, silicone_key)
-    s = design.solved
     section["stiffness_band"] = stiffness_band_dict(
-        s["stiffness_N_per_m"], cal, resin_key, max(design.lattice.d1_mm, design.lattice.d2_mm))
+        design.solution.stiffness.stiffness_N_per_m, cal, resin_key,
+        max(design.lattice.d1_mm, design.lattice.d2_mm))
     if applies(cal, resin_key) and cal.diameter_offset_mm != 0.0:
         g = cad_geometry(design.lattice, cal, resin_key)
         section["cad_d_mm"] = [g.d1_mm, g.d2_mm]
@@ -245,7 +245,7 @@ def design_section(design: Any) -> dict[str, Any]:
         pressures = [st.pressure_kPa for st in design.actuation.states]
         bands = actuation_bands(
             lambda r, si: simulate(design.actuator, pressures, si, r,
-                                   stiffness_scale=tuple(s["stiffness_scale"])),
+                                   stiffness_scale=design.solution.stiffness_scale),
             design.resin, design.silicone, cal, resin_key, silicone_key)
         if bands is not None:
             section["states_band"] = [{"pressure_kPa": p, **b}

@@ -24,6 +24,7 @@ if TYPE_CHECKING:  # the stages' results; their modules load only where a stage 
     from dasper.model.calibration import Calibration
     from dasper.molds.mold import MoldParts
     from dasper.profile_solve import BodyActuation, ProfileSolution
+    from dasper.solve import Solution
 
 
 @dataclass
@@ -39,7 +40,8 @@ class Design:
     parts: tuple[str, ...]
     fidelity: str
     target: str
-    solved: dict[str, Any] = field(default_factory=dict)
+    solved: dict[str, Any] = field(default_factory=dict)  # report.json's form of `solution`
+    solution: Solution | None = None  # what the later stages read (typed, not the JSON)
     actuation: ActuationResult | BodyActuation | None = None  # BodyActuation: zones
     lattice_mesh: LatticeMesh | None = None
     mold: MoldParts | None = None
@@ -51,6 +53,10 @@ class Design:
     lattice_file: Path | None = None
     calibration: Calibration | None = None  # from [materials] calibration
     profile: ProfileSolution | None = None  # of a profile target ([target] profile)
+
+    def to_json(self) -> dict[str, Any]:
+        """report.json's object (`report_dict`): inputs, solved values, checks, timings."""
+        return report_dict(self)
 
 
 def versions() -> dict[str, str]:

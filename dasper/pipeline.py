@@ -153,8 +153,8 @@ def resolve(spec: Spec) -> Design:
     return Design(spec=spec, resin=solution.resin, silicone=solution.silicone,
                   actuator=solution.actuator, lattice=solution.lattice,
                   tolerance_mm=spec.get("printer", "tolerance_mm"), parts=parts,
-                  fidelity=fidelity, target=kind, solved=solved, notes=notes, profile=profile,
-                  calibration=solution.calibration)
+                  fidelity=fidelity, target=kind, solved=solved, solution=solution,
+                  notes=notes, profile=profile, calibration=solution.calibration)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -175,9 +175,10 @@ def stage_simulate(design: Design) -> None:
                                           design.spec.get("simulation", "pressures_kPa"))
         design.notes += actuation_notes(design.actuation)
         return
+    assert design.solution is not None  # resolve() sets it
     result = simulate(design.actuator, design.spec.get("simulation", "pressures_kPa"),
                       design.silicone, design.resin,
-                      stiffness_scale=tuple(design.solved["stiffness_scale"]),
+                      stiffness_scale=design.solution.stiffness_scale,
                       lattice_law=design.spec.get("simulation", "lattice_law"))
     design.actuation = result
     design.notes += actuation_notes(result)
