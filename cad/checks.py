@@ -457,8 +457,9 @@ def check_mesh(
 
     Parameters
     ----------
-    mesh : dasper.cad.mesh.TriangleMesh or trimesh.Trimesh
-        The part, vertices merged as a slicer would (dasper.cad.exchange.read_surface).
+    mesh : trimesh.Trimesh
+        The part, vertices merged as a slicer would and nothing else processed
+        (dasper.cad.exchange.read_surface, as_trimesh).
     material : str
         Key of dasper.model.constants.PRINT_RESINS (the lattice resins of RESINS and the mold's
         grey-resin): the resin it is printed in, whose rules the cup checks apply.

@@ -26,13 +26,15 @@ import zipfile
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
-from dasper.cad.mesh import TriangleMesh
 from dasper.model.constants import FORM3, PrinterLimits
+
+if TYPE_CHECKING:
+    import trimesh
 
 SUFFIXES = (".stl", ".3mf")
 
@@ -191,25 +193,34 @@ def read_mesh(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
     return merge_exact(tri)
 
 
-def read_surface(path: str | os.PathLike) -> TriangleMesh:
-    """The mesh of a file as a printer reads it (`read_mesh`), as the checks read it (a
-    dasper.cad.mesh.TriangleMesh: no trimesh import on the design path)."""
-    return TriangleMesh(*read_mesh(path))
-
-
-def stl_round_trip_surface(vertices: np.ndarray, faces: np.ndarray) -> TriangleMesh:
-    """A mesh as a printer reads its STL: float32 vertices, exactly equal positions merged."""
-    data = stl_bytes(vertices, faces)
-    return TriangleMesh(*merge_exact(_stl_triangles(Path("<in memory>"), data)))
-
-
-def load_mesh(path: str | os.PathLike):
-    """The mesh of a file as a printer reads it (`read_mesh`), as a trimesh.Trimesh (no
-    processing), for callers that want trimesh's tools."""
+def as_trimesh(vertices: np.ndarray, faces: np.ndarray) -> trimesh.Trimesh:
+    """A trimesh.Trimesh of these vertices (n, 3) mm and faces (m, 3), used as given: nothing
+    merged, dropped or reordered (trimesh's processing would merge vertices a slicer keeps
+    apart and hide the open edges between them); merge exactly equal positions first, as
+    `read_mesh` does."""
+    # imported here: trimesh costs ~0.4 s to import, which `dasper solve` and the design's
+    # stages before the checks need not pay
     import trimesh
 
-    vertices, faces = read_mesh(path)
-    return trimesh.Trimesh(vertices, faces, process=False)
+    return trimesh.Trimesh(np.asarray(vertices, dtype=np.float64).reshape(-1, 3),
+                           np.asarray(faces, dtype=np.int64).reshape(-1, 3),
+                           process=False, validate=False)
+
+
+def read_surface(path: str | os.PathLike) -> trimesh.Trimesh:
+    """The mesh of a file as a printer reads it (`read_mesh`), as the checks read it (a
+    trimesh.Trimesh, nothing processed)."""
+    return as_trimesh(*read_mesh(path))
+
+
+#: the same reader under the name its older callers use
+load_mesh = read_surface
+
+
+def stl_round_trip_surface(vertices: np.ndarray, faces: np.ndarray) -> trimesh.Trimesh:
+    """A mesh as a printer reads its STL: float32 vertices, exactly equal positions merged."""
+    data = stl_bytes(vertices, faces)
+    return as_trimesh(*merge_exact(_stl_triangles(Path("<in memory>"), data)))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -401,7 +412,7 @@ class PlatePart:
 
     name: str
     resin: str | None
-    mesh: TriangleMesh
+    mesh: trimesh.Trimesh
 
 
 #: millimetres per unit of a 3MF model's `unit` attribute (core specification)
@@ -502,7 +513,7 @@ def read_plate(path: str | os.PathLike) -> list[PlatePart]:
         if obj is not None and obj.get("pid") in materials:
             group, index = materials[obj.get("pid")], int(obj.get("pindex", "0") or 0)
             resin = group[index] if 0 <= index < len(group) else None
-        parts.append(PlatePart(name, resin, TriangleMesh(*merge_exact(tri))))
+        parts.append(PlatePart(name, resin, as_trimesh(*merge_exact(tri))))
     if not parts:
         raise MeshFileError(f"{path}: the 3MF model has no build items (nothing to print)")
     return parts

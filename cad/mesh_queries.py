@@ -25,14 +25,12 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from dasper.cad.mesh import TriangleMesh
-
 if TYPE_CHECKING:
     import trimesh
 
-#: what the checks read a mesh from: ours (dasper.cad.mesh, what the design reads back) or a trimesh
-#: (a user's file of another format); both have the attributes the checks use
-Mesh: TypeAlias = "TriangleMesh | trimesh.Trimesh"
+#: what the checks read a mesh from (dasper.cad.exchange.read_surface, as_trimesh); only its
+#: attributes are read here, so this module needs no trimesh import of its own
+Mesh: TypeAlias = "trimesh.Trimesh"
 
 
 def _cell_keys(ijk: np.ndarray) -> np.ndarray:

@@ -21,6 +21,9 @@ import numpy as np
 
 from dasper.cad.exchange import write_file_atomic
 
+# the same parts and the same rounding as report.md's
+from dasper.report import fmt_measured, fmt_number, printed_parts
+
 #: more triangles than this in one part are thinned for the view (the default lattice has
 #: some 40 000; the finest tolerance gives a few 100 000)
 MAX_VIEW_TRIANGLES = 120_000
@@ -104,7 +107,6 @@ def _encoded(vertices: np.ndarray, faces: np.ndarray) -> dict[str, Any]:
 def view_parts(design: Any) -> dict[str, Any]:
     """The viewer's data: every printed part (dasper.report.printed_parts) quantized, with
     its placement in each layout."""
-    from dasper.report import printed_parts
 
     parts = printed_parts(design)
     mold = design.mold
@@ -139,14 +141,6 @@ def _e(value: Any) -> str:
     return html.escape(str(value), quote=True)
 
 
-def _num(value: Any, digits: int = 4) -> str:
-    if value is None:
-        return "-"
-    if isinstance(value, float):
-        return f"{value:.{digits}g}"
-    return str(value)
-
-
 def _table(head: list[str], rows: list[list[str]], cls: str = "") -> str:
     """An HTML table; the cells are HTML already."""
     attr = f' class="{cls}"' if cls else ""
@@ -159,11 +153,11 @@ def _table(head: list[str], rows: list[list[str]], cls: str = "") -> str:
 def _solved(data: dict[str, Any]) -> str:
     s = data["solved"]
     k1, k2 = s["half_stiffness_N_per_m"]
-    rows = [["strand diameter side 1 (x &gt; 0), d1", f"{_num(s['d1_mm'])} mm"],
-            ["strand diameter side 2 (x &lt; 0), d2", f"{_num(s['d2_mm'])} mm"],
-            ["lattice stiffness, whole", f"{_num(s['stiffness_N_per_m'])} N/m"],
-            ["half stiffness, side 1 / side 2", f"{_num(k1)} / {_num(k2)} N/m"],
-            ["layers, strand angle", f"{s['layers']}, {_num(s['alpha_used_deg'])} deg"],
+    rows = [["strand diameter side 1 (x &gt; 0), d1", f"{fmt_number(s['d1_mm'])} mm"],
+            ["strand diameter side 2 (x &lt; 0), d2", f"{fmt_number(s['d2_mm'])} mm"],
+            ["lattice stiffness, whole", f"{fmt_number(s['stiffness_N_per_m'])} N/m"],
+            ["half stiffness, side 1 / side 2", f"{fmt_number(k1)} / {fmt_number(k2)} N/m"],
+            ["layers, strand angle", f"{s['layers']}, {fmt_number(s['alpha_used_deg'])} deg"],
             ["stiffness method", _e(s["stiffness_method"])]]
     return _table(["quantity", "value"], rows)
 
@@ -172,15 +166,14 @@ def _states(data: dict[str, Any]) -> str:
     rows = []
     for st in data["states"]:
         tip = st.get("tip_mm") or [None, None]
-        rows.append([_num(st["pressure_kPa"]), _num(st["bend_angle_deg"]),
-                     _num(st["elongation_mm"]), f"{_num(tip[0])}, {_num(tip[1])}",
+        rows.append([fmt_number(st["pressure_kPa"]), fmt_number(st["bend_angle_deg"]),
+                     fmt_number(st["elongation_mm"]), f"{fmt_number(tip[0])}, {fmt_number(tip[1])}",
                      _e(st.get("converged")), _e("; ".join(st.get("warnings", [])) or "-")])
     return _table(["pressure kPa", "bend deg", "elongation mm", "tip lateral, axial mm",
                    "converged", "warnings"], rows)
 
 
 def _checks(data: dict[str, Any]) -> str:
-    from dasper.report import fmt_measured  # the same rounding as report.md's table
 
     def shown(v: Any, unit: str) -> str:
         return _e(f"{fmt_measured(v, unit)} {unit if unit != '-' else ''}".strip())

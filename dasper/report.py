@@ -51,7 +51,8 @@ def plot_stiffness(design: Design, path: Path) -> None:
         ax.semilogy(dc, kc, color="tab:blue", ls="--", lw=1,
                     label="whole, joint-core corrected (band)")
     ax.axvspan(lo, hi, color="0.92", label=f"printable {lo:.2g}..{hi:.3g} mm")
-    k1, k2 = design.solved["half_stiffness_N_per_m"]
+    assert design.solution is not None
+    k1, k2 = design.solution.stiffness.half_stiffness_N_per_m
     ax.plot([g.d1_mm], [k1], "o", color="tab:red", label=f"side 1: d1 {g.d1_mm:.3g} mm, "
             f"{k1:.3g} N/m")
     ax.plot([g.d2_mm], [k2], "s", color="tab:purple", label=f"side 2: d2 {g.d2_mm:.3g} mm, "
@@ -207,8 +208,7 @@ def plate_advice(design: Design, plate_file: Path | None, parts: list[PrintPart]
     checked here as the written plate holds it (read back, as `dasper check` reads it; the
     posed part when its plate does not fit), and its rows join the design's checks."""
     from dasper.cad.checks import check_mesh, print_advice
-    from dasper.cad.exchange import read_plate
-    from dasper.cad.mesh import TriangleMesh
+    from dasper.cad.exchange import as_trimesh, read_plate
     from dasper.model.constants import DEFAULT_RESIN, print_resin_key
 
     on_plate = {p.name: p.mesh for p in read_plate(plate_file)} if plate_file else {}
@@ -222,7 +222,7 @@ def plate_advice(design: Design, plate_file: Path | None, parts: list[PrintPart]
             key = print_resin_key(part.resin) or DEFAULT_RESIN
             mesh = on_plate.get(part.name)
             if mesh is None:
-                mesh = TriangleMesh(part.posed(), part.faces)
+                mesh = as_trimesh(part.posed(), part.faces)
             results = check_mesh(mesh, material=key)
             design.checks += [{"part": part.name, **r.to_dict()} for r in results]
         out[part.name] = print_advice(part.name, results, key).to_dict()
@@ -268,7 +268,8 @@ def _file_resins(design: Design, plates: list[dict[str, Any]]) -> dict[str, str]
     return out
 
 
-def _fmt(v: Any, digits: int = 4) -> str:
+def fmt_number(v: Any, digits: int = 4) -> str:
+    """A table cell: "-" for none, a float to `digits` significant digits, else as is."""
     if v is None:
         return "-"
     if isinstance(v, float):
@@ -285,7 +286,7 @@ def fmt_measured(v: Any, unit: str) -> str:
     """4 significant digits; a magnitude below the unit's ROUNDING shows as 0."""
     if isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) < ROUNDING.get(unit, 0):
         return "0"
-    return _fmt(v)
+    return fmt_number(v)
 
 
 def _mold_table(m: dict[str, Any]) -> list[str]:
@@ -407,9 +408,9 @@ def invalid_line(invalid: list[dict[str, Any]]) -> str:
 def _diameters(d_mm: float, zones: list[tuple[str, float, float]], side: int) -> str:
     """A side's diameter, or a graded side's per zone (and its largest)."""
     if not zones:
-        return f"{_fmt(d_mm)} mm"
-    per_zone = ", ".join(f"{name} {_fmt(z[side - 1])}" for name, *z in zones)
-    return f"graded: {per_zone} mm (largest {_fmt(d_mm)} mm)"
+        return f"{fmt_number(d_mm)} mm"
+    per_zone = ", ".join(f"{name} {fmt_number(z[side - 1])}" for name, *z in zones)
+    return f"graded: {per_zone} mm (largest {fmt_number(d_mm)} mm)"
 
 
 def _state_warnings(design: Design, index: int, state: dict[str, Any]) -> str:
@@ -438,27 +439,28 @@ def markdown(design: Design, data: dict[str, Any]) -> str:
               "| quantity | value |", "|---|---|",
               f"| strand diameter side 1 (x > 0), d1 | {_diameters(s['d1_mm'], zones, 1)} |",
               f"| strand diameter side 2 (x < 0), d2 | {_diameters(s['d2_mm'], zones, 2)} |",
-              f"| lattice stiffness, whole{largest} | {_fmt(s['stiffness_N_per_m'])} N/m |",
-              f"| half stiffness, side 1 / side 2 | {_fmt(s['half_stiffness_N_per_m'][0])} / "
-              f"{_fmt(s['half_stiffness_N_per_m'][1])} N/m |",
-              f"| lattice radius R | {_fmt(g.radius_mm)} mm |",
+              f"| lattice stiffness, whole{largest} | {fmt_number(s['stiffness_N_per_m'])} N/m |",
+              f"| half stiffness, side 1 / side 2 | {fmt_number(s['half_stiffness_N_per_m'][0])} / "
+              f"{fmt_number(s['half_stiffness_N_per_m'][1])} N/m |",
+              f"| lattice radius R | {fmt_number(g.radius_mm)} mm |",
               f"| layers n | {g.layers} |",
               f"| strand angle: requested / used (n h = length) | "
-              f"{_fmt(s['alpha_requested_deg'])} / {_fmt(s['alpha_used_deg'])} deg |",
-              f"| layer spacing h, lattice length | {_fmt(g.layer_spacing_mm)} mm, "
-              f"{_fmt(g.length_mm)} mm |",
-              f"| slit between layers, h - d/cos(alpha) | {_fmt(s['slit_mm'])} mm |",
+              f"{fmt_number(s['alpha_requested_deg'])} / {fmt_number(s['alpha_used_deg'])} deg |",
+              f"| layer spacing h, lattice length | {fmt_number(g.layer_spacing_mm)} mm, "
+              f"{fmt_number(g.length_mm)} mm |",
+              f"| slit between layers, h - d/cos(alpha) | {fmt_number(s['slit_mm'])} mm |",
               f"| stiffness method | {s['stiffness_method']} |",
               f"| band: closed form / joint-core corrected (whole) | "
-              f"{_fmt(s['stiffness_band_N_per_m']['closed_form_N_per_m'])} / "
-              f"{_fmt(s['stiffness_band_N_per_m']['corrected_N_per_m'])} N/m |",
+              f"{fmt_number(s['stiffness_band_N_per_m']['closed_form_N_per_m'])} / "
+              f"{fmt_number(s['stiffness_band_N_per_m']['corrected_N_per_m'])} N/m |",
               f"| resin | {design.resin.name}, E {design.resin.E_Pa / 1e6:g} MPa, "
               f"nu {design.resin.poisson:g} |", ""]
     if "inverse" in s:
         inv = s["inverse"]
         lines += [f"Inverse design at {inv['pressure_kPa']:g} kPa: targets {inv['targets']}, "
-                  f"achieved bend {_fmt(inv['bend_angle_deg'])} deg, elongation "
-                  f"{_fmt(inv['elongation_mm'])} mm, relative residual {inv['residual']:.2e}.",
+                  f"achieved bend {fmt_number(inv['bend_angle_deg'])} deg, elongation "
+                  f"{fmt_number(inv['elongation_mm'])} mm, relative residual "
+                  f"{inv['residual']:.2e}.",
                   ""]
     if design.profile is not None:
         from dasper.profile_report import profile_markdown
@@ -472,9 +474,9 @@ def markdown(design: Design, data: dict[str, Any]) -> str:
         for i, st in enumerate(data["states"]):
             tip = st["tip_mm"]
             lines.append(
-                f"| {st['pressure_kPa']:g} | {_fmt(st['bend_angle_deg'])} | "
-                f"{_fmt(st['bend_radius_mm'])} | {_fmt(st['elongation_mm'])} | "
-                f"{_fmt(tip[0])}, {_fmt(tip[1])} | {_fmt(st['max_strain'])} | "
+                f"| {st['pressure_kPa']:g} | {fmt_number(st['bend_angle_deg'])} | "
+                f"{fmt_number(st['bend_radius_mm'])} | {fmt_number(st['elongation_mm'])} | "
+                f"{fmt_number(tip[0])}, {fmt_number(tip[1])} | {fmt_number(st['max_strain'])} | "
                 f"{st['converged']} | {st['residual']:.1e} | {_state_warnings(design, i, st)} |")
         lines.append("")
     lines += ["## Stiffness", "", "![stiffness](stiffness.png)", ""]

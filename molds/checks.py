@@ -82,10 +82,11 @@ def printed_parts(c: MoldContext) -> list[CheckResult]:
             f"{name}: watertight volume after STL round trip", _ok(ok), float(ok), 1.0, "-",
             "[guide] a printable solid is closed and outward-wound (checked on the file, "
             "as a printer reads it, not on the in-memory manifold)",
-            "is_watertight and is_volume (trimesh's definitions, dasper.cad.mesh) on the re-read "
-            "STL (1 = yes)", comparison=EQ))
+            "trimesh's is_watertight and is_volume on the re-read STL (1 = yes)",
+            comparison=EQ))
+        bodies = int(mesh.body_count)
         out.append(CheckResult(
-            f"{name}: one body", _ok(mesh.body_count == 1), mesh.body_count, 1, "bodies",
+            f"{name}: one body", _ok(bodies == 1), bodies, 1, "bodies",
             "[choice] each printed part is one piece",
             "connected components of the re-read STL", comparison=EQ))
         ext = np.ptp(np.asarray(part.bounding_box()).reshape(2, 3), axis=0)

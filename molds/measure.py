@@ -5,15 +5,18 @@ radii and lengths on sections, and the fit gaps of the collars and the pin (mm, 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from dasper.cad import kernel
 from dasper.cad.exchange import stl_round_trip_surface
-from dasper.cad.mesh import TriangleMesh
 from dasper.model.constants import MOLD
 from dasper.molds.mold import MoldParts
 from dasper.molds.primitives import M, box, cylinder, sides_for
+
+if TYPE_CHECKING:
+    import trimesh
 
 # ---------------------------------------------------------------------------------------------
 # Analytic volume, for checking the booleans
@@ -61,7 +64,7 @@ def analytic_casting_volume_mm3(parts: MoldParts) -> float:
 # Meshes
 
 
-def stl_round_trip(m: M) -> TriangleMesh:
+def stl_round_trip(m: M) -> trimesh.Trimesh:
     """The part as a printer reads its STL: float32 vertices, equal positions merged."""
     return stl_round_trip_surface(*kernel.arrays(m))
 

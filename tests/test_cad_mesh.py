@@ -1,27 +1,39 @@
-"""dasper.cad.mesh.TriangleMesh, the checks' own mesh (issue 12: no trimesh import on the design
-path), against trimesh: the same quantities, the same check results, on good and bad meshes."""
+"""The printability checks run on trimesh.Trimesh: the readers hand them the mesh as a printer
+reads it (exactly equal positions merged, nothing else merged, dropped or reordered), the rows
+follow trimesh's own quantities, the mold's topology predicates tell bad meshes apart on every
+supported trimesh, and importing the checks leaves trimesh unloaded until a mesh is made."""
 
 from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 import trimesh
 
 from dasper.cad.checks import check_mesh
-from dasper.cad.exchange import export_lattice, load_mesh, read_surface
+from dasper.cad.exchange import (
+    as_trimesh,
+    export_lattice,
+    merge_exact,
+    read_mesh,
+    read_surface,
+    stl_round_trip_surface,
+)
 from dasper.cad.lattice import build_lattice
-from dasper.cad.mesh import TriangleMesh
 from dasper.cad.mesh_queries import convex_hull_2d
+from dasper.model.constants import FORM3, PRINT_CHECKS
 from dasper.model.geometry import LatticeGeometry
-from tests.test_cad_checks import EXTRA_ROWS, TRIPS, _box
+from tests.test_cad_checks import _box
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
-def _ours(m: trimesh.Trimesh) -> TriangleMesh:
-    return TriangleMesh(m.vertices, m.faces)
-
-
-def _rows(results):
-    return [(r.name, r.status, r.value, r.limit, r.detail) for r in results]
+def _by_name(results):
+    return {r.name: r for r in results}
 
 
 @pytest.fixture(scope="module")
@@ -31,48 +43,73 @@ def lattice_file(tmp_path_factory):
     return export_lattice(tmp_path_factory.mktemp("m") / "l.stl", lm)
 
 
-def test_the_quantities_are_trimeshs(lattice_file):
-    theirs, ours = load_mesh(lattice_file), read_surface(lattice_file)
-    assert np.array_equal(ours.face_normals, theirs.face_normals)
-    assert np.allclose(ours.vertex_normals, theirs.vertex_normals, atol=1e-9)
-    assert np.array_equal(ours.center_mass, theirs.center_mass)
-    assert ours.volume == theirs.volume
-    assert np.allclose(ours.centroid, theirs.centroid, rtol=0, atol=1e-12)
-    assert np.array_equal(ours.bounds, theirs.bounds)
-    assert np.array_equal(np.sort(np.sort(ours.face_adjacency, axis=1), axis=0),
-                          np.sort(np.sort(theirs.face_adjacency, axis=1), axis=0))
-    assert len(ours.edges_unique) == len(theirs.edges_unique)
-    assert (ours.is_watertight, ours.is_winding_consistent, ours.is_volume, ours.body_count) \
-        == (theirs.is_watertight, theirs.is_winding_consistent, theirs.is_volume,
-            theirs.body_count)
+def test_the_reader_keeps_the_mesh_as_read(lattice_file):
+    mesh = read_surface(lattice_file)
+    vertices, faces = read_mesh(lattice_file)
+    assert isinstance(mesh, trimesh.Trimesh)
+    assert np.array_equal(mesh.vertices, vertices) and np.array_equal(mesh.faces, faces)
 
 
-def test_every_check_gives_the_same_row_on_either_mesh(lattice_file):
-    assert _rows(check_mesh(read_surface(lattice_file))) == _rows(
-        check_mesh(load_mesh(lattice_file)))
+def test_unmerged_corners_stay_unmerged():
+    # a box as a triangle soup: trimesh's default processing would merge its corners into a
+    # closed box; the checks must see the open soup a slicer would see without the merge
+    soup = _box().triangles.reshape(-1, 3)
+    faces = np.arange(len(soup)).reshape(-1, 3)
+    as_read = as_trimesh(soup, faces)
+    assert len(as_read.vertices) == len(soup) and np.array_equal(as_read.faces, faces)
+    assert _by_name(check_mesh(as_read, only=("watertight",)))["watertight"].status == "fail"
+    merged = as_trimesh(*merge_exact(soup[faces]))
+    assert _by_name(check_mesh(merged, only=("watertight",)))["watertight"].status == "pass"
 
 
-@pytest.mark.parametrize("name", sorted({*TRIPS, *EXTRA_ROWS}))
-def test_each_tripping_mesh_trips_ours_as_it_trips_trimesh(name):
-    make, status = {**TRIPS, **EXTRA_ROWS}[name]
-    mesh = make()
-    ours = {r.name: r for r in check_mesh(_ours(mesh), voxel_pitch_mm=0.25)}
-    theirs = {r.name: r for r in check_mesh(mesh, voxel_pitch_mm=0.25)}
-    assert ours[name].status == status
-    assert _rows(ours.values()) == _rows(theirs.values())
+def test_the_rows_follow_trimeshs_quantities(lattice_file):
+    mesh = read_surface(lattice_file)
+    r = _by_name(check_mesh(mesh))
+    assert r["build volume"].value in [float(e) for e in mesh.extents]
+    assert r["positive volume"].value == pytest.approx(mesh.volume, rel=1e-9)
+    # the down-facing area by trimesh's face normals and areas, the flat base left out
+    z = mesh.vertices[:, 2]
+    fn = mesh.face_normals
+    base = (fn[:, 2] < -0.999) & np.all(
+        z[mesh.faces] <= z.min() + PRINT_CHECKS.base_tolerance_mm.value, axis=1)
+    down = fn[:, 2] < -math.cos(math.radians(FORM3.overhang_min_angle_deg.value))
+    assert r["overhangs"].value == pytest.approx(float(mesh.area_faces[down & ~base].sum()),
+                                                 rel=1e-9)
+
+
+def test_standing_reads_trimeshs_centre_of_mass():
+    box = _box()  # 10 mm, corner at the origin
+    assert _by_name(check_mesh(box, only=("stands upright",)))["stands upright"].value \
+        == pytest.approx(5.0)
+    box.center_mass = [100.0, 5.0, 5.0]  # as if weighted far beyond its +x face
+    row = _by_name(check_mesh(box, only=("stands upright",)))["stands upright"]
+    assert row.status == "warn" and row.value == pytest.approx(-90.0)
 
 
 def test_open_flipped_and_two_body_meshes_are_told_apart():
+    # the predicates the mold's STL round trip reads (molds/checks.py)
     box = _box()
-    holed = TriangleMesh(box.vertices, box.faces[1:])
+    good = stl_round_trip_surface(box.vertices, box.faces)
+    assert (good.is_watertight, good.is_volume, good.body_count) == (True, True, 1)
+    holed = as_trimesh(box.vertices, box.faces[1:])
     assert not holed.is_watertight and not holed.is_volume
     flipped = box.faces.copy()
     flipped[0] = flipped[0, ::-1]
-    assert not TriangleMesh(box.vertices, flipped).is_winding_consistent
+    assert not as_trimesh(box.vertices, flipped).is_winding_consistent
     two = trimesh.util.concatenate([box, _box(at=(20.0, 0.0, 0.0))])
-    assert TriangleMesh(two.vertices, two.faces).body_count == 2 == two.body_count
-    inside_out = TriangleMesh(box.vertices, box.faces[:, ::-1])
+    assert as_trimesh(two.vertices, two.faces).body_count == 2
+    inside_out = as_trimesh(box.vertices, box.faces[:, ::-1])
     assert inside_out.volume == pytest.approx(-1000.0) and not inside_out.is_volume
+
+
+def test_importing_the_checks_loads_no_trimesh():
+    # trimesh costs ~0.4 s to import: the checks' modules take it only where a mesh is made
+    code = ("import sys\n"
+            "import dasper.cad.checks, dasper.cad.exchange, dasper.molds.checks\n"
+            "print('trimesh' in sys.modules)\n")
+    res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, check=True)
+    assert res.stdout.split() == ["False"]
 
 
 def test_the_hull_of_a_square_with_inner_and_edge_points():

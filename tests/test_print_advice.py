@@ -13,18 +13,19 @@ from pathlib import Path
 import manifold3d
 import numpy as np
 import pytest
+import trimesh
 from click.testing import CliRunner
 
 from dasper.cad.checks import COMPARISONS, check_mesh, format_results, print_advice
 from dasper.cad.exchange import (
     MeshFileError,
     PrintPart,
+    as_trimesh,
     pack_plate,
     read_plate,
     threemf_bytes,
     write_file_atomic,
 )
-from dasper.cad.mesh import TriangleMesh
 from dasper.cli import main
 from dasper.model.constants import MOLD, PRINT_RESINS, RESINS, SILICONES
 
@@ -33,18 +34,18 @@ def _run(*args):
     return CliRunner().invoke(main, [str(a) for a in args])
 
 
-def _mesh(m: manifold3d.Manifold) -> TriangleMesh:
+def _mesh(m: manifold3d.Manifold) -> trimesh.Trimesh:
     mesh = m.to_mesh64()
-    return TriangleMesh(np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts))
+    return as_trimesh(np.asarray(mesh.vert_properties)[:, :3], np.asarray(mesh.tri_verts))
 
 
-def _cup() -> TriangleMesh:
+def _cup() -> trimesh.Trimesh:
     """A 10 mm block with a 6 x 6 x 8 mm pocket open at the top."""
     return _mesh(manifold3d.Manifold.cube((10, 10, 10)) - manifold3d.Manifold.cube(
         (6.0, 6.0, 8.0)).translate((2, 2, 4)))
 
 
-def _hollow() -> TriangleMesh:
+def _hollow() -> trimesh.Trimesh:
     """A 10 mm block with a closed 4 mm cavity inside."""
     return _mesh(manifold3d.Manifold.cube((10, 10, 10)) - manifold3d.Manifold.cube(
         (4.0, 4.0, 4.0)).translate((3, 3, 3)))
