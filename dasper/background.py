@@ -27,6 +27,7 @@ import pickle
 import signal
 import struct
 import sys
+import threading
 import warnings
 from collections.abc import Callable
 from typing import Any
@@ -46,11 +47,28 @@ def parallel_possible() -> bool:
     return cpus > 1
 
 
-def _write_message(fd: int, obj: Any) -> None:
+def _message(obj: Any) -> bytes:
     data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
-    view = memoryview(_HEADER.pack(len(data)) + data)
+    return _HEADER.pack(len(data)) + data
+
+
+def _write_all(fd: int, message: bytes) -> None:
+    view = memoryview(message)
     while view:
         view = view[os.write(fd, view):]
+
+
+def _write_message(fd: int, obj: Any) -> None:
+    _write_all(fd, _message(obj))
+
+
+def _write_quietly(fd: int, message: bytes) -> None:
+    """`send`'s writer thread: a child that ended early closes the pipe (its error comes with
+    `result()`), and a closed descriptor means the parent cancelled it."""
+    try:
+        _write_all(fd, message)
+    except OSError:
+        pass
 
 
 def _read_exactly(fd: int, n: int) -> bytes:
@@ -96,6 +114,7 @@ class Background:
     def __init__(self, job: Callable[[Inbox], Any], parallel: bool | None = None) -> None:
         self._job = job
         self._sent: list[Any] = []
+        self._writers: list[threading.Thread] = []
         self.pid: int | None = None
         if not (parallel_possible() if parallel is None else parallel):
             return
@@ -135,14 +154,16 @@ class Background:
             os._exit(code)  # no atexit, no pytest teardown, no buffered output of the parent
 
     def send(self, obj: Any) -> None:
-        """Hand the child the next object its `inbox()` returns."""
+        """Hand the child the next object its `inbox()` returns. The parent goes on at once:
+        a thread writes it, since the child reads it only when it is ready for it (the meshes
+        are megabytes; a pipe holds 64 kB, so a plain write would wait for the child)."""
         if self.pid is None:
             self._sent.append(obj)
             return
-        try:
-            _write_message(self._to_child, obj)
-        except BrokenPipeError:  # the child ended early (its error comes with result())
-            pass
+        writer = threading.Thread(target=_write_quietly, args=(self._to_child, _message(obj)),
+                                  daemon=True)
+        writer.start()
+        self._writers.append(writer)
 
     def result(self) -> Any:
         """The job's return value; its exception is raised here."""
@@ -176,16 +197,20 @@ class Background:
         if self.pid is None:
             return
         pid, self.pid = self.pid, None
+        while True:
+            try:
+                os.waitpid(pid, 0)
+                break
+            except InterruptedError:
+                continue
+            except ChildProcessError:
+                break
+        # the child is gone, so a writer still blocked gets EPIPE and ends; only then are the
+        # descriptors closed (closed under a writer, the number could be another file's)
+        for writer in self._writers:
+            writer.join()
         for fd in (self._to_child, self._from_child):
             try:
                 os.close(fd)
             except OSError:
                 pass
-        while True:
-            try:
-                os.waitpid(pid, 0)
-                return
-            except InterruptedError:
-                continue
-            except ChildProcessError:
-                return

@@ -184,8 +184,7 @@ def write_plates(design: Design, work: Path) -> list[dict[str, Any]]:
                     f"{p.name}: {p.orientation}" for p in resin_parts), **meta}))
         else:
             design.notes.append(f"3MF: {name} not written: {plate.message}")
-        record["advice"] = plate_advice(design, work / name if plate.fits else None,
-                                        resin_parts)
+        record["advice"] = plate_advice(design, resin_parts)
         plates.append(record)
     return plates
 
@@ -199,19 +198,18 @@ def _results(rows: list[dict[str, Any]]) -> list[Any]:
     return [CheckResult(**{k: r[k] for k in keys if k in r}) for r in rows]
 
 
-def plate_advice(design: Design, plate_file: Path | None, parts: list[PrintPart]
-                 ) -> dict[str, dict[str, Any]]:
+def plate_advice(design: Design, parts: list[PrintPart]) -> dict[str, dict[str, Any]]:
     """How to print each part of a plate (dasper.cad.checks.print_advice), by part name: from the
     checks `dasper check` runs on the plate, part by part, against the part's resin's rules.
 
     The lattice's checks ran on its STL read back (stage 'checks'); every other part is
-    checked here as the written plate holds it (read back, as `dasper check` reads it; the
-    posed part when its plate does not fit), and its rows join the design's checks."""
+    checked here as posed for the plate, the mesh the plate's file holds (reading the file
+    back, as `dasper check` does, gives the same rows: the tests hold the two to each other;
+    it cost a third of a second per design), and its rows join the design's checks."""
     from dasper.cad.checks import check_mesh, print_advice
-    from dasper.cad.exchange import as_trimesh, read_plate
+    from dasper.cad.exchange import as_trimesh
     from dasper.model.constants import DEFAULT_RESIN, print_resin_key
 
-    on_plate = {p.name: p.mesh for p in read_plate(plate_file)} if plate_file else {}
     out = {}
     for part in parts:
         if part.name == "internal_structure":
@@ -220,10 +218,7 @@ def plate_advice(design: Design, plate_file: Path | None, parts: list[PrintPart]
                                 and c.get("name") != "slit between layers"])
         else:
             key = print_resin_key(part.resin) or DEFAULT_RESIN
-            mesh = on_plate.get(part.name)
-            if mesh is None:
-                mesh = as_trimesh(part.posed(), part.faces)
-            results = check_mesh(mesh, material=key)
+            results = check_mesh(as_trimesh(part.posed(), part.faces), material=key)
             design.checks += [{"part": part.name, **r.to_dict()} for r in results]
         out[part.name] = print_advice(part.name, results, key).to_dict()
     return out
