@@ -25,7 +25,7 @@ from dasper.model.constants import DEFAULT_TOLERANCE_MM, FORM3, Limit
 from dasper.model.geometry import Actuator, LatticeGeometry
 
 #: at a joint the crossing tubes' radii must differ by at least this, or their surfaces are
-#: near tangent (fabrication.md): closer than the printer resolves they print as one, with a
+#: near tangent: closer than the printer resolves they print as one, with a
 #: knife-edge crease. The uniform lattice keeps 0.15 r >= 0.045 mm there (the joint bulge).
 JOINT_RADIUS_GAP = Limit(FORM3.xy_resolution_mm.value, "mm",
                          f"FORM3.xy_resolution_mm {FORM3.xy_resolution_mm.source}")

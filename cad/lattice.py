@@ -1,8 +1,9 @@
 """The printable quad-helix: four helical tubes swept along their exact centrelines, fused at
 the joints and tied by end collars, unioned into one watertight manifold3d body.
 
-Geometry and conventions: ../shared/design/quad-helix.md sec. 2; shape choices (joint bulge,
-boundary taper, collars) in dasper.model.constants.LATTICE_SHAPE, argued in docs/geometry.md.
+Geometry and conventions: docs/model.md sec. 3.1; docs/geometry.md 'Construction'; shape
+choices (joint bulge, boundary taper, collars) in dasper.model.constants.LATTICE_SHAPE, argued
+in docs/geometry.md.
 """
 
 from __future__ import annotations
@@ -588,8 +589,8 @@ def _float32_distinct(body: kernel.Manifold
     """The body's vertices (float64 mm) and faces, with no two vertices equal in float32.
 
     An STL stores float32 and readers merge equal positions: two distinct vertices there
-    become a non-manifold edge after the round trip (fabrication.md). The union leaves such a
-    pair now and then where strands cross (d 1.25/1.75, 4 layers: 2 vertices 1e-7 mm apart);
+    become a non-manifold edge after the round trip. The union leaves such a pair now and
+    then where strands cross (d 1.25/1.75, 4 layers: 2 vertices 1e-7 mm apart);
     manifold's simplify collapses the edge between them and keeps the body manifold, moving
     no surface by more than FLOAT32_MERGE_MM. Only a body that needs it pays for it.
     """
@@ -633,8 +634,8 @@ def solid_surface(geometry: LatticeGeometry, mesh_size_mm: float,
     """The printed lattice's closed surface (end rings included), split to mesh_size_mm: what
     `dasper.model.solid.solid_stiffness_N_per_m` meshes (its `surface` argument).
 
-    refuse_unprintable is off: the reference must reach the whole design space of issue 7
-    (d up to 2.5 mm), beyond the printable range the CAD checks guard.
+    refuse_unprintable is off: the reference must reach the solid reference's design space
+    (docs/solid.md; d up to 2.5 mm), beyond the printable range the CAD checks guard.
     """
     lattice = build_lattice(geometry, tolerance_mm, end_rings=end_rings,
                             refuse_unprintable=False)

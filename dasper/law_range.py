@@ -17,20 +17,21 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class InputNames:
-    """What a refusal calls the inputs it points at: the CLI's options (`CLI_NAMES`) or the
-    spec's keys (`SPEC_NAMES`). `fixed_d_mm` names a bending target's fixed diameter (None:
-    the side's own name); `linear_law` is the setting that selects the linear lattice law."""
+    """What a refusal calls the inputs it points at: the fields of a Problem (the default,
+    `PROBLEM_NAMES`), the spec's keys (`SPEC_NAMES`) or the command line's options (the CLI
+    keeps its own). `fixed_d_mm` names a bending target's fixed diameter (None: the side's own
+    name); `linear_law` is the setting that selects the linear lattice law."""
 
-    alpha_deg: str = "--angle-deg"
-    L_mm: str = "--length-mm"
-    Ris_mm: str = "--radius-mm"
-    d1_mm: str = "--d1"
-    d2_mm: str = "--d2"
+    alpha_deg: str = "problem.geometry.alpha_deg"
+    L_mm: str = "problem.geometry.L_mm"
+    Ris_mm: str = "problem.geometry.Ris_mm"
+    d1_mm: str = "problem.target.d1_mm"
+    d2_mm: str = "problem.target.d2_mm"
     fixed_d_mm: str | None = None
-    linear_law: str = "--lattice-law linear"
+    linear_law: str = 'problem.lattice_law="linear"'
 
 
-CLI_NAMES = InputNames()
+PROBLEM_NAMES = InputNames()
 SPEC_NAMES = InputNames("[actuator].alpha_deg", "[actuator].L_mm", "[actuator].Ris_mm",
                         "[target].d1_mm", "[target].d2_mm", "[target].fixed_d_mm",
                         '[simulation].lattice_law = "linear"')
@@ -48,7 +49,7 @@ def law_alternative(names: InputNames, quantity: str, alternative: bool) -> str:
     return f"{names.linear_law} covers every strand fill"
 
 
-def law_angle_refusal(actuator: Actuator, names: InputNames = CLI_NAMES,
+def law_angle_refusal(actuator: Actuator, names: InputNames = PROBLEM_NAMES,
                       alternative: bool = True) -> InputError | None:
     """The refusal of an actuator whose lattice angle (as built) the reduced law does not
     cover, naming the angle's setting, the range, the value and what covers it; None inside."""
@@ -73,7 +74,7 @@ def _angle_text(requested: float | None, used: float, length_mm: float | None, l
 
 
 def law_fill_refusal(actuator: Actuator, sides: list[tuple[str, float]],
-                     names: InputNames = CLI_NAMES, alternative: bool = True
+                     names: InputNames = PROBLEM_NAMES, alternative: bool = True
                      ) -> InputError | None:
     """The refusal of the first strand (label, diameter the model sees) whose fill
     d / ((pi/2) R sin alpha) the reduced law does not cover at the actuator's lattice; None
@@ -95,7 +96,7 @@ def law_fill_refusal(actuator: Actuator, sides: list[tuple[str, float]],
     return None
 
 
-def law_refusal(exc: LawRangeError, actuator: Actuator | None, names: InputNames = CLI_NAMES,
+def law_refusal(exc: LawRangeError, actuator: Actuator | None, names: InputNames = PROBLEM_NAMES,
                 alternative: bool = True) -> InputError:
     """The model's LawRangeError as a refusal naming the input (`actuator`: the geometry the
     caller built, for the requested angle; the model may have cut a piece of it)."""

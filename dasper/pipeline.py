@@ -109,7 +109,7 @@ def resolve(spec: Spec) -> Design:
     fidelity = spec.get("simulation", "fidelity")
     materials = _materials(spec)
     profile = None
-    if kind == "profile":  # issue 15: a bend over pressure or a shape along the length
+    if kind == "profile":  # a bend over pressure or a shape along the length
         from dasper.profile_solve import resolve_spec_profile
 
         _, resin, silicone = resolve_materials(materials)

@@ -9,7 +9,7 @@ import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from dasper.model.constants import Material, Silicone
 from dasper.model.geometry import Actuator
@@ -18,6 +18,9 @@ from dasper.model.profile_forward import WEIGHT_PER_DEG, WEIGHT_PER_MM, ForwardM
 from dasper.model.zones import LengthProfile, design_centreline, design_zones
 from dasper.profile_plots import plot_pressure_profile
 from dasper.profile_spec import ProfileTarget, parse_profile_option, profile_target_of
+
+if TYPE_CHECKING:
+    from dasper.law_range import InputNames
 
 
 @dataclass(frozen=True)
@@ -143,12 +146,14 @@ def solve_profile(target: ProfileTarget, actuator: Actuator, silicone: Silicone 
 
 def solve_profile_option(text: str, actuator: Actuator, silicone: Silicone | str,
                          resin: Material | str, stiffer_side: int = 2,
-                         plot_path: Path | None = None) -> tuple[dict[str, Any], list[str]]:
-    """`dasper solve --profile 20:5,80:40`: the fit as a JSON-able dict and text lines.
+                         plot_path: Path | None = None, names: InputNames | None = None
+                         ) -> tuple[dict[str, Any], list[str]]:
+    """`dasper solve --profile 20:5,80:40`: the fit as a JSON-able dict and text lines
+    (`names`: what a refusal calls the geometry's inputs; the CLI passes its options).
 
     Raises ProfileUnreachable (a ValueError: exit 2) naming the points out of reach and the
     nearest reachable curve."""
-    from dasper.law_range import law_refusal
+    from dasper.law_range import PROBLEM_NAMES, law_refusal
     from dasper.model.reduced_law import LawRangeError
 
     target = ProfileTarget("pressure", points=parse_profile_option(text),
@@ -156,7 +161,7 @@ def solve_profile_option(text: str, actuator: Actuator, silicone: Silicone | str
     try:
         sol = solve_profile(target, actuator, silicone, resin)
     except LawRangeError as exc:  # named by the options; profiles have no other law
-        raise law_refusal(exc, actuator, alternative=False) from None
+        raise law_refusal(exc, actuator, names or PROBLEM_NAMES, alternative=False) from None
     fit = sol.pressure_fit()
     if plot_path is not None:
         plot_pressure_profile(fit, sol.forward, Path(plot_path))

@@ -94,7 +94,7 @@ RANGES: dict[str, Range] = {
     "stroke_mm": Range(0, _HEIGHT_MM, "mm", "pull of a coupon test (the paper: 30 mm); the "
                        "command also holds it to 5 x the lattice length", low_open=True),
     "profile_tolerance_deg": Range(0.001, 90, "deg", "how near a profile's bend must come to "
-                                   "its target (docs/model.md sec. 9.1)"),
+                                   "its target (docs/model.md sec. 10.1)"),
     "profile_tolerance_mm": Range(0.001, _HEIGHT_MM, "mm", "how near a profile's elongation or "
                                   "tip must come to its target"),
 }

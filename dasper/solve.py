@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 from dasper.errors import InputError, numerical, user_parameters
 from dasper.law_range import (
-    CLI_NAMES,
+    PROBLEM_NAMES,
     InputNames,
     law_alternative,
     law_angle_refusal,
@@ -79,6 +79,43 @@ class Target:
     bend_radius_mm, with elongation_mm or tip_mm (lateral, axial) for both diameters, else one
     fixed (d1_mm or d2_mm, at the actuator's when neither). diameters: d1_mm, d2_mm, with
     `cad_diameters` when they are drawn ones the printer thickens by the calibration's offset.
+
+    Parameters
+    ----------
+    kind : str
+        "stiffness", "half-stiffness", "bending" or "diameters".
+    stiffness_N_per_m : float, optional
+        Axial stiffness of the whole symmetric lattice, N/m (a stiffness target).
+    half_stiffness_N_per_m : (float, float), optional
+        Stiffness of side 1 (x > 0) and side 2 (x < 0), N/m (a half-stiffness target).
+    at_stroke_mm : float, optional
+        With a stiffness target: the coupon's secant stiffness at this pull, mm, instead of
+        the small-strain stiffness.
+    pressure_kPa : float, optional
+        Gauge pressure the bending target holds at, kPa.
+    bend_angle_deg : float, optional
+        Bend angle of the tip toward the stiffer side, deg.
+    bend_radius_mm : float, optional
+        Bend radius of the centreline, mm.
+    elongation_mm : float, optional
+        Centreline elongation, mm, with a bend angle or radius: both diameters are found.
+    tip_mm : (float, float), optional
+        Tip position (lateral, axial), mm: both diameters are found.
+    d1_mm : float, optional
+        Strand diameter of side 1 (x > 0), mm: a diameters target's, or a bending target's
+        fixed side.
+    d2_mm : float, optional
+        Strand diameter of side 2 (x < 0), mm, as d1_mm.
+    stiffer_side : int, default 2
+        The side a one-diameter bending target bends toward (1 or 2).
+    cad_diameters : bool, default False
+        A diameters target's d1_mm, d2_mm are drawn ones (the model adds the calibration's
+        as-printed offset).
+
+    Raises
+    ------
+    ValueError
+        An unknown kind, or a value the kind needs missing.
     """
 
     kind: str
@@ -112,7 +149,30 @@ class Materials:
     """The resin and silicone by name, the overrides of their constants (None: the table's) and
     a calibration file (None: uncalibrated). `override_source` says where an override came from
     in the material's record; `override_names` (modulus, Poisson ratio) and `calibration_name`
-    name the settings in error messages."""
+    name the settings in error messages.
+
+    Parameters
+    ----------
+    resin : str, default "flexible-resin"
+        The lattice's resin, a key of dasper.model.constants.RESINS.
+    silicone : str, default "ecoflex-00-35"
+        The body's silicone, a key of dasper.model.constants.SILICONES.
+    resin_E_MPa : float, optional
+        Override of the resin's Young's modulus, MPa.
+    resin_poisson : float, optional
+        Override of the resin's Poisson ratio, -.
+    silicone_C1_kPa : float, optional
+        Override of the silicone's neo-Hookean C1, kPa.
+    calibration_file : str, optional
+        A calibration file written by `dasper calibrate` (or dasper.calibrate).
+    override_source : str, default "user override"
+        Where an override came from, as the material's record states it.
+    override_names : (str, str), default ("materials.resin_E_MPa", "materials.resin_poisson")
+        What error messages call the modulus and Poisson ratio overrides (the CLI and the
+        spec set their own option and key names).
+    calibration_name : str, default "materials.calibration_file"
+        What error messages call the calibration file.
+    """
 
     resin: str = DEFAULT_RESIN
     silicone: str = DEFAULT_SILICONE
@@ -121,10 +181,8 @@ class Materials:
     silicone_C1_kPa: float | None = None
     calibration_file: str | None = None
     override_source: str = "user override"
-    override_names: tuple[str, str] = ("--E-mpa", "--poisson")
-    calibration_name: str = "--calibration"
-
-
+    override_names: tuple[str, str] = ("materials.resin_E_MPa", "materials.resin_poisson")
+    calibration_name: str = "materials.calibration_file"
 
 
 @dataclass(frozen=True)
@@ -132,8 +190,29 @@ class Problem:
     """One solve: the target, the lattice or actuator (its diameters placeholders the solve
     replaces, or the given ones of a diameters target), the materials, the stiffness method,
     the actuation model's lattice law and the pressures to simulate (none: no actuation).
-    `fidelity_name` names the method's setting in error messages ("--fidelity",
-    "[simulation].fidelity"), `names` the geometry's (CLI_NAMES or SPEC_NAMES)."""
+    `fidelity_name` names the method's setting in error messages and `names` the geometry's:
+    by default the Problem's own fields; the spec and the CLI set their key and option names.
+
+    Parameters
+    ----------
+    target : Target
+        What the diameters must give.
+    geometry : LatticeGeometry or Actuator
+        The lattice (a stiffness target) or the actuator (a bending target, or pressures to
+        simulate), mm and deg; its d1_mm, d2_mm are placeholders the solve replaces.
+    materials : Materials, default Materials()
+        Resin, silicone, their overrides and the calibration.
+    fidelity : str, default "closed-form"
+        Stiffness method: "closed-form", "corrected", "frame" or "solid".
+    lattice_law : str, default "reduced"
+        Half-lattice force law of the actuation model: "reduced" or "linear".
+    pressures_kPa : tuple of float, default ()
+        Gauge pressures to simulate, kPa (none: no actuation).
+    fidelity_name : str, default "problem.fidelity"
+        What error messages call the method's setting.
+    names : dasper.law_range.InputNames, default PROBLEM_NAMES
+        What error messages call the geometry's inputs.
+    """
 
     target: Target
     geometry: LatticeGeometry | Actuator
@@ -141,8 +220,8 @@ class Problem:
     fidelity: str = DEFAULT_FIDELITY
     lattice_law: str = DEFAULT_LATTICE_LAW
     pressures_kPa: tuple[float, ...] = ()
-    fidelity_name: str = "--fidelity"
-    names: InputNames = CLI_NAMES
+    fidelity_name: str = "problem.fidelity"
+    names: InputNames = PROBLEM_NAMES
 
 
 def resin_with_overrides(key: str, E_MPa: float | None = None, poisson: float | None = None,
@@ -335,7 +414,7 @@ def actuator_json(act: Actuator) -> dict[str, Any]:
 
 
 def state_json(state: Any) -> dict[str, Any]:
-    """One pressure's JSON object: the keys issue 3 fixes first, then the rest."""
+    """One pressure's JSON object: the keys with a fixed order first, then the rest."""
     d = state.to_dict()
     first = ("pressure_kPa", "bend_angle_deg", "bend_radius_mm", "elongation_mm", "tip_mm",
              "max_strain", "converged", "residual")

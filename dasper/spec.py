@@ -51,7 +51,7 @@ class Key:
 #: steps. The one default list (spec, design, report).
 DEFAULT_PRESSURES_KPA = PAPER_PRESSURES_KPA
 
-#: bending profiles (issue 15), each read whole by dasper.profile_spec (docs/model.md sec. 6)
+#: bending profiles, each read whole by dasper.profile_spec (docs/model.md sec. 10)
 PROFILE_KEYS: dict[str, Key] = {
     "profile": Key("raw", None, "kPa, deg", "Profile over pressure: [[pressure_kPa, "
                    "bend_angle_deg], ...] (a third entry: elongation_mm) or a list of tables "
@@ -320,7 +320,7 @@ def target_kind(spec: Spec) -> str:
     """Which target the spec gives: 'diameters', 'stiffness', 'half-stiffness', 'bending' or
     'profile'."""
     given = {k for k in spec.values["target"] if spec.is_given("target", k)}
-    if given & {"profile", "zones", "centreline_mm"}:  # issue 15
+    if given & {"profile", "zones", "centreline_mm"}:
         from dasper.profile_spec import TARGET_KEYS
 
         other = sorted(given - set(PROFILE_KEYS) - set(TARGET_KEYS))
@@ -519,7 +519,7 @@ def markdown() -> str:
         "",
         "## Bending profiles",
         "",
-        "A profile target (issue 15; docs/model.md sec. 6) replaces the single bend:",
+        "A profile target (docs/model.md sec. 10) replaces the single bend:",
         "- over pressure: `profile = [[20, 2.0], [80, 23.0]]` (pressure kPa, bend deg; a third",
         "  entry is the elongation, mm) or a list of tables `[[target.profile]]` with",
         "  `pressure_kPa`, `bend_angle_deg`, `elongation_mm`, `tip_mm`, `weight`. One design is",

@@ -1,5 +1,6 @@
-"""The forward model's balance on the cap (paper Sec. III-B/C, docs/model.md sec. 4, 6, 8): the
-constants of a batch of designs, each half's axial force, the residuals and their Jacobian.
+"""The forward model's balance on the cap (paper Sec. III-B/C, docs/model.md sec. 8, 9 (11 for
+the paper's model)): the constants of a batch of designs, each half's axial force, the
+residuals and their Jacobian.
 
 By default each half lattice follows the nonlinear frame's reduced law (model/reduced_law.py)
 at its own local stretch, and the strands carry the pressure's hoop load (model/strands.py);
@@ -40,10 +41,11 @@ if TYPE_CHECKING:
 
 #: how a half lattice's flexure carries force: "reduced" (the nonlinear frame's embedded law,
 #: model/reduced_law.py, the default: the linear spring is outside its range at working
-#: stretch, docs/model.md sec. 8) or "linear" (the small-strain Castigliano spring, the paper's)
+#: stretch, docs/model.md sec. 1 and 7) or "linear" (the small-strain Castigliano spring, the
+#: paper's)
 LATTICE_LAWS = ("reduced", "linear")
 DEFAULT_LATTICE_LAW = "reduced"
-#: the pressure's load on the strands (docs/model.md sec. 6): "full" (hoop tension, its axial
+#: the pressure's load on the strands (docs/model.md sec. 8): "full" (hoop tension, its axial
 #: pull and the strands' stretch), "inextensible" (tension and pull, no stretch) or "none"
 #: (the paper's model). Not a user option: "full" is the physics; the others exist to measure
 #: what each effect contributes (benchmarks/effect_contributions.py).
@@ -260,7 +262,7 @@ STRAND_FIXED_POINT = 4
 def _strand_core(strand_model: str, lam: NDArray, P_kPa: NDArray, EA_N: NDArray, ri: float,
                  R: float, alpha_deg: float, with_slope: bool = False) -> dict[str, NDArray]:
     """Tension, stretch, held radius and axial pull of the strands (arrays broadcast), and
-    d(pull)/d(lambda) if asked. docs/model.md sec. 6.
+    d(pull)/d(lambda) if asked. docs/model.md sec. 8.
 
     With u = tan(alpha') = lambda tan(alpha) / lambda_theta the hoop balance reads
     T = c lambda t sqrt(1 + u^2), c = pi p ri R / 2, t = tan(alpha), and the pull
@@ -323,7 +325,7 @@ def _strand_state(m: ActuationModel, side: int, lam: NDArray, P: NDArray) -> dic
 
 def half_terms(m: ActuationModel, side: int, lam: NDArray, P_kPa: NDArray) -> dict[str, NDArray]:
     """Axial force of half `side` (1 or 2) per its local stretch `lam` (flat designs first,
-    then any axes), with the strands' state there (docs/model.md sec. 6 and 8).
+    then any axes), with the strands' state there (docs/model.md sec. 8 and 9.1).
 
     The half pulls on the cap with its flexure law at lambda plus the strands' axial pull,
     the axial component of their hoop tension on the radius they hold:

@@ -1,10 +1,9 @@
 """Every number the pipeline rests on that is not a user input: printer limits, design-rule
 limits, material data and the paper's default geometry, each with its source tag.
 
-Source tags (from ../shared/design/fabrication.md): [paper] the DAS-PER paper; [vendor] a
-manufacturer's published figure; [guide] a design guide restating the vendor; [measured] measured
-here with the installed libraries; [unverified] commonly quoted, source not at hand; [choice] a
-project decision, argued in docs/.
+Source tags: [paper] the DAS-PER paper; [vendor] a manufacturer's published figure; [guide] a
+design guide restating the vendor; [measured] measured here with the installed libraries;
+[unverified] commonly quoted, source not at hand; [choice] a project decision, argued in docs/.
 """
 
 from __future__ import annotations
@@ -27,7 +26,7 @@ class Limit:
 
 @dataclass(frozen=True)
 class PrinterLimits:
-    """Formlabs Form 3 (SLA) and the Formlabs design rules, as restated in fabrication.md."""
+    """Formlabs Form 3 (SLA) and the Formlabs design rules."""
 
     name: str = "Formlabs Form 3"
     build_x_mm: Limit = Limit(145.0, "mm", "[guide] Form 3 build volume 145 x 145 x 185 mm")
@@ -232,7 +231,7 @@ class LatticeShape:
 
     joint_bulge: Limit = Limit(
         0.15, "x r", "[choice] right-handed strands swell by 15 % at joints so crossing tubes "
-        "of equal radius are never tangent (fabrication.md: tangent surfaces break tools)"
+        "of equal radius are never tangent (tangent surfaces break tools)"
     )
     joint_bulge_half_length: Limit = Limit(
         4.0, "x r", "[choice] arc length over which the joint bulge fades (cos^2 window)"
@@ -258,7 +257,7 @@ class LatticeShape:
 LATTICE_SHAPE = LatticeShape()
 
 
-# ---- casting mold (molds/, issue 5) ---------------------------------------------------------
+# ---- casting mold (molds/) ------------------------------------------------------------------
 @dataclass(frozen=True)
 class MoldRules:
     """The casting mold: walls, fits, spout and vents for two rigid SLA halves and a center pin,
@@ -267,7 +266,7 @@ class MoldRules:
 
     resin: str = "Formlabs Grey Resin (Standard, rigid)"
     resin_source: str = (
-        "[choice] any rigid Formlabs resin; fabrication.md: its stiffness does not enter the model"
+        "[choice] any rigid Formlabs resin; its stiffness does not enter the model"
     )
     wall_mm: Limit = Limit(
         5.0, "mm", "[choice] radial wall outside the cavity: holds the keys (3 mm) with 1 mm "

@@ -24,7 +24,7 @@ FrameState: lam, converged, residual, iterations, positions_m, rotations, reacti
     tangent (d reaction / d lam at the state), element axial force and strain fields.
 element_forces(model, positions_m, rotations) -> (ne, 12) global element end forces.
 
-Formulation (docs/model.md sec. 5): the consistent corotational element of Crisfield (1990)
+Formulation (docs/model.md sec. 6.1): the consistent corotational element of Crisfield (1990)
 in the form of Battini and Pacoste (2002): a corotated frame follows the chord and the mean
 of the nodal triads; the local deformations (elongation, the two nodal rotation vectors
 relative to that frame) drive the linear Timoshenko element of model/frame.py, whose 12x12

@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -107,6 +108,22 @@ class CouponCurve:
         if i == 0:
             return float(s[0])
         return float(s[i - 1] + (s[i] - s[i - 1]) * (strain - e[i - 1]) / (e[i] - e[i - 1]))
+
+    def to_json(self) -> dict[str, Any]:
+        """Every field but the solver's `path` as JSON values: arrays as lists, nan and inf
+        as None (JSON has no such numbers; `contact_stroke_mm` None: the strands never
+        touch)."""
+
+        def plain(value: Any) -> Any:
+            if isinstance(value, np.ndarray):
+                return [plain(v) for v in value.tolist()]
+            if isinstance(value, np.generic):
+                value = value.item()
+            if isinstance(value, float) and not math.isfinite(value):
+                return None
+            return value
+
+        return {f.name: plain(getattr(self, f.name)) for f in fields(self) if f.name != "path"}
 
 
 #: largest increment of a coupon pull, as a fraction of the lattice length. The elastic path

@@ -1,5 +1,5 @@
 """The equilibrium of the balance (model/balance.py) at a list of pressures: damped Newton,
-continued from P = 0 with a tangent predictor, a failed step halved (docs/model.md sec. 4.9).
+continued from P = 0 with a tangent predictor, a failed step halved (docs/model.md sec. 9.2).
 
 Every state carries its relative residual; `converged` means it is below RESIDUAL_TOL.
 """

@@ -40,7 +40,7 @@ class MethodNotApplicable(ValueError):
 
 
 #: The design basis unless asked otherwise: the paper's model class, until prints say otherwise
-#: (../shared/design/quad-helix.md sec. 4); the finer ones are reported beside it as a band.
+#: (docs/model.md sec. 5); the finer ones are reported beside it as a band.
 DEFAULT_FIDELITY = "closed-form"
 
 #: What the solid reference found of the corrected closed form's per-segment compliance, by the

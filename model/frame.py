@@ -5,7 +5,7 @@ Straight two-node, 12-DOF shear-flexible beam elements (Przemieniecki, *Theory o
 Structural Analysis*, sec. 5.6) are laid as chords on the helical centrelines; the element
 stiffness is exact for a straight prismatic beam, so the only discretization error is the chord
 approximation of the curve, which falls as O(1/N^2) in the elements per segment N
-(docs/model.md (sec. 2) measures it). Assembly is vectorized (one einsum over all elements, one COO
+(docs/model.md (sec. 4) measures it). Assembly is vectorized (one einsum over all elements, one COO
 matrix); the plate and the clamps are imposed by a sparse master-slave transformation, and the
 solve is Jacobi-scaled, checked by its residual and by a 1-norm condition estimate.
 """
@@ -26,8 +26,8 @@ from dasper.model.geometry import LatticeGeometry
 from dasper.model.stiffness import energy_terms, resolve_material, shear_coefficient
 from dasper.model.units import MM
 
-#: Elements per quarter-turn segment by default. docs/model.md (sec. 2) measures the chord error of
-#: one segment against the closed form: it is -0.42..-0.70 / N^2 over alpha 5..45 deg,
+#: Elements per quarter-turn segment by default. docs/model.md (sec. 4.2) measures the chord error
+#: of one segment against the closed form: it is -0.42..-0.70 / N^2 over alpha 5..45 deg,
 #: R 3..10 mm, d 0.5..2.5 mm (the chords make the segment stiffer), so N = 16 gives at most
 #: 0.28 %, leaving the 1 % check most of its margin for the model differences it is
 #: meant to find; `richardson_stiffness` removes the O(1/N^2) term when more is needed.
@@ -37,12 +37,12 @@ DEFAULT_ELEMENTS_PER_SEGMENT = 16
 #: imposing inextensibility as a constraint: the axial compliance left over is 1e-3 of an axial
 #: term that is itself O((d/R)^2) of the bending term (at most 7.5 % of the total in the
 #: tested range), far below the chord error, while the Jacobi-scaled condition number grows
-#: by the same factor (docs/model.md (sec. 2), conditioning).
+#: by the same factor (docs/model.md (sec. 4.4), conditioning).
 RIGID_AXIAL_FACTOR = 1.0e3
 
 #: The solve is called reliable when the relative residual of the Jacobi-scaled reduced system
 #: is below MAX_RESIDUAL and cond_1(K_scaled) * machine epsilon, the forward-error bound of a
-#: backward-stable solve, is below MAX_ERROR_BOUND. In docs/model.md (sec. 2)'s conditioning table
+#: backward-stable solve, is below MAX_ERROR_BOUND. In docs/model.md (sec. 4.4)'s conditioning table
 #: the stiffness of every solve passing both checks is right to better than 1e-5 relative, and
 #: the flag trips before the error reaches 1e-4.
 MAX_RESIDUAL = 1.0e-6
@@ -599,7 +599,7 @@ def lattice_frame(
 def richardson_stiffness(k_coarse: float, k_fine: float, refinement: float = 2.0) -> float:
     """Remove the O(1/N^2) chord error from two frame stiffnesses at N and refinement * N.
 
-    The chord error of the compliance is c / N^2 to leading order (docs/model.md (sec. 2)), so
+    The chord error of the compliance is c / N^2 to leading order (docs/model.md (sec. 4.2)), so
 
     .. math:: C_\\infty \\approx (r^2 C_{rN} - C_N) / (r^2 - 1), \\quad K = 1 / C
     """

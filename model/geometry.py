@@ -1,5 +1,6 @@
 """Parameters of the quad-helix lattice and of the actuator, as frozen dataclasses that check
-themselves, and the helix relations every module shares (../shared/design/quad-helix.md sec. 2).
+themselves, and the helix relations every module shares (docs/model.md sec. 3.1; docs/geometry.md
+'Construction').
 """
 
 from __future__ import annotations
@@ -72,6 +73,24 @@ class LatticeGeometry:
     """The quad-helix lattice: four strands on radius R at strand angle alpha, n layer gaps.
 
     Side 1 (x > 0) has strand diameter d1_mm, side 2 (x < 0) d2_mm.
+
+    Parameters
+    ----------
+    radius_mm : float, default 7.5
+        Radius R of the strands' centrelines, mm (> d/2).
+    alpha_deg : float, default 15
+        Strand angle to the horizontal, deg (0 < alpha < 90).
+    layers : int, default 16
+        Layer gaps n in series (1..MAX_LAYERS); the length is n h, h = (pi/2) R tan(alpha).
+    d1_mm : float, default 1.5
+        Strand diameter of side 1 (x > 0), mm (> 0).
+    d2_mm : float, default 2.0
+        Strand diameter of side 2 (x < 0), mm (> 0).
+
+    Raises
+    ------
+    ValueError
+        A value outside its rule, named ("d1_mm must be > 0 (got -1)").
     """
 
     radius_mm: float = PAPER.Ris_mm
@@ -132,6 +151,33 @@ class Actuator:
     The lattice sits on radius Ris_mm and spans the body length L_mm with a whole number of
     layers; `alpha_deg` is the requested strand angle, `lattice` uses the angle that makes the
     rounded layer count span L exactly (the report states both).
+
+    Parameters
+    ----------
+    Ris_mm : float, default 7.5
+        Radius of the embedded lattice, mm.
+    tis_mm : float, default 2.0
+        Thickness of the silicone tube the lattice displaces, mm (paper assumption 5;
+        Ris_mm +- tis_mm/2 inside ri_mm..ro_mm).
+    alpha_deg : float, default 15
+        Requested strand angle to the horizontal, deg (0 < alpha < 90).
+    L_mm : float, default 50
+        Body length, mm.
+    ri_mm : float, default 4.5
+        Inner radius of the silicone body (the air cavity), mm.
+    ro_mm : float, default 10
+        Outer radius of the body, mm (> ri_mm).
+    d1_mm : float, default 1.5
+        Strand diameter of side 1 (x > 0), mm (DAS-PER A 1.5, DAS-PER B 1.0).
+    d2_mm : float, default 2.0
+        Strand diameter of side 2 (x < 0), mm.
+    cap_mm : float, default 3.0
+        Thickness of the distal cap, mm (< L_mm).
+
+    Raises
+    ------
+    ValueError
+        A value outside its rule, named ("ro_mm must exceed ri_mm (got 4 <= 4.5)").
     """
 
     Ris_mm: float = PAPER.Ris_mm

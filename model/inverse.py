@@ -1,4 +1,4 @@
-"""Inverse design of the strand diameters from bending targets (docs/model.md sec. 4.7), on the
+"""Inverse design of the strand diameters from bending targets (docs/model.md sec. 9.5), on the
 forward model of model/actuation.py: a grid bracket then Brent for one free diameter, the
 nearest grid point then bounded least squares for two.
 """

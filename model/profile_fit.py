@@ -1,8 +1,8 @@
 """A bending profile over pressure: one design (d1, d2) fitted by least squares to several
 (pressure, bend) points, optionally with an elongation or a tip position at each.
 
-The model is reached through dasper.model.profile_forward.ForwardModel only; docs/model.md sec. 9.1
-states the fit and why it always returns a physically valid design.
+The model is reached through dasper.model.profile_forward.ForwardModel only; docs/model.md
+sec. 10.1 states the fit and why it always returns a physically valid design.
 """
 
 from __future__ import annotations

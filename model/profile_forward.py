@@ -4,7 +4,7 @@ diameter range, the pressure check, the tolerances and least-squares weights, th
 
 Both reach the single-segment actuation model only through `ForwardModel`, which calls the
 public `dasper.model.actuation.simulate` (whatever law it uses by default) and reads the public
-fields of its states. docs/model.md sec. 9 states the profiles and their assumptions.
+fields of its states. docs/model.md sec. 10 states the profiles and their assumptions.
 """
 
 from __future__ import annotations

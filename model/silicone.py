@@ -1,7 +1,7 @@
 """The silicone body as an incompressible neo-Hookean solid held at lambda_theta = 1 by the lattice:
 its axial stress, and the force and moment its cross-section carries under a linear stretch field.
 
-Units inside this module: mm, N, MPa (= N/mm^2). docs/model.md (sec. 4) derives every formula.
+Units inside this module: mm, N, MPa (= N/mm^2). docs/model.md (sec. 2) derives every formula.
 """
 
 from __future__ import annotations

@@ -177,7 +177,7 @@ class _PeakRSS:
 def _weld(vertices: NDArray, faces: NDArray, tol: float) -> tuple[NDArray, NDArray]:
     """Merge coincident vertices and drop faces that collapse.
 
-    manifold keeps geometrically coincident vertices topologically distinct (fabrication.md);
+    manifold keeps geometrically coincident vertices topologically distinct;
     TetGen sees them as duplicate points of a piecewise-linear complex and refuses or slivers.
     """
     key = np.round(vertices / tol).astype(np.int64)
@@ -214,7 +214,7 @@ def tet_mesh(
     Raises
     ------
     SolidMeshError
-        TetGen failed (typically self-intersecting or tangent input faces: fabrication.md notes
+        TetGen failed (typically self-intersecting or tangent input faces, such as
         tangent joint spheres), or returned an empty or inverted mesh.
     """
     import tetgen

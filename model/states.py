@@ -3,7 +3,7 @@ make a state physically invalid, and the state and sweep records simulate return
 
 A state is valid when it carries no warning but a caution (`StateWarning.invalid` False): a
 caution is a mild step past an assumption, an invalid state is one far outside what the model
-describes (docs/model.md sec. 6, sec. 8.3).
+describes (docs/model.md sec. 8, sec. 9.4).
 """
 
 from __future__ import annotations
@@ -133,7 +133,7 @@ class StateWarning:
     where: str = ""
 
 
-#: the reason a state's strands past INVALID_RADIAL_STRAIN make it invalid (docs/model.md sec. 6)
+#: the reason a state's strands past INVALID_RADIAL_STRAIN make it invalid (docs/model.md sec. 8)
 INVALID_RADIAL_REASON = ("far outside the model: the section the pressure acts on has doubled "
                          "its area while the model holds it at its reference radius, and the "
                          "hoop load on the grown cavity would stretch the strands to their "

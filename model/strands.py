@@ -3,7 +3,7 @@ the tension stretches it, and the helix turns that stretch into axial extension 
 
 This is the mechanism of fiber-reinforced actuators (Bishop-Moehle and Krishnan's FREE
 kinematics; Polygerinos et al., IEEE T-RO 2015; Connolly, Walsh and Bertoldi, PNAS 2017), here
-with strands that are stiff beams, not inextensible fibres. docs/model.md (sec. 6) derives it.
+with strands that are stiff beams, not inextensible fibres. docs/model.md (sec. 8) derives it.
 Units inside: mm, N, MPa (N/mm^2); pressure in at the interface as kPa gauge.
 """
 
@@ -31,7 +31,7 @@ MAX_RADIAL_STRAIN = Limit(
 #: model leaves out on that side, ((1 + r)^2 - 1) of the one it keeps, equals it; and the hoop
 #: load on the grown cavity (at least 1 + r times p ri) stretches the strands by as much again,
 #: from the model's ~0.41 to ~0.59, the Formlabs Flexible Resin's 60 % elongation at break.
-#: docs/model.md sec. 6 ("Assumption 1 as a checked output") argues it.
+#: docs/model.md sec. 8 ("Assumption 1 as a checked output") argues it.
 INVALID_RADIAL_STRAIN = Limit(
     math.sqrt(2.0) - 1.0, "-", "[choice] sqrt(2) - 1 = 0.414: the lattice's section has "
     "doubled its area (the cap force the model leaves out equals the one it keeps) and the "
@@ -67,7 +67,8 @@ def strand_tension_N(
 
     which is also the membrane balance T kappa_n = q of a cable on the cylinder (normal
     curvature cos^2(alpha') / R, radial load q per strand length). At lambda = 1 this is the
-    undeformed formula of issue 13 (1.16 N at 80 kPa on DAS-PER's cavity).
+    undeformed formula T = pi p ri R sin(alpha) / (2 cos^2 alpha) (1.16 N at 80 kPa on
+    DAS-PER's cavity).
     """
     a = strand_angle_rad(stretch, alpha_deg)
     p = np.asarray(pressure_kPa, dtype=float) * KPA_TO_MPA

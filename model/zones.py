@@ -4,7 +4,7 @@ target centreline at one working pressure, and chained into the body's centrelin
 
 The zones share one lattice (whole layers of one strand angle) and do not interact: the
 pressure force on the cap is the same axial force at every section and no moment is applied.
-The model is reached through dasper.model.profile_forward.ForwardModel only (docs/model.md sec. 9).
+The model is reached through dasper.model.profile_forward.ForwardModel only (docs/model.md sec. 10).
 """
 
 from __future__ import annotations
@@ -591,7 +591,7 @@ def design_zones(
     """Strand diameters of every zone so the body takes the target shape at `pressure_kPa`.
 
     Each zone is solved on its own with the single-segment balance (docs/model.md,
-    sec. 6): the pressure force on the cap is the same axial force at every section and no
+    sec. 10.2): the pressure force on the cap is the same axial force at every section and no
     moment is applied, so the zones do not interact. A straight zone, and one side of a
     bending zone, keep `base_diameter_mm` (default: the actuator's d2); the other side thins,
     and past the thinnest printable strand the first side thickens (`_path_diameters`; of the

@@ -45,7 +45,7 @@ class MoldContext:
     def gap_search_mm(self, nominal_mm: float) -> float:
         """How far a min_gap search must reach to find a gap of nominal size: twice it, plus
         the straddled facets of both surfaces (2 x tolerance each). A search of 10 mm found
-        the same gaps at ~5x the cost (issue 12); a gap beyond the bound reads as the bound."""
+        the same gaps at ~5x the cost; a gap beyond the bound reads as the bound."""
         return 2.0 * nominal_mm + 4.0 * self.tol
 
     @cached_property
@@ -191,7 +191,7 @@ def silicone_volume(c: MoldContext) -> list[CheckResult]:
     bound = p.casting.surface_area() * c.tol
     # The key sockets are sealed by the halves' contact on the split plane, a zero-thickness
     # interface that a boolean may read as open: at some designs (d 0.8-1.4 mm) the assembled
-    # void then holds a key's 2 mm3 clearance gap (issue 11). Take the sockets out of it;
+    # void then holds a key's 2 mm3 clearance gap. Take the sockets out of it;
     # the next check holds them away from the casting, so a socket that breaks into the
     # cavity still fails.
     sealed = c.void - key_gaps(p)

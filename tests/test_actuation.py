@@ -183,6 +183,7 @@ def test_inverse_of_forward_bend_angle_recovers_d1(d1, p):
     assert inv.residual < 1e-8
 
 
+@pytest.mark.slow
 @settings(max_examples=8, deadline=None)
 @given(d1=st.floats(DMIN, 1.6), dd=st.floats(0.3, 1.0), p=st.floats(30.0, 80.0))
 def test_inverse_of_forward_two_targets_recovers_both(d1, dd, p):
@@ -232,6 +233,7 @@ def test_inverse_bad_input(kw, match):
         inverse_design(200.0, bend_angle_deg=5)
 
 
+@pytest.mark.slow
 def test_coarse_convergence_map():
     d = np.linspace(DMIN, DMAX, 5)
     r = convergence_map(d, d, [0.0, 40.0, 80.0], model=PAPER_MODEL)

@@ -77,6 +77,7 @@ def test_cancel_stops_the_child_at_once():
         os.waitpid(pid, os.WNOHANG)
 
 
+@pytest.mark.slow
 def test_a_picture_that_cannot_be_written_fails_the_design_as_one_line_74(tmp_path, monkeypatch):
     # the section picture is drawn in the child: its error must be the command's, named path,
     # exit 74, and the staged folder gone

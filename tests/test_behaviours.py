@@ -437,6 +437,7 @@ def offset_design(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_design_draws_the_strands_less_the_calibrations_offset(offset_design):
     report = json.loads((offset_design / "report.json").read_text())
     assert (report["solved"]["d1_mm"], report["solved"]["d2_mm"]) == pytest.approx((1.5, 2.0))
@@ -603,6 +604,7 @@ CHILD = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
 def test_an_atomic_write_killed_at_any_moment_leaves_a_whole_file(tmp_path):
     """Killed (SIGKILL) at random moments while it writes, again and again: the target is

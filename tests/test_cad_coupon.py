@@ -27,6 +27,7 @@ def coupons(draw):
     return LatticeGeometry(R, alpha, n, d, draw(st.sampled_from([d, 0.8 * d + 0.2 * hi])))
 
 
+@pytest.mark.slow
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(coupons())
 def test_coupon_topology_and_size(g):
@@ -50,6 +51,7 @@ def test_coupon_topology_and_size(g):
     assert mesh.volume == pytest.approx(2 * block + lattice.volume_mm3, rel=0.03)
 
 
+@pytest.mark.slow
 def test_paper_coupons_pass_the_checks():
     for d in (0.74, 1.66):
         c = build_coupon(LatticeGeometry(5.0, 15.0, 10, d, d))

@@ -57,6 +57,7 @@ def designs(draw):
     return g
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                  HealthCheck.function_scoped_fixture])
 @given(g=designs(), rings=st.booleans())
@@ -83,6 +84,7 @@ def test_paper_lattice_genus_matches_the_measured_count():
     assert lm.manifold.genus() == 29 == expected_genus(15, False)
 
 
+@pytest.mark.slow
 def test_default_build_meets_the_printer_tolerance(tmp_path):
     lm = build_lattice(Actuator().lattice)
     assert lm.tolerance_mm == pytest.approx(0.025)
@@ -93,6 +95,7 @@ def test_default_build_meets_the_printer_tolerance(tmp_path):
     assert mesh.is_volume and _genus_of(mesh) == 2 * 16 - 1 + 4
 
 
+@pytest.mark.slow
 def test_deviation_and_triangles_follow_the_tolerance():
     devs, tris = [], []
     for tol in (0.05, 0.0125, 0.003125):

@@ -102,6 +102,7 @@ def test_open_flipped_and_two_body_meshes_are_told_apart():
     assert inside_out.volume == pytest.approx(-1000.0) and not inside_out.is_volume
 
 
+@pytest.mark.slow
 def test_importing_the_checks_loads_no_trimesh():
     # trimesh costs ~0.4 s to import: the checks' modules take it only where a mesh is made
     code = ("import sys\n"

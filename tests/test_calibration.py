@@ -92,6 +92,7 @@ def test_recovers_a_known_modulus_from_noisy_curves(predictor):
     assert fit.band < 0.03
 
 
+@pytest.mark.slow
 def test_recovers_a_known_modulus_with_the_nonlinear_frame():
     """Curves from the corotational frame at 1.3 x the data-sheet modulus, 1 % noise: the fit
     on the same model recovers the modulus within 1 % (one frame solve per diameter)."""

@@ -260,6 +260,7 @@ def test_calibrate_of_one_diameter_says_so(tmp_path):
 # ---- what must still pass -------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_paper_coupons_keep_their_published_fit(tmp_path):
     """The default model (the nonlinear frame) on the paper's two coupons."""
     out = tmp_path / "cal.toml"
@@ -291,6 +292,7 @@ def test_a_sane_synthetic_set_passes(tmp_path):
 # ---- a calibration of another resin on dasper coupon ----------------------------------------
 
 
+@pytest.mark.slow
 def test_coupon_ignores_the_offset_and_band_of_another_resins_calibration(tmp_path):
     """dasper coupon applied a calibration's diameter offset (and its band) whatever its resin;
     calibration_use.printed_mm applies them to the calibrated resin only."""

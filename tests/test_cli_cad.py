@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 import trimesh
 from click.testing import CliRunner
 
@@ -24,6 +25,7 @@ def test_lattice_writes_stl_and_prints_checks(tmp_path):
     assert mesh.is_volume
 
 
+@pytest.mark.slow
 def test_lattice_default_is_the_paper_actuator(tmp_path):
     out = tmp_path / "a.3mf"
     res = _run("lattice", "-o", out)

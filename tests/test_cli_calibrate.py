@@ -216,6 +216,7 @@ def test_existing_output_needs_force(tmp_path):
     assert out.read_text() == "keep"
 
 
+@pytest.mark.slow
 def test_coupon_writes_a_printable_coupon(tmp_path):
     """The issue's command: the coupon passes the checks, and the STL is the part described."""
     out = tmp_path / "coupon"
@@ -256,6 +257,7 @@ def test_coupon_writes_a_printable_coupon(tmp_path):
     assert res.exit_code == 2 and "--force" in res.stderr
 
 
+@pytest.mark.slow
 def test_coupon_with_a_calibration_carries_its_band(tmp_path):
     cal = tmp_path / "cal.toml"
     res = run("calibrate", EXAMPLE, "-o", cal, "--model", "linear", "--plot", tmp_path / "f.png")
@@ -344,6 +346,7 @@ def test_predictions_with_a_calibration_carry_band_and_source(tmp_path):
 FAST_DESIGN = ["--set", 'output.parts=["lattice"]', "--tolerance-mm", "0.2", "--quiet"]
 
 
+@pytest.mark.slow
 def test_design_with_and_without_a_calibration(tmp_path):
     """The issue's `dasper design --calibration cal.toml`: the fitted modulus is the design's,
     the report names the file, its date and samples, and every prediction has its band;
@@ -384,6 +387,7 @@ def test_design_with_and_without_a_calibration(tmp_path):
     assert str(cal_path) in calibrated.stdout and "band" in calibrated.stdout
 
 
+@pytest.mark.slow
 def test_spec_calibration_key_is_relative_to_the_spec(tmp_path):
     folder = tmp_path / "lab"
     folder.mkdir()

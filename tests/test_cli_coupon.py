@@ -22,6 +22,7 @@ def run(*args: str):
     return CliRunner().invoke(main, list(args))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("lattice", [
     ["--d", "0.74"], ["--d", "1.11"], ["--d", "1.66"],  # the paper's Table II coupons
     ["--d1", "1.5", "--d2", "2.0", "--radius-mm", "7.5", "--length-mm", "50"],  # DAS-PER A
@@ -80,6 +81,7 @@ def test_linear_region_rules() -> None:
     assert read_protocol(stroke, force, [True, False, False, False, False]) is None
 
 
+@pytest.mark.slow
 def test_linear_region_option_changes_the_protocol_stiffness() -> None:
     args = ["coupon", "--d", "1.11", "--layers", "4", *FAST, "--stroke-mm", "9", "--step-mm",
             "3", "--json"]
@@ -102,6 +104,7 @@ def test_text_report_names_every_figure() -> None:
         assert needle in res.stdout
 
 
+@pytest.mark.slow
 def test_strand_strain_above_break_is_reported() -> None:
     """Pulled until the strands are straight (4 layers, 40 mm): they must stretch past 60 %."""
     res = run("coupon", "--d", "1.11", "--layers", "4", "--elements-per-segment", "2",
@@ -117,6 +120,7 @@ def test_strand_strain_above_break_is_reported() -> None:
     assert out["straight_strand_stroke_mm"] < 40
 
 
+@pytest.mark.slow
 def test_contact_is_reported_and_marks_the_states_beyond() -> None:
     res = run("coupon", "--d", "1.4", "--radius-mm", "2.5", "--angle-deg", "30", "--layers", "4",
               *FAST, "--stroke-mm", "12", "--step-mm", "2", "--json")
@@ -201,6 +205,7 @@ def test_plot_into_a_missing_folder_is_refused(tmp_path) -> None:
     assert len(res.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_diameter_at_stroke_meets_the_target_and_is_thinner() -> None:
     """A stiffness asked at 10 mm of pull needs a thinner strand than the same small-strain
     stiffness (the coupon stiffens), and the design it returns meets it when re-simulated."""
@@ -221,6 +226,7 @@ def test_diameter_at_stroke_meets_the_target_and_is_thinner() -> None:
     assert factor == pytest.approx(out.stiffening_factor, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_solve_at_stroke_keeps_both_stiffnesses_labelled() -> None:
     """solve --stiffness K alone is small-strain; with --at-stroke-mm K is the coupon's secant
     at that stroke, the design is thinner, and the JSON carries both."""

@@ -12,6 +12,7 @@ def run(*args):
     return CliRunner().invoke(main, ["mold", *args])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("d1", "d2"), [("1.5", "2.0"), ("1.0", "2.0")])
 def test_mold_writes_the_paper_designs(tmp_path, d1, d2):
     out = tmp_path / "m"
@@ -44,6 +45,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, args, option):
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow
 def test_failed_check_exits_1_and_names_it(tmp_path):
     res = run("--ro-mm", "9.5", "--tolerance-mm", "0.2", "-o", str(tmp_path / "x"))
     assert res.exit_code == 1

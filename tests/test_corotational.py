@@ -375,6 +375,7 @@ def test_analytic_tangent_equals_finite_differences() -> None:
 # over the design space
 
 
+@pytest.mark.slow
 @settings(max_examples=12, deadline=None)
 @given(
     d1=st.floats(0.5, 2.0), d2=st.floats(0.5, 2.0), radius=st.floats(3.0, 10.0),

@@ -11,6 +11,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import pytest
+
 from dasper.model.constants import DEFAULT_RESIN, PAPER_PRESSURES_KPA, RESINS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,6 +38,7 @@ def project_files() -> list[Path]:
     return sorted(p.relative_to(ROOT) for folder in FOLDERS for p in (ROOT / folder).rglob("*.py"))
 
 
+@pytest.mark.slow
 def test_the_default_resin_is_spelled_out_only_in_model_constants():
     found = {}
     for rel in project_files():

@@ -35,6 +35,7 @@ def _spec_target(example: Path) -> dict:
     return tomllib.loads(example.read_text()).get("target", {})
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("example", EXAMPLES, ids=lambda p: p.stem)
 def test_every_example_designs(example, tmp_path):
     out = tmp_path / "out"
@@ -87,6 +88,7 @@ def _spec_section(example: Path, section: str) -> dict:
     return tomllib.loads(example.read_text()).get(section, {})
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fixed_side", [None, 1])
 def test_bend_target_holds_the_fixed_side_default_side_2(fixed_side, tmp_path):
     """[target].fixed_side defaults to 2: side 2 keeps fixed_d_mm (default 2.0 mm) and side 1
@@ -111,6 +113,7 @@ def test_bend_target_holds_the_fixed_side_default_side_2(fixed_side, tmp_path):
         assert last["tip_x_mm"] > 0
 
 
+@pytest.mark.slow
 def test_default_design_is_das_per_a_and_refuses_overwrite(tmp_path):
     out = tmp_path / "a"
     res = run("design", "-o", out, "--quiet")
@@ -169,6 +172,7 @@ raw_values = st.one_of(
                      '"x"', "1e308", "-0.0", "0.5", "2.0"]))
 
 
+@pytest.mark.slow
 @given(pairs=st.lists(st.tuples(keys, raw_values), max_size=3),
        garbage=st.one_of(st.none(), st.binary(max_size=40)))
 @settings(max_examples=25, deadline=None,
@@ -194,6 +198,7 @@ def test_fuzz_cli_never_tracebacks_nor_leaves_partial_folders(pairs, garbage, tm
         assert names == ["out"]
 
 
+@pytest.mark.slow
 def test_a_failing_check_exits_1_and_still_writes_the_design(tmp_path):
     # ro 9.5 mm: the nominal cover outside the collar (0.6 mm) is accepted, but the worst-case
     # stack (seat gap, print accuracy, parting step) leaves less than 0.5 mm: a real failure

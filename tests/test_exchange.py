@@ -102,6 +102,7 @@ def design_a(tmp_path_factory) -> Path:
 # --- 3MF
 
 
+@pytest.mark.slow
 def test_design_writes_one_strict_plate_per_resin(design_a):
     names = sorted(p.name for p in design_a.glob("*.3mf"))
     assert names == ["plate_flexible-resin.3mf", "plate_grey-resin.3mf"]
@@ -123,6 +124,7 @@ def test_design_writes_one_strict_plate_per_resin(design_a):
     assert scene.bounds[0][2] == pytest.approx(0.0, abs=1e-6)
 
 
+@pytest.mark.slow
 def test_plates_hold_the_print_orientation_the_checks_assume(design_a):
     lattice = read_3mf_strict(design_a / "plate_flexible-resin.3mf")["items"][0]
     stl = trimesh.load(design_a / "internal_structure.stl", process=False)
@@ -159,6 +161,7 @@ def test_lattice_command_3mf_is_strict_and_on_the_plate(tmp_path):
     assert "example.invalid" not in model
 
 
+@pytest.mark.slow
 def test_mold_command_plate_is_strict(tmp_path):
     out = tmp_path / "m"
     res = CliRunner().invoke(main, ["mold", "--tolerance-mm", "0.1", "-o", str(out)])
@@ -196,6 +199,7 @@ QUARTER_TURNS = [np.eye(3), np.array([[0.0, 0, 1], [0, 1, 0], [-1, 0, 0]]),
                  np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])]
 
 
+@pytest.mark.slow
 @given(boxes=st.lists(st.tuples(st.floats(0.5, 40.0), st.floats(0.5, 40.0),
                                 st.floats(0.5, 60.0), st.floats(-100.0, 100.0),
                                 st.integers(0, 3), st.sampled_from(["r1", "r2"])),
@@ -397,6 +401,7 @@ def test_a_255_character_output_name_has_room_for_its_temporary_folder(tmp_path,
     assert (out / "f").read_text() == "x"
 
 
+@pytest.mark.slow
 def test_two_dasper_processes_at_once(tmp_path):
     """End to end: two `dasper design -o same` started together; one writes, one is told."""
     out = tmp_path / "same"
@@ -421,6 +426,7 @@ def test_two_dasper_processes_at_once(tmp_path):
 # --- no global state on import
 
 
+@pytest.mark.slow
 def test_importing_the_renderers_changes_no_global_state():
     code = ("import sys, matplotlib; before = dict.__getitem__(matplotlib.rcParams, 'backend');"
             "import dasper.molds.render, dasper.molds.mold, dasper.molds.files;"
@@ -436,6 +442,7 @@ def test_importing_the_renderers_changes_no_global_state():
 # --- the report
 
 
+@pytest.mark.slow
 def test_report_cites_what_ships_and_formats_the_mold(design_a):
     md = (design_a / "report.md").read_text()
     assert "fabrication.md" not in md

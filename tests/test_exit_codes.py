@@ -92,7 +92,8 @@ def _no_space(*args, **kwargs):
     raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(args[0]) if args else None)
 
 
-@pytest.mark.parametrize("command", ["design", "lattice", "mold"])
+@pytest.mark.parametrize("command", ["design", "lattice",
+                                     pytest.param("mold", marks=pytest.mark.slow)])
 def test_full_disk_exits_74_naming_the_path(command, tmp_path, monkeypatch):
     # every command moves its files (os.replace) or its folder (os.rename) into place
     monkeypatch.setattr(os, "replace", _no_space)
@@ -111,6 +112,7 @@ def test_full_disk_exits_74_naming_the_path(command, tmp_path, monkeypatch):
     assert leftovers == [], leftovers
 
 
+@pytest.mark.slow
 def test_full_disk_while_writing_a_file_exits_74(tmp_path, monkeypatch):
     monkeypatch.setattr(Path, "write_bytes", lambda self, data: _no_space(self))
     res = run("mold", "--tolerance-mm", 0.2, "-o", tmp_path / "m")
@@ -119,7 +121,8 @@ def test_full_disk_while_writing_a_file_exits_74(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("command", ["design", "lattice", "mold", "simulate"])
+@pytest.mark.parametrize("command", ["design", "lattice",
+                                     pytest.param("mold", marks=pytest.mark.slow), "simulate"])
 def test_unwritable_folder_exits_74(command, tmp_path):
     # /sys refuses new entries even to root (a read-only folder cannot be made so for root)
     where = Path("/sys/dasper-test-output")
@@ -164,6 +167,7 @@ def _interrupt_at(marker: str, tmp_path: Path, signum: int = signal.SIGINT
 
 # from the lattice stage on, the pictures are drawn in a forked child (dasper/background.py):
 # it must be stopped too, before the staged folder is removed
+@pytest.mark.slow
 @pytest.mark.parametrize("marker", ["[1/6] solve ...", "[3/6] lattice ...", "[4/6] mold ...",
                                     "[5/6] checks ..."])
 def test_ctrl_c_stops_at_once_leaves_nothing_exits_130(marker, tmp_path):
@@ -180,6 +184,7 @@ def test_ctrl_c_stops_at_once_leaves_nothing_exits_130(marker, tmp_path):
 
 # SIGTERM (kill, a service manager, a batch system) and SIGHUP (the terminal closed) stop a run
 # as Ctrl-C does; the exit code is a shell's for that signal: 128 + its number
+@pytest.mark.slow
 @pytest.mark.parametrize(("signum", "marker"), [
     (signal.SIGTERM, "[1/6] solve ..."), (signal.SIGTERM, "[4/6] mold ..."),
     (signal.SIGHUP, "[3/6] lattice ..."), (signal.SIGHUP, "[5/6] checks ...")],
@@ -319,6 +324,7 @@ def test_lattice_length_error_blames_the_length(tmp_path):
     assert one_line_error(res).startswith("error: --length-mm/--angle-deg: layers must be")
 
 
+@pytest.mark.slow
 def test_renamed_options_still_work_and_warn(tmp_path):
     res = run("mold", "--ris-mm", 7.5, "--tolerance-mm", 0.2, "--out", tmp_path / "m")
     assert res.exit_code == 0, res.output

@@ -91,6 +91,7 @@ def test_a_foreign_file_survives_force_byte_for_byte(command, tmp_path):
     assert tree(tmp_path) == before  # every byte, and no temporary folder beside it
 
 
+@pytest.mark.slow
 def test_a_foreign_subfolder_in_a_dasper_folder_survives_force(tmp_path):
     out = dasper_folder(tmp_path / "m")
     (out / "notes").mkdir()
@@ -115,6 +116,7 @@ def test_an_edited_dasper_file_refuses_force(tmp_path):
     assert tree(tmp_path) == before
 
 
+@pytest.mark.slow
 def test_force_replaces_a_folder_dasper_wrote(tmp_path):
     """End to end: a mold folder, replaced by a design with --force; the new folder's manifest
     lists exactly what is in it."""
@@ -215,6 +217,7 @@ def test_the_refusal_names_five_files_in_one_line(tmp_path):
     assert "\n" not in str(caught.value)
 
 
+@pytest.mark.slow
 def test_mold_into_an_existing_folder_keeps_its_manifest_true(tmp_path):
     out = dasper_folder(tmp_path / "m")
     res = run(*MOLD, "--cap-mm", "4", "-o", out)  # other parts, written over the old
@@ -249,6 +252,7 @@ def partial(parent: Path, name: str, owner: dict | None) -> Path:
     return folder
 
 
+@pytest.mark.slow
 def test_a_stale_partial_is_removed_and_noted_a_foreign_one_is_kept(tmp_path):
     host = socket.gethostname()
     stale = partial(tmp_path, ".out.k1ll3d.partial", {"pid": dead_pid(), "host": host})
@@ -267,6 +271,7 @@ def test_a_stale_partial_is_removed_and_noted_a_foreign_one_is_kept(tmp_path):
         [".out.far.partial", ".out.run.partial", ".x.partial", "m"])
 
 
+@pytest.mark.slow
 def test_the_partial_of_a_sigkilled_design_is_removed_by_the_next_run(tmp_path):
     out = tmp_path / "out"
     with subprocess.Popen([sys.executable, "-c", "from dasper.cli import main; main()",
@@ -288,6 +293,7 @@ def test_the_partial_of_a_sigkilled_design_is_removed_by_the_next_run(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["m"]
 
 
+@pytest.mark.slow
 def test_mold_into_a_folder_never_overwrites_a_file_dasper_did_not_write(tmp_path):
     """`dasper mold -o DIR` writes into an existing folder, but a user's file of one of its
     names (here mold.json) stays byte for byte, and nothing is written (exit 2)."""

@@ -64,6 +64,7 @@ def test_viewer_ships_as_package_data():
     assert any(fnmatch.fnmatch("viewer/viewer.js", g) for g in data["package-data"]["dasper"])
 
 
+@pytest.mark.slow
 def test_report_html_is_written_and_listed(design_dir):
     report = json.loads((design_dir / "report.json").read_text())
     assert "report.html" in report["files"]
@@ -80,6 +81,7 @@ def test_report_html_is_written_and_listed(design_dir):
     assert (design_dir / "report.html").stat().st_size < 2_000_000
 
 
+@pytest.mark.slow
 def test_page_needs_no_network(design_dir):
     page = (design_dir / "report.html").read_text(encoding="utf-8")
     for attr, value in re.findall(r'\b(src|href)\s*=\s*"([^"]*)"', page):
@@ -93,6 +95,7 @@ def test_page_needs_no_network(design_dir):
         assert call not in js, call
 
 
+@pytest.mark.slow
 def test_view_meshes_are_the_print_meshes(design_dir):
     import trimesh
 
@@ -166,6 +169,7 @@ def _click(selector: str) -> str:
     return f"document.querySelector({json.dumps(selector)}).click()"
 
 
+@pytest.mark.slow
 @needs_chromium
 def test_page_loads_without_errors_and_shows_the_lattice(design_dir):
     view = _parts_json((design_dir / "report.html").read_text(encoding="utf-8"))
@@ -189,6 +193,7 @@ def test_page_loads_without_errors_and_shows_the_lattice(design_dir):
     assert shows_lattice(view_pixels(run.shots["apart"], run.values["canvas"]))
 
 
+@pytest.mark.slow
 @needs_chromium
 def test_the_checks_trip_on_a_page_without_mesh_data_or_with_a_script_error(design_dir,
                                                                               tmp_path):
@@ -214,6 +219,7 @@ def _mouse(kind: str, x: float, y: float, **extra) -> tuple[str, dict]:
                                          "clickCount": 1, **extra})
 
 
+@pytest.mark.slow
 @needs_chromium
 def test_the_view_rotates_and_zooms_with_the_mouse(design_dir):
     cx, cy = 500, 450  # inside the canvas (it spans about x 17..983, y 168..728)

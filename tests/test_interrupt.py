@@ -56,6 +56,7 @@ def test_a_swallowed_ctrl_c_is_raised_again_within_the_stage():
     assert InterruptState.armed == 0
 
 
+@pytest.mark.slow
 def test_the_repeater_stops_when_the_command_ends():
     """After the interrupted command the repeater must not go on interrupting the next one
     in the same process (CliRunner tests, scripts): it stops once the interrupt is handled."""

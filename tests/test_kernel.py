@@ -84,6 +84,7 @@ def _check_split(v, f, h):
     return v2, f2
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None)
 @given(st.floats(0.05, 3.0), st.floats(0.3, 5.0), st.integers(6, 40))
 def test_split_is_conforming_flat_and_short(h, length, sides):

@@ -208,12 +208,14 @@ def _heavy_loaded_by(modules: list[str]) -> list[str]:
     return res.stdout.split()
 
 
+@pytest.mark.slow
 def test_importing_the_libraries_loads_no_cli_plotting_or_dasper():
     modules = [name for pkg in ("model", "cad", "molds") for name, _ in _modules(pkg)]
     assert {"dasper.model.solid", "dasper.cad.lattice", "dasper.molds.mold"} <= set(modules)
     assert _heavy_loaded_by(modules) == []
 
 
+@pytest.mark.slow
 def test_the_import_check_trips_on_a_heavy_module():
     assert _heavy_loaded_by(["click"]) == ["click"]
     assert _heavy_loaded_by(["dasper.model.geometry", "dasper.spec"]) == ["dasper-services"]
@@ -230,6 +232,7 @@ def test_the_cycle_check_trips_on_two_modules_importing_each_other():
     assert import_cycles(import_graph(sources)) == []
 
 
+@pytest.mark.slow
 def test_no_module_imports_one_that_imports_it_back():
     """Layers point down inside a package too: no import cycle among the project's modules
     (the design record lives in dasper.design_record so pipeline and report need not)."""
@@ -257,6 +260,7 @@ def test_the_private_import_check_trips_on_another_packages_private_name():
     assert private_imports("from numpy._typing import NDArray\n", "dasper.model.balance") == []
 
 
+@pytest.mark.slow
 def test_no_module_imports_a_private_name_of_another_package():
     modules = [m for folder in FOLDERS for m in _modules(folder)]
     assert "tests.test_layers" in dict(modules) and "benchmarks.naive_actuation" in dict(modules)

@@ -172,6 +172,7 @@ def test_simulate_of_a_mild_caution_exits_0_and_says_it_once():
 # ---- dasper design ---------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_design_past_the_threshold_exits_1_and_report_md_says_so_first(tmp_path):
     out = tmp_path / "thin"
     res = run("design", *THIN, "-o", out, *QUICK)
@@ -194,6 +195,7 @@ def test_design_past_the_threshold_exits_1_and_report_md_says_so_first(tmp_path)
     assert "docs/" not in md  # the docs are not installed beside the report: no pointer there
 
 
+@pytest.mark.slow
 def test_design_with_a_caution_exits_0_and_prints_each_note_once(tmp_path):
     out = tmp_path / "a"
     res = run("design", "-o", out, *QUICK)

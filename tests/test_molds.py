@@ -83,6 +83,7 @@ def test_cavity_on_sections_has_the_spec_radii_and_lengths(mold):
     assert cav["cap_mm"] == pytest.approx(a.cap_mm, abs=TOL)
 
 
+@pytest.mark.slow
 def test_cavity_radius_error_shrinks_with_the_tolerance():
     a = Actuator()
     lat = build_lattice(a.lattice, 0.1, actuator=a)
@@ -185,6 +186,7 @@ def test_thin_tube_is_refused_for_its_pin():
         mold_layout(Actuator(ri_mm=1.5, Ris_mm=4.0, ro_mm=7.0, tis_mm=1.0), (2.6, 5.4, 2.8))
 
 
+@pytest.mark.slow
 @settings(max_examples=4, deadline=None)
 @given(ri=st.floats(3.5, 4.7), ro=st.floats(10.0, 12.0), cap=st.floats(1.5, 6.0))
 def test_mold_checks_hold_over_the_design_space(ri, ro, cap):
@@ -197,6 +199,7 @@ WORST_CASE = ("worst-case cover inside (pin tilt + lattice seat)",
               "worst-case cover outside (lattice seat + parting step)")
 
 
+@pytest.mark.slow
 @settings(max_examples=4, deadline=None)
 @given(d1=st.floats(0.6, 2.0), d2=st.floats(0.6, 2.0), R=st.floats(6.5, 8.5),
        alpha=st.floats(12.0, 30.0), L=st.floats(30.0, 80.0))
@@ -223,6 +226,7 @@ def test_no_check_fails_on_an_accepted_design(d1, d2, R, alpha, L):
     assert failed == expected
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("d", [0.8, 1.0])
 def test_symmetric_thin_designs_pass_at_the_default_tolerance(d):
     # issue 11: at d 0.8-1.4 mm the assembled void took in a key's sealed 2 mm3 clearance gap
@@ -335,6 +339,7 @@ def test_write_mold_writes_parts_plate_and_picture(mold_a, tmp_path):
     assert (out / "mold_section.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 def test_a_mold_too_long_for_the_plate_says_so(tmp_path):
     p = build_mold(Actuator(L_mm=130.0), 0.2)
     plate = plate_layout(p)

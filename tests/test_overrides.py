@@ -73,6 +73,7 @@ def assert_built(out: Path, d1: float, d2: float) -> dict:
     return report
 
 
+@pytest.mark.slow
 def test_strand_measure_trips_on_a_mirrored_lattice(tmp_path):
     # the measure must tell the sides apart: a d1 = 1.0 / d2 = 2.0 lattice rotated half a turn
     # (the sides swapped) must fail the assertion
@@ -88,6 +89,7 @@ def test_strand_measure_trips_on_a_mirrored_lattice(tmp_path):
 # --- the reproductions of issue 11, each checked in the report and the STL
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args,d1,d2", [
     (["--d2", 1.0], 1.5, 1.0),  # the default's d1 kept
     (["--d1", 1.0], 1.0, 2.0),  # the default's d2 kept: DAS-PER B
@@ -107,6 +109,7 @@ def test_overrides_build_what_was_asked(args, d1, d2, tmp_path):
     assert_built(out, d1, d2)
 
 
+@pytest.mark.slow
 def test_bending_target_by_overrides_alone(tmp_path):
     # two bending keys at once on the default (no target): one bending target, solved (3 deg
     # at 40 kPa: within the default model's reach, docs/model.md sec. 8.3)
@@ -140,6 +143,7 @@ def test_the_same_key_twice_is_refused(tmp_path):
 # --- end to end: the default, a spec and an override design, full pipeline
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args,d1,d2", [
     ([], 1.5, 2.0),
     ([EXAMPLES / "das-per-b.toml"], 1.0, 2.0),
@@ -200,6 +204,7 @@ def expected(base: str, d1_flag, d2_flag, d1_set, d2_set) -> tuple[float, float]
     return (d1 if d1_over is None else d1_over, d2 if d2_over is None else d2_over)
 
 
+@pytest.mark.slow
 @given(base=st.sampled_from(sorted(BASES)), d1_flag=diameters, d2_flag=diameters,
        d1_set=diameters, d2_set=diameters)
 @settings(max_examples=10, deadline=None,
@@ -254,6 +259,7 @@ diameter_flag = st.one_of(st.none(), good_d, good_d, bad_d)
 set_pairs = st.one_of(good_sets, good_sets, bad_sets)
 
 
+@pytest.mark.slow
 @given(spec=st.sampled_from(["lattice-only", "lattice-only", "table2", "stiffness", "broken",
                              "not toml"]),
        d1=diameter_flag, d2=diameter_flag, sets=st.lists(set_pairs, max_size=2, unique=True))

@@ -77,6 +77,7 @@ def plate_checks(design) -> dict[str, dict]:
 # --- dasper check reads a plate as its parts
 
 
+@pytest.mark.slow
 def test_check_reads_the_mold_plate_as_its_parts_each_against_its_resin(plate_checks):
     data = plate_checks["plate_grey-resin.3mf"]
     assert data["overall"] != "fail"  # was: 3 bodies, and 61 mm3 of cups against 1 mm3
@@ -97,6 +98,7 @@ def test_check_reads_the_mold_plate_as_its_parts_each_against_its_resin(plate_ch
     assert lattice["parts"][0]["resin_rules"] == "flexible-resin"
 
 
+@pytest.mark.slow
 def test_check_text_names_each_part_and_its_rules(design):
     res = _run("check", design / "plate_grey-resin.3mf")
     assert res.exit_code == 0, res.output
@@ -109,6 +111,7 @@ def test_check_text_names_each_part_and_its_rules(design):
 # --- the advice and the check agree
 
 
+@pytest.mark.slow
 def test_the_report_and_the_check_give_the_same_advice_for_every_part(design, plate_checks):
     report = json.loads((design / "report.json").read_text())
     md = (design / "report.md").read_text()
@@ -253,6 +256,7 @@ def test_a_plate_with_components_and_units_reads_in_mm(tmp_path):
 # --- the casting steps and the paths the report cites
 
 
+@pytest.mark.slow
 def test_the_report_carries_this_designs_casting_steps(design):
     md = (design / "report.md").read_text()
     mold = json.loads((design / "mold.json").read_text())
@@ -276,6 +280,7 @@ _LINK = re.compile(r"\]\(([^)\s]+)\)")
 _TICKS = re.compile(r"`([^`\s]+)`")
 
 
+@pytest.mark.slow
 def test_every_path_in_the_report_resolves_in_its_folder_or_is_a_url(design):
     md = (design / "report.md").read_text()
     refs = []
@@ -298,6 +303,7 @@ def test_every_path_in_the_report_resolves_in_its_folder_or_is_a_url(design):
 # --- every row says which way its limit works
 
 
+@pytest.mark.slow
 def test_every_check_row_states_its_comparison(design, plate_checks):
     report = json.loads((design / "report.json").read_text())
     stable = ["name", "status", "value", "limit", "unit", "source", "detail", "axis", "passed"]

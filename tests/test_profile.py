@@ -123,6 +123,7 @@ def test_chain_arcs_closed_forms():
     np.testing.assert_allclose(s3.points_mm[-1], [0.0, 15.0], atol=1e-12)
 
 
+@pytest.mark.slow
 def test_mirrored_zone_targets_swap_the_diameters():
     fwd = ForwardModel(Actuator())
     P = working_pressure(fwd, 2.0, 1.2)
@@ -152,6 +153,7 @@ def test_a_hook_meets_every_zone_and_keeps_the_base_diameter():
     assert sum(z.length_mm for z in prof.zones) == pytest.approx(80.0)
 
 
+@pytest.mark.slow
 def test_curvature_target_and_zone_elongation():
     fwd = ForwardModel(Actuator(L_mm=60.0))
     P = working_pressure(fwd, 2.0, 1.3, 30.0)
@@ -165,6 +167,7 @@ def test_curvature_target_and_zone_elongation():
     assert prof.zones[0].curvature_per_mm == pytest.approx(kappa, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_centreline_target_from_the_forward_model_is_recovered():
     """Target points drawn by the forward model -> zones -> the same shape back."""
     fwd = ForwardModel(Actuator(L_mm=60.0))
@@ -191,6 +194,7 @@ def test_centreline_target_from_the_forward_model_is_recovered():
     assert got == [pytest.approx(truth[0], abs=0.1), pytest.approx(truth[1], abs=0.1)]
 
 
+@pytest.mark.slow
 def test_a_centreline_off_the_reachable_shapes_shows_as_deviation():
     fwd = ForwardModel(Actuator(L_mm=60.0))
     lengths = zone_layout([30.0, 30.0], fwd.actuator).lengths_mm
@@ -209,6 +213,7 @@ def test_a_centreline_off_the_reachable_shapes_shows_as_deviation():
     assert long["tip_error_mm"] > 10.0
 
 
+@pytest.mark.slow
 def test_an_unreachable_zone_is_refused_naming_it_and_its_reach():
     fwd = ForwardModel(Actuator(L_mm=80.0))
     P = working_pressure(fwd, 2.0, 1.0, 55.0)
@@ -257,6 +262,7 @@ def test_bad_zone_input_is_refused():
         design_zones([Zone(50.0, bend_angle_deg=3.0)], 0.0, ForwardModel(Actuator()))
 
 
+@pytest.mark.slow
 @FEW
 @given(d_soft=st.floats(0.7, 1.6), d_stiff=st.floats(1.8, 2.3))
 def test_pressure_profile_inverse_recovers_the_design(d_soft, d_stiff):
@@ -271,6 +277,7 @@ def test_pressure_profile_inverse_recovers_the_design(d_soft, d_stiff):
     assert len(fit.residuals) == 2 * len(pts)  # an angle and an elongation at each point
 
 
+@pytest.mark.slow
 def test_pressure_profile_with_tips_and_weights():
     fwd = ForwardModel(Actuator())
     states = [s for s in fwd.states(2.1, 1.0, [10.0, 20.0, 30.0, 50.0, 70.0]) if s.valid][-2:]
@@ -280,6 +287,7 @@ def test_pressure_profile_with_tips_and_weights():
     assert [r.quantity for r in fit.residuals[:2]] == ["tip_lateral_mm", "tip_axial_mm"]
 
 
+@pytest.mark.slow
 def test_an_unreachable_pressure_profile_names_the_points_and_the_nearest_curve():
     fwd = ForwardModel(Actuator())
     lo = 10.0
@@ -302,6 +310,7 @@ def test_an_unreachable_pressure_profile_names_the_points_and_the_nearest_curve(
             fit_pressure_profile([ProfilePoint(lo, top), ProfilePoint(hi, small)], fwd)
 
 
+@pytest.mark.slow
 def test_an_unreachable_profile_is_answered_with_a_valid_nearest_curve():
     # Targets past the thinnest design's bends: the least squares heads for it, and where
     # that design is past a strain limit (the default law: thin strands at 80 kPa tear the
@@ -337,6 +346,7 @@ def test_bad_profile_points_are_refused():
                              ForwardModel(Actuator()))
 
 
+@pytest.mark.slow
 def test_profiles_use_whatever_simulate_is_the_default(monkeypatch):
     """The profile code reaches the physics only through dasper.model.actuation.simulate."""
     calls = []

@@ -66,6 +66,7 @@ def test_a_zones_target_refuses_a_conflicting_body_length():
         solve_profile(t, Actuator(), DEFAULT_SILICONE, DEFAULT_RESIN, length_given=True)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("example", ["hook.toml", "three-zone.toml", "profile-pressure.toml"])
 def test_examples_solve_and_draw(example, tmp_path):
     t = parse_profile_target(target_of(example))
@@ -102,6 +103,7 @@ def design(spec_text: str, tmp_path: Path, *extra: str):
     return res, out
 
 
+@pytest.mark.slow
 def test_hook_design_writes_a_graded_lattice_of_the_solved_zones(tmp_path):
     import json
 
@@ -167,6 +169,7 @@ def test_design_refuses_a_bad_zone_naming_it(zones, message, tmp_path):
     assert not out.exists() and [p.name for p in tmp_path.iterdir()] == ["spec.toml"]
 
 
+@pytest.mark.slow
 def test_design_refuses_an_unreachable_pressure_profile(tmp_path):
     res, out = design('name = "bad"\n[target]\nprofile = [[20, 5], [80, 40]]\n', tmp_path)
     assert res.exit_code == 2, res.output
@@ -174,6 +177,7 @@ def test_design_refuses_an_unreachable_pressure_profile(tmp_path):
     assert "the nearest reachable curve" in res.output and not out.exists()
 
 
+@pytest.mark.slow
 def test_solve_profile_on_the_cli():
     import json
 

@@ -46,6 +46,7 @@ def test_one_zone_is_todays_lattice_exactly():
     np.testing.assert_array_equal(layered.faces, today.faces)
 
 
+@pytest.mark.slow
 @settings(max_examples=4, deadline=None)
 @given(zones=st.lists(st.tuples(st.integers(1, 3), st.sampled_from([0.8, 1.1, 1.4, 1.7, 2.0]),
                                 st.sampled_from([0.8, 1.1, 1.4, 1.7, 2.0])),

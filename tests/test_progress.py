@@ -53,6 +53,7 @@ def test_console_draws_each_task_once_in_a_log_and_nothing_when_quiet(monkeypatc
     assert _console_output(True, monkeypatch) == ""
 
 
+@pytest.mark.slow
 def test_the_solid_fe_reports_its_stages_as_steps():
     pytest.importorskip("skfem")
     pytest.importorskip("tetgen")

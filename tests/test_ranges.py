@@ -179,6 +179,7 @@ def test_design_of_a_profile_outside_the_laws_angle_names_the_key(tmp_path):
     assert "profile targets are solved with the reduced law only" in line
 
 
+@pytest.mark.slow
 def test_a_design_with_the_linear_law_builds_outside_the_reduced_laws_angle(tmp_path):
     out = tmp_path / "d"
     res = run("design", "-o", out, "--quiet", "--set", "actuator.alpha_deg=35",
@@ -244,6 +245,7 @@ def test_fuzz_solve_bending_over_the_documented_angles_never_exits_70(angle, d2,
         one_line(res)
 
 
+@pytest.mark.slow
 @given(angle=st.floats(A.low, A.high))
 @settings(max_examples=6, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -337,6 +339,7 @@ def test_a_spec_file_without_keys_has_the_note(text, tmp_path):
     assert parse({}).empty_note() is None  # the built-in default without a file: no note
 
 
+@pytest.mark.slow
 def test_design_of_an_empty_spec_says_so_in_one_line_and_not_under_quiet(tmp_path):
     spec_file = tmp_path / "s.toml"
     spec_file.write_text("# nothing yet\n")

@@ -85,6 +85,7 @@ def test_the_held_hoop_does_not_change_the_symmetric_path():
     assert got[0] == pytest.approx(got[1], rel=1e-6)
 
 
+@pytest.mark.slow
 def test_law_agrees_with_a_fresh_frame_solve_off_the_grid():
     alpha, fill = 16.0, 0.42  # between the grid's nodes
     lam = (0.9, 1.27, 1.66, 2.1)

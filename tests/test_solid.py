@@ -99,6 +99,7 @@ def _polygon_strand(solid, d, L, h):
     return v, f, area, inertia
 
 
+@pytest.mark.slow
 def test_straight_strand_tension_and_bending_against_beam_theory():
     """P2 matches EA/L and the Timoshenko guided cantilever of the strand's own polygon section
     (within the few % that clamped faces add to a beam 8 diameters long: 3D end zones of order
@@ -158,6 +159,7 @@ def coarse_solid():
                                          surface=solid_surface)
 
 
+@pytest.mark.slow
 def test_coarse_lattice_solid_against_closed_forms(coarse_solid):
     """A two-layer lattice with its end collars, coarse P2 mesh: the solve converges, and the
     solid is stiffer than the joint-corrected closed form, itself stiffer than the plain one
@@ -170,6 +172,7 @@ def test_coarse_lattice_solid_against_closed_forms(coarse_solid):
     assert k_plain < k_corr < r.stiffness_N_per_m
 
 
+@pytest.mark.slow
 def test_coarse_solid_exceeds_the_bound_exactly_where_the_closed_form_says_so(coarse_solid):
     """The closed form's self-diagnosis against the solid reference: on a coarse two-layer
     lattice the plain closed form is off by more than CLOSED_FORM_BOUND, and
@@ -225,6 +228,7 @@ def test_clamping_a_line_is_refused_not_solved():
         solid.axial_stiffness_of_tets(nodes, tets, MAT.E_Pa, MAT.poisson, 1)
 
 
+@pytest.mark.slow
 def test_element_energies_sum_to_the_work_of_the_plate():
     """The per-element strain energies behind the layer compliances add up to 0.5 u.K u."""
     solid = _fem()
@@ -241,6 +245,7 @@ def test_element_energies_sum_to_the_work_of_the_plate():
     assert energy.sum() == pytest.approx(0.5 * u @ (K @ u), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_layer_compliances_partition_the_lattice(coarse_solid):
     """The layers are in series: their energy compliances add up to nearly 1/K (the rest is in
     the collars' outer halves, beyond the end joint planes), and the two gaps of the
@@ -253,6 +258,7 @@ def test_layer_compliances_partition_the_lattice(coarse_solid):
     assert r.interior_segment_compliance_m_per_N() == pytest.approx(2 * c.sum())
 
 
+@pytest.mark.slow
 def test_shallow_crossing_is_meshed_by_the_surface_keeping_retry():
     """At alpha 8 deg TetGen's refinement fails inside split_segment; the retry that keeps the
     (already split) surface meshes it, and says so."""

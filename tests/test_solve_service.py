@@ -143,12 +143,15 @@ def test_the_comparison_trips_past_its_tolerance_and_on_a_key():
         same({"b": 1.0, "a": 2.0}, {"a": 2.0, "b": 1.0})
 
 
-@pytest.mark.parametrize("name", sorted(CLI_CASES))
+# at_stroke is a nonlinear coupon solve of seconds: slow (the other cases keep the CLI fast)
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n == "at_stroke"
+                                  else n for n in sorted(CLI_CASES)])
 def test_cli_prints_what_it_printed_before(name, before):
     same(cli_outputs(CLI_CASES[name]), before["cli"][name], name)
 
 
-@pytest.mark.parametrize("name", sorted(SPEC_CASES))
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n == "profile_pressure"
+                                  else n for n in sorted(SPEC_CASES)])
 def test_report_solved_section_is_unchanged(name, before):
     same(solved_section(*SPEC_CASES[name]), before["spec"][name], name)
 
@@ -213,11 +216,13 @@ def loaded_by(args: list[str]) -> set[str]:
     return set(res.stderr.split())
 
 
+@pytest.mark.slow
 def test_solve_loads_no_mesh_frame_or_plotting_library():
     assert loaded_by(["solve", "--stiffness", "25"]) == set()
     assert loaded_by(["simulate", "--d1", "1.5", "--d2", "2"]) == set()
 
 
+@pytest.mark.slow
 def test_the_import_check_trips_on_a_command_that_needs_them():
     # the coupon runs the nonlinear frame (scipy.sparse); `--help` imports every command
     assert {"scipy", "dasper.model.corotational"} <= loaded_by(["coupon", "--help"])

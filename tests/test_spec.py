@@ -125,6 +125,7 @@ def spec_like(draw):
     return data
 
 
+@pytest.mark.slow
 @given(spec_like())
 @settings(max_examples=400, deadline=None)
 def test_fuzz_reader_never_raises_anything_else(data):

@@ -16,8 +16,8 @@ from dasper.calibration_use import (
 )
 from dasper.cli.console import Console
 from dasper.cli.exits import reports_bad_input
-from dasper.cli.options import OPTION_OF as SHARED_OPTION_OF
 from dasper.cli.options import (
+    CLI_NAMES,
     Quantity,
     body_options,
     calibration_option,
@@ -28,10 +28,11 @@ from dasper.cli.options import (
     lattice_options,
     resin_options,
 )
+from dasper.cli.options import OPTION_OF as SHARED_OPTION_OF
 from dasper.errors import EXIT_CHECK_FAILED, InputError, user_parameters, writing
 from dasper.model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
 from dasper.model.constants import DEFAULT_SILICONE, PAPER, SILICONES
-from dasper.model.geometry import Actuator
+from dasper.model.geometry import Actuator, LatticeGeometry
 from dasper.model.progress import reporting
 from dasper.model.states import CAUTION_PREFIXES, group_warnings, model_state
 from dasper.solve import (
@@ -119,7 +120,8 @@ def actuator_options(fn: Any) -> Any:
     fn = click.option("--lattice-law", type=click.Choice(LATTICE_LAWS),
                       default=DEFAULT_LATTICE_LAW, show_default=True,
                       help="Half-lattice force law: the nonlinear frame's reduced law or the "
-                      "paper's linear spring (docs/model.md sec. 8).")(fn)
+                      "paper's linear spring (docs/model.md sec. 7; the linear spring "
+                      "sec. 11.1).")(fn)
     fn = click.option("--silicone", default=DEFAULT_SILICONE, show_default=True,
                       type=click.Choice(sorted(SILICONES)), help="Silicone of the body.")(fn)
     fn = body_options(fn)
@@ -198,7 +200,16 @@ def materials(material: str, E_mpa: float | None, poisson: float | None, silicon
               calibration_file: str | None) -> Materials:
     """The --material, --E-mpa, --poisson, --silicone and --calibration options."""
     return Materials(resin=material, silicone=silicone, resin_E_MPa=E_mpa,
-                     resin_poisson=poisson, calibration_file=calibration_file)
+                     resin_poisson=poisson, calibration_file=calibration_file,
+                     override_names=("--E-mpa", "--poisson"), calibration_name="--calibration")
+
+
+def problem(target: Target, geometry: LatticeGeometry | Actuator, mats: Materials,
+            fidelity: str, lattice_law: str = DEFAULT_LATTICE_LAW,
+            pressures_kPa: tuple[float, ...] = ()) -> Problem:
+    """A Problem whose refusals name the command line's options."""
+    return Problem(target, geometry, mats, fidelity, lattice_law, pressures_kPa,
+                   fidelity_name="--fidelity", names=CLI_NAMES)
 
 
 def at_stroke_lines(at: dict[str, Any]) -> list[str]:
@@ -248,7 +259,7 @@ def annotate_simulation(result: dict[str, Any], lines: list[str], s: Solution,
 @click.option("--profile", default=None, metavar="P:DEG[:ELONG],...",
               help="Profile over pressure: one design fitted by least squares to (pressure "
               "kPa : bend deg toward side 2 [: elongation mm]) points, e.g. 20:2,80:23 "
-              "(docs/model.md sec. 9.1).")
+              "(docs/model.md sec. 10.1).")
 @click.option("--at-stroke-mm", type=Quantity("stroke_mm"), default=None,
               help="With --stiffness: the target is the coupon's secant stiffness at this "
               "pull (nonlinear frame, dasper coupon), not the small-strain stiffness.")
@@ -268,7 +279,7 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
     bending = [v is not None for v in (bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm)]
     stiff = [v is not None for v in (stiffness, half_stiffness)]
     mats = materials(material, E_mpa, poisson, silicone, calibration_file)
-    if profile is not None:  # issue 15
+    if profile is not None:
         if any(bending) or any(stiff) or pressure_kpa is not None or d1_mm or d2_mm:
             raise InputError("--profile is a target of its own: give it without --stiffness, "
                              "a bending target, --pressure-kpa, --d1 or --d2")
@@ -278,7 +289,7 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
                                PAPER.d1_mm, PAPER.d2_mm)
         cal, mat, sil = resolve_materials(mats)
         with user_parameters(OPTION_OF):
-            result, lines = solve_profile_option(profile, act, sil, mat)
+            result, lines = solve_profile_option(profile, act, sil, mat, names=CLI_NAMES)
         result["calibration"] = calibration_section(cal, material, silicone)
         lines += calibration_lines(result["calibration"])
         emit(result, as_json, lines)
@@ -307,9 +318,9 @@ def solve(stiffness, half_stiffness, bend_angle_deg, bend_radius_mm, elongation_
         target = Target("half-stiffness", half_stiffness_N_per_m=(k[0], k[-1]))
     # the geometry is validated with a placeholder diameter; the solved one replaces it
     geo = lattice_geometry(radius_mm, angle_deg, layers, length_mm, 1e-3, 1e-3)
-    problem = Problem(target, geo, mats, fidelity)
     with Console(quiet=as_json) as say, reporting(say):
-        solution = with_diameter_band(solve_problem(problem, progress=say), progress=say)
+        solution = with_diameter_band(solve_problem(problem(target, geo, mats, fidelity),
+                                                    progress=say), progress=say)
     result = solution.to_json()
     lines = stiffness_lines(result)
     if solution.at_stroke is not None:
@@ -340,7 +351,7 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
                     tip_mm=None if tip is None else (tip[0], tip[1]), d1_mm=d1_mm, d2_mm=d2_mm)
     # the model's checks of the targets and fixed diameters (ValueError naming them)
     with user_parameters(OPTION_OF):
-        solution = solve_problem(Problem(target, act, mats, fidelity, lattice_law))
+        solution = solve_problem(problem(target, act, mats, fidelity, lattice_law))
     result = solution.to_json()
     inv = solution.inverse
     assert inv is not None
@@ -382,7 +393,7 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
     target = Target("diameters", d1_mm=d1_mm, d2_mm=d2_mm, cad_diameters=True)
     if pressure_kpa is None and plot_path is None:
         geo = lattice_geometry(radius_mm, angle_deg, layers, length_mm, d1_mm, d2_mm)
-        solution = solve_problem(Problem(target, geo, mats, fidelity))
+        solution = solve_problem(problem(target, geo, mats, fidelity))
         result = solution.to_json()
         lines = stiffness_lines(result)
         annotate_stiffness(result, lines, solution.calibration, material, silicone)
@@ -393,7 +404,7 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
     act = resolve_actuator(radius_mm, angle_deg, layers, length_mm, tis_mm, ri_mm, ro_mm,
                            d1_mm, d2_mm)
     with Console(quiet=as_json) as say, reporting(say):
-        solution = solve_problem(Problem(target, act, mats, fidelity, lattice_law,
+        solution = solve_problem(problem(target, act, mats, fidelity, lattice_law,
                                          tuple(pressures)), progress=say)
     res = solution.actuation
     assert res is not None

@@ -14,6 +14,7 @@ from typing import Any
 import click
 
 from dasper.errors import InputError, user_parameters
+from dasper.law_range import InputNames
 from dasper.model.constants import DEFAULT_RESIN, DEFAULT_TOLERANCE_MM, PAPER, RESINS, Material
 from dasper.model.fidelity import DEFAULT_FIDELITY, FIDELITIES
 from dasper.model.geometry import LatticeGeometry, lattice_for_length
@@ -228,3 +229,8 @@ def calibration_option(fn: Callable) -> Callable:
     """`--calibration FILE` (parameter calibration_file)."""
     return click.option("--calibration", "calibration_file", default=None,
                         metavar="FILE.toml", help=CALIBRATION_HELP)(fn)
+
+
+#: what a refusal calls the geometry's inputs on the command line
+CLI_NAMES = InputNames("--angle-deg", "--length-mm", "--radius-mm", "--d1", "--d2", None,
+                       "--lattice-law linear")
