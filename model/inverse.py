@@ -388,10 +388,16 @@ def _inverse_2d(fwd, targets, stiffer_side, dmin, dmax, rtol, Unreachable):
                            for i, (n, u) in enumerate(names))
     else:
         ranges = "no valid state"
-    near = resid(sol.x) * span + tvec
+    # the nearest design offered must be one the ranges above speak of: the least squares may
+    # end on an invalid state (thin strands past the radial-strain limit), and then the
+    # nearest valid grid design is the answer
+    x_near = sol.x
+    if g["valid"].any() and not bool(np.all(fwd.at(*pair(sol.x[0], sol.x[1]))["valid"])):
+        x_near = np.array([soft[k0], stiff[k0]])
+    near = resid(x_near) * span + tvec
     nearest = ", ".join(f"{n} {near[i]:.3g} {u}" for i, (n, u) in enumerate(names))
     raise Unreachable(
         f"{_describe(targets, fwd.P)} is out of reach: printable diameters {dmin:g}..{dmax:g} mm"
         f" reach {ranges} (not every combination); the nearest is {nearest} at "
-        f"d1 {pair(*sol.x)[0]:.3g} mm, d2 {pair(*sol.x)[1]:.3g} mm"
+        f"d1 {pair(*x_near)[0]:.3g} mm, d2 {pair(*x_near)[1]:.3g} mm"
     )

@@ -217,6 +217,23 @@ def test_unreachable_targets_say_what_is_reachable():
         inverse_design(80.0, bend_angle_deg=10.0, elongation_mm=5.0, **PAPER_MODEL)
 
 
+def test_the_nearest_design_offered_lies_in_the_reach_it_states():
+    """The least squares may end on an invalid state (thin strands past the radial-strain
+    limit): the nearest design named must be a valid one, inside the stated ranges (it once
+    said elongations reach 12.6..19.5 mm, then offered one at 21.1 mm)."""
+    import re
+
+    with pytest.raises(UnreachableTarget) as err:
+        inverse_design(80.0, bend_angle_deg=15.0, elongation_mm=30.0)
+    text = str(err.value)
+    lo, hi = map(float, re.search(r"elongation (\S+)\.\.(\S+) mm \(", text).groups())
+    near = float(re.search(r"the nearest is .*elongation (\S+) mm at", text).group(1))
+    assert lo - 0.05 <= near <= hi + 0.05, text
+    d1, d2 = map(float, re.search(r"at d1 (\S+) mm, d2 (\S+) mm", text).groups())
+    state = simulate(act(d1, d2), [80.0]).states[0]
+    assert state.valid, text
+
+
 @pytest.mark.parametrize("kw,match", [
     ({}, "exactly one of"),
     ({"bend_angle_deg": 5, "bend_radius_mm": 100}, "exactly one of"),
