@@ -473,18 +473,9 @@ class CalibrationResult:
 
     def to_json(self) -> dict[str, Any]:
         """`dasper calibrate --json`'s object: the fits' numbers per material, and the file."""
-        from dasper.calibration_io import resin_fit_fields, silicone_fit_fields
+        from dasper.calibration_io import fit_dict
 
-        out: dict[str, Any] = {}
-        if self.resin is not None:
-            out["resin"] = {**resin_fit_fields(self.resin),
-                            "coupons": [dataclasses.asdict(c) for c in self.resin.coupons],
-                            "warnings": list(self.resin.warnings)}
-        if self.silicone is not None:
-            out["silicone"] = {**silicone_fit_fields(self.silicone),
-                               "cylinders": [dataclasses.asdict(c)
-                                             for c in self.silicone.cylinders],
-                               "warnings": list(self.silicone.warnings)}
+        out = fit_dict(self.resin, self.silicone)
         out["calibration_file"] = (None if self.calibration_file is None
                                    else str(self.calibration_file))
         return finite_json(out)

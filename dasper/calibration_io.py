@@ -287,3 +287,18 @@ def read_calibration(path: str | Path) -> Calibration:
             warnings=tuple(resin.get("warnings", [])) + tuple(sil.get("warnings", [])))
     except (TypeError, KeyError, ValueError) as exc:
         raise ValueError(f"calibration file {path}: {exc}") from None
+
+
+def fit_dict(resin: ResinFit | None, silicone: SiliconeFit | None) -> dict[str, Any]:
+    """`dasper calibrate --json`'s fits (and `dasper.calibrate`'s): the numbers per
+    material, each sample's, and the warnings."""
+    out: dict[str, Any] = {}
+    if resin is not None:
+        out["resin"] = {**resin_fit_fields(resin),
+                        "coupons": [dataclasses.asdict(c) for c in resin.coupons],
+                        "warnings": list(resin.warnings)}
+    if silicone is not None:
+        out["silicone"] = {**silicone_fit_fields(silicone),
+                           "cylinders": [dataclasses.asdict(c) for c in silicone.cylinders],
+                           "warnings": list(silicone.warnings)}
+    return out

@@ -3,20 +3,17 @@ the lab's pull tests, and write the calibration file every prediction can use.""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import shlex
 from pathlib import Path
-from typing import Any
 
 import click
 
 from dasper.cad.exchange import write_file_atomic
 from dasper.calibration_io import (
     calibration_toml,
+    fit_dict,
     read_samples,
-    resin_fit_fields,
-    silicone_fit_fields,
 )
 from dasper.cli.console import Console
 from dasper.cli.exits import reports_bad_input
@@ -91,19 +88,6 @@ def silicone_lines(fit: SiliconeFit) -> list[str]:
     lines.append("  band on C1: " + ("not estimated (one cylinder)" if fit.band is None
                                      else f"+-{fit.band:.1%} (leave-one-out RMS)"))
     return lines
-
-
-def fit_dict(resin: ResinFit | None, silicone: SiliconeFit | None) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    if resin is not None:
-        out["resin"] = {**resin_fit_fields(resin),
-                        "coupons": [dataclasses.asdict(c) for c in resin.coupons],
-                        "warnings": list(resin.warnings)}
-    if silicone is not None:
-        out["silicone"] = {**silicone_fit_fields(silicone),
-                           "cylinders": [dataclasses.asdict(c) for c in silicone.cylinders],
-                           "warnings": list(silicone.warnings)}
-    return out
 
 
 def fit_chart_png(fit: ResinFit, label: str) -> bytes:
