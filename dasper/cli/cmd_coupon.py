@@ -299,7 +299,8 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
         bar(Step(f"coupon pull to {lam_end * 1e3:g} mm", lam, lam_end))
 
     try:
-        with user_parameters(OPTION_OF):
+        # the bar closes however the pull ends (a pull that stops early never reaches 100 %)
+        with user_parameters(OPTION_OF), bar:
             curve = coupon_test(printed(geo.d1_mm), printed(geo.d2_mm), geo.radius_mm,
                                 geo.alpha_deg, geo.layers, stroke_mm, step_mm, mat,
                                 elements_per_segment, plate, raise_on_failure=False,
@@ -308,7 +309,7 @@ def coupon(d_mm, d1_mm, d2_mm, radius_mm, angle_deg, layers, length_mm, stroke_m
         raise InputError(str(exc)) from None
     seconds = time.perf_counter() - t0
     res = coupon_result(curve, geo, mat, plate, linear_region, linearity_tol, seconds)
-    say = (lambda m: click.echo(m, err=True)) if show else None
+    say = bar if show else None
     extra, files = coupon_run_outputs(out_dir, res, geo, material, stroke_mm, step_mm,
                                       linear_region, cal, force, say)
     if plot_path:
