@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING, Any
 from dasper.design_record import Design, finite_json
 from dasper.errors import InputError, numerical, user_parameters, writing
 from dasper.law_range import InputNames
-from dasper.model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
+from dasper.model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS, MODELS
 from dasper.model.constants import (
     DEFAULT_RESIN,
     DEFAULT_SILICONE,
@@ -200,6 +200,7 @@ def solve(problem: Problem, progress: Progress | None = None) -> Solution:
               "a dasper.LatticeGeometry or a dasper.Actuator")
     _choice("problem.fidelity", problem.fidelity, FIDELITIES)
     _choice("problem.lattice_law", problem.lattice_law, LATTICE_LAWS)
+    _choice("problem.model", problem.model, MODELS)
     _pressures("problem.pressures_kPa", problem.pressures_kPa)
     changes: dict[str, Any] = {"materials": _materials(problem.materials)}
     # as the design's "[target]: ...": what the model refuses is the target's

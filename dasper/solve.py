@@ -212,6 +212,8 @@ class Problem:
         What error messages call the method's setting.
     names : dasper.law_range.InputNames, default PROBLEM_NAMES
         What error messages call the geometry's inputs.
+    model : str, default "balance"
+        Actuation model (dasper.model.actuation.MODELS): "balance", "energy" or "paper".
     """
 
     target: Target
@@ -222,6 +224,7 @@ class Problem:
     pressures_kPa: tuple[float, ...] = ()
     fidelity_name: str = "problem.fidelity"
     names: InputNames = PROBLEM_NAMES
+    model: str = "balance"
 
 
 def resin_with_overrides(key: str, E_MPa: float | None = None, poisson: float | None = None,
@@ -374,6 +377,7 @@ class Solution:
             out["silicone"] = self.silicone.name
         if self.actuation is not None:
             out["lattice_law"] = self.problem.lattice_law
+            out["model"] = self.problem.model
             out["states"] = [state_json(s) for s in self.actuation.states]
             out["warnings"] = list(self.actuation.warnings)
         return out
@@ -419,7 +423,12 @@ def state_json(state: Any) -> dict[str, Any]:
     first = ("pressure_kPa", "bend_angle_deg", "bend_radius_mm", "elongation_mm", "tip_mm",
              "max_strain", "converged", "residual")
     # a failed state may hold inf/nan: JSON has no such numbers, null says "no value"
-    d = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
+    def finite(v: Any) -> Any:
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        return [finite(x) for x in v] if isinstance(v, list) else v
+
+    d = {k: finite(v) for k, v in d.items()}
     return {**{k: d[k] for k in first}, **{k: v for k, v in d.items() if k not in first}}
 
 
@@ -429,7 +438,7 @@ def _check_law_range(p: Problem, d1: float | None, d2: float | None) -> None:
     lattice whose printable strands all lie outside the law's fill (`d1`, `d2`: the diameters
     the model sees, None while they are to be solved)."""
     act, t, names = p.geometry, p.target, p.names
-    if p.lattice_law != "reduced" or not isinstance(act, Actuator):
+    if p.lattice_law != "reduced" or p.model != "balance" or not isinstance(act, Actuator):
         return
     refusal = law_angle_refusal(act, names)
     if refusal is None and d1 is not None and d2 is not None:
@@ -544,6 +553,9 @@ def solve(p: Problem, progress: Callable[[str], None] | None = None) -> Solution
 
     found: dict[str, Any] = {}
     iterations = 0
+    if p.model != "balance" and t.kind == "bending":
+        raise InputError(f"problem.model must be 'balance' for a bending target: the inverse "
+                         f"designs run on the balance model (got {p.model!r})")
     if t.kind == "diameters":
         assert t.d1_mm is not None and t.d2_mm is not None  # Target.__post_init__
         d1, d2 = t.d1_mm, t.d2_mm
@@ -633,7 +645,8 @@ def simulate(s: Solution, resin: Material | None = None, silicone: Silicone | No
     return run_model(s.actuator, pressures,
                      silicone=s.silicone if silicone is None else silicone,
                      resin=s.resin if resin is None else resin,
-                     stiffness_scale=s.stiffness_scale, lattice_law=s.problem.lattice_law)
+                     stiffness_scale=s.stiffness_scale, lattice_law=s.problem.lattice_law,
+                     model=s.problem.model)
 
 
 def with_diameter_band(s: Solution, progress: Callable[[str], None] | None = None) -> Solution:

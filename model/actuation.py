@@ -9,6 +9,7 @@ benchmarks/naive_actuation.py. Interfaces: mm, kPa gauge, deg.
 
 from __future__ import annotations
 
+import math
 from typing import Unpack
 
 from numpy.typing import ArrayLike, NDArray
@@ -43,9 +44,13 @@ from dasper.model.states import (
 # the forward model's records and law names are part of this entry's interface: callers
 # script against `from dasper.model.actuation import simulate, sweep, ActuationModel,
 # ActuationState`
+#: the actuation models `simulate` runs (docs/model.md sec. 1 and 12)
+MODELS = ("balance", "energy", "paper")
+
 __all__ = [
     "DEFAULT_LATTICE_LAW",
     "LATTICE_LAWS",
+    "MODELS",
     "PAPER_PRESSURES_KPA",
     "STRAND_MODELS",
     "ActuationModel",
@@ -62,6 +67,8 @@ def simulate(
     silicone: Silicone | str = DEFAULT_SILICONE,
     resin: Material | str = DEFAULT_RESIN,
     stiffness_scale: tuple[float, float] = (1.0, 1.0),
+    model: str = "balance",
+    tensile_scale: float = 1.0,
     **laws: Unpack[LawOptions],
 ) -> ActuationResult:
     """Bend and elongation of one design at each pressure (default: DAS-PER A at 0..80 kPa).
@@ -74,6 +81,10 @@ def simulate(
     stiffness_scale : (2,) float, a factor on each half lattice's force (model/fidelity.py)
     lattice_law : "reduced" (default, the nonlinear frame's embedded law) or "linear"
     strand_model : "full" (default), "inextensible" or "none" (see STRAND_MODELS)
+    model : one of MODELS: "balance" (default: the balance on the cap, with `lattice_law` and
+        `strand_model`), "energy" (the total potential minimised, model/energy.py; the laws'
+        keywords do not apply) or "paper" (the paper's model: linear springs, no strand load)
+    tensile_scale : float > 0, the strands' tensile modulus over the resin's (energy model)
 
     Returns
     -------
@@ -83,6 +94,12 @@ def simulate(
     """
     act = actuator if actuator is not None else Actuator()
     p = check_pressures(pressures_kPa)
+    if model not in MODELS:
+        raise ValueError(f"model must be one of {list(MODELS)} (got {model!r})")
+    if model == "energy":
+        return _simulate_energy(act, p, silicone, resin, stiffness_scale, tensile_scale)
+    if model == "paper":
+        laws = {"lattice_law": "linear", "strand_model": "none"}
     m = ActuationModel.of(act, silicone=silicone, resin=resin, stiffness_scale=stiffness_scale,
                           **laws)
     sol = solve_equilibrium(m, p)
@@ -100,7 +117,31 @@ def simulate(
         warnings=notes,
         lattice_law=m.lattice_law,
         strand_model=m.strand_model,
+        model=model,
     )
+
+
+def _simulate_energy(act: Actuator, p: NDArray, silicone: Silicone | str,
+                     resin: Material | str, stiffness_scale: tuple[float, float],
+                     tensile_scale: float) -> ActuationResult:
+    from dasper.model.energy import EnergyModel, energy_states, solve_energy
+
+    if not (isinstance(tensile_scale, (int, float)) and math.isfinite(tensile_scale)
+            and tensile_scale > 0):
+        raise ValueError(f"tensile_scale must be a number > 0 (got {tensile_scale!r})")
+    m = ActuationModel.of(act, silicone=silicone, resin=resin, stiffness_scale=stiffness_scale,
+                          lattice_law="linear", strand_model="none")
+    em = EnergyModel.of(m, tensile_E_MPa=m.E_MPa * float(tensile_scale))
+    sol = solve_energy(em, p)
+    states = energy_states(em, p, sol)
+    lat = act.lattice
+    notes = tuple(dict.fromkeys(
+        f"{s.pressure_kPa:g} kPa: {w}" for s in states for w in s.warnings))
+    return ActuationResult(
+        actuator=act,
+        half_stiffness_N_per_m=(float(m.k1L_N / act.L_mm * 1e3), float(m.k2L_N / act.L_mm * 1e3)),
+        states=tuple(states), layers=lat.layers, alpha_used_deg=lat.alpha_deg, warnings=notes,
+        lattice_law="linear", strand_model="helix", model="energy")
 
 
 def sweep(

@@ -383,6 +383,7 @@ class ActuationResult:
     warnings: tuple[str, ...] = field(default=())
     lattice_law: str = DEFAULT_LATTICE_LAW
     strand_model: str = "full"
+    model: str = "balance"  # one of dasper.model.actuation.MODELS
 
     @property
     def converged(self) -> bool:

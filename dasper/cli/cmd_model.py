@@ -30,7 +30,7 @@ from dasper.cli.options import (
 )
 from dasper.cli.options import OPTION_OF as SHARED_OPTION_OF
 from dasper.errors import EXIT_CHECK_FAILED, InputError, user_parameters, writing
-from dasper.model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS
+from dasper.model.actuation import DEFAULT_LATTICE_LAW, LATTICE_LAWS, MODELS
 from dasper.model.constants import DEFAULT_SILICONE, PAPER, SILICONES
 from dasper.model.geometry import Actuator, LatticeGeometry
 from dasper.model.progress import reporting
@@ -206,10 +206,10 @@ def materials(material: str, E_mpa: float | None, poisson: float | None, silicon
 
 def problem(target: Target, geometry: LatticeGeometry | Actuator, mats: Materials,
             fidelity: str, lattice_law: str = DEFAULT_LATTICE_LAW,
-            pressures_kPa: tuple[float, ...] = ()) -> Problem:
+            pressures_kPa: tuple[float, ...] = (), model: str = "balance") -> Problem:
     """A Problem whose refusals name the command line's options."""
     return Problem(target, geometry, mats, fidelity, lattice_law, pressures_kPa,
-                   fidelity_name="--fidelity", names=CLI_NAMES)
+                   fidelity_name="--fidelity", names=CLI_NAMES, model=model)
 
 
 def at_stroke_lines(at: dict[str, Any]) -> list[str]:
@@ -376,13 +376,18 @@ def solve_bending(bend_angle_deg, bend_radius_mm, elongation_mm, tip_mm, d1_mm, 
               help="Draw the shapes at the chosen pressures, to scale, with the undeformed "
               "robot (default: the spec's [simulation].pressures_kPa, 0..80 kPa in 10 kPa "
               "steps, if --pressure-kpa is not given).")
+@click.option("--model", "actuation_model", type=click.Choice(MODELS), default="balance",
+              show_default=True,
+              help="Actuation model: the balance on the cap, the total potential minimised "
+              "(energy: the pressure acts where it acts, the ring free; docs/model.md sec. 12) "
+              "or the paper's (linear springs, no strand load).")
 @actuator_options
 @model_options
 @calibration_option
 @reports_bad_input(OPTION_OF)
 def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silicone,
              lattice_law, radius_mm, angle_deg, layers, length_mm, material, E_mpa, poisson,
-             fidelity, as_json, calibration_file) -> int | None:
+             fidelity, as_json, calibration_file, actuation_model="balance") -> int | None:
     """Forward model: the lattice stiffness; with --pressure-kpa, bending and elongation.
 
     Exit code 1 when a state is physically invalid (its warnings are printed).
@@ -405,7 +410,7 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
                            d1_mm, d2_mm)
     with Console(quiet=as_json) as say, reporting(say):
         solution = solve_problem(problem(target, act, mats, fidelity, lattice_law,
-                                         tuple(pressures)), progress=say)
+                                         tuple(pressures), actuation_model), progress=say)
     res = solution.actuation
     assert res is not None
     result = solution.to_json()
