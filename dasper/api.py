@@ -69,6 +69,7 @@ if TYPE_CHECKING:
     from dasper.cad.lattice import LatticeMesh
     from dasper.model.calibration import ResinFit, SiliconeFit
     from dasper.model.coupon_pull import CouponCurve
+    from dasper.model.tensile import TensileFit
     from dasper.molds.mold import MoldParts
 
 __all__ = [
@@ -459,24 +460,29 @@ class CalibrationResult:
     calibration_file : pathlib.Path or None
         Where it was written (None: not written); give it to
         ``dasper.Materials(calibration_file=...)`` to calibrate a prediction.
+    tensile : dasper.model.tensile.TensileFit or None
+        The strands' tensile modulus (energy model): `scale` (-, on the flexural modulus),
+        `E_tensile_Pa` (Pa), `fitted` (False: no robot sample, the scale is 1), `robots`.
     """
 
     resin: ResinFit | None
     silicone: SiliconeFit | None
     toml: str
     calibration_file: Path | None = None
+    tensile: TensileFit | None = None
 
     @property
     def warnings(self) -> tuple[str, ...]:
         """Every warning of the fits, the resin's first."""
         return (*(self.resin.warnings if self.resin else ()),
-                *(self.silicone.warnings if self.silicone else ()))
+                *(self.silicone.warnings if self.silicone else ()),
+                *(self.tensile.warnings if self.tensile else ()))
 
     def to_json(self) -> dict[str, Any]:
         """`dasper calibrate --json`'s object: the fits' numbers per material, and the file."""
         from dasper.calibration_io import fit_dict
 
-        out = fit_dict(self.resin, self.silicone)
+        out = fit_dict(self.resin, self.silicone, self.tensile)
         out["calibration_file"] = (None if self.calibration_file is None
                                    else str(self.calibration_file))
         return finite_json(out)
@@ -522,7 +528,7 @@ def calibrate(samples_file: str | os.PathLike, out: str | os.PathLike | None = N
     EnvError
         A file could not be read or written (the message names it).
     """
-    from dasper.calibration_io import calibration_toml, read_samples
+    from dasper.calibration_io import calibration_toml, fit_tensile_samples, read_samples
     from dasper.model.calibration import (
         DEFAULT_PREDICTOR,
         PREDICTORS,
@@ -543,7 +549,7 @@ def calibrate(samples_file: str | os.PathLike, out: str | os.PathLike | None = N
         raise InputError(f"allow_wide_band must be True, False or None (got {allow_wide_band!r})")
     with reporting(progress), user_parameters():
         with writing(samples):
-            coupons, cylinders, options = read_samples(samples)
+            coupons, cylinders, robots, options = read_samples(samples)
         wide = (options.get("allow_wide_band", False) if allow_wide_band is None
                 else allow_wide_band)
         resin = silicone = None
@@ -554,15 +560,17 @@ def calibrate(samples_file: str | os.PathLike, out: str | os.PathLike | None = N
                                   allow_wide_band=wide)
         if cylinders:
             silicone = fit_silicone(cylinders, allow_wide_band=wide)
+        with numerical("the energy model", ArithmeticError):
+            tensile = fit_tensile_samples(robots, resin)
     call = (f"dasper.calibrate({str(samples)!r}" + (f", {str(out_path)!r}" if out_path else "")
             + f", model={name!r})")
-    text = calibration_toml(samples, resin, silicone, call)
+    text = calibration_toml(samples, resin, silicone, call, tensile=tensile)
     if out_path is not None:
         from dasper.cad.exchange import write_file_atomic
 
         with writing(out_path):
             write_file_atomic(out_path, text.encode())
-    return CalibrationResult(resin, silicone, text, out_path)
+    return CalibrationResult(resin, silicone, text, out_path, tensile)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -29,6 +29,8 @@ from dasper.model.calibration import (
     SiliconeFit,
 )
 from dasper.model.constants import DEFAULT_RESIN, DEFAULT_SILICONE, RESINS, SILICONES
+from dasper.model.geometry import Actuator
+from dasper.model.tensile import RobotTest, TensileFit
 
 CALIBRATION_FORMAT = 1
 
@@ -40,7 +42,9 @@ _COUPON_KEYS = {"name", "d_mm", "radius_mm", "alpha_deg", "layers", "resin", "st
                 "curves", "calipered_d_mm", "protocol"}
 _CYLINDER_KEYS = {"name", "silicone", "area_mm2", "length_mm", "curves"}
 _PROTOCOL_KEYS = {"step_mm", "stroke_mm", "trials", "region"}
-_TOP_KEYS = {"samples", "coupon", "cylinder", "fit"}
+_ROBOT_KEYS = {"name", "kind", "d_mm", "resin", "pressures_kPa", "values", "Ris_mm", "tis_mm",
+               "alpha_deg", "L_mm", "ri_mm", "ro_mm", "cap_mm"}
+_TOP_KEYS = {"samples", "coupon", "cylinder", "robot", "fit"}
 
 
 def _read_toml(path: Path, kind: str, where: str, error: type[ValueError]) -> dict[str, Any]:
@@ -134,8 +138,9 @@ def _curves(where: str, table: dict, base: Path) -> tuple[Curve, ...]:
     return tuple(read_curve(base / f) for f in files)
 
 
-def read_samples(path: str | Path) -> tuple[list[CouponTest], list[CylinderTest], dict]:
-    """Parse a samples file: its coupons, its cylinders and its [fit] options."""
+def read_samples(path: str | Path
+                 ) -> tuple[list[CouponTest], list[CylinderTest], list[RobotTest], dict]:
+    """Parse a samples file: its coupons, its cylinders, its robots and its [fit] options."""
     path = Path(path)
     data = _read_toml(path, "samples file", str(path), CalibrationError)
     _check_keys(str(path), data, _TOP_KEYS)
@@ -178,14 +183,37 @@ def read_samples(path: str | Path) -> tuple[list[CouponTest], list[CylinderTest]
                                       area_mm2=float(_number(where, c, "area_mm2")),
                                       length_mm=float(_number(where, c, "length_mm")),
                                       curves=_curves(where, c, base)))
-    if not coupons and not cylinders:
-        raise CalibrationError(f"{path}: no [[coupon]] or [[cylinder]] tests to fit")
+    robots = [_robot(i, r, head.get("resin", DEFAULT_RESIN))
+              for i, r in enumerate(data.get("robot", []))]
+    if not coupons and not cylinders and not robots:
+        raise CalibrationError(f"{path}: no [[coupon]], [[cylinder]] or [[robot]] tests to fit")
     fit = data.get("fit", {})
     _check_keys(f"{path} [fit]", fit, {"diameter_offset", "allow_wide_band"})
     if not isinstance(fit.get("allow_wide_band", False), bool):
         raise CalibrationError(f"{path} [fit]: allow_wide_band must be true or false (got "
                                f"{fit['allow_wide_band']!r})")
-    return coupons, cylinders, fit
+    return coupons, cylinders, robots, fit
+
+
+def _robot(i: int, r: dict, default_resin: str) -> RobotTest:
+    """One [[robot]] table: a cast symmetric robot's diameter or blocked force at pressures."""
+    _check_keys(f"robot {i + 1}", r, _ROBOT_KEYS)
+    name = str(r.get("name", f"robot-{i + 1}"))
+    where = f"robot {name!r}"
+    resin = r.get("resin", default_resin)
+    if resin not in RESINS:
+        raise CalibrationError(f"{where}: resin must be one of {', '.join(sorted(RESINS))} "
+                               f"(got {resin!r})")
+    d = float(_number(where, r, "d_mm"))
+    body = {k: float(_number(where, r, k)) for k in ("Ris_mm", "tis_mm", "alpha_deg", "L_mm",
+                                                       "ri_mm", "ro_mm", "cap_mm") if k in r}
+    try:
+        act = Actuator(d1_mm=d, d2_mm=d, **body)
+    except ValueError as exc:
+        raise CalibrationError(f"{where}: {exc}") from None
+    return RobotTest(name=name, kind=str(r.get("kind", "")), actuator=act, resin=resin,
+                     pressures_kPa=_numbers(where, r, "pressures_kPa"),
+                     values=_numbers(where, r, "values"))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -235,13 +263,22 @@ def silicone_fit_fields(silicone: SiliconeFit) -> dict[str, Any]:
         "band": silicone.band}
 
 
+def tensile_fit_fields(tensile: TensileFit) -> dict[str, Any]:
+    """The tensile fit's numbers, in the order the calibration file and `--json` list them."""
+    return {"resin": tensile.resin, "fitted": tensile.fitted,
+            "E_flexural_MPa": tensile.E_flexural_Pa / 1e6, "scale": tensile.scale,
+            "E_tensile_MPa": tensile.E_tensile_Pa / 1e6, "band": tensile.band}
+
+
 def calibration_toml(samples_path: Path, resin: ResinFit | None, silicone: SiliconeFit | None,
-                     command: str, date: str | None = None) -> str:
+                     command: str, date: str | None = None,
+                     tensile: TensileFit | None = None) -> str:
     """The calibration file's text (TOML; `None` entries are left out)."""
     date = date or dt.datetime.now(dt.UTC).replace(microsecond=0).isoformat()
     digest = hashlib.sha256(samples_path.read_bytes()).hexdigest()
     names = [c.name for c in (resin.coupons if resin else ())] + \
-        [c.name for c in (silicone.cylinders if silicone else ())]
+        [c.name for c in (silicone.cylinders if silicone else ())] + \
+        [r.name for r in (tensile.robots if tensile else ())]
     lines = [f"# written by: {command}", "# every number below was fitted from the samples file;"
              " docs/calibration.md says how"]
     _table(lines, "[calibration]", {
@@ -256,6 +293,11 @@ def calibration_toml(samples_path: Path, resin: ResinFit | None, silicone: Silic
                                      "warnings": list(silicone.warnings)})
         for cylinder in silicone.cylinders:
             _table(lines, "[[silicone.cylinder]]", dataclasses.asdict(cylinder))
+    if tensile is not None:
+        _table(lines, "[tensile]", {**tensile_fit_fields(tensile),
+                                    "warnings": list(tensile.warnings)})
+        for robot in tensile.robots:
+            _table(lines, "[[tensile.robot]]", dataclasses.asdict(robot))
     return "\n".join(lines) + "\n"
 
 
@@ -270,6 +312,7 @@ def read_calibration(path: str | Path) -> Calibration:
                          "write it with dasper calibrate")
     resin = data.get("resin", {})
     sil = data.get("silicone", {})
+    tens = data.get("tensile", {})
     try:
         return Calibration(
             source=str(path), date=str(head.get("date", "")),
@@ -284,12 +327,16 @@ def read_calibration(path: str | Path) -> Calibration:
             silicone=sil.get("silicone"),
             C1_Pa=sil["C1_kPa"] * 1e3 if "C1_kPa" in sil else None,
             silicone_band=sil.get("band"),
-            warnings=tuple(resin.get("warnings", [])) + tuple(sil.get("warnings", [])))
+            tensile_scale=tens.get("scale"), tensile_band=tens.get("band"),
+            tensile_fitted=bool(tens.get("fitted", False)), tensile_resin=tens.get("resin"),
+            warnings=tuple(resin.get("warnings", [])) + tuple(sil.get("warnings", []))
+            + tuple(tens.get("warnings", [])))
     except (TypeError, KeyError, ValueError) as exc:
         raise ValueError(f"calibration file {path}: {exc}") from None
 
 
-def fit_dict(resin: ResinFit | None, silicone: SiliconeFit | None) -> dict[str, Any]:
+def fit_dict(resin: ResinFit | None, silicone: SiliconeFit | None,
+             tensile: TensileFit | None = None) -> dict[str, Any]:
     """`dasper calibrate --json`'s fits (and `dasper.calibrate`'s): the numbers per
     material, each sample's, and the warnings."""
     out: dict[str, Any] = {}
@@ -301,4 +348,30 @@ def fit_dict(resin: ResinFit | None, silicone: SiliconeFit | None) -> dict[str, 
         out["silicone"] = {**silicone_fit_fields(silicone),
                            "cylinders": [dataclasses.asdict(c) for c in silicone.cylinders],
                            "warnings": list(silicone.warnings)}
+    if tensile is not None:
+        out["tensile"] = {**tensile_fit_fields(tensile),
+                          "robots": [dataclasses.asdict(r) for r in tensile.robots],
+                          "warnings": list(tensile.warnings)}
     return out
+
+
+def fit_tensile_samples(robots: list[RobotTest], resin: ResinFit | None,
+                        coupon_resin: str | None = None) -> TensileFit | None:
+    """The tensile scale of a samples file: fitted to its robots on the flexural modulus its
+    coupons gave (the data sheet's, said so, without coupons); scale 1, said so, when it has
+    coupons and no robot; None when it has neither."""
+    from dasper.model.stiffness import resolve_material
+    from dasper.model.tensile import fit_tensile, flexural_default
+
+    key = resin.resin if resin is not None else (
+        robots[0].resin if robots else coupon_resin or DEFAULT_RESIN)
+    material = resolve_material(key)
+    source = ""
+    if resin is not None:
+        material = dataclasses.replace(material, E_Pa=resin.E_effective_Pa)
+    elif robots:
+        source = (f"flexural modulus: {key}'s data sheet ({material.E_Pa / 1e6:g} MPa): no "
+                  "coupon in the samples file to fit it")
+    if robots:
+        return fit_tensile(robots, material, key, source)
+    return flexural_default(material, key) if resin is not None else None

@@ -380,6 +380,13 @@ class Solution:
             out["model"] = self.problem.model
             out["states"] = [state_json(s) for s in self.actuation.states]
             out["warnings"] = list(self.actuation.warnings)
+            if self.actuation.lab_tests is not None:
+                tests = self.actuation.lab_tests
+                out["lab_tests"] = {
+                    "pressures_kPa": [s.pressure_kPa for s in self.actuation.states],
+                    **{k: ([None if not math.isfinite(x) else x for x in v]
+                           if isinstance(v, list) else v) for k, v in tests.items()},
+                    "tensile_fitted": tensile_fitted(self)}
         return out
 
     def report_json(self) -> dict[str, Any]:
@@ -646,7 +653,23 @@ def simulate(s: Solution, resin: Material | None = None, silicone: Silicone | No
                      silicone=s.silicone if silicone is None else silicone,
                      resin=s.resin if resin is None else resin,
                      stiffness_scale=s.stiffness_scale, lattice_law=s.problem.lattice_law,
-                     model=s.problem.model)
+                     model=s.problem.model, tensile_scale=tensile_scale(s))
+
+
+def tensile_fitted(s: Solution) -> bool:
+    """Whether the calibration fitted this resin's tensile modulus to robot tests."""
+    cal = s.calibration
+    return bool(cal is not None and cal.tensile_fitted
+                and cal.tensile_resin == s.problem.materials.resin)
+
+
+def tensile_scale(s: Solution) -> float:
+    """The strands' tensile modulus over the flexural one: the calibration's (when it fitted
+    this resin's), else 1 (the energy model's default; its outputs say so)."""
+    cal = s.calibration
+    if cal is None or cal.tensile_scale is None or cal.tensile_resin != s.problem.materials.resin:
+        return 1.0
+    return float(cal.tensile_scale)
 
 
 def with_diameter_band(s: Solution, progress: Callable[[str], None] | None = None) -> Solution:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from typing import Unpack
 
+import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dasper.model.balance import (
@@ -124,7 +125,13 @@ def simulate(
 def _simulate_energy(act: Actuator, p: NDArray, silicone: Silicone | str,
                      resin: Material | str, stiffness_scale: tuple[float, float],
                      tensile_scale: float) -> ActuationResult:
-    from dasper.model.energy import EnergyModel, energy_states, solve_energy
+    from dasper.model.energy import (
+        EnergyModel,
+        blocked_force_N,
+        energy_states,
+        outer_diameter_mm,
+        solve_energy,
+    )
 
     if not (isinstance(tensile_scale, (int, float)) and math.isfinite(tensile_scale)
             and tensile_scale > 0):
@@ -134,6 +141,14 @@ def _simulate_energy(act: Actuator, p: NDArray, silicone: Silicone | str,
     em = EnergyModel.of(m, tensile_E_MPa=m.E_MPa * float(tensile_scale))
     sol = solve_energy(em, p)
     states = energy_states(em, p, sol)
+    # the two tests of the strands' tensile modulus, predicted for this design
+    blocked = blocked_force_N(em, p)
+    order = np.argsort(p, kind="stable")
+    force = np.empty(p.size)
+    force[order] = np.where(blocked["converged"][:, 0], blocked["force_N"][:, 0], np.nan)
+    lab_tests = {"tensile_scale": float(tensile_scale),
+                 "blocked_force_N": [float(v) for v in force],
+                 "outer_diameter_mm": [float(v) for v in outer_diameter_mm(em, sol)[:, 0]]}
     lat = act.lattice
     notes = tuple(dict.fromkeys(
         f"{s.pressure_kPa:g} kPa: {w}" for s in states for w in s.warnings))
@@ -141,7 +156,7 @@ def _simulate_energy(act: Actuator, p: NDArray, silicone: Silicone | str,
         actuator=act,
         half_stiffness_N_per_m=(float(m.k1L_N / act.L_mm * 1e3), float(m.k2L_N / act.L_mm * 1e3)),
         states=tuple(states), layers=lat.layers, alpha_used_deg=lat.alpha_deg, warnings=notes,
-        lattice_law="linear", strand_model="helix", model="energy")
+        lattice_law="linear", strand_model="helix", model="energy", lab_tests=lab_tests)
 
 
 def sweep(

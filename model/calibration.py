@@ -968,12 +968,20 @@ class Calibration:
     silicone: str | None = None
     C1_Pa: float | None = None
     silicone_band: float | None = None
+    tensile_scale: float | None = None  # E_tensile / E_flexural of the strands (None: 1)
+    tensile_band: float | None = None
+    tensile_fitted: bool = False
+    tensile_resin: str | None = None
     warnings: tuple[str, ...] = field(default=())
 
     def __post_init__(self) -> None:
         if self.resin_scale is not None and not (math.isfinite(self.resin_scale)
                                                  and self.resin_scale > 0):
             raise ValueError(f"calibration resin scale must be > 0 (got {self.resin_scale!r})")
+        if self.tensile_scale is not None and not (math.isfinite(self.tensile_scale)
+                                                   and self.tensile_scale > 0):
+            raise ValueError(f"calibration tensile scale must be > 0 "
+                             f"(got {self.tensile_scale!r})")
         if self.C1_Pa is not None and not (math.isfinite(self.C1_Pa) and self.C1_Pa > 0):
             raise ValueError(f"calibration C1_Pa must be > 0 (got {self.C1_Pa!r})")
         for name in ("resin_band", "silicone_band"):

@@ -384,6 +384,10 @@ class ActuationResult:
     lattice_law: str = DEFAULT_LATTICE_LAW
     strand_model: str = "full"
     model: str = "balance"  # one of dasper.model.actuation.MODELS
+    #: the energy model's predictions of the tensile tests at the same pressures (a robot of
+    #: this design held at its length: `blocked_force_N`; free: `outer_diameter_mm`), and the
+    #: `tensile_scale` they used; None for the other models
+    lab_tests: dict[str, Any] | None = None
 
     @property
     def converged(self) -> bool:

@@ -164,7 +164,7 @@ REFUSALS = {
     "empty": ("""
         [samples]
         name = "nothing"
-        """, "no [[coupon]] or [[cylinder]]"),
+        """, "no [[coupon]], [[cylinder]] or [[robot]]"),
 }
 
 

@@ -13,6 +13,7 @@ from dasper.cad.exchange import write_file_atomic
 from dasper.calibration_io import (
     calibration_toml,
     fit_dict,
+    fit_tensile_samples,
     read_samples,
 )
 from dasper.cli.console import Console
@@ -31,6 +32,7 @@ from dasper.model.calibration import (
     predictor_named,
 )
 from dasper.model.progress import reporting
+from dasper.model.tensile import TensileFit
 
 
 def _pct(v: float | None) -> str:
@@ -123,6 +125,23 @@ def fit_chart_png(fit: ResinFit, label: str) -> bytes:
     return buf.getvalue()
 
 
+def tensile_lines(fit: TensileFit) -> list[str]:
+    """The tensile fit, a line for the scale and one per robot."""
+    if not fit.fitted:
+        return [f"tensile modulus: not fitted, the flexural one ({fit.E_tensile_Pa / 1e6:.4g} "
+                "MPa); see the warning"]
+    band = f", band +-{fit.band:.1%}" if fit.band is not None else ""
+    lines = [f"tensile modulus: scale {fit.scale:.4g} on the flexural {fit.E_flexural_Pa / 1e6:.4g}"
+             f" MPa: E_t {fit.E_tensile_Pa / 1e6:.4g} MPa (energy model{band})"]
+    for r in fit.robots:
+        unit = "mm" if r.kind == "diameter" else "N"
+        pairs = ", ".join(f"{p:g} kPa {m:.4g}/{f:.4g} {unit}"
+                          for p, m, f in zip(r.pressures_kPa, r.measured, r.fitted, strict=True))
+        lines.append(f"  {r.name} ({r.kind}, d {r.d_mm:g} mm): measured/fitted {pairs}; "
+                     f"RMS {r.rms_error:.2%}")
+    return lines
+
+
 @click.command()
 @click.argument("samples_file", metavar="SAMPLES.toml")
 @click.option("-o", "--output", "out", default="calibration.toml", show_default=True,
@@ -144,7 +163,8 @@ def fit_chart_png(fit: ResinFit, label: str) -> bytes:
 def calibrate(samples_file, out, model_name, plot_path, force, allow_wide_band, as_json,
               quiet) -> None:
     """Fit the resin's modulus scale (and the as-printed diameter offset, from calipered
-    diameters) and the silicone's C1 from pull tests; write a calibration file.
+    diameters) and the silicone's C1 from pull tests, and the strands' tensile modulus from
+    cast robots (diameter against pressure, or blocked force); write a calibration file.
 
     Exit codes: 0 fitted; 2 bad input or a fit refused as ill-posed or unphysical (stiffness
     not rising with d, a band too wide to serve): nothing is written.
@@ -159,7 +179,7 @@ def calibrate(samples_file, out, model_name, plot_path, force, allow_wide_band, 
         raise InputError(f"--plot must name a .png file (got {plot_path!r})")
     try:
         with writing(samples_file):
-            coupons, cylinders, options = read_samples(samples_file)
+            coupons, cylinders, robots, options = read_samples(samples_file)
         wide = allow_wide_band or options.get("allow_wide_band", False)
         resin = silicone = None
         if coupons:
@@ -172,23 +192,29 @@ def calibrate(samples_file, out, model_name, plot_path, force, allow_wide_band, 
         if cylinders:
             say(f"fitting C1 to {len(cylinders)} cylinders")
             silicone = fit_silicone(cylinders, allow_wide_band=wide)
+        if robots:
+            say(f"fitting the strands' tensile modulus to {len(robots)} robots (energy model)")
+        with numerical("the energy model", ArithmeticError):
+            tensile = fit_tensile_samples(robots, resin)
     except CalibrationError as exc:
         raise InputError(one_line(str(exc))) from None
     command = (f"dasper calibrate {shlex.quote(str(samples_file))} -o {shlex.quote(str(out))} "
                f"--model {model_name}" + (" --allow-wide-band" if allow_wide_band else ""))
-    text = calibration_toml(Path(samples_file), resin, silicone, command)
+    text = calibration_toml(Path(samples_file), resin, silicone, command, tensile=tensile)
     if plot_path is not None and resin is not None:
         with writing(plot_path):
             write_file_atomic(Path(plot_path), fit_chart_png(resin, str(out_path)))
     with writing(out_path):
         write_file_atomic(out_path, text.encode())
-    warnings = [*(resin.warnings if resin else ()), *(silicone.warnings if silicone else ())]
+    warnings = [*(resin.warnings if resin else ()), *(silicone.warnings if silicone else ()),
+                *(tensile.warnings if tensile else ())]
     if as_json:
-        click.echo(json.dumps({**fit_dict(resin, silicone), "calibration_file": str(out_path)},
-                              indent=2, allow_nan=False))
+        click.echo(json.dumps({**fit_dict(resin, silicone, tensile),
+                               "calibration_file": str(out_path)}, indent=2, allow_nan=False))
         return
     lines = [*(resin_lines(resin) if resin else []),
-             *(silicone_lines(silicone) if silicone else [])]
+             *(silicone_lines(silicone) if silicone else []),
+             *(tensile_lines(tensile) if tensile else [])]
     lines += [f"warning: {w}" for w in warnings]
     lines.append(f"wrote {out_path}" + (f" and {plot_path}" if plot_path and resin else ""))
     for line in lines:

@@ -242,6 +242,22 @@ def annotate_simulation(result: dict[str, Any], lines: list[str], s: Solution,
                        s.resin, s.silicone, s.calibration, m.resin, m.silicone, pressures_kPa)
 
 
+def lab_test_lines(tests: dict[str, Any] | None) -> list[str]:
+    """The energy model's predictions of the two tensile tests, and which tensile modulus."""
+    if not tests:
+        return []
+
+    def row(key: str, unit: str) -> str:
+        return ", ".join(f"{p:g} kPa " + ("lost" if v is None else f"{v:.3g} {unit}")
+                         for p, v in zip(tests["pressures_kPa"], tests[key], strict=True))
+
+    how = (f"fitted, {tests['tensile_scale']:.4g} x the flexural modulus"
+           if tests["tensile_fitted"] else "not fitted: taken equal to the flexural modulus")
+    return [f"blocked force (held straight at its length): {row('blocked_force_N', 'N')}",
+            f"outer diameter (free, mid-length): {row('outer_diameter_mm', 'mm')}",
+            f"strands' tensile modulus: {how}"]
+
+
 @click.command()
 @click.option("--stiffness", type=Quantity("stiffness_N_per_m"), default=None,
               help="Target axial stiffness of the whole symmetric lattice (N/m).")
@@ -428,6 +444,7 @@ def simulate(d1_mm, d2_mm, plot_path, pressure_kpa, tis_mm, ri_mm, ro_mm, silico
     lines += [f"caution: {w}" for w in res.warnings if w.startswith(CAUTION_PREFIXES)]
     annotate_stiffness(result, lines, solution.calibration, material, silicone)
     annotate_simulation(result, lines, solution, pressures)
+    lines += lab_test_lines(result.get("lab_tests"))
     if plot_path is not None:
         lines.append(f"wrote {plot_path}")
     emit(result, as_json, lines)
