@@ -3,9 +3,9 @@ docs/predictions.md.
 
     python -m benchmarks.predictions [--out docs/predictions.md] [--check]
 
-The resin's modulus is fitted to the paper's two coupons here (`dasper calibrate
-examples/calibration/paper-coupons.toml`, the nonlinear frame), and its leave-one-out band
-moves it down and up; the strands' tensile modulus is taken equal to the flexural one (no
+The resin's modulus is the default resin's built-in calibration (the closed form fitted to
+the paper's two coupons, what `dasper simulate --model energy` uses by default), and its
+leave-one-out band moves it down and up; the strands' tensile modulus is taken equal to the flexural one (no
 tensile sample yet), and at three times it, to show how much that unmeasured number matters.
 Everything else is the defaults. `--check` recomputes and fails if the file differs.
 """
@@ -21,27 +21,28 @@ import numpy as np
 
 from dasper.model.actuation import simulate
 from dasper.model.balance import ActuationModel
-from dasper.model.constants import RESINS
+from dasper.model.constants import DEFAULT_RESIN, RESINS
 from dasper.model.energy import EnergyModel, blocked_force_N, outer_diameter_mm, solve_energy
 from dasper.model.geometry import Actuator
 
 ROOT = Path(__file__).resolve().parents[1]
-SAMPLES = ROOT / "examples" / "calibration" / "paper-coupons.toml"
 PRESSURES_KPA = (20.0, 40.0, 60.0, 80.0)
 TENSILE_SCALES = (1.0, 3.0)
 
 
 def calibrated_modulus() -> tuple[float, float]:
-    """(E_eff MPa, band) of the paper coupons' fit."""
-    from dasper.api import calibrate
+    """(E_eff MPa, band) of the default resin's built-in calibration (the closed form's fit to
+    the paper's coupons), the modulus `dasper simulate` uses by default."""
+    from dasper.calibration_use import builtin_calibration
 
-    fit = calibrate(SAMPLES).resin
-    assert fit is not None
-    return fit.E_effective_Pa * 1e-6, fit.band
+    cal = builtin_calibration(DEFAULT_RESIN, "linear")
+    assert cal is not None and cal.resin_scale is not None and cal.resin_band is not None
+    assert cal.E_nominal_Pa is not None
+    return cal.E_nominal_Pa * cal.resin_scale * 1e-6, cal.resin_band
 
 
 def _energy(act: Actuator, E_MPa: float, tensile_scale: float) -> EnergyModel:
-    resin = dataclasses.replace(RESINS["flexible-resin"], E_Pa=E_MPa * 1e6)
+    resin = dataclasses.replace(RESINS[DEFAULT_RESIN], E_Pa=E_MPa * 1e6)
     base = ActuationModel.of(act, resin=resin, lattice_law="linear", strand_model="none")
     return EnergyModel.of(base, tensile_E_MPa=E_MPa * tensile_scale)
 
@@ -98,7 +99,7 @@ def tables(E_MPa: float, band: float) -> str:
     for name, d1 in (("A", 1.5), ("B", 1.0)):
         act = Actuator(d1_mm=d1, d2_mm=2.0)
         runs = [simulate(act, PRESSURES_KPA, resin=dataclasses.replace(
-            RESINS["flexible-resin"], E_Pa=E * 1e6), model="energy") for E in moduli]
+            RESINS[DEFAULT_RESIN], E_Pa=E * 1e6), model="energy") for E in moduli]
         for j, p in enumerate(PRESSURES_KPA):
             mid = runs[1].states[j]
 
@@ -120,14 +121,15 @@ def tables(E_MPa: float, band: float) -> str:
 
 HEAD = """# Blind predictions
 
-What the energy model (`dasper simulate --model energy`; docs/model.md sec. 12) predicts for
-tests nobody has run yet, written down before anyone measures, so that a lab can falsify it.
+What the energy model (`dasper simulate --model energy`; [model.md](model.md) sec. 12)
+predicts for tests nobody has run yet, written down before anyone measures, so that a lab can
+falsify it.
 Every number below is produced by `python -m benchmarks.predictions`; the tests check that the
 file matches what the command prints.
 
-The resin's modulus is fitted to the paper's two coupons (E_eff {E:.2f} MPa, band
-+-{band:.1%}); the strands' tensile modulus E_t has not been measured, so the tables give it
-equal to the flexural E and at three times it. How to run each test:
+The resin's modulus is the default resin's built-in calibration, fitted to the paper's two
+coupons (E_eff {E:.2f} MPa, band +-{band:.1%}); the strands' tensile modulus E_t has not been
+measured, so the tables give it equal to the flexural E and at three times it. How to run each test:
 [calibration.md](calibration.md).
 
 """

@@ -305,6 +305,15 @@ def read_calibration(path: str | Path) -> Calibration:
     """Read a calibration file written by `dasper calibrate` (ValueError naming what is wrong)."""
     path = Path(path)
     data = _read_toml(path, "calibration file", f"calibration file {path}", ValueError)
+    return _calibration(data, str(path))
+
+
+def read_calibration_text(text: str, source: str) -> Calibration:
+    """A calibration from its TOML text (a packaged one), `source` naming it in reports."""
+    return _calibration(tomllib.loads(text), source)
+
+
+def _calibration(data: dict[str, Any], path: str) -> Calibration:
     head = data.get("calibration")
     if not isinstance(head, dict) or head.get("format") != CALIBRATION_FORMAT:
         raise ValueError(f"calibration file {path}: [calibration] format must be "

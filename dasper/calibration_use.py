@@ -4,10 +4,11 @@ design and `[materials] calibration` of a spec all go through here (docs/calibra
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, TypeGuard
 
-from dasper.calibration_io import read_calibration
+from dasper.calibration_io import read_calibration, read_calibration_text
 from dasper.errors import InputError, user_parameters
 from dasper.model.calibration import (
     RESIN_TEST,
@@ -20,17 +21,55 @@ from dasper.model.calibration import (
     nominal_for_mm,
     stiffness_band,
 )
-from dasper.model.constants import Material, Silicone
+from dasper.model.constants import DEFAULT_RESIN, Material, Silicone
 from dasper.model.geometry import LatticeGeometry
 
 if TYPE_CHECKING:
     from dasper.spec import Spec
 
 
+#: `--calibration none` / `calibration = "none"`: no calibration, not even the built-in one
+NO_CALIBRATION = "none"
+#: the resins calibrated by default, and their packaged calibration per coupon model: each
+#: file is `dasper calibrate examples/calibration/paper-coupons.toml --model MODEL` (the
+#: paper's two Table II coupons), checked by tests/test_builtin_calibration.py. The model a
+#: prediction uses picks the file, so a prediction never uses a scale fitted by another model.
+BUILTIN_CALIBRATIONS = {DEFAULT_RESIN: {"linear": f"{DEFAULT_RESIN}.linear.cal.toml",
+                                         "frame": f"{DEFAULT_RESIN}.frame.cal.toml"}}
+#: what a report calls the built-in calibration (in place of its installed path)
+BUILTIN_SOURCE = "built-in calibration ({file}: the paper's two Table II coupons)"
+
+
+@functools.lru_cache(maxsize=8)
+def builtin_calibration(resin_key: str, predictor: str = "linear") -> Calibration | None:
+    """The packaged calibration of `resin_key` fitted with `predictor` ("linear" or "frame"),
+    or None for a resin without one (the data sheet's modulus then stands, as for
+    "flexible-resin-datasheet")."""
+    files = BUILTIN_CALIBRATIONS.get(resin_key)
+    if files is None:
+        return None
+    from importlib.resources import files as package_files
+
+    name = files[predictor]
+    text = package_files("dasper.model").joinpath("data", name).read_text(encoding="utf-8")
+    cal = read_calibration_text(text, BUILTIN_SOURCE.format(file=name))
+    # its samples file is the repository's, not the user's: named, not given as a path
+    return dataclasses.replace(cal, samples="the paper-coupons samples shipped with dasper")
+
+
+def default_calibration(calibration_file: str | None, resin_key: str, E_overridden: bool,
+                        predictor: str = "linear") -> Calibration | None:
+    """The calibration a prediction uses when none is named: the resin's built-in one, unless
+    the modulus is overridden (the override then stands alone) or "none" was asked for."""
+    if calibration_file is not None or E_overridden:
+        return None
+    return builtin_calibration(resin_key, predictor)
+
+
 def load(path: str | None, name: str = "--calibration") -> Calibration | None:
     """The calibration of a `--calibration` option or the spec key `name` (None:
-    uncalibrated); InputError naming it if bad."""
-    if path in (None, ""):
+    uncalibrated, also for "none"); InputError naming it if bad."""
+    if path in (None, "", NO_CALIBRATION):
         return None
     with user_parameters(prefix=f"{name}: "):
         return read_calibration(path)
@@ -240,12 +279,12 @@ def design_section(design: Any) -> dict[str, Any]:
         section["cad_d_mm"] = [g.d1_mm, g.d2_mm]
     section["states_band"] = None
     if design.actuation is not None and cal is not None:
-        from dasper.model.actuation import simulate
+        from dasper.solve import simulate
 
         pressures = [st.pressure_kPa for st in design.actuation.states]
+        # the design's own actuation model (its lattice law, its model), the modulus moved
         bands = actuation_bands(
-            lambda r, si: simulate(design.actuator, pressures, si, r,
-                                   stiffness_scale=design.solution.stiffness_scale),
+            lambda r, si: simulate(design.solution, r, si, pressures),
             design.resin, design.silicone, cal, resin_key, silicone_key)
         if bands is not None:
             section["states_band"] = [{"pressure_kPa": p, **b}
@@ -313,6 +352,8 @@ def spec_calibration_path(value: str | None, spec_source: str) -> str | None:
     command line's --calibration is made absolute before it reaches the spec)."""
     if value in (None, ""):
         return None
+    if value == NO_CALIBRATION:
+        return value
     from pathlib import Path
 
     p = Path(value)
@@ -327,10 +368,13 @@ def design_materials(spec: Spec, resin: Material, silicone: Silicone
     """The design's calibration (`[materials] calibration`) and the materials it sets."""
     m = spec.values["materials"]
     path = spec_calibration_path(m.get("calibration"), spec.source)
-    if path is None:
-        return None, resin, silicone
-    with user_parameters(prefix="[materials].calibration: "):
-        cal = read_calibration(path)
+    if path is None or path == NO_CALIBRATION:
+        cal = default_calibration(path, m["resin"], m["resin_E_MPa"] is not None)
+        if cal is None:
+            return None, resin, silicone
+    else:
+        with user_parameters(prefix="[materials].calibration: "):
+            cal = read_calibration(path)
     resin, silicone = calibrate_materials(
         cal, m["resin"], resin, m["silicone"], silicone,
         resin_overridden=m["resin_E_MPa"] is not None,

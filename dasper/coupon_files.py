@@ -371,8 +371,14 @@ def coupon_calibration(calibration_file: str | None, resin: str, material: Mater
     """`--calibration` and `-o` of dasper coupon, checked before the solve: the calibration,
     the calibrated resin, and the map from a nominal strand to the one the printer makes."""
     check_output_dir(out_dir, force)
-    if calibration_file is None:
-        return None, material, lambda d: d
+    from dasper.calibration_use import NO_CALIBRATION, default_calibration
+
+    if calibration_file is None or calibration_file == NO_CALIBRATION:
+        # the coupon is predicted by the nonlinear frame: the built-in fit of the same model
+        cal = default_calibration(calibration_file, resin, E_mpa is not None, "frame")
+        if cal is None:
+            return None, material, lambda d: d
+        return cal, calibrated_material(material, cal, resin), lambda d: printed_mm(d, cal, resin)
     if E_mpa is not None:
         raise InputError("--E-mpa and --calibration both set the modulus: give one")
     with user_parameters(prefix="--calibration: "):

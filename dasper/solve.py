@@ -242,10 +242,13 @@ def resin_with_overrides(key: str, E_MPa: float | None = None, poisson: float | 
     return dataclasses.replace(resin, **changes) if changes else resin
 
 
-def resolve_materials(m: Materials) -> tuple[Calibration | None, Material, Silicone]:
+def resolve_materials(m: Materials, predictor: str = "linear"
+                      ) -> tuple[Calibration | None, Material, Silicone]:
     """The calibration and the resin and silicone a prediction uses: the tables' materials, the
-    overrides, then the calibration (both setting one constant is refused: InputError)."""
-    from dasper.calibration_use import calibrate_materials, load
+    overrides, then the calibration (both setting one constant is refused: InputError). With
+    no calibration named the resin's built-in one is used, fitted with `predictor` (the model
+    of the prediction: "linear" for the closed forms, "frame" for the frame models)."""
+    from dasper.calibration_use import calibrate_materials, default_calibration, load
     from dasper.model.silicone import resolve_silicone
 
     names = dict(zip(("material E_Pa", "material poisson"), m.override_names, strict=True))
@@ -255,7 +258,8 @@ def resolve_materials(m: Materials) -> tuple[Calibration | None, Material, Silic
     if m.silicone_C1_kPa is not None:
         silicone = dataclasses.replace(silicone, C1_Pa=m.silicone_C1_kPa * 1e3,
                                        C1_source=m.override_source)
-    cal = load(m.calibration_file, m.calibration_name)
+    cal = load(m.calibration_file, m.calibration_name) or default_calibration(
+        m.calibration_file, m.resin, m.resin_E_MPa is not None, predictor)
     if cal is None:
         return None, resin, silicone
     resin, silicone = calibrate_materials(
@@ -549,7 +553,8 @@ def solve(p: Problem, progress: Callable[[str], None] | None = None) -> Solution
     """
     from dasper.calibration_use import printed_mm
 
-    cal, resin, silicone = resolve_materials(p.materials)
+    cal, resin, silicone = resolve_materials(
+        p.materials, "frame" if p.fidelity in ("frame", "solid") else "linear")
     t, fidelity = p.target, p.fidelity
     method = f"{p.fidelity_name} {fidelity}"
     surface = surface_builder(fidelity)

@@ -141,7 +141,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                range="C1_kPa"),
         "calibration": Key("str", None, "-", "A calibration file from dasper calibrate "
                            "(relative to this spec): fitted resin modulus, diameter offset, C1 "
-                           "and the band every prediction carries (docs/calibration.md)."),
+                           "and the band every prediction carries (docs/calibration.md). "
+                           "Default: the resin's built-in calibration (flexible-resin: the "
+                           "paper's two coupons); \"none\": the data-sheet modulus."),
     },
     "printer": {
         "name": Key("str", "form3", "-", "Printer whose limits the checks use.",

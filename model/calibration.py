@@ -271,7 +271,7 @@ class LinearPredictor:
     """The linear closed form (model/stiffness.py): F = K x at every elongation, so every
     region rule gives K."""
 
-    name: str = "linear closed form (Castigliano, model/stiffness.py)"
+    name: str = "linear closed form (Castigliano)"
 
     def stiffness_N_per_m(self, coupon: Coupon, material: Material,
                           offset_mm: float = 0.0) -> float:
@@ -299,7 +299,7 @@ class FramePredictor:
     diameter. Forces between the solved increments are interpolated monotonically (PCHIP).
     """
 
-    name = "nonlinear frame (corotational, model/corotational.py coupon_test)"
+    name = "nonlinear frame (corotational coupon test)"
 
     def __init__(self, progress: Callable[[str], None] | None = None,
                  elements_per_segment: int | None = None) -> None:

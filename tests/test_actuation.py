@@ -278,6 +278,9 @@ def run(*args):
     from click.testing import CliRunner
 
     from dasper.cli import main
+    # these tests hold the CLI to the model's functions, which take the data-sheet modulus
+    if args and args[0] in ("solve", "simulate"):
+        args = (*args, "--calibration", "none")
     return CliRunner().invoke(main, list(args))
 
 

@@ -370,7 +370,7 @@ def test_each_side_is_scaled_by_its_own_ratio(fidelity, d1, d2):
 @pytest.mark.parametrize("fidelity", ["corrected", "frame"])
 def test_simulate_command_bends_with_each_sides_ratio(fidelity):
     res = run("simulate", "--d1", 1.5, "--d2", 2.0, "--pressure-kpa", "80", "--fidelity",
-              fidelity, "--json")
+              fidelity, "--json", "--calibration", "none")  # the table's resin, as `ref`
     assert res.exit_code in (0, 1), res.output
     out = json.loads(res.stdout)
     act = Actuator(d1_mm=1.5, d2_mm=2.0)

@@ -321,7 +321,7 @@ def test_coupon_ignores_the_offset_and_band_of_another_resins_calibration(tmp_pa
 
     args = ("coupon", "--d", "1.0", "--radius-mm", "5", "--layers", "4", "--stroke-mm", "10",
             "--quiet")
-    plain = run(*args, "--json")
+    plain = run(*args, "--json", "--calibration", "none")
     assert plain.exit_code == 0, plain.output
     res = run(*args, "--json", "--calibration", other)
     assert res.exit_code == 0, res.output

@@ -226,7 +226,8 @@ def test_coupon_writes_a_printable_coupon(tmp_path):
     assert files == [".dasper-manifest.json", "checks.json", "checks.txt", "coupon.stl",
                      "plate_flexible-resin.3mf", "predicted-curve.csv", "predicted-curve.png",
                      "protocol.md"]
-    assert "uncalibrated" in res.stdout
+    # the default resin's built-in calibration, the nonlinear frame's fit (the coupon's model)
+    assert "built-in calibration (flexible-resin.frame.cal.toml" in res.stdout
     mesh = load_mesh(out / "coupon.stl")
     results = check_mesh(mesh)
     assert all(r.status != "fail" for r in results)
@@ -267,7 +268,7 @@ def test_coupon_with_a_calibration_carries_its_band(tmp_path):
     out = tmp_path / "short"
     args = ("coupon", "--d", "1.0", "--radius-mm", "5", "--layers", "4", "--stroke-mm", "10",
             "--quiet")
-    plain = run(*args, "--json")
+    plain = run(*args, "--json", "--calibration", "none")
     assert plain.exit_code == 0, plain.output
     k_plain = json.loads(plain.stdout)["protocol_stiffness_N_per_m"]
     res = run(*args, "-o", out, "--calibration", cal, "--json")
@@ -354,7 +355,7 @@ def test_design_with_and_without_a_calibration(tmp_path):
     cal_path = tmp_path / "cal.toml"
     assert run("calibrate", EXAMPLE, "-o", cal_path, "--model", "linear").exit_code == 0
     cal = read_calibration(cal_path)
-    plain = run("design", "-o", tmp_path / "plain", *FAST_DESIGN)
+    plain = run("design", "-o", tmp_path / "plain", "--calibration", "none", *FAST_DESIGN)
     assert plain.exit_code == 0, plain.output
     calibrated = run("design", "-o", tmp_path / "cal", "--calibration", cal_path, *FAST_DESIGN)
     assert calibrated.exit_code == 0, calibrated.output
@@ -428,7 +429,7 @@ def test_solve_and_simulate_with_a_calibration(tmp_path):
     assert run("calibrate", EXAMPLE, "-o", cal_path, "--model", "linear").exit_code == 0
     cal = read_calibration(cal_path)
     plain = json.loads(run("solve", "--stiffness", "25", "--radius-mm", "5", "--layers", "10",
-                           "--json").stdout)
+                           "--json", "--calibration", "none").stdout)
     res = run("solve", "--stiffness", "25", "--radius-mm", "5", "--layers", "10", "--json",
               "--calibration", cal_path)
     assert res.exit_code == 0, res.output

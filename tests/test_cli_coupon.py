@@ -28,7 +28,8 @@ def run(*args: str):
     ["--d1", "1.5", "--d2", "2.0", "--radius-mm", "7.5", "--length-mm", "50"],  # DAS-PER A
 ])
 def test_paper_coupons_follow_the_protocol(lattice: list[str]) -> None:
-    res = run("coupon", *lattice, *FAST, "--json")
+    # the data-sheet modulus, as the frame below takes it
+    res = run("coupon", *lattice, *FAST, "--json", "--calibration", "none")
     assert res.exit_code == 0, res.output
     assert res.stderr == ""  # --json: silent
     out = json.loads(res.stdout)

@@ -1,11 +1,13 @@
 """`dasper solve` / `dasper simulate` (stiffness) through click's CliRunner."""
 
+import dataclasses
 import json
 
 import pytest
 from click.testing import CliRunner
 
 from dasper.cli import main
+from dasper.model.constants import RESINS
 from dasper.model.stiffness import lattice_stiffness_N_per_m
 
 
@@ -19,7 +21,11 @@ def test_solve_table2_json_roundtrip():
     out = json.loads(res.stdout)
     assert out["d1_mm"] == out["d2_mm"]
     assert out["stiffness_N_per_m"] == pytest.approx(25, rel=1e-9)
-    assert float(lattice_stiffness_N_per_m(out["d1_mm"], 5, 15, 10)) == pytest.approx(25)
+    # the built-in calibration's modulus (the default resin's), as the solve took it
+    resin = dataclasses.replace(RESINS["flexible-resin"], E_Pa=out["E_Pa"])
+    assert out["E_Pa"] > 3 * RESINS["flexible-resin"].E_Pa
+    assert float(lattice_stiffness_N_per_m(out["d1_mm"], 5, 15, 10, resin)) == \
+        pytest.approx(25)
     assert sum(out["half_stiffness_N_per_m"]) == pytest.approx(25)
 
 

@@ -163,7 +163,8 @@ def test_simulate_with_the_energy_model_through_the_cli(tmp_path):
     from dasper.cli import main
 
     res = CliRunner().invoke(main, ["simulate", "--model", "energy", "--d1", "1.0", "--d2",
-                                    "2.0", "--pressure-kpa", "40,80", "--json"])
+                                    "2.0", "--pressure-kpa", "40,80", "--json",
+                                    "--calibration", "none"])
     assert res.exit_code == 1  # B loses its minimum before 80 kPa at the data-sheet modulus
     out = json.loads(res.stdout)
     assert out["model"] == "energy"

@@ -71,7 +71,7 @@ def test_cli_fidelity_and_band():
     assert out["stiffness_N_per_m"] == pytest.approx(25, rel=1e-3)
     assert out["closed_form_stiffness_N_per_m"] < 25
     res = CliRunner().invoke(main, ["simulate", "--d1", "1.11", "--radius-mm", "5",
-                                    "--layers", "10"])
+                                    "--layers", "10", "--calibration", "none"])
     assert "note: joint zones take 27%" in res.stdout and "band: closed form 6.923" in res.stdout
 
 

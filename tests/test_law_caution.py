@@ -59,7 +59,8 @@ def test_simulate_exits_1_for_an_invalid_state_and_0_for_cautions_alone():
     from dasper.cli import main
 
     def run(*args: str):
-        return CliRunner().invoke(main, ["simulate", *args])
+        # the data-sheet modulus: the thin strands break there (the calibrated resin is stiffer)
+        return CliRunner().invoke(main, ["simulate", *args, "--calibration", "none"])
 
     caution_only = run("--d1", "0.45", "--d2", "2.0", "--pressure-kpa", "20")
     assert caution_only.exit_code == 0, caution_only.output

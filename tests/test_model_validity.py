@@ -31,6 +31,10 @@ QUICK = ("--quiet", "--tolerance-mm", "0.1", "--set", 'output.parts=["lattice"]'
 
 
 def run(*args: object):
+    # the states these tests name are the data-sheet modulus's (uncalibrated), as the model's
+    # functions above take it; the default resin's built-in calibration stiffens them
+    if args and args[0] in ("simulate", "design"):
+        args = (*args, "--calibration", "none")
     return CliRunner().invoke(main, [str(a) for a in args])
 
 

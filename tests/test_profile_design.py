@@ -110,7 +110,9 @@ def test_hook_design_writes_a_graded_lattice_of_the_solved_zones(tmp_path):
     from dasper.cad.exchange import load_mesh
     from tests.test_profile_lattice import _section_areas
 
-    text = (EXAMPLES / "hook.toml").read_text() + '\n[output]\nparts = ["lattice"]\n'
+    # at the data-sheet modulus, where the distal zone's thin strands bulge (a caution below)
+    text = (EXAMPLES / "hook.toml").read_text() + \
+        '\n[output]\nparts = ["lattice"]\n[materials]\ncalibration = "none"\n'
     res, out = design(text, tmp_path)
     assert res.exit_code == 0, res.output
     report = json.loads((out / "report.json").read_text())
@@ -124,7 +126,9 @@ def test_hook_design_writes_a_graded_lattice_of_the_solved_zones(tmp_path):
     assert res.stdout.splitlines()[0].startswith(
         f"hook: graded, 2 zones: proximal d1 {prox['d1_mm']:.4g}, d2 {prox['d2_mm']:.4g} mm; "
         f"distal d1 {dist['d1_mm']:.4g}, d2 {dist['d2_mm']:.4g} mm; stiffness")
-    assert dist["d2_mm"] < 1.0 and f"d2 {report['solved']['d2_mm']:.4g} mm," not in res.stdout
+    # the bending zone's thin side is thinner than the straight zone's
+    assert dist["d2_mm"] < prox["d2_mm"] - 0.5
+    assert f"d2 {report['solved']['d2_mm']:.4g} mm," not in res.stdout
     assert (f"| strand diameter side 2 (x < 0), d2 | graded: proximal {prox['d2_mm']:.4g}, "
             f"distal {dist['d2_mm']:.4g} mm (largest 2 mm) |") in md
     # the distal zone's strand bulge: one note for all its pressures, a caution (exit 0)
@@ -186,10 +190,10 @@ def test_solve_profile_on_the_cli():
     from dasper.cli import main
 
     run = CliRunner().invoke
-    res = run(main, ["solve", "--profile", "20:2,80:23"])
+    res = run(main, ["solve", "--profile", "20:4,80:25"])
     assert res.exit_code == 0, res.output
     assert "residual" in res.output and "d1 " in res.output
-    res = run(main, ["solve", "--profile", "20:2,80:23", "--json"])
+    res = run(main, ["solve", "--profile", "20:4,80:25", "--json"])
     data = json.loads(res.stdout)
     assert data["kind"] == "pressure" and len(data["points"]) == 2
     assert all(p["met"] for p in data["points"])

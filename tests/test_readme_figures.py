@@ -19,7 +19,7 @@ ROWS = [
     ("dasper solve --stiffness 25 --radius-mm 5 --layers 10", ["d1_mm"], 4),
     ("dasper solve --bend-angle-deg 15 --pressure-kpa 80", ["d1_mm"], 4),
     ("dasper simulate --d1 1.5 --d2 2.0", ["stiffness_N_per_m"], 4),
-    ("dasper solve --profile 20:2,40:6.5,60:13.5,80:23", ["d1_mm", "d2_mm"], 4),
+    ("dasper solve --profile 20:4,40:10,60:17,80:25", ["d1_mm", "d2_mm"], 4),
 ]
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from dasper.calibration_use import design_lines, design_section
+from dasper.calibration_use import NO_CALIBRATION, design_lines, design_section
 from dasper.cli.console import Console
 from dasper.cli.options import (
     calibration_option,
@@ -56,7 +56,9 @@ def design(spec_file, output, force, quiet, d1_mm, d2_mm, tolerance_mm, fidelity
         ("target.d1_mm", d1_mm), ("target.d2_mm", d2_mm), ("printer.tolerance_mm", tolerance_mm),
         ("simulation.fidelity", fidelity), ("name", name),
         # a command-line path is the caller's, not relative to the spec file
-        ("materials.calibration", calibration_file and str(Path(calibration_file).absolute())))
+        ("materials.calibration", calibration_file and (
+            calibration_file if calibration_file == NO_CALIBRATION
+            else str(Path(calibration_file).absolute()))))
         if value is not None]
     if overrides:
         spec = with_overrides(spec, overrides)

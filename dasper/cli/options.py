@@ -222,7 +222,9 @@ def lattice_geometry(radius_mm: float, angle_deg: float, layers: int | None,
 
 CALIBRATION_HELP = ("A calibration file from dasper calibrate: the fitted resin modulus, the "
                     "as-printed diameter offset, the silicone's C1, and the band every "
-                    "prediction then carries.")
+                    "prediction then carries. Default: the resin's built-in calibration "
+                    "(flexible-resin: the paper's two coupons); 'none' for the data-sheet "
+                    "modulus.")
 
 
 def calibration_option(fn: Callable) -> Callable:
