@@ -5,8 +5,9 @@ docs/predictions.md.
 
 The resin's modulus is the default resin's built-in calibration (the closed form fitted to
 the paper's two coupons, what `dasper simulate --model energy` uses by default), and its
-leave-one-out band moves it down and up; the strands' tensile modulus is taken equal to the flexural one (no
-tensile sample yet), and at three times it, to show how much that unmeasured number matters.
+leave-one-out band moves it down and up; the strands' tensile modulus is taken equal to the
+flexural one (no tensile sample yet), and at three times it, to show how much that unmeasured
+number matters.
 Everything else is the defaults. `--check` recomputes and fails if the file differs.
 """
 

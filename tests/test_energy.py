@@ -187,3 +187,33 @@ def test_a_bending_target_refuses_the_energy_model():
     t = Target("bending", bend_angle_deg=20.0, pressure_kPa=60.0)
     with pytest.raises(InputError, match=r"problem\.model must be 'balance'"):
         solve(Problem(t, Actuator(), model="energy"))
+
+
+def test_the_actuation_chart_reads_fe_runs_and_measures_the_tip_error(tmp_path):
+    import json
+
+    from benchmarks.actuation_chart import PRESSURES_KPA, errors_against, read_fe
+
+    states = [{"pressure_kPa": p, "converged": p < 80, "tip_x_mm": 2 * p / 20,
+               "tip_z_mm": 50 + p / 4, "bend_deg": p / 4} for p in PRESSURES_KPA]
+    path = tmp_path / "fe.json"
+    path.write_text(json.dumps({"runs": [{"design": "A", "mesh": "coarse", "dofs": 1000,
+                                          "E_MPa": 36.0, "wall_s": 60.0, "states": states}]}))
+    (fe,) = read_fe(path)
+    assert fe["method"] == "3D FE, coarse mesh" and not fe["states"][-1]["converged"]
+    moved = {**fe, "method": "x", "states": [dict(s) for s in fe["states"]]}
+    moved["states"][0]["tip_x_mm"] += 0.3  # the 20 kPa tip 0.3 mm off a 5.39 mm displacement
+    errors_against([moved], {"A": fe}, 50.0)
+    assert moved["states"][0]["tip_error"] == pytest.approx(0.3 / math.hypot(2.0, 5.0))
+    assert moved["states"][1]["tip_error"] == 0.0
+    assert moved["states"][3]["tip_error"] is None  # the reference lost it: no error to give
+    assert read_fe(tmp_path / "missing.json") == []
+
+
+def test_the_convergence_map_marks_where_the_minimum_is_lost():
+    from benchmarks.actuation_chart import convergence_map
+
+    soft = convergence_map(10.05, n=2)  # d 0.6 and 2.4 mm at the data-sheet modulus
+    held = np.array(soft["held_kPa"])
+    assert held[1, 1] == 80.0  # the thick symmetric robot holds
+    assert held[0, 1] < 80.0  # a 0.6 mm side balloons before 80 kPa
