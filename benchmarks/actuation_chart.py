@@ -34,7 +34,6 @@ from dasper.model.balance import ActuationModel
 from dasper.model.constants import DEFAULT_RESIN, RESINS
 from dasper.model.energy import EnergyModel, energy_states, solve_energy
 from dasper.model.geometry import Actuator
-from dasper.model.states import shape_quantities
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESSURES_KPA = (20.0, 40.0, 60.0, 80.0)
