@@ -45,12 +45,16 @@ PAPER: dict[str, Any] = {"lattice_law": "linear", "strand_model": "none"}
 P_KPA = 80.0
 #: the bend target at 80 kPa (the README's `dasper solve --bend-angle-deg 15 --pressure-kpa 80`)
 TARGET_DEFAULT_DEG = TARGET_PAPER_DEG = 15.0
-SWEEP_ARGS = ("simulate", "--d1", str(D1_MM), "--d2", str(D2_MM), "--pressure-kpa", "0:80:10")
+#: the in-process figures run the model's functions at the data-sheet modulus: the cold
+#: commands ask for the same (`--calibration none`), so both time one computation
+SWEEP_ARGS = ("simulate", "--d1", str(D1_MM), "--d2", str(D2_MM), "--pressure-kpa", "0:80:10",
+              "--calibration", "none")
 #: the cold commands, as a user types them (after `dasper`)
 COLD = {
     "sweep_default": SWEEP_ARGS,
-    "sweep_paper": (*SWEEP_ARGS, "--lattice-law", "linear"),
-    "inverse_default": ("solve", "--bend-angle-deg", "15", "--pressure-kpa", "80"),
+    "sweep_paper": (*SWEEP_ARGS, "--model", "paper"),
+    "inverse_default": ("solve", "--bend-angle-deg", "15", "--pressure-kpa", "80",
+                        "--calibration", "none"),
 }
 
 

@@ -161,7 +161,7 @@ def actuation_rows(repeat: int) -> tuple[list[str], str]:
             f"{_ms(sd['cold_s'])} for `{sd['cold_command']}` ({nc})",
             f"{_ms(sd['warm_s'])} ({n}; first call {_ms(sd['first_s'])})", _load(load), cmd),
         row("9-pressure actuation sweep, DAS-PER B, the paper's model",
-            f"{_ms(sp['cold_s'])} with `--lattice-law linear` ({nc})",
+            f"{_ms(sp['cold_s'])} with `--model paper` ({nc})",
             f"{_ms(sp['warm_s'])} ({n}; first call {_ms(sp['first_s'])}); {naive}",
             _load(load), cmd),
         row(f"inverse: d1 for {ba.TARGET_DEFAULT_DEG:g} deg at {ba.P_KPA:g} kPa (d2 2.0), "
