@@ -4,9 +4,10 @@ the worst-case offsets its fits allow (mm; z in robot coordinates)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-from dasper.model.constants import MIN_SILICONE_COVER_MM, MOLD, MoldRules
+from dasper.model.constants import FORM3, MIN_SILICONE_COVER_MM, MOLD, MoldRules
 from dasper.model.geometry import Actuator
 
 
@@ -46,9 +47,47 @@ class MoldLayout:
     notch_z: tuple[float, ...]
 
 
+def vent_axis_mm(rim_mm: float, vent_r: float, seat_in: float, seat_out: float,
+                 facet_turn_rad: float = 0.0) -> float:
+    """Radius of the vent axes: at the rim (`rim_mm`) unless the vent would leave a knife edge
+    of mold against the roof seat groove, which it crosses on most designs.
+
+    A vent of radius r on an axis at radius D crossing the groove's outer wall (radius R)
+    leaves between the two walls a wedge of mold of angle phi with
+    cos(phi) = (D^2 - R^2 - r^2) / (2 R r). Below 90 deg the wedge's edge is thinner than any
+    wall that prints (d_max 1.808 mm: D 9.0, R 8.92 mm, phi 87.5 deg, ~81 deg on the polygons;
+    the wall-thickness rays read 0.07 mm there). So the vent either clears the outer wall by
+    FORM3.supported_wall_mm or moves in until phi >= 90 deg plus `facet_turn_rad`, how far
+    the two polygon walls may turn off their circles (pi / sides each). The vent must then
+    clear the inner wall (seat_in) by the supported wall too, or cross it: mold inside that
+    wall meets the vent at an obtuse angle once D^2 >= R_in^2 + r^2 + 2 R_in r sin(turn).
+    """
+    wall = FORM3.supported_wall_mm.value
+    s = math.sin(facet_turn_rad)
+    d_out = math.sqrt(seat_out**2 + vent_r**2 - 2.0 * seat_out * vent_r * s)
+    d_in = math.sqrt(seat_in**2 + vent_r**2 + 2.0 * seat_in * vent_r * s)
+    d = rim_mm
+    if d - vent_r < seat_out + wall:
+        d = min(d, d_out)
+    if seat_in < d - vent_r < seat_in + wall:
+        # too close to the inner wall to leave it a wall: cross it, midway in the range
+        # where both crossings are obtuse
+        d = 0.5 * (d_in + min(d_out, seat_in + vent_r))
+    if d - vent_r <= seat_in and not d_in <= d <= d_out:
+        raise ValueError(
+            f"the {2 * vent_r:g} mm vents (MOLD.vent_d_mm) cannot cross the roof seat groove "
+            f"(radius {seat_in:.3g}..{seat_out:.3g} mm) without a knife edge of mold; "
+            "use a wider collar (larger d) or narrower vents")
+    return d
+
+
 def mold_layout(actuator: Actuator, collar: tuple[float, float, float],
-                rules: MoldRules = MOLD) -> MoldLayout:
-    """Dimension the mold; refuse geometry it cannot cast (ValueError naming the parameter)."""
+                rules: MoldRules = MOLD, facet_turn_rad: float = 0.0) -> MoldLayout:
+    """Dimension the mold; refuse geometry it cannot cast (ValueError naming the parameter).
+
+    `facet_turn_rad`: how far the polygon walls of a vent and of the roof seat groove may turn
+    off their circles together (pi / sides of each); the vents keep that margin from a knife
+    edge (`vent_axis_mm`)."""
     a = actuator
     cover = MIN_SILICONE_COVER_MM.value
     ring_in, ring_out, ring_h = collar
@@ -93,7 +132,8 @@ def mold_layout(actuator: Actuator, collar: tuple[float, float, float],
     neck_r = 0.5 * rules.spout_neck_d_mm.value
     cup_r = 0.5 * rules.spout_cup_d_mm.value
     vent_r = 0.5 * rules.vent_d_mm.value
-    vent_at = a.ro_mm - vent_r - rules.vent_inset_mm.value
+    vent_at = vent_axis_mm(a.ro_mm - vent_r - rules.vent_inset_mm.value, vent_r, seat_in,
+                           seat_out, facet_turn_rad)
     if neck_r > seat_in - 0.5 or neck_r > a.ri_mm:
         raise ValueError(
             f"ri_mm {a.ri_mm:g}: the {rules.spout_neck_d_mm.value:g} mm spout neck does not "

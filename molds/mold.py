@@ -185,8 +185,14 @@ def build_mold(actuator: Actuator, tolerance_mm: float = DEFAULT_TOLERANCE_MM,
         )
 
         lattice = build_lattice(actuator.lattice, tol, end_rings=True, actuator=actuator)
-    lay = mold_layout(actuator, _collar(lattice))
-    ring_sides = int(getattr(lattice, "ring_sides", 0)) or sides_for(lay.seat_out, tol)
+    collar = _collar(lattice)
+    seat_out = collar[1] + MOLD.seat_clearance_mm.value
+    ring_sides = int(getattr(lattice, "ring_sides", 0)) or sides_for(seat_out, tol)
+    vent_sides = sides_for(0.5 * MOLD.vent_d_mm.value, tol)
+    # the vents and the roof seat groove are both polygons: keep their crossing obtuse on the
+    # polygons, not only on the circles (molds.layout.vent_axis_mm)
+    lay = mold_layout(actuator, collar,
+                      facet_turn_rad=math.pi / ring_sides + math.pi / vent_sides)
 
     cavity = _cavity(lay, tol, ring_sides)
     w = lay.half_width

@@ -238,6 +238,25 @@ def test_symmetric_thin_designs_pass_at_the_default_tolerance(d):
     assert all(c.passed for c in rows.values()), [c for c in rows.values() if not c.passed]
 
 
+
+def test_vents_leave_no_knife_edge_of_mold_against_the_roof_seat():
+    # d_max 1.808 mm: the vents (axes at 9.0 mm, radius 0.9 mm) crossed the roof seat groove's
+    # outer wall (8.92 mm) at 87.5 deg, ~81 deg on the polygons; the wedge of mold between
+    # them read 0.071 mm in `dasper design`'s wall-thickness check (limit 0.4 mm), and 0.03 mm
+    # on half 2 with ten times the rays. The vents now meet the groove at an obtuse angle.
+    from dasper.cad.checks import check_mesh
+    from dasper.cad.exchange import as_trimesh
+    from dasper.model.constants import print_resin_key
+    from dasper.molds.plates import print_parts
+
+    p = build_mold(Actuator(d1_mm=0.7335, d2_mm=1.808), DEFAULT_TOLERANCE_MM)
+    for part in print_parts(p)[:2]:  # the halves, as posed on the plate
+        mesh = as_trimesh(part.posed(), part.faces)
+        for samples in (4000, 40000):  # as `dasper design` checks it, and ten times denser
+            row, = check_mesh(mesh, material=print_resin_key(part.resin),
+                              samples=samples, only=["wall thickness"])
+            assert row.value >= FORM3.supported_wall_mm.value, (part.name, samples, row.detail)
+
 def test_every_mold_row_has_value_limit_unit_and_source(mold_a):
     from dasper.cad.checks import CheckResult
 
