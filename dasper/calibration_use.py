@@ -279,12 +279,15 @@ def design_section(design: Any) -> dict[str, Any]:
         section["cad_d_mm"] = [g.d1_mm, g.d2_mm]
     section["states_band"] = None
     if design.actuation is not None and cal is not None:
-        from dasper.solve import simulate
+        from dasper.model.actuation import simulate
 
         pressures = [st.pressure_kPa for st in design.actuation.states]
         # the design's own actuation model (its lattice law, its model), the modulus moved
+        problem = design.solution.problem
         bands = actuation_bands(
-            lambda r, si: simulate(design.solution, r, si, pressures),
+            lambda r, si: simulate(design.actuator, pressures, si, r,
+                                   stiffness_scale=design.solution.stiffness_scale,
+                                   model=problem.model, lattice_law=problem.lattice_law),
             design.resin, design.silicone, cal, resin_key, silicone_key)
         if bands is not None:
             section["states_band"] = [{"pressure_kPa": p, **b}

@@ -69,8 +69,15 @@ def test_a_zones_target_refuses_a_conflicting_body_length():
 @pytest.mark.slow
 @pytest.mark.parametrize("example", ["hook.toml", "three-zone.toml", "profile-pressure.toml"])
 def test_examples_solve_and_draw(example, tmp_path):
+    from dasper.calibration_use import builtin_calibration
+    from dasper.model.calibration import calibrated_material
+    from dasper.model.constants import RESINS
+
+    # the examples are written for the default resin as a user gets it: calibrated
+    cal = builtin_calibration(DEFAULT_RESIN)
+    resin = calibrated_material(RESINS[DEFAULT_RESIN], cal, DEFAULT_RESIN)
     t = parse_profile_target(target_of(example))
-    sol = solve_profile(t, Actuator(), DEFAULT_SILICONE, DEFAULT_RESIN)
+    sol = solve_profile(t, Actuator(), DEFAULT_SILICONE, resin)
     names = write_pictures(sol, tmp_path, [0.0, 20.0, 40.0, 60.0, 80.0])
     for n in names:
         assert (tmp_path / n).stat().st_size > 10_000
