@@ -14,10 +14,10 @@ the child's) and the in-process time of each design stage as report.json's `timi
 it (median over the repeats; `pictures` ran in the forked child beside lattice, mold and checks,
 so it is not part of the sum).
 
-Goals (issue 12, quiet machine): design 1.5 s wall (stretch 1.0 s), solve 0.3 s, peak memory
-under 300 MiB. The verdict reads the minimum over the repeats, the run least disturbed by other
-work; on a shared machine the ratios say how much of a slow figure is load, and the load
-average printed with them says how shared the machine was. With one CPU free the pictures'
+The project's goals (on a quiet machine): design 1.5 s wall (stretch 1.0 s) and at most 10x
+the baseline, solve 0.3 s, peak memory under 250 MiB. The verdict reads the minimum over the
+repeats, the run least disturbed by other work; on a shared machine the ratios say how much of
+a slow figure is load, and the load average printed with them says how shared the machine was. With one CPU free the pictures'
 child cannot run beside the checks: compare with DASPER_SERIAL=1 in the environment.
 """
 
@@ -41,7 +41,9 @@ GOALS_S = {"design": 1.5, "solve": 0.3}
 #: (DASPER_SERIAL=1), what the parallel child saves
 SERIAL = "design, serial"
 STRETCH_DESIGN_S = 1.0
-MEMORY_GOAL_MIB = 300.0
+MEMORY_GOAL_MIB = 250.0
+#: `dasper design`'s wall time at most this many times the baseline's (median over rounds)
+RATIO_GOAL = 10.0
 
 
 def command(name: str, tmp: Path, i: int) -> list[str]:
@@ -138,7 +140,9 @@ def verdicts(runs: dict[str, dict[str, float]]) -> list[str]:
         extra = ""
         if name == "design":
             met = "met" if t <= STRETCH_DESIGN_S else "not met"
-            extra = f"; stretch {STRETCH_DESIGN_S:g} s {met}"
+            ratio = runs[name]["wall_ratio_median"]
+            extra = (f"; stretch {STRETCH_DESIGN_S:g} s {met}; ratio {ratio:.1f}x against "
+                     f"{RATIO_GOAL:g}x: {'met' if ratio <= RATIO_GOAL else 'NOT met'}")
         lines.append(f"{name}: {t:.3f} s (min), {runs[name]['wall_ratio_median']:.1f}x the "
                      f"baseline (median), against {goal:g} s: "
                      f"{'met' if t <= goal else 'NOT met'}{extra}")

@@ -19,6 +19,7 @@ from dasper.model.geometry import Actuator, LatticeGeometry
 from dasper.spec import Spec
 
 if TYPE_CHECKING:  # the stages' results; their modules load only where a stage runs
+    from dasper.cad.checks import CheckResult
     from dasper.cad.lattice import LatticeMesh
     from dasper.model.actuation import ActuationResult
     from dasper.model.calibration import Calibration
@@ -45,7 +46,10 @@ class Design:
     actuation: ActuationResult | BodyActuation | None = None  # BodyActuation: zones
     lattice_mesh: LatticeMesh | None = None
     mold: MoldParts | None = None
-    checks: list[dict[str, Any]] = field(default_factory=list)
+    checks: list[dict[str, Any]] = field(default_factory=list)  # report.json's rows
+    # each printed part's mesh checks (dasper.cad.checks.check_mesh), typed, by part name:
+    # what the plate advice reads (the rows above are their report form, never read back)
+    mesh_checks: dict[str, list[CheckResult]] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     timings_s: dict[str, float] = field(default_factory=dict)
     files: dict[str, int] = field(default_factory=dict)

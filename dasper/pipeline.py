@@ -246,8 +246,9 @@ def stage_checks(design: Design) -> None:
     from dasper.cad.exchange import read_surface
 
     material = design.spec.get("materials", "resin")
-    for c in check_mesh(read_surface(design.lattice_file), material=material):
-        design.checks.append({"part": "internal_structure", **_check_dict(c)})
+    results = check_mesh(read_surface(design.lattice_file), material=material)
+    design.mesh_checks["internal_structure"] = results
+    design.checks += [{"part": "internal_structure", **_check_dict(c)} for c in results]
 
 
 def stage_mold(design: Design, out: Path) -> None:

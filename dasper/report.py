@@ -189,15 +189,6 @@ def write_plates(design: Design, work: Path) -> list[dict[str, Any]]:
     return plates
 
 
-def _results(rows: list[dict[str, Any]]) -> list[Any]:
-    """report.json check rows back as dasper.cad.checks.CheckResult."""
-    from dasper.cad.checks import CheckResult
-
-    keys = ("name", "status", "value", "limit", "unit", "source", "detail", "axis",
-            "comparison", "tolerance")
-    return [CheckResult(**{k: r[k] for k in keys if k in r}) for r in rows]
-
-
 def plate_advice(design: Design, parts: list[PrintPart]) -> dict[str, dict[str, Any]]:
     """How to print each part of a plate (dasper.cad.checks.print_advice), by part name: from the
     checks `dasper check` runs on the plate, part by part, against the part's resin's rules.
@@ -212,13 +203,13 @@ def plate_advice(design: Design, parts: list[PrintPart]) -> dict[str, dict[str, 
 
     out = {}
     for part in parts:
-        if part.name == "internal_structure":
+        if part.name in design.mesh_checks:  # the lattice's, from stage 'checks'
             key = design.spec.get("materials", "resin")
-            results = _results([c for c in design.checks if c.get("part") == part.name
-                                and c.get("name") != "slit between layers"])
+            results = design.mesh_checks[part.name]
         else:
             key = print_resin_key(part.resin) or DEFAULT_RESIN
             results = check_mesh(as_trimesh(part.posed(), part.faces), material=key)
+            design.mesh_checks[part.name] = results
             design.checks += [{"part": part.name, **r.to_dict()} for r in results]
         out[part.name] = print_advice(part.name, results, key).to_dict()
     return out
