@@ -6,19 +6,21 @@ Three commands run in fresh processes, interleaved so that they share the machin
 the baseline `python -c "import numpy, manifold3d"` (the least any command of this package
 costs), `dasper design` on the default spec (DAS-PER A) and `dasper solve --stiffness 25`.
 For each: wall time (min and median over the repeats), peak resident memory (the child's
-ru_maxrss, which for `design` is the larger of the parent and its pictures' child), and the
-ratio to the baseline of the same round (median over rounds). Then the import-time breakdown
-of each command by top-level package (`python -X importtime`, one run: self time summed per
-package; for `design` the parent's and the pictures' child's imports together: matplotlib is
-the child's) and the in-process time of each design stage as report.json's `timings_s` records
-it (median over the repeats; `pictures` ran in the forked child beside lattice, mold and checks,
-so it is not part of the sum).
+ru_maxrss, which for `design` is the largest of the parent and its two forked children, the
+pictures' and the checks'), and the ratio to the baseline of the same round (median over
+rounds). Then the import-time breakdown of each command by top-level package (`python -X
+importtime`, one run: self time summed per package; for `design` the parent's and its
+children's imports together: matplotlib is the pictures' child's, trimesh and scipy the
+checks' child's) and the in-process time of each design stage as report.json's `timings_s`
+records it (median over the repeats; `pictures` and `checks` are the children's own times,
+beside the parent's lattice, mold and report, so they are not part of the sum).
 
 The project's goals (on a quiet machine): design 1.5 s wall (stretch 1.0 s) and at most 10x
 the baseline, solve 0.3 s, peak memory under 250 MiB. The verdict reads the minimum over the
 repeats, the run least disturbed by other work; on a shared machine the ratios say how much of
-a slow figure is load, and the load average printed with them says how shared the machine was. With one CPU free the pictures'
-child cannot run beside the checks: compare with DASPER_SERIAL=1 in the environment.
+a slow figure is load, and the load average printed with them says how shared the machine
+was. With one CPU free the children cannot run beside the parent: compare with
+DASPER_SERIAL=1 in the environment.
 """
 
 from __future__ import annotations
@@ -37,8 +39,8 @@ BASELINE = ("baseline", [sys.executable, "-c", "import numpy, manifold3d"])
 CLI = [sys.executable, "-c", "from dasper.cli import main; main()"]
 #: (name, wall goal s): the commands measured besides the baseline
 GOALS_S = {"design": 1.5, "solve": 0.3}
-#: measured beside them, no goal: `dasper design` with its pictures drawn in the same process
-#: (DASPER_SERIAL=1), what the parallel child saves
+#: measured beside them, no goal: `dasper design` with its pictures and checks in the same
+#: process (DASPER_SERIAL=1), what the parallel children save
 SERIAL = "design, serial"
 STRETCH_DESIGN_S = 1.0
 MEMORY_GOAL_MIB = 250.0
@@ -193,15 +195,15 @@ def main() -> None:
     for name, per in imports.items():
         total = sum(per.values())
         top = list(per.items())[: args.top]
-        both = " (parent and pictures' child)" if name == "design" else ""
+        both = " (parent and children)" if name == "design" else ""
         print(f"\nimports of `dasper {name}`{both} (python -X importtime, one run, self time by "
               f"package): {total:.3f} s in all")
         print("| package | s |")
         print("|---|---|")
         for pkg, t in top:
             print(f"| {pkg} | {t:.3f} |")
-    print(f"\n`dasper design` stages in process, median of {args.repeats} (pictures: in the "
-          "forked child, beside lattice, mold and checks):")
+    print(f"\n`dasper design` stages in process, median of {args.repeats} (pictures, checks: "
+          "the forked children's own times, beside lattice, mold and report):")
     print("| stage | s |")
     print("|---|---|")
     for k, v in stages.items():

@@ -21,10 +21,9 @@ import math
 from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
-from scipy import ndimage
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
+# scipy (ndimage, sparse.csgraph: ~0.3 s to import) loads in the functions that call it, so
+# that importing the checks' result type (CheckResult) costs a design's main process nothing
 if TYPE_CHECKING:
     import trimesh
 
@@ -136,6 +135,9 @@ def edge_stats(mesh: Mesh) -> tuple[int, int]:
 
 def components(mesh: Mesh) -> tuple[np.ndarray, int]:
     """Face labels of the edge-connected shells."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
     nf = len(mesh.faces)
     adj = mesh.face_adjacency
     if len(adj) == 0:
@@ -218,6 +220,8 @@ def trapped_cells(occupied: np.ndarray, bottom_open: bool) -> np.ndarray:
     Union-find over per-layer 2D components, built bottom-up: a layer's component drains if it
     touches the side boundary or joins, through the cells below, a component that drains.
     """
+    from scipy import ndimage
+
     nx, ny, nz = occupied.shape
     parent: list[int] = []
     drains: list[bool] = []
@@ -264,6 +268,8 @@ def trapped_cells(occupied: np.ndarray, bottom_open: bool) -> np.ndarray:
 def closed_cells(occupied: np.ndarray) -> np.ndarray:
     """Outside cells with no path to the grid's boundary at all: closed cavities (6-connected
     through the faces of the cells, as the flood of `trapped_cells`)."""
+    from scipy import ndimage
+
     lab, _ = ndimage.label(~occupied)
     border = np.unique(np.concatenate([
         lab[0].ravel(), lab[-1].ravel(), lab[:, 0].ravel(), lab[:, -1].ravel(),
@@ -286,6 +292,9 @@ def cups(mesh: Mesh, pitch: float) -> tuple[float, float, float]:
 def unsupported_minima(mesh: Mesh, z_base: float, tol: float) -> int:
     """Count plateaus of vertices lower than all their neighbours, above the base: regions that
     start in mid-air when the part is printed bottom-up (PreForm's "unsupported minima")."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
     v = mesh.vertices
     e = mesh.edges_unique
     if len(e) == 0:
@@ -340,9 +349,14 @@ def _box_pairs(lo: np.ndarray, hi: np.ndarray, cell_mm: float,
         lo_k, hi_k = np.ascontiguousarray(lo[:, k]), np.ascontiguousarray(hi[:, k])
         keep = (lo_k[i] <= hi_k[j]) & (lo_k[j] <= hi_k[i])
         i, j = i[keep], j[keep]
-    fi, fj = faces[i], faces[j]
-    keep = ~(fi[:, :, None] == fj[:, None, :]).any(axis=(1, 2))
-    i, j = i[keep], j[keep]
+    # a shared vertex: nine comparisons of 1-D gathers (a (m, 3, 3) broadcast cost 3x more)
+    corner = [np.ascontiguousarray(faces[:, k]) for k in range(3)]
+    fj = [c[j] for c in corner]
+    shared = np.zeros(i.size, dtype=bool)
+    for c in corner:
+        fi = c[i]
+        shared |= (fi == fj[0]) | (fi == fj[1]) | (fi == fj[2])
+    i, j = i[~shared], j[~shared]
     pair = np.unique(np.minimum(i, j) * lo.shape[0] + np.maximum(i, j))
     return np.column_stack((pair // lo.shape[0], pair % lo.shape[0]))
 

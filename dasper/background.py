@@ -1,6 +1,6 @@
 """Work beside a command's main line, in a forked child process: `dasper design` draws its
-pictures there while the parent builds, checks and writes the parts and plates (on two cores
-the wall time is the longer of the two lines, not their sum).
+pictures in one and runs its mesh checks in another while the parent builds, checks and writes
+the parts and plates (on two cores the wall time is nearer the longest line than their sum).
 
 The child is forked, not spawned: it starts at once with the parent's modules and data, and
 imports matplotlib only there (the parent never does). It runs `job(inbox)`, where `inbox()`

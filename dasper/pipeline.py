@@ -237,25 +237,12 @@ def stage_lattice(design: Design, out: Path) -> None:
     design.lattice_file = path
 
 
-def stage_checks(design: Design) -> None:
-    """The lattice's printability checks, on the file as the printer sees it: read back, where
-    coincident vertices merge (the mold's own checks ran with its build)."""
-    if design.lattice_file is None:
-        return
-    from dasper.cad.checks import check_mesh
-    from dasper.cad.exchange import read_surface
-
-    material = design.spec.get("materials", "resin")
-    results = check_mesh(read_surface(design.lattice_file), material=material)
-    design.mesh_checks["internal_structure"] = results
-    design.checks += [{"part": "internal_structure", **_check_dict(c)} for c in results]
-
-
-def stage_mold(design: Design, out: Path) -> None:
+def stage_mold(design: Design) -> list[Any]:
+    """Build the mold and run its checks but the STL round trip (which the checks' job runs:
+    dasper/design_checks.py); returns their rows, which `stage_checks` completes."""
     if "mold" not in design.parts or design.actuator is None:
-        return
+        return []
     from dasper.molds.checks import check_mold
-    from dasper.molds.files import summary, write_mold
     from dasper.molds.mold import build_mold
 
     try:
@@ -265,12 +252,28 @@ def stage_mold(design: Design, out: Path) -> None:
     except ValueError as exc:
         raise DesignError(f"mold: {exc}") from None
     design.mold = parts
-    checks = check_mold(parts)
-    # the report lays one plate per resin; the section picture is drawn beside the checks
-    write_mold(parts, out, checks, plate=False, section=False)
-    design.mold_summary = summary(parts, checks)
-    for c in checks:
-        design.checks.append({"part": "mold", **_check_dict(c)})
+    return check_mold(parts, round_trip=False)
+
+
+def stage_checks(design: Design, out: Path, mold_rows: list[Any], checker: Any) -> float:
+    """The checks' job's results (the lattice's printability checks on its file read back,
+    where coincident vertices merge, and the mold parts' STL round trip) joined to the mold's
+    own rows; then the mold's files, whose mold.json lists every mold check. Returns the
+    job's own time (s)."""
+    answer = checker.result()
+    design.mesh_checks.update(answer["mesh"])
+    if design.mold is not None:
+        from dasper.molds.checks import with_round_trip
+        from dasper.molds.files import summary, write_mold
+
+        checks = with_round_trip(mold_rows, answer["round_trip"])
+        # the report lays one plate per resin; the section picture is drawn beside the checks
+        write_mold(design.mold, out, checks, plate=False, section=False)
+        design.mold_summary = summary(design.mold, checks)
+        design.checks += [{"part": "mold", **_check_dict(c)} for c in checks]
+    for c in design.mesh_checks.get("internal_structure", []):
+        design.checks.append({"part": "internal_structure", **_check_dict(c)})
+    return float(answer["seconds"])
 
 
 def _check_dict(c: Any) -> dict[str, Any]:
@@ -324,6 +327,7 @@ def _timed(design: Design | None, name: str, say: Callable[[str], None], fn: Cal
 def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
     from dasper.background import Background
     from dasper.cad.exchange import BOOKKEEPING
+    from dasper.design_checks import mesh_checks
     from dasper.report import pictures, write_report_files
 
     design = _timed(None, "solve", say, resolve, spec)
@@ -332,13 +336,21 @@ def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
     # here (dasper/background.py): the plots of the solved design at once, the parts and the
     # mold section when the mold stage sends their meshes
     background = Background(lambda inbox: pictures(design, work, inbox))
+    checker = None
     try:
         _timed(design, "lattice", say, stage_lattice, design, work)
-        _timed(design, "mold", say, _mold_then_pictures, design, work, background)
-        _timed(design, "checks", say, stage_checks, design)
+        # the mesh checks (trimesh) in a second child, beside the mold stage: the lattice's
+        # file at once, the mold's parts when the mold stage sends them
+        checker = Background(lambda inbox: mesh_checks(design, inbox))
+        mold_rows = _timed(design, "mold", say, _mold_then_children, design, background,
+                           checker)
+        job_s = _timed(design, "checks", say, stage_checks, design, work, mold_rows, checker)
+        design.timings_s["checks"] = job_s  # the job's own time: it ran beside the mold stage
         data = _timed(design, "report", say, _report, design, work, background)
-    except BaseException:  # an error or Ctrl-C here: the child stops before the clean-up
+    except BaseException:  # an error or Ctrl-C here: the children stop before the clean-up
         background.cancel()
+        if checker is not None:
+            checker.cancel()
         raise
     # the report stage cannot time itself: write its files again with its own time
     data["timings_s"] = dict(design.timings_s)
@@ -349,11 +361,14 @@ def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
     return design
 
 
-def _mold_then_pictures(design: Design, work: Path, background: Any) -> None:
+def _mold_then_children(design: Design, background: Any, checker: Any) -> list[Any]:
+    from dasper.design_checks import check_inputs
     from dasper.report import picture_inputs
 
-    stage_mold(design, work)
+    rows = stage_mold(design)
+    checker.send(check_inputs(design))
     background.send(picture_inputs(design))
+    return rows
 
 
 def _report(design: Design, work: Path, background: Any) -> dict[str, Any]:

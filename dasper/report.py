@@ -194,22 +194,22 @@ def plate_advice(design: Design, parts: list[PrintPart]) -> dict[str, dict[str, 
     checks `dasper check` runs on the plate, part by part, against the part's resin's rules.
 
     The lattice's checks ran on its STL read back (stage 'checks'); every other part is
-    checked here as posed for the plate, the mesh the plate's file holds (reading the file
-    back, as `dasper check` does, gives the same rows: the tests hold the two to each other;
-    it cost a third of a second per design), and its rows join the design's checks."""
+    checked as posed for the plate, the mesh the plate's file holds (reading the file back,
+    as `dasper check` does, gives the same rows: the tests hold the two to each other; it cost
+    a third of a second per design): by the checks' job beside the mold stage
+    (dasper/design_checks.py), else here. Its rows join the design's checks."""
     from dasper.cad.checks import check_mesh, print_advice
     from dasper.cad.exchange import as_trimesh
-    from dasper.model.constants import DEFAULT_RESIN, print_resin_key
+    from dasper.design_checks import LATTICE, resin_key
 
     out = {}
     for part in parts:
-        if part.name in design.mesh_checks:  # the lattice's, from stage 'checks'
-            key = design.spec.get("materials", "resin")
-            results = design.mesh_checks[part.name]
-        else:
-            key = print_resin_key(part.resin) or DEFAULT_RESIN
+        key = resin_key(design, part)
+        results = design.mesh_checks.get(part.name)
+        if results is None:  # not checked beside the mold stage (`write_report` alone)
             results = check_mesh(as_trimesh(part.posed(), part.faces), material=key)
             design.mesh_checks[part.name] = results
+        if part.name != LATTICE:  # the lattice's rows joined the checks in stage 'checks'
             design.checks += [{"part": part.name, **r.to_dict()} for r in results]
         out[part.name] = print_advice(part.name, results, key).to_dict()
     return out

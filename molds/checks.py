@@ -9,6 +9,7 @@ from functools import cached_property
 
 import numpy as np
 
+from dasper.cad import kernel
 from dasper.cad.checks import (
     EQ,
     FAIL,
@@ -20,6 +21,7 @@ from dasper.cad.checks import (
     Status,
     build_volume_check,
 )
+from dasper.cad.exchange import stl_round_trip_surface
 from dasper.model.constants import FORM3, MIN_SILICONE_COVER_MM, MOLD
 from dasper.molds.measure import (
     analytic_casting_volume_mm3,
@@ -27,7 +29,6 @@ from dasper.molds.measure import (
     measure_cavity,
     pin_socket_gap_mm,
     seat_gaps_mm,
-    stl_round_trip,
 )
 from dasper.molds.mold import MoldParts, key_gaps
 from dasper.molds.primitives import M, box
@@ -36,8 +37,9 @@ from dasper.molds.primitives import M, box
 class MoldContext:
     """A built mold and what several checks share (the assembled void, the wall, sections)."""
 
-    def __init__(self, parts: MoldParts) -> None:
+    def __init__(self, parts: MoldParts, round_trip: bool = True) -> None:
         self.parts = parts
+        self.round_trip = round_trip
         self.lay = parts.layout
         self.tol = parts.tolerance_mm
         self.cover_min = MIN_SILICONE_COVER_MM.value
@@ -71,26 +73,52 @@ def _ok(passed: bool) -> Status:
     return PASS if passed else FAIL
 
 
-@mold_check
-def printed_parts(c: MoldContext) -> list[CheckResult]:
-    """Each printed part: watertight and one body as its STL reads back, within the printer."""
-    out = []
-    for name, part in c.parts.parts.items():
-        mesh = stl_round_trip(part)
-        ok = bool(mesh.is_watertight and mesh.is_volume)
-        out.append(CheckResult(
+def round_trip_rows(name: str, vertices: np.ndarray, faces: np.ndarray) -> list[CheckResult]:
+    """A printed part's rows as its STL reads back: watertight, outward-wound, one body. From
+    the part's arrays alone (no manifold3d call), so a forked process can run them: `dasper
+    design` does, beside the mold's other checks (dasper/pipeline.py)."""
+    mesh = stl_round_trip_surface(vertices, faces)
+    ok = bool(mesh.is_watertight and mesh.is_volume)
+    bodies = int(mesh.body_count)
+    return [
+        CheckResult(
             f"{name}: watertight volume after STL round trip", _ok(ok), float(ok), 1.0, "-",
             "[guide] a printable solid is closed and outward-wound (checked on the file, "
             "as a printer reads it, not on the in-memory manifold)",
             "trimesh's is_watertight and is_volume on the re-read STL (1 = yes)",
-            comparison=EQ))
-        bodies = int(mesh.body_count)
-        out.append(CheckResult(
+            comparison=EQ),
+        CheckResult(
             f"{name}: one body", _ok(bodies == 1), bodies, 1, "bodies",
             "[choice] each printed part is one piece",
-            "connected components of the re-read STL", comparison=EQ))
+            "connected components of the re-read STL", comparison=EQ),
+    ]
+
+
+def _fits_name(part: str) -> str:
+    return f"{part}: fits the {FORM3.name} build volume"
+
+
+@mold_check
+def printed_parts(c: MoldContext) -> list[CheckResult]:
+    """Each printed part: watertight and one body as its STL reads back (unless the caller
+    runs `round_trip_rows` itself: `check_mold`), within the printer."""
+    out = []
+    for name, part in c.parts.parts.items():
+        if c.round_trip:
+            out += round_trip_rows(name, *kernel.arrays(part))
         ext = np.ptp(np.asarray(part.bounding_box()).reshape(2, 3), axis=0)
-        out.append(build_volume_check(f"{name}: fits the {FORM3.name} build volume", ext))
+        out.append(build_volume_check(_fits_name(name), ext))
+    return out
+
+
+def with_round_trip(rows: list[CheckResult], round_trip: dict[str, list[CheckResult]]
+                    ) -> list[CheckResult]:
+    """The rows of `check_mold(parts, round_trip=False)` with each part's `round_trip_rows`
+    in their place (before the part's build-volume row): the rows `check_mold(parts)` gives."""
+    out = []
+    for row in rows:
+        out += next((round_trip[n] for n in round_trip if row.name == _fits_name(n)), [])
+        out.append(row)
     return out
 
 
@@ -248,13 +276,15 @@ def worst_case_cover(c: MoldContext) -> list[CheckResult]:
     ]
 
 
-def check_mold(parts: MoldParts) -> list[CheckResult]:
+def check_mold(parts: MoldParts, round_trip: bool = True) -> list[CheckResult]:
     """Every check of docs/molds.md on the built geometry (MOLD_CHECKS, in order).
 
     Watertight single bodies (after an STL round trip) within the Form 3 volume; no two parts
     of the assembly overlapping; the cavity's radii and lengths measured on sections; the
     lattice's cover, the seat and pin gaps; the silicone volume against its closed form; and
-    the worst-case eccentricities against the silicone cover.
+    the worst-case eccentricities against the silicone cover. `round_trip` False leaves out
+    the STL round trip's rows, for a caller that runs `round_trip_rows` apart and puts them
+    in with `with_round_trip`.
     """
-    ctx = MoldContext(parts)
+    ctx = MoldContext(parts, round_trip)
     return [r for check in MOLD_CHECKS.values() for r in check(ctx)]
