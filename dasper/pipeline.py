@@ -207,7 +207,7 @@ def stage_lattice(design: Design, out: Path) -> None:
         return
     from dasper.cad.checks import slit_check
     from dasper.cad.exchange import export_lattice
-    from dasper.cad.lattice import build_lattice, check_fits_actuator, check_printable
+    from dasper.cad.lattice import check_fits_actuator, check_printable
 
     end_rings = design.spec.get("lattice", "end_rings")
     try:
@@ -216,21 +216,7 @@ def stage_lattice(design: Design, out: Path) -> None:
             check_fits_actuator(design.lattice, design.actuator, end_rings)
     except ValueError as exc:
         raise DesignError(f"lattice: {exc}") from None
-    if design.profile is not None:  # a graded lattice for zones, None otherwise
-        from dasper.profile_solve import build_profile_lattice
-
-        try:
-            mesh = build_profile_lattice(design.profile, design.tolerance_mm, end_rings)
-        except ValueError as exc:
-            raise DesignError(f"lattice: {exc}") from None
-    if design.profile is None or mesh is None:
-        from dasper.calibration_use import cad_geometry
-
-        # the CAD strands: the solved (as-printed) ones less the calibration's diameter offset
-        mesh = build_lattice(cad_geometry(design.lattice, design.calibration,
-                                          design.spec.get("materials", "resin")),
-                             design.tolerance_mm, end_rings)
-    design.lattice_mesh = mesh
+    mesh = design.lattice_mesh = lattice_mesh(design, design.tolerance_mm)
     path = out / "internal_structure.stl"
     export_lattice(path, mesh, resin=design.resin.name)
     design.checks.append({"part": "internal_structure", **_check_dict(slit_check(design.lattice))})
@@ -253,6 +239,47 @@ def stage_mold(design: Design) -> list[Any]:
         raise DesignError(f"mold: {exc}") from None
     design.mold = parts
     return check_mold(parts, round_trip=False)
+
+
+def lattice_mesh(design: Design, tolerance_mm: float) -> Any:
+    """The design's lattice (graded for a zones profile) at this chordal tolerance; a
+    DesignError for a zone or transition that would not print."""
+    from dasper.cad.lattice import build_lattice
+
+    end_rings = design.spec.get("lattice", "end_rings")
+    if design.profile is not None:  # a graded lattice for zones, None otherwise
+        from dasper.profile_solve import build_profile_lattice
+
+        try:
+            mesh = build_profile_lattice(design.profile, tolerance_mm, end_rings)
+        except ValueError as exc:
+            raise DesignError(f"lattice: {exc}") from None
+        if mesh is not None:
+            return mesh
+    from dasper.calibration_use import cad_geometry
+
+    # the CAD strands: the solved (as-printed) ones less the calibration's diameter offset
+    return build_lattice(cad_geometry(design.lattice, design.calibration,
+                                      design.spec.get("materials", "resin")),
+                         tolerance_mm, end_rings)
+
+
+#: the chordal tolerance of the lattice drawn in parts.png: half a pixel there at DAS-PER A's
+#: scale (~0.2 mm a pixel), where the printed one's 0.025 mm shows no difference; a third of
+#: its triangles, so the picture draws in less time than the rebuild costs here
+PICTURE_TOLERANCE_MM = 0.1
+
+
+def picture_lattice(design: Design) -> Any:
+    """A coarser build of the lattice for the parts picture, or the printed one where that is
+    as coarse or the coarser build fails (it is only a picture)."""
+    built = design.lattice_mesh
+    if built is None or design.tolerance_mm >= PICTURE_TOLERANCE_MM:
+        return built
+    try:
+        return lattice_mesh(design, PICTURE_TOLERANCE_MM)
+    except (ValueError, RuntimeError, DasperError):  # the coarser mesh refused
+        return built
 
 
 def stage_checks(design: Design, out: Path, mold_rows: list[Any], checker: Any) -> float:
@@ -367,7 +394,7 @@ def _mold_then_children(design: Design, background: Any, checker: Any) -> list[A
 
     rows = stage_mold(design)
     checker.send(check_inputs(design))
-    background.send(picture_inputs(design))
+    background.send(picture_inputs(design, picture_lattice(design)))
     return rows
 
 

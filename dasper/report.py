@@ -95,20 +95,21 @@ def printed_parts(design: Design) -> list[PrintPart]:
 PNG_COMPRESS_LEVEL = 1
 
 
-def picture_inputs(design: Design) -> dict[str, Any]:
+def picture_inputs(design: Design, lattice: Any = None) -> dict[str, Any]:
     """What the parts picture and the mold section need, as plain arrays: made in the parent
     after the mold stage, drawn by `draw_pictures` (in the forked child, which must not call
-    manifold3d: dasper/background.py)."""
+    manifold3d: dasper/background.py). `lattice`: the lattice mesh to draw (a coarser build,
+    dasper.pipeline.picture_lattice), default the printed one."""
     colours = {"mold_half_1": "tab:blue", "mold_half_2": "tab:green", "center_pin": "tab:red"}
     parts = printed_parts(design)
     meshes = []
     for part in parts:
-        v = part.posed()
+        v, faces = part.posed(), part.faces
+        if part.name == "internal_structure" and lattice is not None:
+            v, faces = np.array(lattice.vertices, dtype=float), lattice.faces
         if part.name != "internal_structure":
             v[:, 2] -= v[:, 2].min()  # on the plate, as printed
-        # the lattice as built, not a coarser rebuild: drawing its extra facets costs less
-        # than building a second mesh
-        meshes.append((v, part.faces, colours.get(part.name, "tab:orange"),
+        meshes.append((v, faces, colours.get(part.name, "tab:orange"),
                        part.name.replace("_", " ")))
     section = None
     if design.mold is not None:
