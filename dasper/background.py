@@ -22,6 +22,7 @@ meshes as arrays.
 
 from __future__ import annotations
 
+import gc
 import os
 import pickle
 import signal
@@ -122,6 +123,10 @@ class Background:
         self._from_child, from_child_w = os.pipe()
         sys.stdout.flush()
         sys.stderr.flush()
+        # the objects made so far move to the collector's permanent generation for the child:
+        # a collection there would otherwise write to every one of them and copy the pages it
+        # shares with the parent (copy-on-write); the parent takes them back after the fork
+        gc.freeze()
         with warnings.catch_warnings():
             # Python 3.12+ warns on fork in a process with threads (numpy's BLAS pool); the
             # child touches no lock those threads hold (no manifold3d, see above)
@@ -132,6 +137,7 @@ class Background:
             os.close(self._from_child)
             self._child(to_child_r, from_child_w)
         self.pid = pid
+        gc.unfreeze()  # the parent collects its own garbage as before
         os.close(to_child_r)
         os.close(from_child_w)
 

@@ -3,6 +3,7 @@ rendered parts and one 3MF build plate per resin."""
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -27,6 +28,7 @@ def plot_stiffness(design: Design, path: Path) -> None:
     """Stiffness against strand diameter at the design's lattice geometry, the design marked."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import FuncFormatter
 
     g = design.lattice
     lo, hi = printable_diameter_range_mm(g.radius_mm, g.alpha_deg)
@@ -64,11 +66,27 @@ def plot_stiffness(design: Design, path: Path) -> None:
     ax.set_ylabel("axial stiffness (N/m)")
     ax.set_title(f"Closed-form stiffness: R {g.radius_mm:g} mm, alpha {g.alpha_deg:.4g} deg, "
                  f"n {g.layers}, {design.resin.name}", fontsize=8)
+    # the decades as plain text (10⁻¹, 10⁰, ...), as the default's look: its mathtext
+    # labels build matplotlib's TeX parser, a tenth of a second of the pictures' time
+    ax.yaxis.set_major_formatter(FuncFormatter(_power_of_ten))
     ax.grid(True, which="both", lw=0.3)
     ax.legend(fontsize=7)
     # fixed margins: tight_layout measures every text extent, a third of the plot's time
     fig.subplots_adjust(left=0.12, right=0.97, bottom=0.12, top=0.92)
     fig.savefig(path, dpi=130, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
+
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def _power_of_ten(value: float, _position: Any = None) -> str:
+    """A log axis' tick label: 10 and the exponent as superscript digits ("10⁻²")."""
+    if not (value > 0 and math.isfinite(value)):
+        return ""
+    exponent = math.log10(value)
+    if abs(exponent - round(exponent)) > 1e-9:  # not a decade: as a number
+        return f"{value:g}"
+    return "10" + str(round(exponent)).translate(_SUPERSCRIPT)
 
 
 #: the lattice's print orientation: the one dasper.cad.checks evaluates (z up as built)
