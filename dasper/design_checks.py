@@ -3,9 +3,10 @@ round trip), as the background job `dasper design` runs beside its mold stage.
 
 trimesh (the checker's mesh type, ~0.4 s to import with the scipy and networkx it loads) is
 imported only where this job runs: in a forked child of `dasper design` (dasper/background.py)
-the main process never loads it. The job checks the lattice's file as soon as it is written,
-then the mold's printed parts when the mold stage sends their arrays (`check_inputs`; the child
-must not call manifold3d), and returns every result typed.
+the main process never loads it. The child starts with the pictures' one, before the lattice
+is built, and imports trimesh meanwhile; it checks the lattice's file when the lattice stage
+sends its path, then the mold's printed parts when the mold stage sends their arrays
+(`check_inputs`; the child must not call manifold3d), and returns every result typed.
 """
 
 from __future__ import annotations
@@ -44,18 +45,25 @@ def check_inputs(design: Design) -> dict[str, Any] | None:
 
 def mesh_checks(design: Design, inbox: Callable[[], Any]) -> dict[str, Any]:
     """The job: {"mesh": check_mesh rows by part, "round_trip": the mold parts' round-trip
-    rows by part, "seconds": the job's own time (its wall time less the wait for the mold)}."""
+    rows by part, "seconds": the job's own time (its wall time less the waits for the lattice
+    and the mold)}. `inbox()` gives the lattice file's path (None: no lattice), then
+    `check_inputs`."""
+    t0 = time.perf_counter()
+    import trimesh  # noqa: F401  (loaded while the main process builds the lattice)
+
     from dasper.cad.checks import check_mesh
     from dasper.cad.exchange import as_trimesh, read_surface
     from dasper.molds.checks import round_trip_rows
 
+    seconds = time.perf_counter() - t0
+    lattice_file = inbox()  # waits for the lattice stage: not the job's own time
     t0 = time.perf_counter()
     mesh: dict[str, Any] = {}
-    if design.lattice_file is not None:  # on the file as the printer sees it: read back
-        mesh[LATTICE] = check_mesh(read_surface(design.lattice_file),
+    if lattice_file is not None:  # on the file as the printer sees it: read back
+        mesh[LATTICE] = check_mesh(read_surface(lattice_file),
                                    material=design.spec.get("materials", "resin"))
-    seconds = time.perf_counter() - t0
-    sent = inbox()  # waits for the mold stage: not the job's own time
+    seconds += time.perf_counter() - t0
+    sent = inbox()  # waits for the mold stage
     t0 = time.perf_counter()
     round_trip = {}
     if sent is not None:

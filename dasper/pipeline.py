@@ -365,10 +365,11 @@ def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
     background = Background(lambda inbox: pictures(design, work, inbox))
     checker = None
     try:
-        _timed(design, "lattice", say, stage_lattice, design, work)
-        # the mesh checks (trimesh) in a second child, beside the mold stage: the lattice's
-        # file at once, the mold's parts when the mold stage sends them
+        # the mesh checks (trimesh) in a second child: it loads trimesh while the lattice is
+        # built, checks the lattice's file while the mold is, then the mold's parts
         checker = Background(lambda inbox: mesh_checks(design, inbox))
+        _timed(design, "lattice", say, stage_lattice, design, work)
+        checker.send(design.lattice_file)
         mold_rows = _timed(design, "mold", say, _mold_then_children, design, background,
                            checker)
         job_s = _timed(design, "checks", say, stage_checks, design, work, mold_rows, checker)
