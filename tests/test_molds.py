@@ -249,6 +249,17 @@ def test_every_mold_row_has_value_limit_unit_and_source(mold_a):
     assert len(fits) == len(PRINTED) and all(r.axis in ("x", "y", "z") for r in fits)
 
 
+def test_the_round_trip_rows_run_apart_join_in_their_place(mold_a):
+    # `dasper design` runs the STL round trip in its checks' child (dasper/design_checks.py)
+    from dasper.cad import kernel
+    from dasper.molds.checks import round_trip_rows, with_round_trip
+
+    apart = {n: round_trip_rows(n, *kernel.arrays(mold_a.parts[n])) for n in PRINTED}
+    without = check_mold(mold_a, round_trip=False)
+    assert not any("round trip" in r.name for r in without)
+    assert with_round_trip(without, apart) == check_mold(mold_a)
+
+
 def test_bounded_gap_searches_find_the_same_gaps(mold_a):
     rows = {c.name: c for c in check_mold(mold_a)}
     w = mold_a.layout.half_width
