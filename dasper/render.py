@@ -177,10 +177,13 @@ def parts_figure(
 # the actuator's predicted shapes (moved from model/actuation.py: pictures live here)
 
 
-def plot_shapes(states: Sequence[ActuationState], actuator: Actuator, path: str) -> None:
+def plot_shapes(states: Sequence[ActuationState], actuator: Actuator, path: str,
+                compress_level: int = 6) -> None:
     """Draw the predicted shapes at the given states in the bending plane, to scale, with the
-    undeformed robot (centreline and the side lines at +-ro), into a PNG at `path`."""
-    shapes_figure(states, actuator).savefig(path, dpi=150)
+    undeformed robot (centreline and the side lines at +-ro), into a PNG at `path`
+    (compress_level: the PNG's zlib level, 1 faster, the file larger)."""
+    shapes_figure(states, actuator).savefig(path, dpi=150,
+                                            pil_kwargs={"compress_level": compress_level})
 
 
 def shapes_figure(states: Sequence[ActuationState], actuator: Actuator) -> Figure:

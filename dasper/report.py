@@ -147,7 +147,8 @@ def draw_plots(design: Design, work: Path) -> None:
             and not (design.profile and design.profile.length)):
         from dasper.render import plot_shapes
 
-        plot_shapes(design.actuation.states, design.actuator, str(work / "actuation.png"))
+        plot_shapes(design.actuation.states, design.actuator, str(work / "actuation.png"),
+                    compress_level=PNG_COMPRESS_LEVEL)
     plot_stiffness(design, work / "stiffness.png")
 
 
