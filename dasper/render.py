@@ -213,7 +213,9 @@ def shapes_figure(states: Sequence[ActuationState], actuator: Actuator) -> Figur
     ax.set_xlabel("x (mm), side 1 at x > 0")
     ax.set_ylabel("z (mm)")
     a = actuator
-    ax.set_title(f"DAS-PER d1 {a.d1_mm:g} mm, d2 {a.d2_mm:g} mm (model)", fontsize=10)
+    # y given: where the automatic placement puts it (nothing is drawn above the axes), without
+    # that placement measuring every tick label first (a fifth of the plot's time)
+    ax.set_title(f"DAS-PER d1 {a.d1_mm:g} mm, d2 {a.d2_mm:g} mm (model)", fontsize=10, y=1.0)
     shapes_legend(ax, undeformed)
     ax.grid(True, lw=0.3)
     # fixed margins (the legend sits right of the axes): tight_layout measures every text

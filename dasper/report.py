@@ -64,8 +64,10 @@ def plot_stiffness(design: Design, path: Path) -> None:
                 label=f"whole: {k1 + k2:.3g} N/m")
     ax.set_xlabel("strand diameter d (mm)")
     ax.set_ylabel("axial stiffness (N/m)")
+    # y given: where the automatic placement puts it (nothing is drawn above the axes), without
+    # that placement measuring every tick label first (a fifth of the plot's time)
     ax.set_title(f"Closed-form stiffness: R {g.radius_mm:g} mm, alpha {g.alpha_deg:.4g} deg, "
-                 f"n {g.layers}, {design.resin.name}", fontsize=8)
+                 f"n {g.layers}, {design.resin.name}", fontsize=8, y=1.0)
     # the decades as plain text (10⁻¹, 10⁰, ...), as the default's look: its mathtext
     # labels build matplotlib's TeX parser, a tenth of a second of the pictures' time
     ax.yaxis.set_major_formatter(FuncFormatter(_power_of_ten))

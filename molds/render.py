@@ -142,7 +142,9 @@ def section_figure(sec: Section, title: str | None = None) -> Figure:
     a = sec.actuator
     default = (f"mold section y = 0: ri {a.ri_mm:g}, ro {a.ro_mm:g}, L {a.L_mm:g}, "
                f"cap {a.cap_mm:g}, d1 {a.d1_mm:g} / d2 {a.d2_mm:g} mm")
-    ax.set_title("\n" + (title or default), fontsize=9, pad=12)
+    # y given: where the automatic placement puts it (nothing is drawn above the axes), without
+    # that placement measuring every tick label first (a fifth of the plot's time)
+    ax.set_title("\n" + (title or default), fontsize=9, pad=12, y=1.0)
     ax.legend(handles=[Patch(facecolor=COLOURS[n], edgecolor="k", label=LABELS[n])
                        for n in sec.contours],
               loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, fontsize=7)
