@@ -439,6 +439,25 @@ def test_importing_the_renderers_changes_no_global_state():
     assert res.returncode == 0, res.stderr
 
 
+@pytest.mark.slow
+def test_a_designs_main_process_loads_neither_trimesh_nor_matplotlib(tmp_path):
+    # the mesh checks and the pictures run in forked children (dasper/design_checks.py,
+    # dasper/report.py pictures): their ~0.7 s of imports stay off the main process
+    from dasper.background import parallel_possible
+
+    env = {k: v for k, v in os.environ.items() if k != "DASPER_SERIAL"}
+    if not parallel_possible():  # one CPU: the children's jobs run in the main process
+        pytest.skip("no parallel children on this machine")
+    code = ("import atexit, sys\n"
+            "atexit.register(lambda: print(sorted({m.split('.')[0] for m in sys.modules} & "
+            "{'trimesh', 'scipy', 'networkx', 'matplotlib'})))\n"
+            "from dasper.cli import main\n"
+            f"main(['design', '-o', {str(tmp_path / 'a')!r}, '--quiet'])\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip().splitlines()[-1] == "[]"
+
+
 # --- the report
 
 
