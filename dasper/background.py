@@ -63,9 +63,13 @@ def _write_message(fd: int, obj: Any) -> None:
     _write_all(fd, _message(obj))
 
 
-def _write_quietly(fd: int, message: bytes) -> None:
-    """`send`'s writer thread: a child that ended early closes the pipe (its error comes with
-    `result()`), and a closed descriptor means the parent cancelled it."""
+def _write_quietly(fd: int, message: bytes, after: threading.Thread | None = None) -> None:
+    """`send`'s writer thread: it waits for the writer of the message before (`after`: the
+    messages go through the pipe whole and in order); a child that ended early closes the
+    pipe (its error comes with `result()`), and a closed descriptor means the parent
+    cancelled it."""
+    if after is not None:
+        after.join()
     try:
         _write_all(fd, message)
     except OSError:
@@ -166,8 +170,9 @@ class Background:
         if self.pid is None:
             self._sent.append(obj)
             return
-        writer = threading.Thread(target=_write_quietly, args=(self._to_child, _message(obj)),
-                                  daemon=True)
+        before = self._writers[-1] if self._writers else None
+        writer = threading.Thread(target=_write_quietly,
+                                  args=(self._to_child, _message(obj), before), daemon=True)
         writer.start()
         self._writers.append(writer)
 

@@ -34,6 +34,26 @@ def test_the_answer_comes_back_with_what_was_sent_in_order(parallel):
     assert (answer["pid"] != os.getpid()) == parallel
 
 
+def _all(inbox):
+    return [inbox() for _ in range(12)]
+
+
+@pytest.mark.parametrize("parallel", MODES)
+def test_large_and_small_messages_arrive_whole_and_in_order(parallel):
+    # each message is written by its own thread; a large one fills the pipe many times over,
+    # so a small one sent after it must wait for it (`dasper design` sends a path, then meshes)
+    import numpy as np
+
+    bg = Background(_all, parallel=parallel)
+    sent = [np.arange(300_000.0) * i if i % 3 == 0 else f"small {i}" for i in range(12)]
+    for obj in sent:
+        bg.send(obj)
+    got = bg.result()
+    assert [type(g) for g in got] == [type(x) for x in sent]
+    assert all(np.array_equal(g, x) if isinstance(x, np.ndarray) else g == x
+               for g, x in zip(got, sent, strict=True))
+
+
 def _fails(inbox):
     raise EnvError(f"cannot write or read {inbox()}: No space left on device")
 
