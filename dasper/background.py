@@ -131,11 +131,15 @@ class Background:
         # a collection there would otherwise write to every one of them and copy the pages it
         # shares with the parent (copy-on-write); the parent takes them back after the fork
         gc.freeze()
-        with warnings.catch_warnings():
-            # Python 3.12+ warns on fork in a process with threads (numpy's BLAS pool); the
-            # child touches no lock those threads hold (no manifold3d, see above)
-            warnings.simplefilter("ignore", DeprecationWarning)
-            pid = os.fork()
+        try:
+            with warnings.catch_warnings():
+                # Python 3.12+ warns on fork in a process with threads (numpy's BLAS pool); the
+                # child touches no lock those threads hold (no manifold3d, see above)
+                warnings.simplefilter("ignore", DeprecationWarning)
+                pid = os.fork()
+        except BaseException:  # no child: the parent's objects go back to its collector
+            gc.unfreeze()
+            raise
         if pid == 0:  # the child
             os.close(self._to_child)
             os.close(self._from_child)
