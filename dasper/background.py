@@ -1,6 +1,6 @@
 """Work beside a command's main line, in a forked child process: `dasper design` draws its
-pictures there while the parent builds, checks and writes the parts and plates (on two cores
-the wall time is the longer of the two lines, not their sum).
+pictures in one and runs its mesh checks in another while the parent builds, checks and writes
+the parts and plates (on two cores the wall time is nearer the longest line than their sum).
 
 The child is forked, not spawned: it starts at once with the parent's modules and data, and
 imports matplotlib only there (the parent never does). It runs `job(inbox)`, where `inbox()`
@@ -22,6 +22,7 @@ meshes as arrays.
 
 from __future__ import annotations
 
+import gc
 import os
 import pickle
 import signal
@@ -62,9 +63,13 @@ def _write_message(fd: int, obj: Any) -> None:
     _write_all(fd, _message(obj))
 
 
-def _write_quietly(fd: int, message: bytes) -> None:
-    """`send`'s writer thread: a child that ended early closes the pipe (its error comes with
-    `result()`), and a closed descriptor means the parent cancelled it."""
+def _write_quietly(fd: int, message: bytes, after: threading.Thread | None = None) -> None:
+    """`send`'s writer thread: it waits for the writer of the message before (`after`: the
+    messages go through the pipe whole and in order); a child that ended early closes the
+    pipe (its error comes with `result()`), and a closed descriptor means the parent
+    cancelled it."""
+    if after is not None:
+        after.join()
     try:
         _write_all(fd, message)
     except OSError:
@@ -122,16 +127,25 @@ class Background:
         self._from_child, from_child_w = os.pipe()
         sys.stdout.flush()
         sys.stderr.flush()
-        with warnings.catch_warnings():
-            # Python 3.12+ warns on fork in a process with threads (numpy's BLAS pool); the
-            # child touches no lock those threads hold (no manifold3d, see above)
-            warnings.simplefilter("ignore", DeprecationWarning)
-            pid = os.fork()
+        # the objects made so far move to the collector's permanent generation for the child:
+        # a collection there would otherwise write to every one of them and copy the pages it
+        # shares with the parent (copy-on-write); the parent takes them back after the fork
+        gc.freeze()
+        try:
+            with warnings.catch_warnings():
+                # Python 3.12+ warns on fork in a process with threads (numpy's BLAS pool); the
+                # child touches no lock those threads hold (no manifold3d, see above)
+                warnings.simplefilter("ignore", DeprecationWarning)
+                pid = os.fork()
+        except BaseException:  # no child: the parent's objects go back to its collector
+            gc.unfreeze()
+            raise
         if pid == 0:  # the child
             os.close(self._to_child)
             os.close(self._from_child)
             self._child(to_child_r, from_child_w)
         self.pid = pid
+        gc.unfreeze()  # the parent collects its own garbage as before
         os.close(to_child_r)
         os.close(from_child_w)
 
@@ -160,8 +174,9 @@ class Background:
         if self.pid is None:
             self._sent.append(obj)
             return
-        writer = threading.Thread(target=_write_quietly, args=(self._to_child, _message(obj)),
-                                  daemon=True)
+        before = self._writers[-1] if self._writers else None
+        writer = threading.Thread(target=_write_quietly,
+                                  args=(self._to_child, _message(obj), before), daemon=True)
         writer.start()
         self._writers.append(writer)
 

@@ -207,7 +207,7 @@ def stage_lattice(design: Design, out: Path) -> None:
         return
     from dasper.cad.checks import slit_check
     from dasper.cad.exchange import export_lattice
-    from dasper.cad.lattice import build_lattice, check_fits_actuator, check_printable
+    from dasper.cad.lattice import check_fits_actuator, check_printable
 
     end_rings = design.spec.get("lattice", "end_rings")
     try:
@@ -216,45 +216,19 @@ def stage_lattice(design: Design, out: Path) -> None:
             check_fits_actuator(design.lattice, design.actuator, end_rings)
     except ValueError as exc:
         raise DesignError(f"lattice: {exc}") from None
-    if design.profile is not None:  # a graded lattice for zones, None otherwise
-        from dasper.profile_solve import build_profile_lattice
-
-        try:
-            mesh = build_profile_lattice(design.profile, design.tolerance_mm, end_rings)
-        except ValueError as exc:
-            raise DesignError(f"lattice: {exc}") from None
-    if design.profile is None or mesh is None:
-        from dasper.calibration_use import cad_geometry
-
-        # the CAD strands: the solved (as-printed) ones less the calibration's diameter offset
-        mesh = build_lattice(cad_geometry(design.lattice, design.calibration,
-                                          design.spec.get("materials", "resin")),
-                             design.tolerance_mm, end_rings)
-    design.lattice_mesh = mesh
+    mesh = design.lattice_mesh = lattice_mesh(design, design.tolerance_mm)
     path = out / "internal_structure.stl"
     export_lattice(path, mesh, resin=design.resin.name)
     design.checks.append({"part": "internal_structure", **_check_dict(slit_check(design.lattice))})
     design.lattice_file = path
 
 
-def stage_checks(design: Design) -> None:
-    """The lattice's printability checks, on the file as the printer sees it: read back, where
-    coincident vertices merge (the mold's own checks ran with its build)."""
-    if design.lattice_file is None:
-        return
-    from dasper.cad.checks import check_mesh
-    from dasper.cad.exchange import read_surface
-
-    material = design.spec.get("materials", "resin")
-    for c in check_mesh(read_surface(design.lattice_file), material=material):
-        design.checks.append({"part": "internal_structure", **_check_dict(c)})
-
-
-def stage_mold(design: Design, out: Path) -> None:
+def stage_mold(design: Design) -> list[Any]:
+    """Build the mold and run its checks but the STL round trip (which the checks' job runs:
+    dasper/design_checks.py); returns their rows, which `stage_checks` completes."""
     if "mold" not in design.parts or design.actuator is None:
-        return
+        return []
     from dasper.molds.checks import check_mold
-    from dasper.molds.files import summary, write_mold
     from dasper.molds.mold import build_mold
 
     try:
@@ -264,12 +238,69 @@ def stage_mold(design: Design, out: Path) -> None:
     except ValueError as exc:
         raise DesignError(f"mold: {exc}") from None
     design.mold = parts
-    checks = check_mold(parts)
-    # the report lays one plate per resin; the section picture is drawn beside the checks
-    write_mold(parts, out, checks, plate=False, section=False)
-    design.mold_summary = summary(parts, checks)
-    for c in checks:
-        design.checks.append({"part": "mold", **_check_dict(c)})
+    return check_mold(parts, round_trip=False)
+
+
+def lattice_mesh(design: Design, tolerance_mm: float) -> Any:
+    """The design's lattice (graded for a zones profile) at this chordal tolerance; a
+    DesignError for a zone or transition that would not print."""
+    from dasper.cad.lattice import build_lattice
+
+    end_rings = design.spec.get("lattice", "end_rings")
+    if design.profile is not None:  # a graded lattice for zones, None otherwise
+        from dasper.profile_solve import build_profile_lattice
+
+        try:
+            mesh = build_profile_lattice(design.profile, tolerance_mm, end_rings)
+        except ValueError as exc:
+            raise DesignError(f"lattice: {exc}") from None
+        if mesh is not None:
+            return mesh
+    from dasper.calibration_use import cad_geometry
+
+    # the CAD strands: the solved (as-printed) ones less the calibration's diameter offset
+    return build_lattice(cad_geometry(design.lattice, design.calibration,
+                                      design.spec.get("materials", "resin")),
+                         tolerance_mm, end_rings)
+
+
+#: the chordal tolerance of the lattice drawn in parts.png: half a pixel there at DAS-PER A's
+#: scale (~0.2 mm a pixel), where the printed one's 0.025 mm shows no difference; a third of
+#: its triangles, so the picture draws in less time than the rebuild costs here
+PICTURE_TOLERANCE_MM = 0.1
+
+
+def picture_lattice(design: Design) -> Any:
+    """A coarser build of the lattice for the parts picture, or the printed one where that is
+    as coarse or the coarser build fails (it is only a picture)."""
+    built = design.lattice_mesh
+    if built is None or design.tolerance_mm >= PICTURE_TOLERANCE_MM:
+        return built
+    try:
+        return lattice_mesh(design, PICTURE_TOLERANCE_MM)
+    except (ValueError, RuntimeError, DasperError):  # the coarser mesh refused
+        return built
+
+
+def stage_checks(design: Design, out: Path, mold_rows: list[Any], checker: Any) -> float:
+    """The checks' job's results (the lattice's printability checks on its file read back,
+    where coincident vertices merge, and the mold parts' STL round trip) joined to the mold's
+    own rows; then the mold's files, whose mold.json lists every mold check. Returns the
+    job's own time (s)."""
+    answer = checker.result()
+    design.mesh_checks.update(answer["mesh"])
+    if design.mold is not None:
+        from dasper.molds.checks import with_round_trip
+        from dasper.molds.files import summary, write_mold
+
+        checks = with_round_trip(mold_rows, answer["round_trip"])
+        # the report lays one plate per resin; the section picture is drawn beside the checks
+        write_mold(design.mold, out, checks, plate=False, section=False)
+        design.mold_summary = summary(design.mold, checks)
+        design.checks += [{"part": "mold", **_check_dict(c)} for c in checks]
+    for c in design.mesh_checks.get("internal_structure", []):
+        design.checks.append({"part": "internal_structure", **_check_dict(c)})
+    return float(answer["seconds"])
 
 
 def _check_dict(c: Any) -> dict[str, Any]:
@@ -323,6 +354,7 @@ def _timed(design: Design | None, name: str, say: Callable[[str], None], fn: Cal
 def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
     from dasper.background import Background
     from dasper.cad.exchange import BOOKKEEPING
+    from dasper.design_checks import mesh_checks
     from dasper.report import pictures, write_report_files
 
     design = _timed(None, "solve", say, resolve, spec)
@@ -331,13 +363,22 @@ def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
     # here (dasper/background.py): the plots of the solved design at once, the parts and the
     # mold section when the mold stage sends their meshes
     background = Background(lambda inbox: pictures(design, work, inbox))
+    checker = None
     try:
+        # the mesh checks (trimesh) in a second child: it loads trimesh while the lattice is
+        # built, checks the lattice's file while the mold is, then the mold's parts
+        checker = Background(lambda inbox: mesh_checks(design, inbox))
         _timed(design, "lattice", say, stage_lattice, design, work)
-        _timed(design, "mold", say, _mold_then_pictures, design, work, background)
-        _timed(design, "checks", say, stage_checks, design)
+        checker.send(design.lattice_file)
+        mold_rows = _timed(design, "mold", say, _mold_then_children, design, background,
+                           checker)
+        job_s = _timed(design, "checks", say, stage_checks, design, work, mold_rows, checker)
+        design.timings_s["checks"] = job_s  # the job's own time: it ran beside the mold stage
         data = _timed(design, "report", say, _report, design, work, background)
-    except BaseException:  # an error or Ctrl-C here: the child stops before the clean-up
+    except BaseException:  # an error or Ctrl-C here: the children stop before the clean-up
         background.cancel()
+        if checker is not None:
+            checker.cancel()
         raise
     # the report stage cannot time itself: write its files again with its own time
     data["timings_s"] = dict(design.timings_s)
@@ -348,11 +389,14 @@ def _run_stages(spec: Spec, work: Path, say: Callable[[str], None]) -> Design:
     return design
 
 
-def _mold_then_pictures(design: Design, work: Path, background: Any) -> None:
+def _mold_then_children(design: Design, background: Any, checker: Any) -> list[Any]:
+    from dasper.design_checks import check_inputs
     from dasper.report import picture_inputs
 
-    stage_mold(design, work)
-    background.send(picture_inputs(design))
+    rows = stage_mold(design)
+    checker.send(check_inputs(design))
+    background.send(picture_inputs(design, picture_lattice(design)))
+    return rows
 
 
 def _report(design: Design, work: Path, background: Any) -> dict[str, Any]:

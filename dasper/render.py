@@ -177,10 +177,13 @@ def parts_figure(
 # the actuator's predicted shapes (moved from model/actuation.py: pictures live here)
 
 
-def plot_shapes(states: Sequence[ActuationState], actuator: Actuator, path: str) -> None:
+def plot_shapes(states: Sequence[ActuationState], actuator: Actuator, path: str,
+                compress_level: int = 6) -> None:
     """Draw the predicted shapes at the given states in the bending plane, to scale, with the
-    undeformed robot (centreline and the side lines at +-ro), into a PNG at `path`."""
-    shapes_figure(states, actuator).savefig(path, dpi=150)
+    undeformed robot (centreline and the side lines at +-ro), into a PNG at `path`
+    (compress_level: the PNG's zlib level, 1 faster, the file larger)."""
+    shapes_figure(states, actuator).savefig(path, dpi=150,
+                                            pil_kwargs={"compress_level": compress_level})
 
 
 def shapes_figure(states: Sequence[ActuationState], actuator: Actuator) -> Figure:
@@ -210,7 +213,9 @@ def shapes_figure(states: Sequence[ActuationState], actuator: Actuator) -> Figur
     ax.set_xlabel("x (mm), side 1 at x > 0")
     ax.set_ylabel("z (mm)")
     a = actuator
-    ax.set_title(f"DAS-PER d1 {a.d1_mm:g} mm, d2 {a.d2_mm:g} mm (model)", fontsize=10)
+    # y given: where the automatic placement puts it (nothing is drawn above the axes), without
+    # that placement measuring every tick label first (a fifth of the plot's time)
+    ax.set_title(f"DAS-PER d1 {a.d1_mm:g} mm, d2 {a.d2_mm:g} mm (model)", fontsize=10, y=1.0)
     shapes_legend(ax, undeformed)
     ax.grid(True, lw=0.3)
     # fixed margins (the legend sits right of the axes): tight_layout measures every text

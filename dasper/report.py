@@ -3,6 +3,7 @@ rendered parts and one 3MF build plate per resin."""
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -27,6 +28,7 @@ def plot_stiffness(design: Design, path: Path) -> None:
     """Stiffness against strand diameter at the design's lattice geometry, the design marked."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import FuncFormatter
 
     g = design.lattice
     lo, hi = printable_diameter_range_mm(g.radius_mm, g.alpha_deg)
@@ -62,13 +64,31 @@ def plot_stiffness(design: Design, path: Path) -> None:
                 label=f"whole: {k1 + k2:.3g} N/m")
     ax.set_xlabel("strand diameter d (mm)")
     ax.set_ylabel("axial stiffness (N/m)")
+    # y given: where the automatic placement puts it (nothing is drawn above the axes), without
+    # that placement measuring every tick label first (a fifth of the plot's time)
     ax.set_title(f"Closed-form stiffness: R {g.radius_mm:g} mm, alpha {g.alpha_deg:.4g} deg, "
-                 f"n {g.layers}, {design.resin.name}", fontsize=8)
+                 f"n {g.layers}, {design.resin.name}", fontsize=8, y=1.0)
+    # the decades as plain text (10⁻¹, 10⁰, ...), as the default's look: its mathtext
+    # labels build matplotlib's TeX parser, a tenth of a second of the pictures' time
+    ax.yaxis.set_major_formatter(FuncFormatter(_power_of_ten))
     ax.grid(True, which="both", lw=0.3)
     ax.legend(fontsize=7)
     # fixed margins: tight_layout measures every text extent, a third of the plot's time
     fig.subplots_adjust(left=0.12, right=0.97, bottom=0.12, top=0.92)
     fig.savefig(path, dpi=130, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
+
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def _power_of_ten(value: float, _position: Any = None) -> str:
+    """A log axis' tick label: 10 and the exponent as superscript digits ("10⁻²")."""
+    if not (value > 0 and math.isfinite(value)):
+        return ""
+    exponent = math.log10(value)
+    if abs(exponent - round(exponent)) > 1e-9:  # not a decade: as a number
+        return f"{value:g}"
+    return "10" + str(round(exponent)).translate(_SUPERSCRIPT)
 
 
 #: the lattice's print orientation: the one dasper.cad.checks evaluates (z up as built)
@@ -95,20 +115,21 @@ def printed_parts(design: Design) -> list[PrintPart]:
 PNG_COMPRESS_LEVEL = 1
 
 
-def picture_inputs(design: Design) -> dict[str, Any]:
+def picture_inputs(design: Design, lattice: Any = None) -> dict[str, Any]:
     """What the parts picture and the mold section need, as plain arrays: made in the parent
     after the mold stage, drawn by `draw_pictures` (in the forked child, which must not call
-    manifold3d: dasper/background.py)."""
+    manifold3d: dasper/background.py). `lattice`: the lattice mesh to draw (a coarser build,
+    dasper.pipeline.picture_lattice), default the printed one."""
     colours = {"mold_half_1": "tab:blue", "mold_half_2": "tab:green", "center_pin": "tab:red"}
     parts = printed_parts(design)
     meshes = []
     for part in parts:
-        v = part.posed()
+        v, faces = part.posed(), part.faces
+        if part.name == "internal_structure" and lattice is not None:
+            v, faces = np.array(lattice.vertices, dtype=float), lattice.faces
         if part.name != "internal_structure":
             v[:, 2] -= v[:, 2].min()  # on the plate, as printed
-        # the lattice as built, not a coarser rebuild: drawing its extra facets costs less
-        # than building a second mesh
-        meshes.append((v, part.faces, colours.get(part.name, "tab:orange"),
+        meshes.append((v, faces, colours.get(part.name, "tab:orange"),
                        part.name.replace("_", " ")))
     section = None
     if design.mold is not None:
@@ -128,7 +149,8 @@ def draw_plots(design: Design, work: Path) -> None:
             and not (design.profile and design.profile.length)):
         from dasper.render import plot_shapes
 
-        plot_shapes(design.actuation.states, design.actuator, str(work / "actuation.png"))
+        plot_shapes(design.actuation.states, design.actuator, str(work / "actuation.png"),
+                    compress_level=PNG_COMPRESS_LEVEL)
     plot_stiffness(design, work / "stiffness.png")
 
 
@@ -189,36 +211,27 @@ def write_plates(design: Design, work: Path) -> list[dict[str, Any]]:
     return plates
 
 
-def _results(rows: list[dict[str, Any]]) -> list[Any]:
-    """report.json check rows back as dasper.cad.checks.CheckResult."""
-    from dasper.cad.checks import CheckResult
-
-    keys = ("name", "status", "value", "limit", "unit", "source", "detail", "axis",
-            "comparison", "tolerance")
-    return [CheckResult(**{k: r[k] for k in keys if k in r}) for r in rows]
-
-
 def plate_advice(design: Design, parts: list[PrintPart]) -> dict[str, dict[str, Any]]:
     """How to print each part of a plate (dasper.cad.checks.print_advice), by part name: from the
     checks `dasper check` runs on the plate, part by part, against the part's resin's rules.
 
     The lattice's checks ran on its STL read back (stage 'checks'); every other part is
-    checked here as posed for the plate, the mesh the plate's file holds (reading the file
-    back, as `dasper check` does, gives the same rows: the tests hold the two to each other;
-    it cost a third of a second per design), and its rows join the design's checks."""
+    checked as posed for the plate, the mesh the plate's file holds (reading the file back,
+    as `dasper check` does, gives the same rows: the tests hold the two to each other; it cost
+    a third of a second per design): by the checks' job beside the mold stage
+    (dasper/design_checks.py), else here. Its rows join the design's checks."""
     from dasper.cad.checks import check_mesh, print_advice
     from dasper.cad.exchange import as_trimesh
-    from dasper.model.constants import DEFAULT_RESIN, print_resin_key
+    from dasper.design_checks import LATTICE, resin_key
 
     out = {}
     for part in parts:
-        if part.name == "internal_structure":
-            key = design.spec.get("materials", "resin")
-            results = _results([c for c in design.checks if c.get("part") == part.name
-                                and c.get("name") != "slit between layers"])
-        else:
-            key = print_resin_key(part.resin) or DEFAULT_RESIN
+        key = resin_key(design, part)
+        results = design.mesh_checks.get(part.name)
+        if results is None:  # not checked beside the mold stage (`write_report` alone)
             results = check_mesh(as_trimesh(part.posed(), part.faces), material=key)
+            design.mesh_checks[part.name] = results
+        if part.name != LATTICE:  # the lattice's rows joined the checks in stage 'checks'
             design.checks += [{"part": part.name, **r.to_dict()} for r in results]
         out[part.name] = print_advice(part.name, results, key).to_dict()
     return out
