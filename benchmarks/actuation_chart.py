@@ -101,8 +101,8 @@ def read_fe(path: Path) -> list[dict[str, Any]]:
     """The FE runs of `path` as method rows: one per (design, mesh), states at our pressures.
 
     The results file holds a list of runs (or {"runs": [...]}), each with `design`, `mesh`
-    (name), `wall_s` (or `wall_time_s`), `E_MPa` and `states` (pressure_kPa, tip_x_mm,
-    tip_z_mm, bend_deg, converged)."""
+    (its name, or a table with `dofs` beside `mesh_name`), `wall_s` (or `wall_time_s`), `E_MPa`
+    and `states` (pressure_kPa, tip_x_mm, tip_z_mm, bend_deg, converged)."""
     if not path.exists():
         return []
     data = json.loads(path.read_text())
@@ -118,8 +118,11 @@ def read_fe(path: Path) -> list[dict[str, Any]]:
                            "bend_deg": s.get("bend_deg") if ok else None,
                            "tip_x_mm": abs(s["tip_x_mm"]) if ok else None,
                            "tip_z_mm": s.get("tip_z_mm") if ok else None})
-        rows.append({"design": r["design"], "method": f"3D FE, {r.get('mesh', '?')} mesh",
-                     "mesh": r.get("mesh"), "dofs": r.get("dofs"),
+        mesh = r.get("mesh")
+        name = r.get("mesh_name") or (mesh if isinstance(mesh, str) else "?")
+        dofs = mesh.get("dofs") if isinstance(mesh, dict) else r.get("dofs")
+        rows.append({"design": r["design"], "method": f"3D FE, {name} mesh",
+                     "mesh": name, "dofs": dofs,
                      "E_MPa": r.get("E_MPa"),
                      "wall_s": r.get("wall_s", r.get("wall_time_s")), "states": picked})
     return rows

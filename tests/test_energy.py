@@ -208,6 +208,12 @@ def test_the_actuation_chart_reads_fe_runs_and_measures_the_tip_error(tmp_path):
     assert moved["states"][1]["tip_error"] == 0.0
     assert moved["states"][3]["tip_error"] is None  # the reference lost it: no error to give
     assert read_fe(tmp_path / "missing.json") == []
+    # the reference's own file names its mesh apart from the mesh's numbers
+    path.write_text(json.dumps({"runs": [{"design": "B", "mesh_name": "fine",
+                                          "mesh": {"dofs": 22556, "tets": 3719},
+                                          "E_MPa": 30.15, "wall_s": 262.0, "states": states}]}))
+    (fe,) = read_fe(path)
+    assert fe["method"] == "3D FE, fine mesh" and fe["dofs"] == 22556
 
 
 def test_the_convergence_map_marks_where_the_minimum_is_lost():
