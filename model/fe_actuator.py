@@ -105,6 +105,9 @@ class FEResult:
     stopped_kPa: float | None = None  # the last converged pressure when the stepping stopped
     reason: str = ""  # why it stopped: "" when every pressure was reached
     tangent: dict | None = None  # lowest tangent eigenvalue and where its mode sits (on failure)
+    # every converged load step: pressure_kPa, tip_x_mm, tip_z_mm, cavity_volume_change_mm3,
+    # newton_steps (the pressure-volume curve flattens before a limit point)
+    path: list[dict] = field(default_factory=list)
     wall_s: float = 0.0
     peak_memory_MB: float = 0.0
     newton_steps: int = 0
@@ -227,7 +230,7 @@ def solve_fe_actuator(actuator: Actuator, pressures_kPa, *, E_MPa: float | None 
                       mesh_mm: float = 2.5, corner_mm: float | None = None,
                       lattice: bool = True, base: str = "clamped", quarter: bool = False,
                       length_mm: float | None = None, max_step_kPa: float = MAX_STEP_KPA,
-                      newton_max: int = 30, eigen_on_failure: bool = True,
+                      newton_max: int = 16, eigen_on_failure: bool = True,
                       keep_field: bool = False,
                       progress: Progress | None = None) -> FEResult:
     """Load the actuator through `pressures_kPa` (increasing, kPa gauge) and return a state at
@@ -408,9 +411,13 @@ def solve_fe_actuator(actuator: Actuator, pressures_kPa, *, E_MPa: float | None 
     free_all = np.array([X.FreeDofs()[i] for i in range(X.ndof)])
     u_rows = np.arange(X.ndof) < ndof_u
 
+    # the merit of the line search: the force residual (N) of the free displacement dofs; the
+    # pressure rows (mm^3) would mix units and are solved exactly by the Newton step anyway
+    merit_rows = free_all & u_rows
+
     def residual_norm() -> float:
         form.Apply(w.vec, tmp)
-        return float(np.linalg.norm(tmp.FV().NumPy()[free_all]))
+        return float(np.linalg.norm(tmp.FV().NumPy()[merit_rows]))
 
     def newton(pressure_kPa: float) -> tuple[bool, int, str]:
         """Newton on the mixed (u, p) system, the pressure condensed per element. The
@@ -423,7 +430,7 @@ def solve_fe_actuator(actuator: Actuator, pressures_kPa, *, E_MPa: float | None 
             t_it = time.perf_counter()
             form.AssembleLinearization(w.vec)
             form.Apply(w.vec, res)
-            rnorm = float(np.linalg.norm(res.FV().NumPy()[free_all]))
+            rnorm = float(np.linalg.norm(res.FV().NumPy()[merit_rows]))
             r_first = rnorm if r_first is None else r_first
             try:
                 inv = form.mat.Inverse(free, inverse="sparsecholesky")
@@ -444,18 +451,24 @@ def solve_fe_actuator(actuator: Actuator, pressures_kPa, *, E_MPa: float | None 
                 newton_times.append(time.perf_counter() - t_it)
                 return True, it, ""
             trial.data = w.vec
-            s, ok = 1.0, False
+            s, ok, best = 1.0, False, (math.inf, 0.0)
             while s > 1.0 / 256:
                 w.vec.data = trial + s * du
                 r1 = residual_norm()  # NaN where an element turned inside out: rejected
                 if r1 < (1.0 - 1e-4 * s) * rnorm:
                     ok = True
                     break
+                if r1 < best[0]:
+                    best = (r1, s)
                 s *= 0.5
             newton_times.append(time.perf_counter() - t_it)
             if not ok:
-                w.vec.data = trial
-                return False, it, "line search failed (the residual grows along the step)"
+                # no decrease: take the least-residual step once in a while (a full Newton step
+                # often raises the residual before it falls); never a step that inverts elements
+                if not math.isfinite(best[0]) or it == newton_max or best[0] > 10 * rnorm:
+                    w.vec.data = trial
+                    return False, it, "line search failed (the residual grows along the step)"
+                w.vec.data = trial + best[1] * du
         return False, newton_max, f"no convergence in {newton_max} Newton steps"
 
     def lowest_mode(pressure_kPa: float) -> dict:
@@ -500,6 +513,14 @@ def solve_fe_actuator(actuator: Actuator, pressures_kPa, *, E_MPa: float | None 
         near = np.hypot(rad - a.ri_mm, xyz[:, 2] - zc_) < 2.0
         k_max = int(np.argmax(amp))
         share = float(np.sum(amp[near] ** 2) / np.sum(amp ** 2))
+        # the mode's shape at a few points: the cap centre, the cavity's top corner, and the
+        # outer wall at mid-length on either side (a sideways mode moves all of them alike)
+        probes = {"cap_centre": (0.0, 0.0, L), "cap_inner_centre": (0.0, 0.0, zc_ - 1e-3),
+                  "wall_mid_side1": (a.ro_mm - 1e-3, 1e-3, L / 2),
+                  "wall_mid_side2": (-a.ro_mm + 1e-3, 1e-3, L / 2),
+                  "corner_side1": (a.ri_mm + 0.05, 1e-3, zc_ - 0.05)}
+        scale = float(np.max(amp))
+        shape = {k: [float(c) / scale for c in mu_(mesh(*xyz_p))] for k, xyz_p in probes.items()}
         return {
             "pressure_kPa": pressure_kPa,
             "eigenvalues": [float(v) for v in vals],
@@ -508,6 +529,7 @@ def solve_fe_actuator(actuator: Actuator, pressures_kPa, *, E_MPa: float | None 
             "mode_peak_r_mm": float(rad[k_max]),
             "mode_share_within_2mm_of_corner": share,
             "corner_vertex_share": float(np.mean(near)),
+            "mode_shape_at": shape,
             "eigen_s": time.perf_counter() - t_e,
         }
 
@@ -531,6 +553,11 @@ def solve_fe_actuator(actuator: Actuator, pressures_kPa, *, E_MPa: float | None 
             emit(progress, f"fe3d: {new_P:.4g} kPa: {steps} Newton steps" + (
                 "" if ok else f", {why}"))
             if ok:
+                tip_now = uu(mesh(0.0, 0.0, L))
+                result.path.append({"pressure_kPa": new_P, "tip_x_mm": float(tip_now[0]),
+                                    "tip_z_mm": float(tip_now[2]),
+                                    "cavity_volume_change_mm3": cavity_volume_mm3() - V0,
+                                    "newton_steps": steps})
                 u_prev.data = u_last
                 u_last.data = w.vec
                 prev_P, last_P = last_P, new_P

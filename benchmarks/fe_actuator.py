@@ -1,0 +1,122 @@
+"""The 3D finite-element reference of DAS-PER A and B (model/fe_actuator.py): a mesh study and
+the closed-form tube check, written to JSON with wall time and peak memory per run.
+
+    python -m benchmarks.fe_actuator [--design A|B|both] [--mesh coarse|medium|fine|all]
+        [--pressures 20,40,60,80] [--E-scale 3] [--E-mpa E] [--tube] [--json out.json]
+
+Each (design, mesh) runs in its own process, so the peak memory is that run's. Results merge
+into the JSON by (design, mesh, E): runs made one at a time accumulate in one file. NGSolve
+runs on one thread.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from dasper.model.constants import DEFAULT_RESIN, RESINS
+
+DESIGNS = {"A": (1.5, 2.0), "B": (1.0, 2.0)}
+DEFAULT_JSON = Path(__file__).parent / "results" / "fe_actuator.json"
+
+
+def _say(item) -> None:
+    if isinstance(item, str):
+        print(item, file=sys.stderr, flush=True)
+
+
+def run_one(design: str, mesh: str, pressures: list[float], E_MPa: float) -> dict:
+    """One FE run in this process."""
+    from dasper.model.fe_actuator import MESHES, solve_fe_actuator
+    from dasper.model.geometry import Actuator
+
+    d1, d2 = DESIGNS[design]
+    m = MESHES[mesh]
+    res = solve_fe_actuator(Actuator(d1_mm=d1, d2_mm=d2), pressures, E_MPa=E_MPa,
+                            mesh_mm=m["maxh_mm"], corner_mm=m["corner_h_mm"], progress=_say)
+    out = res.to_json()
+    out.update(design=design, mesh_name=mesh)
+    return out
+
+
+def run_tube(mesh: str) -> dict:
+    from dasper.model.fe_actuator import MESHES, tube_check
+
+    t0 = time.perf_counter()
+    rows = tube_check((4.0, 8.0), mesh_mm=MESHES[mesh]["maxh_mm"], progress=_say)
+    return {"mesh_name": mesh, "rows": rows, "wall_s": time.perf_counter() - t0}
+
+
+def _load(path: Path) -> dict:
+    if path.exists():
+        return json.loads(path.read_text())
+    return {"runs": [], "tube_check": []}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.fe_actuator", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--design", choices=["A", "B", "both"], default="both")
+    ap.add_argument("--mesh", choices=["coarse", "medium", "fine", "all"], default="coarse")
+    ap.add_argument("--pressures", default="20,40,60,80", help="kPa, comma separated")
+    ap.add_argument("--E-scale", type=float, default=3.0,
+                    help="resin E as a multiple of the data sheet's (the coupon calibration "
+                    "gives ~3.2)")
+    ap.add_argument("--E-mpa", type=float, default=None, help="resin E, MPa (overrides the scale)")
+    ap.add_argument("--tube", action="store_true", help="run the closed-form tube check only")
+    ap.add_argument("--json", type=Path, default=DEFAULT_JSON)
+    ap.add_argument("--one", action="store_true", help=argparse.SUPPRESS)  # the child process
+    args = ap.parse_args(argv)
+
+    meshes = ["coarse", "medium", "fine"] if args.mesh == "all" else [args.mesh]
+    designs = ["A", "B"] if args.design == "both" else [args.design]
+    pressures = [float(p) for p in args.pressures.split(",")]
+    E = args.E_mpa if args.E_mpa is not None else args.E_scale * RESINS[DEFAULT_RESIN].E_Pa * 1e-6
+
+    if args.one:  # child: one case, its result to --json
+        out = run_tube(meshes[0]) if args.tube else run_one(designs[0], meshes[0], pressures, E)
+        args.json.write_text(json.dumps(out, indent=1))
+        return 0
+
+    cases = [(None, m) for m in meshes] if args.tube else [(d, m) for d in designs for m in meshes]
+    data = _load(args.json)
+    for design, mesh in cases:
+        with tempfile.TemporaryDirectory() as tmp:
+            part = Path(tmp) / "one.json"
+            cmd = [sys.executable, "-m", "benchmarks.fe_actuator", "--one", "--mesh", mesh,
+                   "--pressures", args.pressures, "--E-mpa", repr(E), "--json", str(part)]
+            cmd += ["--tube"] if args.tube else ["--design", design]
+            print(f"== {'tube' if args.tube else design} {mesh} E {E:.4g} MPa", flush=True)
+            proc = subprocess.run(cmd, env={**os.environ, "OMP_NUM_THREADS": "1"}, check=False)
+            if proc.returncode != 0 or not part.exists():
+                print(f"   failed (exit {proc.returncode})", flush=True)
+                continue
+            out = json.loads(part.read_text())
+        out["command"] = "python -m benchmarks.fe_actuator " + " ".join(argv or sys.argv[1:])
+        if args.tube:
+            data["tube_check"] = [r for r in data.get("tube_check", [])
+                                  if r["mesh_name"] != mesh] + [out]
+        else:
+            key = (design, mesh, round(out["E_MPa"], 6))
+            data["runs"] = [r for r in data.get("runs", [])
+                            if (r["design"], r["mesh_name"], round(r["E_MPa"], 6)) != key]
+            data["runs"].append(out)
+            for st in out["states"]:
+                print(f"   {st['pressure_kPa']:5.1f} kPa  tip x {st['tip_x_mm']:7.3f}  "
+                      f"z {st['tip_z_mm']:7.3f} mm  bend {st['bend_deg']:7.3f} deg  "
+                      f"{st['wall_s']:7.1f} s", flush=True)
+            if out["reason"]:
+                print(f"   stopped: {out['reason']}", flush=True)
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(data, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
