@@ -5,8 +5,8 @@ the closed-form tube check, written to JSON with wall time and peak memory per r
         [--pressures 20,40,60,80] [--E-scale 3] [--E-mpa E] [--tube] [--json out.json]
 
 Each (design, mesh) runs in its own process, so the peak memory is that run's. Results merge
-into the JSON by (design, mesh, E): runs made one at a time accumulate in one file. NGSolve
-runs on one thread.
+into the JSON by (design, mesh, E, cap, pressures): runs made one at a time accumulate in one
+file. NGSolve runs on one thread.
 """
 
 from __future__ import annotations
@@ -31,17 +31,19 @@ def _say(item) -> None:
         print(item, file=sys.stderr, flush=True)
 
 
-def run_one(design: str, mesh: str, pressures: list[float], E_MPa: float) -> dict:
+def run_one(design: str, mesh: str, pressures: list[float], E_MPa: float,
+            cap_mm: float | None = None) -> dict:
     """One FE run in this process."""
     from dasper.model.fe_actuator import MESHES, solve_fe_actuator
     from dasper.model.geometry import Actuator
 
     d1, d2 = DESIGNS[design]
     m = MESHES[mesh]
-    res = solve_fe_actuator(Actuator(d1_mm=d1, d2_mm=d2), pressures, E_MPa=E_MPa,
+    extra = {} if cap_mm is None else {"cap_mm": cap_mm}
+    res = solve_fe_actuator(Actuator(d1_mm=d1, d2_mm=d2, **extra), pressures, E_MPa=E_MPa,
                             mesh_mm=m["maxh_mm"], corner_mm=m["corner_h_mm"], progress=_say)
     out = res.to_json()
-    out.update(design=design, mesh_name=mesh)
+    out.update(design=design, mesh_name=mesh, pressures_requested_kPa=pressures)
     return out
 
 
@@ -69,6 +71,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="resin E as a multiple of the data sheet's (the coupon calibration "
                     "gives ~3.2)")
     ap.add_argument("--E-mpa", type=float, default=None, help="resin E, MPa (overrides the scale)")
+    ap.add_argument("--cap-mm", type=float, default=None,
+                    help="distal cap thickness, mm (default the actuator's, 3)")
     ap.add_argument("--tube", action="store_true", help="run the closed-form tube check only")
     ap.add_argument("--json", type=Path, default=DEFAULT_JSON)
     ap.add_argument("--one", action="store_true", help=argparse.SUPPRESS)  # the child process
@@ -80,7 +84,8 @@ def main(argv: list[str] | None = None) -> int:
     E = args.E_mpa if args.E_mpa is not None else args.E_scale * RESINS[DEFAULT_RESIN].E_Pa * 1e-6
 
     if args.one:  # child: one case, its result to --json
-        out = run_tube(meshes[0]) if args.tube else run_one(designs[0], meshes[0], pressures, E)
+        out = (run_tube(meshes[0]) if args.tube
+               else run_one(designs[0], meshes[0], pressures, E, args.cap_mm))
         args.json.write_text(json.dumps(out, indent=1))
         return 0
 
@@ -92,6 +97,7 @@ def main(argv: list[str] | None = None) -> int:
             cmd = [sys.executable, "-m", "benchmarks.fe_actuator", "--one", "--mesh", mesh,
                    "--pressures", args.pressures, "--E-mpa", repr(E), "--json", str(part)]
             cmd += ["--tube"] if args.tube else ["--design", design]
+            cmd += [] if args.cap_mm is None else ["--cap-mm", repr(args.cap_mm)]
             print(f"== {'tube' if args.tube else design} {mesh} E {E:.4g} MPa", flush=True)
             proc = subprocess.run(cmd, env={**os.environ, "OMP_NUM_THREADS": "1"}, check=False)
             if proc.returncode != 0 or not part.exists():
@@ -103,9 +109,11 @@ def main(argv: list[str] | None = None) -> int:
             data["tube_check"] = [r for r in data.get("tube_check", [])
                                   if r["mesh_name"] != mesh] + [out]
         else:
-            key = (design, mesh, round(out["E_MPa"], 6))
-            data["runs"] = [r for r in data.get("runs", [])
-                            if (r["design"], r["mesh_name"], round(r["E_MPa"], 6)) != key]
+            def key(r):
+                return (r["design"], r["mesh_name"], round(r["E_MPa"], 6),
+                        r["actuator"]["cap_mm"], tuple(r.get("pressures_requested_kPa", ())))
+
+            data["runs"] = [r for r in data.get("runs", []) if key(r) != key(out)]
             data["runs"].append(out)
             for st in out["states"]:
                 print(f"   {st['pressure_kPa']:5.1f} kPa  tip x {st['tip_x_mm']:7.3f}  "

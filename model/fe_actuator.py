@@ -515,12 +515,17 @@ def solve_fe_actuator(actuator: Actuator, pressures_kPa, *, E_MPa: float | None 
         share = float(np.sum(amp[near] ** 2) / np.sum(amp ** 2))
         # the mode's shape at a few points: the cap centre, the cavity's top corner, and the
         # outer wall at mid-length on either side (a sideways mode moves all of them alike)
-        probes = {"cap_centre": (0.0, 0.0, L), "cap_inner_centre": (0.0, 0.0, zc_ - 1e-3),
-                  "wall_mid_side1": (a.ro_mm - 1e-3, 1e-3, L / 2),
-                  "wall_mid_side2": (-a.ro_mm + 1e-3, 1e-3, L / 2),
-                  "corner_side1": (a.ri_mm + 0.05, 1e-3, zc_ - 0.05)}
+        probes = {"cap_centre": (0.0, 0.0, L - 0.05), "cap_inner_centre": (0.0, 0.0, zc_ - 0.05),
+                  "wall_mid_side1": (a.ro_mm - 0.1, 0.1, L / 2),
+                  "wall_mid_side2": (-a.ro_mm + 0.1, 0.1, L / 2),
+                  "corner_side1": (a.ri_mm + 0.1, 0.1, zc_ - 0.1)}
         scale = float(np.max(amp))
-        shape = {k: [float(c) / scale for c in mu_(mesh(*xyz_p))] for k, xyz_p in probes.items()}
+        shape = {}
+        for k, xyz_p in probes.items():
+            try:
+                shape[k] = [float(c) / scale for c in mu_(mesh(*xyz_p))]
+            except Exception:  # a probe outside the (curved) mesh: leave it out
+                continue
         return {
             "pressure_kPa": pressure_kPa,
             "eigenvalues": [float(v) for v in vals],
@@ -575,7 +580,10 @@ def solve_fe_actuator(actuator: Actuator, pressures_kPa, *, E_MPa: float | None 
             emit(progress, f"fe3d: stopped after {last_P:.4g} kPa ({why})")
             if eigen_on_failure:
                 w.vec.data = trial if "indefinite" in why else u_last
-                result.tangent = lowest_mode(new_P)
+                try:
+                    result.tangent = lowest_mode(new_P)
+                except Exception as exc:  # the diagnosis must not lose the run
+                    result.tangent = {"error": str(exc)}
                 w.vec.data = u_last
             break
         if result.reason:
