@@ -55,6 +55,39 @@ def run_tube(mesh: str) -> dict:
     return {"mesh_name": mesh, "rows": rows, "wall_s": time.perf_counter() - t0}
 
 
+def tables(data: dict) -> str:
+    """The doc's tables (markdown) from a results JSON."""
+    lines = ["| pressure kPa | mesh | DOFs | cavity radius FE mm | exact mm | error | error of the "
+             "radius change | axial stretch FE | exact | error of the stretch - 1 |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for t in data.get("tube_check", []):
+        for r in t["rows"]:
+            lines.append(
+                f"| {r['pressure_kPa']:g} | {t['mesh_name']} | {r['dofs']} | "
+                f"{r['cavity_radius_fe_mm']:.4f} | {r['cavity_radius_exact_mm']:.4f} | "
+                f"{(r['cavity_radius_fe_mm'] / r['cavity_radius_exact_mm'] - 1) * 100:+.2f} % | "
+                f"{r['radius_error'] * 100:+.2f} % | {r['axial_stretch_fe']:.5f} | "
+                f"{r['axial_stretch_exact']:.5f} | {r['stretch_error'] * 100:+.2f} % |")
+    lines += ["", "| design | mesh | cap mm | tets | DOFs | P kPa | tip x mm | tip z mm | "
+              "bend deg | cavity dV mm^3 | wall thinning | converged | run wall s | "
+              "Newton s | peak MB | stopped |", "|" + "---|" * 16]
+    for r in data.get("runs", []):
+        stop = (f"after {r['stopped_kPa']:.4g} kPa: {r['reason'].split(': ', 1)[-1]}"
+                if r["reason"] else "-")
+        rows = r["states"] or [None]
+        for st in rows:
+            vals = ("-",) * 7 if st is None else (
+                f"{st['pressure_kPa']:g}", f"{st['tip_x_mm']:.3f}", f"{st['tip_z_mm']:.3f}",
+                f"{st['bend_deg']:.3f}", f"{st['cavity_volume_change_mm3']:.0f}",
+                f"{st['max_wall_thinning']:.3f}", "yes" if st["converged"] else "no")
+            lines.append(
+                f"| {r['design']} | {r['mesh_name']} | {r['actuator']['cap_mm']:g} | "
+                f"{r['mesh']['tets']} | {r['mesh']['dofs']} | " + " | ".join(vals) +
+                f" | {r['wall_s']:.0f} | {r['newton_s_mean']:.2f} | "
+                f"{r['peak_memory_MB']:.0f} | {stop} |")
+    return "\n".join(lines)
+
+
 def _load(path: Path) -> dict:
     if path.exists():
         return json.loads(path.read_text())
@@ -75,6 +108,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="distal cap thickness, mm (default the actuator's, 3)")
     ap.add_argument("--tube", action="store_true", help="run the closed-form tube check only")
     ap.add_argument("--json", type=Path, default=DEFAULT_JSON)
+    ap.add_argument("--table", action="store_true", help="print the JSON's tables (markdown)")
     ap.add_argument("--one", action="store_true", help=argparse.SUPPRESS)  # the child process
     args = ap.parse_args(argv)
 
@@ -83,6 +117,9 @@ def main(argv: list[str] | None = None) -> int:
     pressures = [float(p) for p in args.pressures.split(",")]
     E = args.E_mpa if args.E_mpa is not None else args.E_scale * RESINS[DEFAULT_RESIN].E_Pa * 1e-6
 
+    if args.table:
+        print(tables(_load(args.json)))
+        return 0
     if args.one:  # child: one case, its result to --json
         out = (run_tube(meshes[0]) if args.tube
                else run_one(designs[0], meshes[0], pressures, E, args.cap_mm))
