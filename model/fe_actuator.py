@@ -80,7 +80,7 @@ class FEState:
 
     pressure_kPa: float
     converged: bool
-    newton_steps: int  # Newton iterations of this load increment (all retries)
+    newton_steps: int  # Newton iterations since the previous state (every load step and retry)
     tip_x_mm: float  # the cap centre's sideways displacement (> 0 toward side 1, x > 0)
     tip_z_mm: float  # its axial displacement: the elongation at the axis
     bend_deg: float  # angle of the cap's outer face normal to z, signed as tip_x
