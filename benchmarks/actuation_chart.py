@@ -110,6 +110,11 @@ def read_fe(path: Path) -> list[dict[str, Any]]:
     rows = []
     for r in runs:
         states = {float(s["pressure_kPa"]): s for s in r.get("states", [])}
+        # the reference's own file gives the cap centre's displacement and its actuator:
+        # the tip's axial position is then L plus it
+        body = r.get("actuator")
+        z0 = float(body["L_mm"]) if isinstance(body, dict) else 0.0
+        cap = float(body.get("cap_mm", Actuator().cap_mm)) if isinstance(body, dict) else None
         picked = []
         for p in PRESSURES_KPA:
             s = states.get(p)
@@ -117,11 +122,13 @@ def read_fe(path: Path) -> list[dict[str, Any]]:
             picked.append({"pressure_kPa": p, "converged": ok,
                            "bend_deg": s.get("bend_deg") if ok else None,
                            "tip_x_mm": abs(s["tip_x_mm"]) if ok else None,
-                           "tip_z_mm": s.get("tip_z_mm") if ok else None})
+                           "tip_z_mm": s["tip_z_mm"] + z0 if ok else None})
         mesh = r.get("mesh")
         name = r.get("mesh_name") or (mesh if isinstance(mesh, str) else "?")
         dofs = mesh.get("dofs") if isinstance(mesh, dict) else r.get("dofs")
-        rows.append({"design": r["design"], "method": f"3D FE, {name} mesh",
+        label = f"3D FE, {name} mesh" + (
+            f", {cap:g} mm cap" if cap is not None and cap != Actuator().cap_mm else "")
+        rows.append({"design": r["design"], "method": label, "cap_mm": cap,
                      "mesh": name, "dofs": dofs,
                      "E_MPa": r.get("E_MPa"),
                      "wall_s": r.get("wall_s", r.get("wall_time_s")), "states": picked})
@@ -224,7 +231,8 @@ def main(argv: list[str] | None = None) -> int:
                                            or abs(r["E_MPa"] - E) < 1e-6 * E]
     finest: dict[str, dict[str, Any]] = {}
     for r in rows:
-        if r["method"].startswith("3D FE") and r.get("dofs"):
+        if (r["method"].startswith("3D FE") and r.get("dofs")
+                and r.get("cap_mm") in (None, Actuator().cap_mm)):
             if r["design"] not in finest or r["dofs"] > finest[r["design"]]["dofs"]:
                 finest[r["design"]] = r
     errors_against(rows, finest, Actuator().L_mm)

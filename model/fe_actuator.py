@@ -386,7 +386,7 @@ def solve_fe_actuator(actuator: Actuator, pressures_kPa, *, E_MPa: float | None 
     th = np.linspace(0.02, math.pi - 0.02, 13) if not quarter else np.linspace(0.02, 1.55, 7)
     zz = np.linspace(1.0, L - a.cap_mm - 0.5, 15)
     TH, ZZ = np.meshgrid(th, zz)
-    TH, ZZ = TH.ravel(), ZZ.ravel()
+    TH, ZZ = TH.ravel(), ZZ.ravel()  # type: ignore[assignment]
 
     def deformed(rad: float) -> np.ndarray:
         px, py = rad * np.cos(TH), rad * np.sin(TH)
