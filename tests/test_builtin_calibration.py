@@ -5,6 +5,7 @@ modulus stays one option away."""
 from __future__ import annotations
 
 import json
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -19,10 +20,20 @@ STIFFNESS = ["solve", "--stiffness", "25", "--radius-mm", "5", "--angle-deg", "1
              "10", "--json"]
 
 
-def _without_stamp(text: str) -> list[str]:
-    """The file's lines but its command line and date (when and how it was written)."""
-    return [line for line in text.splitlines()
-            if not line.startswith(("# written by:", "date = "))]
+def _same(got, want, path=""):
+    """Equal but floats, which may differ in their last digits across numpy releases."""
+    if isinstance(want, float):
+        assert got == pytest.approx(want, rel=1e-9), path
+    elif isinstance(want, dict):
+        assert sorted(got) == sorted(want), path
+        for k in want:
+            _same(got[k], want[k], f"{path}.{k}")
+    elif isinstance(want, list):
+        assert len(got) == len(want), path
+        for i, (g, w) in enumerate(zip(got, want, strict=True)):
+            _same(g, w, f"{path}[{i}]")
+    else:
+        assert got == want, path
 
 
 @pytest.mark.parametrize("model", ["linear", "frame"])
@@ -33,8 +44,11 @@ def test_the_packaged_calibration_is_what_calibrate_makes_of_the_paper_coupons(m
     res = CliRunner().invoke(main, ["calibrate", "examples/calibration/paper-coupons.toml",
                                     "-o", str(out), "--model", model, "--quiet"])
     assert res.exit_code == 0, res.output
-    shipped = (DATA / f"flexible-resin.{model}.cal.toml").read_text()
-    assert _without_stamp(out.read_text()) == _without_stamp(shipped)
+    shipped = tomllib.loads((DATA / f"flexible-resin.{model}.cal.toml").read_text())
+    made = tomllib.loads(out.read_text())
+    for when in (shipped, made):  # when it was written is not what it holds
+        del when["calibration"]["date"]
+    _same(made, shipped)
 
 
 def run(args: list[str]) -> dict:
