@@ -8,6 +8,7 @@ design guide restating the vendor; [measured] measured here with the installed l
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TypeVar
@@ -126,31 +127,24 @@ class Silicone:
             raise ValueError(f"silicone C1_Pa must be > 0 (got {self.C1_Pa})")
 
 
+_FLEXIBLE_RESIN = Material(
+    name="Formlabs Flexible Resin FLFLGR02",
+    E_Pa=10.05e6,
+    poisson=0.45,
+    tensile_strength_Pa=7.68e6,
+    elongation_at_break=0.60,
+    shore="A-85",
+    E_source="[paper] Table I, MTS Criterion 40 test by the paper's authors",
+    poisson_source="[choice] flexible photopolymers are near 0.45; not given by the paper; "
+    "docs/model.md shows the stiffness moves by under 2 % over 0.40..0.49",
+)
+
 RESINS: dict[str, Material] = {
-    "flexible-resin": Material(
-        name="Formlabs Flexible Resin FLFLGR02",
-        E_Pa=10.05e6,
-        poisson=0.45,
-        tensile_strength_Pa=7.68e6,
-        elongation_at_break=0.60,
-        shore="A-85",
-        E_source="[paper] Table I, MTS Criterion 40 test by the paper's authors",
-        poisson_source="[choice] flexible photopolymers are near 0.45; not given by the paper; "
-        "docs/model.md shows the stiffness moves by under 2 % over 0.40..0.49",
-    ),
+    "flexible-resin": _FLEXIBLE_RESIN,
     # the same resin at its data-sheet modulus, uncalibrated: "flexible-resin" itself is
     # calibrated by default (the paper's coupons, dasper/calibration_use.py)
-    "flexible-resin-datasheet": Material(
-        name="Formlabs Flexible Resin FLFLGR02 (data-sheet modulus)",
-        E_Pa=10.05e6,
-        poisson=0.45,
-        tensile_strength_Pa=7.68e6,
-        elongation_at_break=0.60,
-        shore="A-85",
-        E_source="[paper] Table I, MTS Criterion 40 test by the paper's authors",
-        poisson_source="[choice] flexible photopolymers are near 0.45; not given by the paper; "
-        "docs/model.md shows the stiffness moves by under 2 % over 0.40..0.49",
-    ),
+    "flexible-resin-datasheet": dataclasses.replace(
+        _FLEXIBLE_RESIN, name="Formlabs Flexible Resin FLFLGR02 (data-sheet modulus)"),
     "flexible-80a": Material(
         name="Formlabs Flexible 80A",
         # Formlabs quotes no tensile modulus for 80A; a Shore 80A elastomer is near 8 MPa

@@ -42,20 +42,9 @@ def test_the_reference_state_is_the_minimum_at_zero_pressure():
     assert np.linalg.eigvalsh(em.hessian(u, np.zeros(1)))[0, 0] > 0
 
 
-def test_the_complex_step_gradient_is_the_potentials_slope():
-    em = model(d1=1.0)
-    u = np.array([[1.3, -0.2, 1.02, 0.01]])
-    P = np.array([40.0])
-    g = em.gradient(u, P)
-    for k in range(4):
-        e = np.zeros((1, 4))
-        e[0, k] = 1e-6
-        fd = (em.potential(u + e, P) - em.potential(u - e, P)) / 2e-6
-        assert g[0, k] == pytest.approx(fd[0], rel=1e-6, abs=1e-9)
-
-
-def test_the_frame_lattice_gradient_is_its_potentials_slope_too():
-    em = model(d1=1.0, lattice="frame")
+@pytest.mark.parametrize("lattice", ["helix", "frame"])
+def test_the_complex_step_gradient_is_the_potentials_slope(lattice):
+    em = model(d1=1.0, lattice=lattice)
     u = np.array([[1.3, -0.2, 1.02, 0.01]])
     P = np.array([40.0])
     g = em.gradient(u, P)
